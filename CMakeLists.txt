@@ -1,0 +1,120 @@
+cmake_minimum_required(VERSION 3.25)
+project(frdac VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Forbidden-region dynamic active constraints for robot-assisted MIS")
+
+# ---------------------------------------------------------------------------
+# Options. The build type comes from the presets (CMakePresets.json), never from here.
+option(FRDAC_BUILD_TESTS      "Build the GoogleTest suites"                    ON)
+option(FRDAC_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks"    ON)
+option(FRDAC_BUILD_ROS        "Build the ROS 1 adapter (needs Debian's ROS 1)" OFF)
+option(FRDAC_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (CI)"       OFF)
+option(FRDAC_WITH_ANCHORS     "Build comparison anchors (CGAL, FCL, Open3D registration)" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+# ---------------------------------------------------------------------------
+# Dependencies: Debian 12 packages only (scripts/setup-deps installs them).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(TBB REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(nanoflann REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+# Common compile settings for every frdac target.
+add_library(frdac_options INTERFACE)
+add_library(frdac::options ALIAS frdac_options)
+target_compile_options(frdac_options INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor>
+  $<$<AND:$<BOOL:${FRDAC_WARNINGS_AS_ERRORS}>,$<CXX_COMPILER_ID:GNU,Clang>>:-Werror>)
+install(TARGETS frdac_options EXPORT frdacTargets)
+
+# Helper: one library target per pipeline stage, exported as frdac::<stage>.
+function(frdac_add_library stage)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(frdac_${stage} ${ARG_SOURCES})
+  add_library(frdac::${stage} ALIAS frdac_${stage})
+  set_target_properties(frdac_${stage} PROPERTIES EXPORT_NAME ${stage} OUTPUT_NAME frdac_${stage})
+  target_include_directories(frdac_${stage} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(frdac_${stage} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE frdac::options ${ARG_PRIVATE_DEPS})
+  install(TARGETS frdac_${stage} EXPORT frdacTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/src/frdac/${stage}
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/frdac FILES_MATCHING PATTERN "*.hpp")
+endfunction()
+
+# Helper: one GoogleTest executable per stage, registered with ctest.
+function(frdac_add_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE frdac::options GTest::gtest GTest::gtest_main ${ARG_DEPS})
+  target_compile_definitions(${name} PRIVATE
+    FRDAC_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 600)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+endfunction()
+
+if(FRDAC_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+if(FRDAC_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+# ---------------------------------------------------------------------------
+# The stages, in the order of the data flow of the paper's Algorithm 1:
+#   phantom/sim -> camera cloud -> registration -> model update -> proximity (DIBS)
+#   -> dissipative controller -> hybrid force-position -> robot (PSM)
+set(FRDAC_STAGES core phantom sim registration proximity control pipeline experiment)
+set(FRDAC_STAGE_TARGETS "")
+foreach(stage IN LISTS FRDAC_STAGES)
+  # core: geometry types, transforms, closest points, I/O     phantom: aorta + respiratory deformation
+  # sim: depth camera, PSM, hand-eye, trajectories             registration: FPFH + TEASER-style + affine
+  # proximity: DIBS sphere tree                                control: dissipative, hybrid, Rydén proxy
+  # pipeline: Algorithm 1, multi-rate loop, supervisor         experiment: study, metrics, statistics, report
+  if(EXISTS ${PROJECT_SOURCE_DIR}/src/frdac/${stage}/CMakeLists.txt)
+    add_subdirectory(src/frdac/${stage})
+    list(APPEND FRDAC_STAGE_TARGETS frdac::${stage})
+  endif()
+endforeach()
+add_subdirectory(apps/frdac)              # the `frdac` command-line tool
+
+if(FRDAC_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(FRDAC_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(FRDAC_BUILD_ROS)
+  add_subdirectory(ros)
+endif()
+
+# ---------------------------------------------------------------------------
+# Package config so other CMake projects can find_package(frdac).
+install(EXPORT frdacTargets NAMESPACE frdac:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/frdac)
+configure_package_config_file(cmake/frdacConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/frdacConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/frdac)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/frdacConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/frdacConfig.cmake ${PROJECT_BINARY_DIR}/frdacConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/frdac)
+export(EXPORT frdacTargets NAMESPACE frdac:: FILE ${PROJECT_BINARY_DIR}/frdacTargets.cmake)

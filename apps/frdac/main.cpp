@@ -1,0 +1,59 @@
+/// `frdac`: the command-line tool of the frdac library. Every sub-command registers itself (see
+/// command.hpp); this file only builds the parent apps and dispatches.
+
+#include <fstream>
+#include <iostream>
+#include <sys/utsname.h>
+#include <thread>
+
+#include "command.hpp"
+
+namespace frdac::cli {
+
+std::vector<Registrar>& registry() {
+  static std::vector<Registrar> r;
+  return r;
+}
+
+std::string machine_description() {
+  std::string model = "unknown CPU";
+  std::ifstream in("/proc/cpuinfo");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("model name", 0) == 0) {
+      const auto pos = line.find(':');
+      if (pos != std::string::npos) model = line.substr(pos + 2);
+      break;
+    }
+  }
+  struct utsname u {};
+  std::string os = "unknown OS";
+  if (uname(&u) == 0) os = std::string(u.sysname) + " " + u.release;
+  return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores, " + os;
+}
+
+void print_json(const nlohmann::json& j) { std::cout << j.dump() << std::endl; }
+
+void progress(const std::string& line) { std::cerr << line << std::endl; }
+
+}  // namespace frdac::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"frdac: forbidden-region dynamic active constraints (in-silico testbed and tools)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "frdac 0.1.0");
+  auto* bench = app.add_subcommand("bench", "Benchmarks (JSON on stdout)");
+  bench->require_subcommand(1);
+  auto* study = app.add_subcommand("study", "Studies that write tables and figures");
+  study->require_subcommand(1);
+  frdac::cli::Parents parents{app, *bench, *study};
+  for (auto& r : frdac::cli::registry()) r(parents);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  } catch (const std::exception& e) {
+    std::cerr << "frdac: error: " << e.what() << std::endl;
+    return 1;
+  }
+  return 0;
+}
