@@ -1,5 +1,6 @@
 #include "frdac/core/closest_point.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -30,13 +31,22 @@ inline double segment_param(const Vec3& p, const Vec3& p0, const Vec3& d, double
   return clamp01((p - p0).dot(d) / dd);
 }
 
-/// True when triangle (a, b, c) has (numerically) zero area relative to its size.
-inline bool degenerate_triangle(const Vec3& ab, const Vec3& ac, const Vec3& bc, Vec3& n) {
-  n = ab.cross(ac);
-  const double nn = n.squaredNorm();
-  const double l2 = std::max({ab.squaredNorm(), ac.squaredNorm(), bc.squaredNorm()});
-  // |n| <= 1e-15 L^2: the triangle is flat to within rounding of its own vertex coordinates.
-  return !(nn > 1e-30 * l2 * l2);
+/// Normal n = ab x ac, |n|^2 and the squared longest edge of a triangle.
+struct TriangleShape {
+  Vec3 n;
+  double nn;
+  double l2;
+  /// Zero area relative to its size: |n| <= 1e-15 L^2, flat to within rounding of its coordinates.
+  [[nodiscard]] bool degenerate() const { return !(nn > 1e-30 * l2 * l2); }
+  /// Thin enough that barycentrics from the face lose more than ~1e-12 relative accuracy.
+  [[nodiscard]] bool thin() const { return nn < 1e-8 * l2 * l2; }
+};
+inline TriangleShape triangle_shape(const Vec3& ab, const Vec3& ac, const Vec3& bc) {
+  TriangleShape t;
+  t.n = ab.cross(ac);
+  t.nn = t.n.squaredNorm();
+  t.l2 = std::max({ab.squaredNorm(), ac.squaredNorm(), bc.squaredNorm()});
+  return t;
 }
 
 /// Closest point on the three edges of (a, b, c) to p (used for degenerate triangles / fallback).
@@ -68,8 +78,8 @@ double closest_point_segment_param(const Vec3& p, const Vec3& p0, const Vec3& p1
 
 PointTriangleResult closest_point_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 ab = b - a, ac = c - a, bc = c - b;
-  Vec3 n;
-  if (degenerate_triangle(ab, ac, bc, n)) return point_triangle_edges(p, a, b, c);
+  const TriangleShape shape = triangle_shape(ab, ac, bc);
+  if (shape.degenerate()) return point_triangle_edges(p, a, b, c);
 
   // Vertex region a.
   const Vec3 ap = p - a;
@@ -104,14 +114,23 @@ PointTriangleResult closest_point_triangle(const Vec3& p, const Vec3& a, const V
     const double w = den > 0.0 ? clamp01((d4 - d3) / den) : 0.0;
     return make_pt(p, a, b, c, 0.0, 1.0 - w, w);
   }
-  // Face region: project onto the plane, barycentrics from sub-triangle areas.
-  const double nn = n.squaredNorm();
+  // Face region: project onto the plane, barycentrics from sub-triangle areas; the witness is the
+  // barycentric combination so that it lies on the triangle by construction.
+  const Vec3& n = shape.n;
+  const double nn = shape.nn;
   const Vec3 x = p - n * (n.dot(ap) / nn);
   const double u = n.dot((b - x).cross(c - x)) / nn;
   const double v = n.dot((c - x).cross(a - x)) / nn;
   const double w = 1.0 - u - v;
   if (!(u >= 0.0 && v >= 0.0 && w >= 0.0)) return point_triangle_edges(p, a, b, c);
-  return {x, Vec3(u, v, w), (p - x).squaredNorm()};
+  PointTriangleResult face = make_pt(p, a, b, c, u, v, w);
+  if (shape.thin()) {
+    // Slivers: the barycentrics carry an error ~ eps L^2 / |n|; the edges are within the sliver's
+    // height of the face, so keep whichever actual witness is closer.
+    const PointTriangleResult edge = point_triangle_edges(p, a, b, c);
+    if (edge.sq_distance < face.sq_distance) return edge;
+  }
+  return face;
 }
 
 SegmentSegmentResult closest_segment_segment(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1) {
@@ -169,12 +188,15 @@ SegmentTriangleResult closest_segment_triangle(const Vec3& p0, const Vec3& p1, c
   }
 
   const Vec3 ab = b - a, ac = c - a, bc = c - b;
-  Vec3 n;
-  const bool degenerate = degenerate_triangle(ab, ac, bc, n);
+  const TriangleShape shape = triangle_shape(ab, ac, bc);
+  const bool degenerate = shape.degenerate();
 
+  SegmentTriangleResult best{};
+  best.sq_distance = std::numeric_limits<double>::infinity();
   if (!degenerate) {
     // Crossing test restricted to the segment: endpoints on opposite sides (or on) the plane.
-    const double nn = n.squaredNorm();
+    const Vec3& n = shape.n;
+    const double nn = shape.nn;
     const double h0 = n.dot(p0 - a), h1 = n.dot(p1 - a);
     if ((h0 <= 0.0 && h1 >= 0.0) || (h0 >= 0.0 && h1 <= 0.0)) {
       const double dh = h0 - h1;
@@ -186,17 +208,18 @@ SegmentTriangleResult closest_segment_triangle(const Vec3& p0, const Vec3& p1, c
         const double w = 1.0 - u - v;
         if (u >= 0.0 && v >= 0.0 && w >= 0.0) {
           const Vec3 y = u * a + v * b + w * c;
-          return {x, y, Vec3(u, v, w), s, 0.0};
+          if (!shape.thin()) return {x, y, Vec3(u, v, w), s, 0.0};
+          // Sliver: the barycentrics are only accurate to ~eps L^2/|n|; keep the actual gap and
+          // let the boundary candidates below compete.
+          best = {x, y, Vec3(u, v, w), s, (x - y).squaredNorm()};
         }
       }
     }
   }
 
-  SegmentTriangleResult best{};
-  best.sq_distance = std::numeric_limits<double>::infinity();
   if (!degenerate) {
     const PointTriangleResult r0 = closest_point_triangle(p0, a, b, c);
-    best = {p0, r0.point, r0.barycentric, 0.0, r0.sq_distance};
+    if (r0.sq_distance < best.sq_distance) best = {p0, r0.point, r0.barycentric, 0.0, r0.sq_distance};
     const PointTriangleResult r1 = closest_point_triangle(p1, a, b, c);
     if (r1.sq_distance < best.sq_distance) best = {p1, r1.point, r1.barycentric, 1.0, r1.sq_distance};
   }

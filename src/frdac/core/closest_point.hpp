@@ -8,6 +8,10 @@
 ///  - degenerate inputs are handled: zero-length segments act as points, zero-area triangles as
 ///    their longest edge / a point. No NaN is produced for finite input.
 ///  - ties (parallel segments, a segment parallel to a face) return one valid minimiser.
+///  - accuracy: exact up to rounding (~1e-15 of the coordinates' magnitude) for well-shaped
+///    triangles; triangles with |ab x ac| <= 1e-15 L^2 (L = longest edge) are treated as their edges,
+///    and for slivers the error is bounded by min(sliver height, ~1e-16 L^3 / |ab x ac|).
+///  - no allocation, no exceptions: safe for per-tick use.
 
 #include "frdac/core/types.hpp"
 
