@@ -6,8 +6,11 @@
 ///  - `uniform_indices`: N indices spread evenly over the input order (every-k-th with fractional
 ///    stride) — stable under small changes of the input, the default for camera clouds;
 ///  - `farthest_point_indices`: spatially uniform (greedy farthest point), deterministic start.
-/// Both return exactly min(N, size) distinct, sorted indices (farthest-point returns them in
-/// selection order).
+/// Both return exactly min(N, size) distinct indices: `uniform_indices` sorted ascending,
+/// `farthest_point_indices` in selection order (first = `start`, ties to the lowest index, so exact
+/// duplicates are taken only after every distinct point). Deterministic: no randomness at all.
+/// `farthest_point_indices` is O(size * N) time, O(size) memory; it throws std::out_of_range when
+/// `start` >= size of a non-empty input. `select` throws std::out_of_range for a bad index.
 
 #include <cstddef>
 #include <vector>
