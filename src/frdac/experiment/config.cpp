@@ -1,0 +1,785 @@
+#include "frdac/experiment/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+#include "frdac/core/rng.hpp"
+
+namespace frdac::experiment {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::string fmt_double(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
+  std::string s(buf, res.ptr);
+  // Keep it a float literal in YAML eyes only where that matters to humans; plain "1000" is fine.
+  return s;
+}
+
+double deg_of(double rad) { return rad / kDeg; }
+
+// ------------------------------------------------------------------------------------------------
+// Reading: a map walker that records consumed keys and reports unknown ones with their full path.
+
+class MapReader {
+ public:
+  MapReader(const YAML::Node& node, std::string prefix, const std::string& origin)
+      : node_(node), prefix_(std::move(prefix)), origin_(origin) {
+    if (!node_.IsMap()) {
+      fail_here(node_, prefix_.empty() ? std::string("the document must be a YAML map")
+                                       : "key '" + prefix_ + "': expected a map of keys");
+    }
+  }
+
+  [[nodiscard]] std::string path(const std::string& key) const {
+    return prefix_.empty() ? key : prefix_ + "." + key;
+  }
+
+  /// The child node for `key`, or an invalid node when absent. Marks the key as known.
+  YAML::Node child(const std::string& key) {
+    known_.insert(key);
+    return lookup(key);
+  }
+
+  [[noreturn]] void fail_here(const YAML::Node& n, const std::string& what) const {
+    std::string where = origin_;
+    if (n.IsDefined() && n.Mark().line >= 0) where += ":" + std::to_string(n.Mark().line + 1);
+    throw ConfigError(where + ": " + what);
+  }
+
+  [[noreturn]] void bad_value(const YAML::Node& n, const std::string& key, const std::string& what) const {
+    std::string text = n.IsScalar() ? n.Scalar() : (n.IsSequence() ? "<sequence>" : "<map>");
+    fail_here(n, "key '" + path(key) + "': value '" + text + "' " + what);
+  }
+
+  void read(const std::string& key, double& out) {
+    const YAML::Node n = child(key);
+    if (!n.IsDefined() || n.IsNull()) return;
+    if (!n.IsScalar()) bad_value(n, key, "is not a number");
+    double v = 0.0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      bad_value(n, key, "is not a number");
+    }
+    if (!std::isfinite(v)) bad_value(n, key, "is not finite");
+    out = v;
+  }
+
+  void read_deg(const std::string& key, double& out_rad) {
+    double deg = deg_of(out_rad);
+    const YAML::Node n = lookup(key);
+    read(key, deg);
+    if (n.IsDefined() && !n.IsNull()) out_rad = deg * kDeg;
+  }
+
+  void read(const std::string& key, int& out) {
+    const YAML::Node n = child(key);
+    if (!n.IsDefined() || n.IsNull()) return;
+    if (!n.IsScalar()) bad_value(n, key, "is not an integer");
+    try {
+      out = n.as<int>();
+    } catch (const YAML::Exception&) {
+      bad_value(n, key, "is not an integer");
+    }
+  }
+
+  void read(const std::string& key, std::uint64_t& out) {
+    const YAML::Node n = child(key);
+    if (!n.IsDefined() || n.IsNull()) return;
+    if (!n.IsScalar()) bad_value(n, key, "is not a non-negative integer");
+    try {
+      out = n.as<std::uint64_t>();
+    } catch (const YAML::Exception&) {
+      bad_value(n, key, "is not a non-negative integer");
+    }
+  }
+
+  void read(const std::string& key, bool& out) {
+    const YAML::Node n = child(key);
+    if (!n.IsDefined() || n.IsNull()) return;
+    if (!n.IsScalar()) bad_value(n, key, "is not a boolean (true/false)");
+    try {
+      out = n.as<bool>();
+    } catch (const YAML::Exception&) {
+      bad_value(n, key, "is not a boolean (true/false)");
+    }
+  }
+
+  void read(const std::string& key, std::string& out) {
+    const YAML::Node n = child(key);
+    if (!n.IsDefined() || n.IsNull()) return;
+    if (!n.IsScalar()) bad_value(n, key, "is not a string");
+    out = n.Scalar();
+  }
+
+  /// A string restricted to `choices`.
+  void read_choice(const std::string& key, std::string& out, std::initializer_list<std::string_view> choices) {
+    const YAML::Node n = lookup(key);
+    std::string v = out;
+    read(key, v);
+    if (std::find(choices.begin(), choices.end(), v) == choices.end()) {
+      std::string list;
+      for (auto c : choices) list += (list.empty() ? "" : ", ") + std::string(c);
+      bad_value(n, key, "is not one of: " + list);
+    }
+    out = v;
+  }
+
+  void read(const std::string& key, std::array<double, 3>& out) {
+    const YAML::Node n = child(key);
+    if (!n.IsDefined() || n.IsNull()) return;
+    if (!n.IsSequence() || n.size() != 3) bad_value(n, key, "must be a list of 3 numbers");
+    std::array<double, 3> v{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      try {
+        v[i] = n[i].as<double>();
+      } catch (const YAML::Exception&) {
+        bad_value(n[i], key + "[" + std::to_string(i) + "]", "is not a number");
+      }
+      if (!std::isfinite(v[i])) bad_value(n[i], key + "[" + std::to_string(i) + "]", "is not finite");
+    }
+    out = v;
+  }
+
+  void read(const std::string& key, std::vector<std::uint64_t>& out) {
+    const YAML::Node n = child(key);
+    if (!n.IsDefined() || n.IsNull()) return;
+    if (!n.IsSequence()) bad_value(n, key, "must be a list of non-negative integers");
+    std::vector<std::uint64_t> v;
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      try {
+        v.push_back(n[i].as<std::uint64_t>());
+      } catch (const YAML::Exception&) {
+        bad_value(n[i], key + "[" + std::to_string(i) + "]", "is not a non-negative integer");
+      }
+    }
+    out = std::move(v);
+  }
+
+  void read(const std::string& key, std::vector<Method>& out) {
+    const YAML::Node n = child(key);
+    if (!n.IsDefined() || n.IsNull()) return;
+    if (!n.IsSequence()) bad_value(n, key, "must be a list of methods (ours, ryden)");
+    std::vector<Method> v;
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const std::string s = n[i].IsScalar() ? n[i].Scalar() : std::string();
+      const auto m = parse_method(s);
+      if (!m) bad_value(n[i], key + "[" + std::to_string(i) + "]", "is not a method (ours, ryden)");
+      v.push_back(*m);
+    }
+    out = std::move(v);
+  }
+
+  /// Throws on the first key of the map that no read() asked for.
+  void finish() const {
+    for (auto it = node_.begin(); it != node_.end(); ++it) {
+      const std::string k = it->first.as<std::string>();
+      if (!known_.contains(k)) {
+        std::string list;
+        for (const auto& s : known_) list += (list.empty() ? "" : ", ") + s;
+        fail_here(it->first, "unknown key '" + path(k) + "' (known here: " + list + ")");
+      }
+    }
+  }
+
+  const YAML::Node& node() const { return node_; }
+  /// Const lookup: never inserts into the map (yaml-cpp's non-const operator[] may).
+  [[nodiscard]] YAML::Node lookup(const std::string& key) const {
+    const YAML::Node& n = node_;
+    return n[key];
+  }
+  const std::string& origin() const { return origin_; }
+
+ private:
+  YAML::Node node_;
+  std::string prefix_;
+  const std::string& origin_;
+  std::set<std::string> known_;
+};
+
+template <class F>
+void section(MapReader& parent, const std::string& key, F&& body) {
+  const YAML::Node n = parent.child(key);
+  if (!n.IsDefined() || n.IsNull()) return;
+  MapReader r(n, parent.path(key), parent.origin());
+  body(r);
+  r.finish();
+}
+
+void read_level(MapReader& parent, const std::string& key, DeformationLevelConfig& lv) {
+  section(parent, key, [&](MapReader& r) {
+    r.read("magnitude_m", lv.magnitude);
+    r.read("frequency_hz", lv.frequency_hz);
+  });
+}
+
+void read_scenario(MapReader& r, ScenarioConfig& s) {
+  r.read_choice("deformation", s.deformation, {"static", "slow", "fast", "super-fast", "mixed"});
+  r.read("reference", s.reference);
+  r.read("d_n_m", s.d_n);
+  r.read("n_full", s.n_full);
+  r.read("epsilon_m", s.epsilon);
+  r.read("runs", s.runs);
+  r.read("d_safe_ours_m", s.d_safe_ours);
+  r.read("d_safe_ryden_m", s.d_safe_ryden);
+  r.read("seeds", s.seeds);
+}
+
+void read_scenarios(MapReader& parent, std::vector<ScenarioConfig>& out) {
+  const YAML::Node n = parent.child("scenarios");
+  if (!n.IsDefined() || n.IsNull()) return;
+  if (!n.IsMap()) parent.bad_value(n, "scenarios", "must be a map of scenario name -> settings");
+  std::vector<ScenarioConfig> list;
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    const std::string name = it->first.as<std::string>();
+    const std::string key = "scenarios." + name;
+    YAML::Node body = it->second;
+    if (body.IsNull()) body = YAML::Node(YAML::NodeType::Map);
+    MapReader r(body, key, parent.origin());
+    std::string base = name;
+    r.read("base", base);
+    auto sc = builtin_scenario(base);
+    if (!sc) {
+      if (base == name) {
+        r.fail_here(it->first, "key '" + key + "': '" + name +
+                                   "' is not a built-in scenario (static, dynamic-slow, dynamic-fast, "
+                                   "dynamic-mixed); give 'base: <built-in name>' for its defaults");
+      }
+      r.bad_value(r.lookup("base"), "base", "is not a built-in scenario (static, dynamic-slow, dynamic-fast, dynamic-mixed)");
+    }
+    sc->name = name;
+    read_scenario(r, *sc);
+    r.finish();
+    list.push_back(std::move(*sc));
+  }
+  out = std::move(list);
+}
+
+StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
+  StudyConfig c = default_study_config();
+  if (!root.IsDefined() || root.IsNull()) return c;  // empty file: all defaults
+  MapReader r(root, "", origin);
+  r.read("seed", c.seed);
+  r.read("runs_per_level", c.runs_per_level);
+  r.read("timeout_s", c.timeout);
+  r.read("noise_scale", c.noise_scale);
+  r.read("methods", c.methods);
+  read_scenarios(r, c.scenarios);
+  section(r, "phantom", [&](MapReader& s) {
+    s.read("source", c.phantom.source);
+    s.read_choice("unit", c.phantom.unit, {"m", "mm"});
+    s.read("triangles", c.phantom.triangles);
+  });
+  section(r, "deformation", [&](MapReader& s) {
+    s.read_choice("profile", c.deformation.profile, {"sine", "breathing", "pump"});
+    read_level(s, "slow", c.deformation.slow);
+    read_level(s, "fast", c.deformation.fast);
+    read_level(s, "super-fast", c.deformation.super_fast);
+    s.read("mixed_segment_s", c.deformation.mixed_segment_s);
+  });
+  section(r, "registration", [&](MapReader& s) {
+    s.read("n_m", c.registration.n_m);
+    s.read("n_s", c.registration.n_s);
+    s.read("fpfh_search_radius_m", c.registration.fpfh_search_radius);
+    s.read("fpfh_normal_radius_m", c.registration.fpfh_normal_radius);
+    s.read("fpfh_first_round_only", c.registration.fpfh_first_round_only);
+  });
+  section(r, "ours", [&](MapReader& s) {
+    s.read("dibs_stretch_factor", c.ours.dibs_stretch_factor);
+    s.read("ctg_radius_m", c.ours.ctg_radius);
+    s.read("ctg_length_m", c.ours.ctg_length);
+    s.read("d_safe_m", c.ours.d_safe);
+  });
+  section(r, "ryden", [&](MapReader& s) {
+    s.read("r1_m", c.ryden.r1);
+    s.read("r2_m", c.ryden.r2);
+    s.read("r3_m", c.ryden.r3);
+    s.read("rf_m", c.ryden.rf);
+    s.read_deg("theta_deg", c.ryden.theta);
+    s.read("stiffness_n_per_m", c.ryden.stiffness);
+    s.read("d_safe_m", c.ryden.d_safe);
+    s.read("cloud_points", c.ryden.cloud_points);
+  });
+  section(r, "controller", [&](MapReader& s) {
+    s.read("compliance", c.controller.compliance);
+    s.read("sigma0_n_per_m", c.controller.sigma0);
+    s.read("sigma1_ns_per_m", c.controller.sigma1);
+    s.read("coulomb_n", c.controller.coulomb);
+    s.read("transition_m", c.controller.transition);
+    s.read_deg("min_motion_angle_deg", c.controller.min_motion_angle);
+    s.read_deg("max_motion_angle_deg", c.controller.max_motion_angle);
+  });
+  section(r, "surgeon", [&](MapReader& s) {
+    s.read("stride_max_m", c.surgeon.stride_max);
+    std::string step(constrained_step_name(c.surgeon.constrained_step));
+    s.read_choice("constrained_step", step, {"stride", "unit-mm", "compliance-clipped"});
+    c.surgeon.constrained_step = step == "stride"    ? ConstrainedStep::Stride
+                                 : step == "unit-mm" ? ConstrainedStep::UnitMillimetre
+                                                     : ConstrainedStep::ComplianceClipped;
+    s.read("reset_violation_each_iteration", c.surgeon.reset_violation_each_iteration);
+  });
+  section(r, "camera", [&](MapReader& s) {
+    s.read("width_px", c.camera.width);
+    s.read("height_px", c.camera.height);
+    s.read_deg("hfov_deg", c.camera.hfov);
+    s.read("standoff_m", c.camera.standoff);
+    s.read("latency_s", c.camera.latency);
+    s.read("latency_jitter_s", c.camera.latency_jitter);
+    s.read("sigma_z_500_m", c.camera.sigma_z_500);
+    s.read("min_range_m", c.camera.min_range);
+    s.read("max_range_m", c.camera.max_range);
+  });
+  section(r, "robot", [&](MapReader& s) {
+    s.read("latency_s", c.robot.latency);
+    s.read("v_max_m_per_s", c.robot.v_max);
+    s.read("tau_s", c.robot.tau);
+    s.read("bias_rms_m", c.robot.bias_rms);
+    s.read("jitter_m", c.robot.jitter);
+  });
+  section(r, "calibration", [&](MapReader& s) { s.read("pairs", c.calibration.pairs); });
+  section(r, "loop", [&](MapReader& s) {
+    s.read("haptic_rate_hz", c.loop.haptic_rate_hz);
+    s.read("camera_rate_hz", c.loop.camera_rate_hz);
+    s.read("world_dt_s", c.loop.world_dt);
+    s.read("paper_faithful_single_loop", c.loop.paper_faithful_single_loop);
+    s.read("simulated_time", c.loop.simulated_time);
+  });
+  r.finish();
+  if (std::string why = validate(c); !why.empty()) throw ConfigError(origin + ": " + why);
+  return c;
+}
+
+// ------------------------------------------------------------------------------------------------
+// Validation: the first failing check, naming the YAML key and its value (in YAML units).
+
+class Checker {
+ public:
+  void require(bool ok, const std::string& key, const std::string& value, const std::string& what) {
+    if (!ok && first_.empty()) first_ = "key '" + key + "': value '" + value + "' " + what;
+  }
+  void positive(const std::string& key, double v) { require(v > 0.0, key, fmt_double(v), "must be > 0"); }
+  void non_negative(const std::string& key, double v) { require(v >= 0.0, key, fmt_double(v), "must be >= 0"); }
+  void positive(const std::string& key, int v) { require(v > 0, key, std::to_string(v), "must be > 0"); }
+  void range(const std::string& key, double v, double lo, double hi) {
+    require(v >= lo && v <= hi, key, fmt_double(v),
+            "must be in [" + fmt_double(lo) + ", " + fmt_double(hi) + "]");
+  }
+  [[nodiscard]] const std::string& result() const { return first_; }
+
+ private:
+  std::string first_;
+};
+
+bool valid_name(const std::string& s) {
+  if (s.empty()) return false;
+  return std::all_of(s.begin(), s.end(), [](char ch) {
+    return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '-' || ch == '_';
+  });
+}
+
+// ------------------------------------------------------------------------------------------------
+// Writing.
+
+class YamlWriter {
+ public:
+  void line(int indent, const std::string& key, const std::string& value, const std::string& comment) {
+    std::string l(static_cast<std::size_t>(indent) * 2, ' ');
+    l += key + ":";
+    if (!value.empty()) l += " " + value;
+    if (!comment.empty()) {
+      if (l.size() < 44) l.resize(44, ' ');
+      l += "  # " + comment;
+    }
+    out_ << l << "\n";
+  }
+  void num(int indent, const std::string& key, double v, const std::string& comment) {
+    line(indent, key, fmt_double(v), comment);
+  }
+  void num(int indent, const std::string& key, int v, const std::string& comment) {
+    line(indent, key, std::to_string(v), comment);
+  }
+  void flag(int indent, const std::string& key, bool v, const std::string& comment) {
+    line(indent, key, v ? "true" : "false", comment);
+  }
+  void str(int indent, const std::string& key, const std::string& v, const std::string& comment) {
+    line(indent, key, quote(v), comment);
+  }
+  void raw(const std::string& s) { out_ << s; }
+  [[nodiscard]] std::string text() const { return out_.str(); }
+
+  static std::string quote(const std::string& v) {
+    std::string q = "\"";
+    for (char ch : v) {
+      if (ch == '"' || ch == '\\') q += '\\';
+      q += ch;
+    }
+    return q + "\"";
+  }
+
+ private:
+  std::ostringstream out_;
+};
+
+bool angle_eq(double a, double b) { return std::fabs(a - b) <= 4.0 * std::numeric_limits<double>::epsilon() * std::fabs(a); }
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------
+
+std::string_view method_name(Method m) { return m == Method::Ours ? "ours" : "ryden"; }
+
+std::optional<Method> parse_method(std::string_view name) {
+  if (name == "ours") return Method::Ours;
+  if (name == "ryden") return Method::Ryden;
+  return std::nullopt;
+}
+
+std::string_view constrained_step_name(ConstrainedStep s) {
+  switch (s) {
+    case ConstrainedStep::Stride: return "stride";
+    case ConstrainedStep::UnitMillimetre: return "unit-mm";
+    case ConstrainedStep::ComplianceClipped: return "compliance-clipped";
+  }
+  return "stride";
+}
+
+std::optional<ScenarioConfig> builtin_scenario(std::string_view name) {
+  ScenarioConfig s;
+  s.name = std::string(name);
+  if (name == "static") {
+    s.deformation = "static";
+    s.reference = "ref1";
+    s.d_n = 0.01;
+    s.epsilon = 0.008;
+    s.runs = 1;
+    return s;
+  }
+  s.reference = "ref2";
+  s.d_n = 0.02;
+  s.epsilon = 0.015;
+  s.runs = 0;
+  if (name == "dynamic-slow") s.deformation = "slow";
+  else if (name == "dynamic-fast") s.deformation = "fast";
+  else if (name == "dynamic-mixed") s.deformation = "mixed";
+  else return std::nullopt;
+  return s;
+}
+
+StudyConfig default_study_config() {
+  StudyConfig c;
+  for (const char* n : {"static", "dynamic-slow", "dynamic-fast", "dynamic-mixed"}) {
+    c.scenarios.push_back(*builtin_scenario(n));
+  }
+  return c;
+}
+
+StudyConfig parse_study_config(const std::string& yaml_text, const std::string& origin) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(origin + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+  }
+  return parse_node(root, origin);
+}
+
+StudyConfig load_study_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open the study config file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_study_config(ss.str(), path);
+}
+
+std::string validate(const StudyConfig& c) {
+  Checker k;
+  k.require(c.runs_per_level >= 1, "runs_per_level", std::to_string(c.runs_per_level), "must be >= 1");
+  k.positive("timeout_s", c.timeout);
+  k.non_negative("noise_scale", c.noise_scale);
+  k.require(!c.methods.empty(), "methods", "[]", "must list at least one method");
+  for (std::size_t i = 0; i < c.methods.size(); ++i) {
+    for (std::size_t j = i + 1; j < c.methods.size(); ++j) {
+      k.require(c.methods[i] != c.methods[j], "methods", std::string(method_name(c.methods[j])), "is listed twice");
+    }
+  }
+  k.require(!c.scenarios.empty(), "scenarios", "{}", "must list at least one scenario");
+  std::set<std::string> names;
+  for (const auto& s : c.scenarios) {
+    const std::string p = "scenarios." + s.name + ".";
+    k.require(valid_name(s.name), "scenarios", s.name, "is not a valid name (use a-z, 0-9, '-', '_')");
+    k.require(names.insert(s.name).second, "scenarios", s.name, "is listed twice");
+    k.require(s.deformation == "static" || s.deformation == "slow" || s.deformation == "fast" ||
+                  s.deformation == "super-fast" || s.deformation == "mixed",
+              p + "deformation", s.deformation, "is not one of: static, slow, fast, super-fast, mixed");
+    k.non_negative(p + "d_n_m", s.d_n);
+    k.require(s.n_full >= 3, p + "n_full", std::to_string(s.n_full), "must be >= 3");
+    k.positive(p + "epsilon_m", s.epsilon);
+    k.require(s.runs >= 0, p + "runs", std::to_string(s.runs), "must be >= 0 (0 = runs_per_level)");
+    k.non_negative(p + "d_safe_ours_m", s.d_safe_ours);
+    k.non_negative(p + "d_safe_ryden_m", s.d_safe_ryden);
+    if (!s.seeds.empty()) {
+      const int runs = effective_runs(c, s);
+      k.require(static_cast<int>(s.seeds.size()) == runs, p + "seeds", std::to_string(s.seeds.size()) + " seeds",
+                "must list exactly one seed per run (" + std::to_string(runs) + ")");
+    }
+  }
+  k.require(!c.phantom.source.empty(), "phantom.source", "", "must be 'procedural' or a mesh path");
+  k.require(c.phantom.unit == "m" || c.phantom.unit == "mm", "phantom.unit", c.phantom.unit, "is not one of: m, mm");
+  k.require(c.phantom.triangles >= 4 && c.phantom.triangles % 2 == 0, "phantom.triangles",
+            std::to_string(c.phantom.triangles), "must be an even number >= 4 (closed mesh)");
+  k.require(c.deformation.profile == "sine" || c.deformation.profile == "breathing" || c.deformation.profile == "pump",
+            "deformation.profile", c.deformation.profile, "is not one of: sine, breathing, pump");
+  for (auto [name, lv] : {std::pair<const char*, const DeformationLevelConfig*>{"slow", &c.deformation.slow},
+                          {"fast", &c.deformation.fast}, {"super-fast", &c.deformation.super_fast}}) {
+    k.non_negative(std::string("deformation.") + name + ".magnitude_m", lv->magnitude);
+    k.positive(std::string("deformation.") + name + ".frequency_hz", lv->frequency_hz);
+  }
+  k.positive("deformation.mixed_segment_s", c.deformation.mixed_segment_s);
+  k.positive("registration.n_m", c.registration.n_m);
+  k.positive("registration.n_s", c.registration.n_s);
+  k.positive("registration.fpfh_search_radius_m", c.registration.fpfh_search_radius);
+  k.positive("registration.fpfh_normal_radius_m", c.registration.fpfh_normal_radius);
+  k.require(c.ours.dibs_stretch_factor >= 1.0, "ours.dibs_stretch_factor", fmt_double(c.ours.dibs_stretch_factor),
+            "must be >= 1");
+  k.positive("ours.ctg_radius_m", c.ours.ctg_radius);
+  k.non_negative("ours.ctg_length_m", c.ours.ctg_length);
+  k.positive("ours.d_safe_m", c.ours.d_safe);
+  k.positive("ryden.r1_m", c.ryden.r1);
+  k.require(c.ryden.r2 > c.ryden.r1, "ryden.r2_m", fmt_double(c.ryden.r2), "must be > ryden.r1_m");
+  k.require(c.ryden.r3 > c.ryden.r2, "ryden.r3_m", fmt_double(c.ryden.r3), "must be > ryden.r2_m");
+  k.positive("ryden.rf_m", c.ryden.rf);
+  k.range("ryden.theta_deg", deg_of(c.ryden.theta), 0.0, 90.0);
+  k.positive("ryden.stiffness_n_per_m", c.ryden.stiffness);
+  k.positive("ryden.d_safe_m", c.ryden.d_safe);
+  k.positive("ryden.cloud_points", c.ryden.cloud_points);
+  for (std::size_t i = 0; i < 3; ++i) {
+    k.positive("controller.compliance[" + std::to_string(i) + "]", c.controller.compliance[i]);
+  }
+  k.non_negative("controller.sigma0_n_per_m", c.controller.sigma0);
+  k.non_negative("controller.sigma1_ns_per_m", c.controller.sigma1);
+  k.non_negative("controller.coulomb_n", c.controller.coulomb);
+  k.positive("controller.transition_m", c.controller.transition);
+  k.range("controller.min_motion_angle_deg", deg_of(c.controller.min_motion_angle), 0.0, 180.0);
+  k.range("controller.max_motion_angle_deg", deg_of(c.controller.max_motion_angle), 0.0, 180.0);
+  k.require(c.controller.max_motion_angle > c.controller.min_motion_angle, "controller.max_motion_angle_deg",
+            fmt_double(deg_of(c.controller.max_motion_angle)), "must be > controller.min_motion_angle_deg");
+  k.positive("surgeon.stride_max_m", c.surgeon.stride_max);
+  k.positive("camera.width_px", c.camera.width);
+  k.positive("camera.height_px", c.camera.height);
+  k.range("camera.hfov_deg", deg_of(c.camera.hfov), 1.0, 179.0);
+  k.positive("camera.standoff_m", c.camera.standoff);
+  k.non_negative("camera.latency_s", c.camera.latency);
+  k.non_negative("camera.latency_jitter_s", c.camera.latency_jitter);
+  k.require(c.camera.latency_jitter <= c.camera.latency, "camera.latency_jitter_s",
+            fmt_double(c.camera.latency_jitter), "must be <= camera.latency_s");
+  k.non_negative("camera.sigma_z_500_m", c.camera.sigma_z_500);
+  k.positive("camera.min_range_m", c.camera.min_range);
+  k.require(c.camera.max_range > c.camera.min_range, "camera.max_range_m", fmt_double(c.camera.max_range),
+            "must be > camera.min_range_m");
+  k.non_negative("robot.latency_s", c.robot.latency);
+  k.positive("robot.v_max_m_per_s", c.robot.v_max);
+  k.non_negative("robot.tau_s", c.robot.tau);
+  k.non_negative("robot.bias_rms_m", c.robot.bias_rms);
+  k.non_negative("robot.jitter_m", c.robot.jitter);
+  k.require(c.calibration.pairs >= 3, "calibration.pairs", std::to_string(c.calibration.pairs), "must be >= 3");
+  k.positive("loop.haptic_rate_hz", c.loop.haptic_rate_hz);
+  k.positive("loop.camera_rate_hz", c.loop.camera_rate_hz);
+  k.positive("loop.world_dt_s", c.loop.world_dt);
+  return k.result();
+}
+
+std::string to_yaml(const StudyConfig& c) {
+  YamlWriter w;
+  w.raw("# frdac study configuration (effective values). SI units; the unit is in each key name.\n");
+  w.line(0, "seed", std::to_string(c.seed), "base seed; per-run seeds derived from it");
+  w.num(0, "runs_per_level", c.runs_per_level, "runs per method for scenarios with runs: 0");
+  w.num(0, "timeout_s", c.timeout, "[s] simulated run timeout");
+  w.num(0, "noise_scale", c.noise_scale, "multiplies every noise SD");
+  std::string methods = "[";
+  for (std::size_t i = 0; i < c.methods.size(); ++i) methods += (i ? ", " : "") + std::string(method_name(c.methods[i]));
+  w.line(0, "methods", methods + "]", "ours | ryden");
+  w.line(0, "scenarios", "", "name -> settings, in run order");
+  for (const auto& s : c.scenarios) {
+    w.line(1, s.name, "", "");
+    if (!builtin_scenario(s.name)) {
+      w.str(2, "base", s.deformation == "static" ? "static" : "dynamic-slow", "defaults for omitted keys");
+    }
+    w.str(2, "deformation", s.deformation, "static | slow | fast | super-fast | mixed");
+    w.str(2, "reference", s.reference, "reference trajectory label");
+    w.num(2, "d_n_m", s.d_n, "[m] circle offset along its normal");
+    w.num(2, "n_full", s.n_full, "reference points");
+    w.num(2, "epsilon_m", s.epsilon, "[m] target reached when |P_tar - P_tip| < epsilon");
+    w.num(2, "runs", s.runs, "runs per method; 0 = runs_per_level");
+    w.num(2, "d_safe_ours_m", s.d_safe_ours, "[m] 0 = ours.d_safe_m");
+    w.num(2, "d_safe_ryden_m", s.d_safe_ryden, "[m] 0 = ryden.d_safe_m");
+    std::string seeds = "[";
+    for (std::size_t i = 0; i < s.seeds.size(); ++i) seeds += (i ? ", " : "") + std::to_string(s.seeds[i]);
+    w.line(2, "seeds", seeds + "]", "explicit per-run seeds; [] = derived");
+  }
+  w.line(0, "phantom", "", "");
+  w.str(1, "source", c.phantom.source, "procedural | mesh path");
+  w.str(1, "unit", c.phantom.unit, "unit of a mesh file: m | mm");
+  w.num(1, "triangles", c.phantom.triangles, "AC mesh polygons");
+  w.line(0, "deformation", "", "");
+  w.str(1, "profile", c.deformation.profile, "sine | breathing | pump");
+  for (auto [name, lv] : {std::pair<const char*, const DeformationLevelConfig*>{"slow", &c.deformation.slow},
+                          {"fast", &c.deformation.fast}, {"super-fast", &c.deformation.super_fast}}) {
+    w.line(1, name, "", "");
+    w.num(2, "magnitude_m", lv->magnitude, "[m] measured surface-distance range");
+    w.num(2, "frequency_hz", lv->frequency_hz, "[Hz] pump rate");
+  }
+  w.num(1, "mixed_segment_s", c.deformation.mixed_segment_s, "[s] per slow/fast/super-fast segment");
+  w.line(0, "registration", "", "");
+  w.num(1, "n_m", c.registration.n_m, "camera cloud downsample count");
+  w.num(1, "n_s", c.registration.n_s, "model cloud downsample count");
+  w.num(1, "fpfh_search_radius_m", c.registration.fpfh_search_radius, "[m]");
+  w.num(1, "fpfh_normal_radius_m", c.registration.fpfh_normal_radius, "[m]");
+  w.flag(1, "fpfh_first_round_only", c.registration.fpfh_first_round_only, "reuse correspondences");
+  w.line(0, "ours", "", "");
+  w.num(1, "dibs_stretch_factor", c.ours.dibs_stretch_factor, "");
+  w.num(1, "ctg_radius_m", c.ours.ctg_radius, "[m]");
+  w.num(1, "ctg_length_m", c.ours.ctg_length, "[m]");
+  w.num(1, "d_safe_m", c.ours.d_safe, "[m]");
+  w.line(0, "ryden", "", "");
+  w.num(1, "r1_m", c.ryden.r1, "[m]");
+  w.num(1, "r2_m", c.ryden.r2, "[m]");
+  w.num(1, "r3_m", c.ryden.r3, "[m]");
+  w.num(1, "rf_m", c.ryden.rf, "[m]");
+  w.num(1, "theta_deg", deg_of(c.ryden.theta), "[deg]");
+  w.num(1, "stiffness_n_per_m", c.ryden.stiffness, "[N/m]");
+  w.num(1, "d_safe_m", c.ryden.d_safe, "[m]");
+  w.num(1, "cloud_points", c.ryden.cloud_points, "downsampled cloud size");
+  w.line(0, "controller", "", "");
+  w.line(1, "compliance",
+         "[" + fmt_double(c.controller.compliance[0]) + ", " + fmt_double(c.controller.compliance[1]) + ", " +
+             fmt_double(c.controller.compliance[2]) + "]",
+         "S = diag(s1, s2, s3)");
+  w.num(1, "sigma0_n_per_m", c.controller.sigma0, "[N/m]");
+  w.num(1, "sigma1_ns_per_m", c.controller.sigma1, "[N s/m]");
+  w.num(1, "coulomb_n", c.controller.coulomb, "[N]");
+  w.num(1, "transition_m", c.controller.transition, "[m]");
+  w.num(1, "min_motion_angle_deg", deg_of(c.controller.min_motion_angle), "[deg]");
+  w.num(1, "max_motion_angle_deg", deg_of(c.controller.max_motion_angle), "[deg]");
+  w.line(0, "surgeon", "", "");
+  w.num(1, "stride_max_m", c.surgeon.stride_max, "[m]");
+  w.str(1, "constrained_step", std::string(constrained_step_name(c.surgeon.constrained_step)),
+        "stride | unit-mm | compliance-clipped");
+  w.flag(1, "reset_violation_each_iteration", c.surgeon.reset_violation_each_iteration, "");
+  w.line(0, "camera", "", "");
+  w.num(1, "width_px", c.camera.width, "[px]");
+  w.num(1, "height_px", c.camera.height, "[px]");
+  w.num(1, "hfov_deg", deg_of(c.camera.hfov), "[deg]");
+  w.num(1, "standoff_m", c.camera.standoff, "[m]");
+  w.num(1, "latency_s", c.camera.latency, "[s]");
+  w.num(1, "latency_jitter_s", c.camera.latency_jitter, "[s]");
+  w.num(1, "sigma_z_500_m", c.camera.sigma_z_500, "[m]");
+  w.num(1, "min_range_m", c.camera.min_range, "[m]");
+  w.num(1, "max_range_m", c.camera.max_range, "[m]");
+  w.line(0, "robot", "", "");
+  w.num(1, "latency_s", c.robot.latency, "[s]");
+  w.num(1, "v_max_m_per_s", c.robot.v_max, "[m/s]");
+  w.num(1, "tau_s", c.robot.tau, "[s]");
+  w.num(1, "bias_rms_m", c.robot.bias_rms, "[m]");
+  w.num(1, "jitter_m", c.robot.jitter, "[m]");
+  w.line(0, "calibration", "", "");
+  w.num(1, "pairs", c.calibration.pairs, "hand-eye point pairs");
+  w.line(0, "loop", "", "");
+  w.num(1, "haptic_rate_hz", c.loop.haptic_rate_hz, "[Hz]");
+  w.num(1, "camera_rate_hz", c.loop.camera_rate_hz, "[Hz]");
+  w.num(1, "world_dt_s", c.loop.world_dt, "[s]");
+  w.flag(1, "paper_faithful_single_loop", c.loop.paper_faithful_single_loop, "");
+  w.flag(1, "simulated_time", c.loop.simulated_time, "");
+  return w.text();
+}
+
+void save_yaml(const StudyConfig& config, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw ConfigError(path + ": cannot write the study config file");
+  out << to_yaml(config);
+  if (!out) throw ConfigError(path + ": write failed");
+}
+
+const ScenarioConfig* find_scenario(const StudyConfig& config, std::string_view name) {
+  for (const auto& s : config.scenarios) {
+    if (s.name == name) return &s;
+  }
+  return nullptr;
+}
+
+int effective_runs(const StudyConfig& config, const ScenarioConfig& scenario) {
+  return scenario.runs > 0 ? scenario.runs : config.runs_per_level;
+}
+
+double effective_d_safe(const StudyConfig& config, const ScenarioConfig& scenario, Method m) {
+  if (m == Method::Ours) return scenario.d_safe_ours > 0.0 ? scenario.d_safe_ours : config.ours.d_safe;
+  return scenario.d_safe_ryden > 0.0 ? scenario.d_safe_ryden : config.ryden.d_safe;
+}
+
+std::uint64_t run_seed(const StudyConfig& config, const ScenarioConfig& scenario, int run) {
+  if (run >= 1 && static_cast<std::size_t>(run) <= scenario.seeds.size()) {
+    return scenario.seeds[static_cast<std::size_t>(run - 1)];
+  }
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the name: stable across platforms
+  for (unsigned char ch : scenario.name) h = (h ^ ch) * 1099511628211ull;
+  return derive_seed(derive_seed(config.seed, h), static_cast<std::uint64_t>(run));
+}
+
+bool operator==(const StudyConfig& a, const StudyConfig& b) {
+  auto sc_eq = [](const ScenarioConfig& x, const ScenarioConfig& y) {
+    return x.name == y.name && x.deformation == y.deformation && x.reference == y.reference && x.d_n == y.d_n &&
+           x.n_full == y.n_full && x.epsilon == y.epsilon && x.runs == y.runs && x.d_safe_ours == y.d_safe_ours &&
+           x.d_safe_ryden == y.d_safe_ryden && x.seeds == y.seeds;
+  };
+  auto lv_eq = [](const DeformationLevelConfig& x, const DeformationLevelConfig& y) {
+    return x.magnitude == y.magnitude && x.frequency_hz == y.frequency_hz;
+  };
+  if (a.scenarios.size() != b.scenarios.size()) return false;
+  for (std::size_t i = 0; i < a.scenarios.size(); ++i) {
+    if (!sc_eq(a.scenarios[i], b.scenarios[i])) return false;
+  }
+  const auto& r1 = a.registration;
+  const auto& r2 = b.registration;
+  return a.seed == b.seed && a.runs_per_level == b.runs_per_level && a.timeout == b.timeout &&
+         a.noise_scale == b.noise_scale && a.methods == b.methods &&
+         a.phantom.source == b.phantom.source && a.phantom.unit == b.phantom.unit &&
+         a.phantom.triangles == b.phantom.triangles && a.deformation.profile == b.deformation.profile &&
+         lv_eq(a.deformation.slow, b.deformation.slow) && lv_eq(a.deformation.fast, b.deformation.fast) &&
+         lv_eq(a.deformation.super_fast, b.deformation.super_fast) &&
+         a.deformation.mixed_segment_s == b.deformation.mixed_segment_s && r1.n_m == r2.n_m && r1.n_s == r2.n_s &&
+         r1.fpfh_search_radius == r2.fpfh_search_radius && r1.fpfh_normal_radius == r2.fpfh_normal_radius &&
+         r1.fpfh_first_round_only == r2.fpfh_first_round_only &&
+         a.ours.dibs_stretch_factor == b.ours.dibs_stretch_factor && a.ours.ctg_radius == b.ours.ctg_radius &&
+         a.ours.ctg_length == b.ours.ctg_length && a.ours.d_safe == b.ours.d_safe && a.ryden.r1 == b.ryden.r1 &&
+         a.ryden.r2 == b.ryden.r2 && a.ryden.r3 == b.ryden.r3 && a.ryden.rf == b.ryden.rf &&
+         angle_eq(a.ryden.theta, b.ryden.theta) && a.ryden.stiffness == b.ryden.stiffness &&
+         a.ryden.d_safe == b.ryden.d_safe && a.ryden.cloud_points == b.ryden.cloud_points &&
+         a.controller.compliance == b.controller.compliance && a.controller.sigma0 == b.controller.sigma0 &&
+         a.controller.sigma1 == b.controller.sigma1 && a.controller.coulomb == b.controller.coulomb &&
+         a.controller.transition == b.controller.transition &&
+         angle_eq(a.controller.min_motion_angle, b.controller.min_motion_angle) &&
+         angle_eq(a.controller.max_motion_angle, b.controller.max_motion_angle) &&
+         a.surgeon.stride_max == b.surgeon.stride_max && a.surgeon.constrained_step == b.surgeon.constrained_step &&
+         a.surgeon.reset_violation_each_iteration == b.surgeon.reset_violation_each_iteration &&
+         a.camera.width == b.camera.width && a.camera.height == b.camera.height &&
+         angle_eq(a.camera.hfov, b.camera.hfov) && a.camera.standoff == b.camera.standoff &&
+         a.camera.latency == b.camera.latency && a.camera.latency_jitter == b.camera.latency_jitter &&
+         a.camera.sigma_z_500 == b.camera.sigma_z_500 && a.camera.min_range == b.camera.min_range &&
+         a.camera.max_range == b.camera.max_range && a.robot.latency == b.robot.latency &&
+         a.robot.v_max == b.robot.v_max && a.robot.tau == b.robot.tau && a.robot.bias_rms == b.robot.bias_rms &&
+         a.robot.jitter == b.robot.jitter && a.calibration.pairs == b.calibration.pairs &&
+         a.loop.haptic_rate_hz == b.loop.haptic_rate_hz && a.loop.camera_rate_hz == b.loop.camera_rate_hz &&
+         a.loop.world_dt == b.loop.world_dt && a.loop.paper_faithful_single_loop == b.loop.paper_faithful_single_loop &&
+         a.loop.simulated_time == b.loop.simulated_time;
+}
+
+}  // namespace frdac::experiment

@@ -1,0 +1,228 @@
+#pragma once
+/// @file config.hpp
+/// The study configuration: every parameter of the paper's Sec. III-F plus the testbed's modelling
+/// assumptions ([A] in specs/simulator.md), in one struct with defaults, read from / written to YAML.
+///
+/// Contract:
+///  - SI units inside (m, s, N, rad, Hz). YAML keys carry their unit as a suffix (`d_safe_m`,
+///    `theta_deg`); degrees are converted to radians once, at load time, and back at save time.
+///  - `load_study_config` starts from `default_study_config()` and overrides the keys the file
+///    gives. An unknown key throws `ConfigError` naming the key path (`ours.d_saf_m`); a value of the
+///    wrong type or out of range throws naming key and value. Nothing else throws.
+///  - `save_yaml` writes every key (the effective config of a run), so `load(save(c)) == c`
+///    (doubles are written with shortest round-trip precision; angles round-trip through degrees to
+///    within 1 ulp).
+///  - Frame names: all lengths here are frame-free magnitudes; the pipeline applies them in the PSM
+///    base frame R.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace frdac::experiment {
+
+/// Thrown by the loaders; the message names the file (or origin), the key and the value.
+struct ConfigError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// The two compared FRDAC methods (paper Sec. III-D2: Exp_ours and Exp_Rydén).
+enum class Method : std::uint8_t {
+  Ours,   ///< mesh FRDAC: registration (FPFH + TEASER-style affine) + DIBS proximity
+  Ryden,  ///< Rydén & Chizeck proxy on the downsampled point cloud
+};
+inline constexpr std::array<Method, 2> kAllMethods{Method::Ours, Method::Ryden};
+/// "ours" / "ryden" (the names used in files and on the command line).
+[[nodiscard]] std::string_view method_name(Method m);
+/// Parses "ours" / "ryden"; nullopt otherwise.
+[[nodiscard]] std::optional<Method> parse_method(std::string_view name);
+
+/// How the virtual surgeon's constrained step Δx = S·F_AC / |S·F_AC| is given a length
+/// (specs/simulator.md 5.3: the paper normalises in unstated units).
+enum class ConstrainedStep : std::uint8_t {
+  Stride,             ///< stride_max · unit(S·F_AC)  (default [A])
+  UnitMillimetre,     ///< 1 mm · unit(S·F_AC)  (the literal reading with mm units)
+  ComplianceClipped,  ///< S·F_AC with S in m/N, clipped to stride_max
+};
+[[nodiscard]] std::string_view constrained_step_name(ConstrainedStep s);
+
+/// Registration (paper Sec. III-D2, III-F).
+struct RegistrationConfig {
+  int n_m = 8000;                     ///< camera cloud uniformly downsampled to N_m points [paper]
+  int n_s = 8000;                     ///< model cloud uniformly downsampled to N_s points [paper]
+  double fpfh_search_radius = 0.02;   ///< [m] FPFH feature search radius [paper]
+  double fpfh_normal_radius = 0.06;   ///< [m] FPFH normal-estimation radius [paper]
+  bool fpfh_first_round_only = true;  ///< features extracted once, correspondences reused [paper II-A]
+};
+
+/// Mesh FRDAC ("ours", paper Sec. II, III-F).
+struct OursConfig {
+  double dibs_stretch_factor = 1.2;  ///< [-] DIBS sphere stretch to absorb deformation [paper]
+  double ctg_radius = 0.005;         ///< [m] radius of the cylindrical constrained tool geometry [paper]
+  double ctg_length = 0.010;         ///< [m] CTG cylinder length along the shaft from the tip [A]
+  double d_safe = 0.010;             ///< [m] safety distance; violation when d_min <= d_safe [paper]
+};
+
+/// Rydén & Chizeck proxy baseline (paper Sec. III-F, Table I).
+struct RydenConfig {
+  double r1 = 0.00499;          ///< [m] proxy radius r1 [paper]
+  double r2 = 0.00501;          ///< [m] proxy radius r2 [paper]
+  double r3 = 0.01;             ///< [m] proxy radius r3 [paper]
+  double rf = 0.008;            ///< [m] forbidden-region sphere radius r_f [paper]
+  double theta = 0.017453292519943295;  ///< [rad] proxy angle θ = 1° [paper]
+  double stiffness = 600.0;     ///< [N/m] K [paper]
+  double d_safe = 0.008;        ///< [m] safety distance [paper]
+  int cloud_points = 1000;      ///< downsampled tissue cloud size for the proxy [paper Table I]
+};
+
+/// Dissipative AC controller and hybrid force-position controller, shared by both methods
+/// (paper Sec. III-C, III-F).
+struct ControllerConfig {
+  std::array<double, 3> compliance{1000.0, 1000.0, 1000.0};  ///< S = diag(s1,s2,s3), units unstated [paper]
+  double sigma0 = 700.0;        ///< [N/m] friction stiffness Σ0 (0.7 N/mm) [paper]
+  double sigma1 = 10.0;         ///< [N·s/m] viscous friction Σ1 (0.01 N·s/mm) [paper]
+  double coulomb = 10.5;        ///< [N] Coulomb friction [paper]
+  double transition = 0.002;    ///< [m] transition region [paper]
+  double min_motion_angle = 1.3962634015954636;  ///< [rad] 80° [paper]
+  double max_motion_angle = 1.9198621771937625;  ///< [rad] 110° [paper]
+};
+
+/// Virtual surgeon (paper Algorithm 1, specs/simulator.md 5.3).
+struct SurgeonConfig {
+  double stride_max = 0.002;                    ///< [m] max free step per iteration [A]
+  ConstrainedStep constrained_step = ConstrainedStep::Stride;  ///< [A]
+  bool reset_violation_each_iteration = true;   ///< Algorithm 1 never resets it; default resets [A]
+};
+
+/// Depth camera (paper Sec. III-B; the rest [A], specs/simulator.md 3).
+struct CameraConfig {
+  int width = 1280;                ///< [px] [A]
+  int height = 800;                ///< [px] [A]
+  double hfov = 1.1344640137963142;  ///< [rad] horizontal field of view 65° [A]
+  double standoff = 0.55;          ///< [m] camera to phantom surface, paper: 0.5–0.6 m
+  double latency = 0.060;          ///< [s] capture-to-delivery latency [A]
+  double latency_jitter = 0.005;   ///< [s] ± uniform jitter [A]
+  double sigma_z_500 = 0.00025;    ///< [m] axial noise SD at 0.5 m (scaled by noise_scale) [A]
+  double min_range = 0.3;          ///< [m] [A]
+  double max_range = 1.0;          ///< [m] [A]
+};
+
+/// Simulated PSM (specs/simulator.md 4.1, all [A]).
+struct RobotConfig {
+  double latency = 0.010;     ///< [s] command delay
+  double v_max = 0.050;       ///< [m/s] Cartesian rate limit
+  double tau = 0.030;         ///< [s] first-order lag
+  double bias_rms = 0.002;    ///< [m] smooth kinematic bias RMS (scaled by noise_scale)
+  double jitter = 0.00005;    ///< [m] white tip jitter SD (scaled by noise_scale)
+};
+
+/// Hand-eye calibration (paper Sec. III-D1).
+struct CalibrationConfig {
+  int pairs = 50;  ///< point pairs collected [paper]
+};
+
+/// Loop timing (specs/simulator.md 6; issue 7 multi-rate mode).
+struct LoopConfig {
+  double haptic_rate_hz = 1000.0;   ///< [Hz] constraint loop (query + controller + command)
+  double camera_rate_hz = 10.0;     ///< [Hz] depth capture rate [paper]
+  double world_dt = 0.001;          ///< [s] physics / world step
+  bool paper_faithful_single_loop = false;  ///< true: one sequential loop, registration every iteration
+  bool simulated_time = true;       ///< true: deterministic simulated clock; false: real-time wall clock
+};
+
+/// One deformation level of the pump (paper Sec. III-E magnitudes; rates [A]).
+struct DeformationLevelConfig {
+  double magnitude = 0.0;    ///< [m] measured surface-distance range M the amplitude is calibrated to
+  double frequency_hz = 1.0; ///< [Hz] pump rate
+};
+
+/// Deformation model shared by the dynamic scenarios (specs/simulator.md 2).
+struct DeformationConfig {
+  std::string profile = "sine";  ///< sine | breathing | pump [A]
+  DeformationLevelConfig slow{0.00243, 1.0};        ///< [paper 2.43 mm; rate A]
+  DeformationLevelConfig fast{0.00364, 1.5};        ///< [paper 3.64 mm; rate A]
+  DeformationLevelConfig super_fast{0.00480, 2.0};  ///< [paper 4.80 mm; rate A]
+  double mixed_segment_s = 100.0;  ///< [s] duration of each slow -> fast -> super-fast segment [A]
+};
+
+/// The phantom whose surface is protected.
+struct PhantomConfig {
+  std::string source = "procedural";  ///< "procedural" or a mesh file path (.ply/.stl/.obj)
+  std::string unit = "m";             ///< unit of a mesh file: m | mm
+  int triangles = 122806;             ///< AC mesh polygon count [paper Table I]
+};
+
+/// One experimental condition. Names used by the CLI and files: static, dynamic-slow,
+/// dynamic-fast, dynamic-mixed (custom names allowed: lower-case letters, digits, '-', '_').
+struct ScenarioConfig {
+  std::string name;
+  std::string deformation = "static";  ///< static | slow | fast | super-fast | mixed
+  std::string reference = "ref1";      ///< label of the reference trajectory (Ref1 static, Ref2 dynamic)
+  double d_n = 0.01;       ///< [m] offset of the fitted circle along its normal [paper: 1 cm / 2 cm]
+  int n_full = 72;         ///< reference points [paper]
+  double epsilon = 0.008;  ///< [m] target-reached radius [paper: 8 mm static / 15 mm dynamic]
+  int runs = 1;            ///< runs per method; 0 = StudyConfig::runs_per_level [paper: static 1, dynamic 4]
+  double d_safe_ours = 0.0;   ///< [m] override of ours.d_safe for this scenario; 0 = use ours.d_safe
+  double d_safe_ryden = 0.0;  ///< [m] override of ryden.d_safe; 0 = use ryden.d_safe
+  std::vector<std::uint64_t> seeds;  ///< explicit per-run seeds (size == runs); empty = derived from seed
+};
+
+/// The whole study.
+struct StudyConfig {
+  std::uint64_t seed = 1;     ///< base seed; per-run seeds are derived (run_seed) unless listed
+  int runs_per_level = 4;     ///< runs per method of each scenario whose `runs` is 0 [paper]
+  double timeout = 600.0;     ///< [s] simulated run timeout (a run ends when all targets are reached) [A]
+  double noise_scale = 1.0;   ///< [-] multiplies every sensor/robot noise SD [A]
+  std::vector<Method> methods{Method::Ours, Method::Ryden};
+  std::vector<ScenarioConfig> scenarios;  ///< in run order; default: the four paper scenarios
+  PhantomConfig phantom;
+  DeformationConfig deformation;
+  RegistrationConfig registration;
+  OursConfig ours;
+  RydenConfig ryden;
+  ControllerConfig controller;
+  SurgeonConfig surgeon;
+  CameraConfig camera;
+  RobotConfig robot;
+  CalibrationConfig calibration;
+  LoopConfig loop;
+};
+
+/// The built-in scenario `name` (static, dynamic-slow, dynamic-fast, dynamic-mixed), or nullopt.
+[[nodiscard]] std::optional<ScenarioConfig> builtin_scenario(std::string_view name);
+/// The paper's study: the four built-in scenarios, both methods, Sec. III-F parameters.
+[[nodiscard]] StudyConfig default_study_config();
+
+/// Parses YAML text (see config/study.yaml for every key). `origin` names the source in errors.
+/// Throws ConfigError.
+[[nodiscard]] StudyConfig parse_study_config(const std::string& yaml_text,
+                                             const std::string& origin = "<string>");
+/// Reads and parses a YAML file. Throws ConfigError (missing/unreadable file included).
+[[nodiscard]] StudyConfig load_study_config(const std::string& path);
+/// Semantic checks of a whole config (ranges, duplicate scenario names, seeds size, ...). Empty
+/// string when valid, else a one-line reason naming the key and value. Run after CLI overrides.
+[[nodiscard]] std::string validate(const StudyConfig& config);
+
+/// Every key, with unit comments, in the format parse_study_config reads.
+[[nodiscard]] std::string to_yaml(const StudyConfig& config);
+/// Writes to_yaml(config) to `path`. Throws ConfigError when the file cannot be written.
+void save_yaml(const StudyConfig& config, const std::string& path);
+
+/// Scenario by name, or nullptr.
+[[nodiscard]] const ScenarioConfig* find_scenario(const StudyConfig& config, std::string_view name);
+/// Runs per method for a scenario (resolves runs == 0 to runs_per_level).
+[[nodiscard]] int effective_runs(const StudyConfig& config, const ScenarioConfig& scenario);
+/// d_safe [m] a method uses in a scenario (scenario override, else the method's value).
+[[nodiscard]] double effective_d_safe(const StudyConfig& config, const ScenarioConfig& scenario, Method m);
+/// Seed of run `run` (1-based) of a scenario: the listed seed, else derive_seed(seed, hash(name), run).
+/// The same for both methods, so each method sees the same phantom / noise realisation.
+[[nodiscard]] std::uint64_t run_seed(const StudyConfig& config, const ScenarioConfig& scenario, int run);
+
+/// Equality of every field (exact for doubles); used by the round-trip tests.
+[[nodiscard]] bool operator==(const StudyConfig& a, const StudyConfig& b);
+
+}  // namespace frdac::experiment

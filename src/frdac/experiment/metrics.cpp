@@ -1,0 +1,496 @@
+#include "frdac/experiment/metrics.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+
+namespace frdac::experiment {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// A statistic scaled for JSON, or null when the sample was empty.
+json stat(const Description& d, double Description::*field, double scale) {
+  if (d.n == 0) return nullptr;
+  return d.*field * scale;
+}
+
+json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+std::vector<double> finite_values(const std::vector<TickRecord>& ticks, double TickRecord::*field) {
+  std::vector<double> v;
+  v.reserve(ticks.size());
+  for (const auto& t : ticks) {
+    if (std::isfinite(t.*field)) v.push_back(t.*field);
+  }
+  return v;
+}
+
+double point_segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a;
+  const double len2 = ab.squaredNorm();
+  double s = len2 > 0.0 ? (p - a).dot(ab) / len2 : 0.0;
+  s = std::clamp(s, 0.0, 1.0);
+  return (p - (a + s * ab)).norm();
+}
+
+void ensure_parent(const std::string& path) {
+  const fs::path parent = fs::path(path).parent_path();
+  if (parent.empty()) return;
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  if (ec) throw MetricsError(path + ": cannot create directory " + parent.string() + ": " + ec.message());
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  ensure_parent(path);
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw MetricsError(path + ": cannot open for writing");
+  out.write(text.data(), static_cast<std::streamsize>(text.size()));
+  if (!out) throw MetricsError(path + ": write failed");
+}
+
+}  // namespace
+
+std::string_view tick_state_name(TickState s) {
+  switch (s) {
+    case TickState::Free: return "free";
+    case TickState::Constrained: return "constrained";
+    case TickState::Holding: return "holding";
+    case TickState::Stopped: return "stopped";
+  }
+  return "unknown";
+}
+
+std::string_view termination_name(Termination t) {
+  switch (t) {
+    case Termination::Completed: return "completed";
+    case Termination::Timeout: return "timeout";
+    case Termination::Stopped: return "stopped";
+    case Termination::Error: return "error";
+  }
+  return "error";
+}
+
+double paper_frequency_hz(double mean_registration_s, double mean_ac_eval_s) {
+  const double total = (std::isfinite(mean_registration_s) ? mean_registration_s : 0.0) +
+                       (std::isfinite(mean_ac_eval_s) ? mean_ac_eval_s : 0.0);
+  return total > 0.0 ? 1.0 / total : 0.0;
+}
+
+double distance_to_closed_polyline(const Vec3& p, std::span<const Vec3> ref) {
+  if (ref.empty()) return kInf;
+  if (ref.size() == 1) return (p - ref[0]).norm();
+  double best = kInf;
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    best = std::min(best, point_segment_distance(p, ref[k], ref[(k + 1) % ref.size()]));
+  }
+  return best;
+}
+
+double nearest_point_distance(const Vec3& p, std::span<const Vec3> cloud) {
+  double best2 = kInf;
+  for (const auto& q : cloud) best2 = std::min(best2, (p - q).squaredNorm());
+  return std::sqrt(best2);
+}
+
+// ------------------------------------------------------------------------------------------------
+
+RunLog::RunLog(RunInfo info, std::size_t reserve_ticks) : info_(std::move(info)) {
+  ticks_.reserve(reserve_ticks);
+}
+
+std::vector<double> RunLog::d_traj_samples() const {
+  std::vector<double> v;
+  v.reserve(ticks_.size());
+  for (const auto& t : ticks_) v.push_back((t.tip_R - t.target_R).norm());
+  return v;
+}
+
+std::vector<double> RunLog::d_phantom_samples() const { return finite_values(ticks_, &TickRecord::d_phantom_m); }
+
+RunMetrics RunLog::metrics() const {
+  RunMetrics m;
+  m.info = info_;
+  m.end = end_;
+  if (!finished_) {
+    m.end.termination = Termination::Error;
+    m.end.reason = "run log not finished";
+    if (!ticks_.empty()) m.end.run_time_s = ticks_.back().t_s;
+  }
+  m.completed = finished_ && end_.termination == Termination::Completed;
+  m.n_points = ticks_.size();
+  m.d_traj = describe(d_traj_samples());
+  m.d_traj_polyline = describe(finite_values(ticks_, &TickRecord::d_traj_polyline_m));
+  m.d_phantom = describe(d_phantom_samples());
+  m.clearance_true = describe(finite_values(ticks_, &TickRecord::clearance_true_m));
+  m.ac_eval = describe(finite_values(ticks_, &TickRecord::ac_eval_s));
+  m.registration = describe(finite_values(ticks_, &TickRecord::registration_s));
+  m.update_latency = describe(finite_values(ticks_, &TickRecord::update_latency_s));
+  m.tick_cost = describe(finite_values(ticks_, &TickRecord::tick_cost_s));
+
+  std::vector<double> dt;
+  dt.reserve(ticks_.size());
+  for (std::size_t i = 0; i < ticks_.size(); ++i) {
+    const auto& t = ticks_[i];
+    double interval = 0.0;  // the time this tick's state lasted
+    if (i + 1 < ticks_.size()) {
+      interval = ticks_[i + 1].t_s - t.t_s;
+      dt.push_back(interval);
+    } else {
+      interval = std::max(0.0, m.end.run_time_s - t.t_s);
+    }
+    if (std::isfinite(t.clearance_true_m)) {
+      if (t.clearance_true_m < info_.d_safe) {
+        ++m.violations_true_surface;
+        m.below_d_safe_duration_s += interval;
+      }
+      if (t.clearance_true_m < 0.0) {
+        ++m.penetration_ticks;
+        m.penetration_duration_s += interval;
+      }
+    }
+    if (t.violation) ++m.constrained_ticks;
+    if (t.state == TickState::Holding) ++m.holding_ticks;
+    if (t.state == TickState::Stopped) ++m.stopped_ticks;
+  }
+  m.tick_interval = describe(dt);
+  m.frequency_hz = paper_frequency_hz(m.registration.n ? m.registration.mean : 0.0, m.ac_eval.n ? m.ac_eval.mean : 0.0);
+  if (ticks_.size() >= 2) {
+    const double span = ticks_.back().t_s - ticks_.front().t_s;
+    if (span > 0.0) m.haptic_rate_hz = static_cast<double>(ticks_.size() - 1) / span;
+  }
+  if (m.n_points > 0) m.time_per_point_s = m.end.run_time_s / static_cast<double>(m.n_points);
+  return m;
+}
+
+nlohmann::json RunMetrics::to_json() const {
+  constexpr double mm = 1e3;
+  constexpr double ms = 1e3;
+  constexpr double us = 1e6;
+  json j;
+  j["scenario"] = info.scenario;
+  j["method"] = std::string(method_name(info.method));
+  j["run"] = info.run;
+  j["seed"] = info.seed;
+  j["clock"] = info.clock;
+  j["loop_mode"] = info.loop_mode;
+  j["completed"] = completed;
+  j["termination"] = std::string(termination_name(end.termination));
+  j["reason"] = end.reason;
+  j["run_time_s"] = end.run_time_s;
+  j["run_time_wall_s"] = end.wall_time_s;
+  j["n_points"] = n_points;
+  j["targets_reached"] = end.targets_reached;
+  j["n_full"] = info.n_full;
+  j["d_safe_mm"] = info.d_safe * mm;
+  j["epsilon_mm"] = info.epsilon * mm;
+  j["time_per_point_s"] = time_per_point_s;
+
+  j["d_traj_mm"] = stat(d_traj, &Description::mean, mm);
+  j["d_traj_sd_mm"] = stat(d_traj, &Description::sd, mm);
+  j["d_traj_median_mm"] = stat(d_traj, &Description::median, mm);
+  j["d_traj_max_mm"] = stat(d_traj, &Description::max, mm);
+  j["d_traj_polyline_mm"] = stat(d_traj_polyline, &Description::mean, mm);
+  j["d_traj_polyline_sd_mm"] = stat(d_traj_polyline, &Description::sd, mm);
+  j["d_traj_polyline_max_mm"] = stat(d_traj_polyline, &Description::max, mm);
+  j["d_phantom_mm"] = stat(d_phantom, &Description::mean, mm);
+  j["d_phantom_sd_mm"] = stat(d_phantom, &Description::sd, mm);
+  j["d_phantom_min_mm"] = stat(d_phantom, &Description::min, mm);
+  j["d_phantom_n"] = d_phantom.n;
+
+  j["min_clearance_true_mm"] = stat(clearance_true, &Description::min, mm);
+  j["mean_clearance_true_mm"] = stat(clearance_true, &Description::mean, mm);
+  j["clearance_true_n"] = clearance_true.n;
+  j["violations_true_surface"] = violations_true_surface;
+  j["below_d_safe_duration_s"] = below_d_safe_duration_s;
+  j["penetration_ticks"] = penetration_ticks;
+  j["penetration_duration_s"] = penetration_duration_s;
+  j["constrained_ticks"] = constrained_ticks;
+  j["holding_ticks"] = holding_ticks;
+  j["stopped_ticks"] = stopped_ticks;
+
+  j["ac_eval_ms_median"] = stat(ac_eval, &Description::median, ms);
+  j["ac_eval_ms_mean"] = stat(ac_eval, &Description::mean, ms);
+  j["ac_eval_ms_sd"] = stat(ac_eval, &Description::sd, ms);
+  j["ac_eval_ms_p99"] = stat(ac_eval, &Description::p99, ms);
+  j["ac_eval_ms_max"] = stat(ac_eval, &Description::max, ms);
+  j["ac_eval_n"] = ac_eval.n;
+  j["ac_model_size"] = info.ac_model_size;
+  j["registration_ms_mean"] = stat(registration, &Description::mean, ms);
+  j["registration_ms_median"] = stat(registration, &Description::median, ms);
+  j["registrations"] = registration.n;
+  j["registration_size"] = json::array({info.registration_source, info.registration_target});
+  j["fpfh_ms"] = finite_or_null(info.fpfh_s * ms);
+  j["frequency_hz"] = frequency_hz;
+
+  j["haptic_rate_hz"] = haptic_rate_hz;
+  j["tick_interval_us_sd"] = stat(tick_interval, &Description::sd, us);
+  j["tick_interval_us_p99"] = stat(tick_interval, &Description::p99, us);
+  j["tick_cost_us_median"] = stat(tick_cost, &Description::median, us);
+  j["tick_cost_us_p99"] = stat(tick_cost, &Description::p99, us);
+  j["update_latency_ms_median"] = stat(update_latency, &Description::median, ms);
+  j["update_latency_ms_p99"] = stat(update_latency, &Description::p99, ms);
+  j["updates"] = update_latency.n;
+  return j;
+}
+
+const std::vector<std::string_view>& csv_columns() {
+  static const std::vector<std::string_view> cols{
+      "t_s",          "wall_s",          "target_index",      "tip_x_m",       "tip_y_m",
+      "tip_z_m",      "target_x_m",      "target_y_m",        "target_z_m",    "d_traj_m",
+      "d_traj_polyline_m", "d_phantom_m", "clearance_true_m", "below_d_safe_true", "violation",
+      "ac_eval_us",   "registration_ms", "update_latency_ms", "tick_cost_us",  "force_x_n",
+      "force_y_n",    "force_z_n",       "state",             "level",         "deform_s",
+      "region"};
+  return cols;
+}
+
+void RunLog::write_csv(const std::string& path) const {
+  fmt::memory_buffer buf;
+  auto out = std::back_inserter(buf);
+  const auto& cols = csv_columns();
+  for (std::size_t i = 0; i < cols.size(); ++i) fmt::format_to(out, "{}{}", i ? "," : "", cols[i]);
+  fmt::format_to(out, "\n");
+  for (const auto& t : ticks_) {
+    const double d_traj = (t.tip_R - t.target_R).norm();
+    const int below = std::isfinite(t.clearance_true_m) && t.clearance_true_m < info_.d_safe ? 1 : 0;
+    fmt::format_to(out, "{:.10g},{:.10g},{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},", t.t_s,
+                   t.wall_s, t.target_index, t.tip_R.x(), t.tip_R.y(), t.tip_R.z(), t.target_R.x(), t.target_R.y(),
+                   t.target_R.z(), d_traj);
+    fmt::format_to(out, "{:.10g},{:.10g},{:.10g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},", t.d_traj_polyline_m,
+                   t.d_phantom_m, t.clearance_true_m, below, t.violation ? 1 : 0, t.ac_eval_s * 1e6,
+                   t.registration_s * 1e3, t.update_latency_s * 1e3, t.tick_cost_s * 1e6);
+    fmt::format_to(out, "{:.8g},{:.8g},{:.8g},{},{},{:.6g},{}\n", t.force_R.x(), t.force_R.y(), t.force_R.z(),
+                   tick_state_name(t.state), static_cast<int>(t.level), t.deform_s, static_cast<int>(t.region));
+  }
+  write_text(path, std::string(buf.data(), buf.size()));
+}
+
+void RunLog::write_json(const std::string& path) const { write_text(path, metrics().to_json().dump(2) + "\n"); }
+
+std::string run_file_stem(const std::string& study_dir, std::string_view scenario, Method method, int run) {
+  return (fs::path(study_dir) / "runs" / std::string(scenario) / std::string(method_name(method)) /
+          ("run" + std::to_string(run)))
+      .string();
+}
+
+void RunLog::write_files(const std::string& study_dir) const {
+  const std::string stem = run_file_stem(study_dir, info_.scenario, info_.method, info_.run);
+  write_csv(stem + ".csv");
+  write_json(stem + ".json");
+}
+
+void write_reference_csv(const std::string& study_dir, std::string_view scenario, std::span<const Vec3> ref_R) {
+  fmt::memory_buffer buf;
+  auto out = std::back_inserter(buf);
+  fmt::format_to(out, "index,x_m,y_m,z_m\n");
+  for (std::size_t i = 0; i < ref_R.size(); ++i) {
+    fmt::format_to(out, "{},{:.10g},{:.10g},{:.10g}\n", i, ref_R[i].x(), ref_R[i].y(), ref_R[i].z());
+  }
+  write_text((fs::path(study_dir) / "runs" / std::string(scenario) / "reference.csv").string(),
+             std::string(buf.data(), buf.size()));
+}
+
+// ------------------------------------------------------------------------------------------------
+
+StudySummary::StudySummary(std::vector<std::string> scenario_order) : order_(std::move(scenario_order)) {}
+
+void StudySummary::add(const RunLog& log) {
+  const RunMetrics m = log.metrics();
+  add(m, log.d_traj_samples(), log.d_phantom_samples());
+}
+
+void StudySummary::add(const RunMetrics& metrics, std::span<const double> d_traj_samples,
+                       std::span<const double> d_phantom_samples) {
+  Entry e;
+  e.metrics = metrics;
+  const bool first = std::none_of(runs_.begin(), runs_.end(), [&](const Entry& r) {
+    return r.metrics.info.scenario == metrics.info.scenario && r.metrics.info.method == metrics.info.method;
+  });
+  if (first) {  // keep per-tick samples only for the first run of each scenario/method (bounded memory)
+    e.d_traj_ticks.assign(d_traj_samples.begin(), d_traj_samples.end());
+    e.d_phantom_ticks.assign(d_phantom_samples.begin(), d_phantom_samples.end());
+  }
+  if (std::find(order_.begin(), order_.end(), metrics.info.scenario) == order_.end()) {
+    order_.push_back(metrics.info.scenario);
+  }
+  runs_.push_back(std::move(e));
+}
+
+namespace {
+
+json test_json(const TTestResult& r, std::string_view basis, double scale) {
+  json j;
+  j["test"] = "welch";
+  j["basis"] = std::string(basis);
+  j["status"] = std::string(to_string(r.status));
+  j["t"] = finite_or_null(r.t);
+  j["df"] = r.df;
+  j["p"] = r.p;
+  j["significance"] = std::string(significance_label(r.p));
+  j["n_ours"] = r.n1;
+  j["n_ryden"] = r.n2;
+  j["mean_ours"] = r.mean1 * scale;
+  j["mean_ryden"] = r.mean2 * scale;
+  j["sd_ours"] = r.sd1 * scale;
+  j["sd_ryden"] = r.sd2 * scale;
+  return j;
+}
+
+json p_or_null(const TTestResult& r) {
+  return r.status == TestStatus::Ok || r.status == TestStatus::ZeroVariance ? json(r.p) : json(nullptr);
+}
+
+}  // namespace
+
+nlohmann::json StudySummary::to_json() const {
+  constexpr double mm = 1e3;
+  constexpr double ms = 1e3;
+  json scenarios = json::object();
+  for (const auto& name : order_) {
+    json sj = json::object();
+    struct PerMethod {
+      std::vector<const Entry*> runs;
+      std::vector<double> d_traj, d_phantom, run_time;
+    };
+    PerMethod pm[2];
+    for (const auto& e : runs_) {
+      if (e.metrics.info.scenario != name) continue;
+      auto& p = pm[e.metrics.info.method == Method::Ours ? 0 : 1];
+      p.runs.push_back(&e);
+    }
+    for (int mi = 0; mi < 2; ++mi) {
+      auto& p = pm[mi];
+      std::sort(p.runs.begin(), p.runs.end(),
+                [](const Entry* a, const Entry* b) { return a->metrics.info.run < b->metrics.info.run; });
+      json mj;
+      json per_run = {{"run", json::array()},           {"completed", json::array()},
+                      {"termination", json::array()},   {"d_traj_mm", json::array()},
+                      {"d_phantom_mm", json::array()},  {"run_time_s", json::array()},
+                      {"n_points", json::array()},      {"targets_reached", json::array()},
+                      {"violations_true_surface", json::array()}, {"min_clearance_true_mm", json::array()},
+                      {"ac_eval_ms_median", json::array()}, {"frequency_hz", json::array()},
+                      {"seed", json::array()}};
+      std::size_t completed = 0, violations = 0, penetrations = 0;
+      double min_clear = kInf;
+      std::vector<double> ac_med, ac_mean, rate, lat_med, freq, npts, reg_mean, fpfh, d_safe;
+      std::size_t ac_size = 0;
+      for (const Entry* e : p.runs) {
+        const RunMetrics& m = e->metrics;
+        completed += m.completed ? 1 : 0;
+        violations += m.violations_true_surface;
+        penetrations += m.penetration_ticks;
+        if (m.clearance_true.n) min_clear = std::min(min_clear, m.clearance_true.min);
+        if (m.d_traj.n) p.d_traj.push_back(m.d_traj.mean);
+        if (m.d_phantom.n) p.d_phantom.push_back(m.d_phantom.mean);
+        p.run_time.push_back(m.end.run_time_s);
+        if (m.ac_eval.n) { ac_med.push_back(m.ac_eval.median); ac_mean.push_back(m.ac_eval.mean); }
+        if (m.haptic_rate_hz > 0.0) rate.push_back(m.haptic_rate_hz);
+        if (m.update_latency.n) lat_med.push_back(m.update_latency.median);
+        if (m.registration.n) reg_mean.push_back(m.registration.mean);
+        if (std::isfinite(m.info.fpfh_s)) fpfh.push_back(m.info.fpfh_s);
+        freq.push_back(m.frequency_hz);
+        npts.push_back(static_cast<double>(m.n_points));
+        d_safe.push_back(m.info.d_safe);
+        ac_size = std::max(ac_size, m.info.ac_model_size);
+        per_run["run"].push_back(m.info.run);
+        per_run["seed"].push_back(m.info.seed);
+        per_run["completed"].push_back(m.completed);
+        per_run["termination"].push_back(std::string(termination_name(m.end.termination)));
+        per_run["d_traj_mm"].push_back(stat(m.d_traj, &Description::mean, mm));
+        per_run["d_phantom_mm"].push_back(stat(m.d_phantom, &Description::mean, mm));
+        per_run["run_time_s"].push_back(m.end.run_time_s);
+        per_run["n_points"].push_back(m.n_points);
+        per_run["targets_reached"].push_back(m.end.targets_reached);
+        per_run["violations_true_surface"].push_back(m.violations_true_surface);
+        per_run["min_clearance_true_mm"].push_back(stat(m.clearance_true, &Description::min, mm));
+        per_run["ac_eval_ms_median"].push_back(stat(m.ac_eval, &Description::median, ms));
+        per_run["frequency_hz"].push_back(m.frequency_hz);
+      }
+      const bool any = !p.runs.empty();
+      auto mean_or_null = [&](const std::vector<double>& v, double scale) {
+        return v.empty() ? json(nullptr) : json(mean(v) * scale);
+      };
+      auto sd_or_null = [&](const std::vector<double>& v, double scale) {
+        return v.size() < 2 ? json(nullptr) : json(sd(v) * scale);
+      };
+      auto median_or_null = [&](const std::vector<double>& v, double scale) {
+        return v.empty() ? json(nullptr) : json(median(v) * scale);
+      };
+      mj["runs"] = p.runs.size();
+      mj["completed"] = completed;
+      mj["violations_true_surface"] = violations;
+      mj["penetration_ticks"] = penetrations;
+      mj["min_clearance_true_mm"] = std::isfinite(min_clear) ? json(min_clear * mm) : json(nullptr);
+      mj["d_traj_mm"] = mean_or_null(p.d_traj, mm);
+      mj["d_traj_mm_sd"] = sd_or_null(p.d_traj, mm);
+      mj["d_phantom_mm"] = mean_or_null(p.d_phantom, mm);
+      mj["d_phantom_mm_sd"] = sd_or_null(p.d_phantom, mm);
+      mj["run_time_s"] = any ? json(mean(p.run_time)) : json(nullptr);
+      mj["run_time_s_sd"] = sd_or_null(p.run_time, 1.0);
+      mj["n_points"] = any ? json(mean(npts)) : json(nullptr);
+      mj["ac_eval_ms_median"] = median_or_null(ac_med, ms);
+      mj["ac_eval_ms_mean"] = mean_or_null(ac_mean, ms);
+      mj["registration_ms_mean"] = mean_or_null(reg_mean, ms);
+      mj["fpfh_ms"] = mean_or_null(fpfh, ms);
+      mj["ac_model_size"] = ac_size;
+      mj["frequency_hz"] = any ? json(mean(freq)) : json(nullptr);
+      mj["haptic_rate_hz"] = mean_or_null(rate, 1.0);
+      mj["haptic_rate_hz_min"] = rate.empty() ? json(nullptr) : json(*std::min_element(rate.begin(), rate.end()));
+      mj["update_latency_ms_median"] = median_or_null(lat_med, ms);
+      mj["d_safe_mm"] = mean_or_null(d_safe, mm);
+      mj["per_run"] = std::move(per_run);
+      sj[std::string(method_name(mi == 0 ? Method::Ours : Method::Ryden))] = std::move(mj);
+    }
+
+    // Welch tests, ours minus Rydén.
+    const bool per_run_basis = pm[0].d_traj.size() >= 2 && pm[1].d_traj.size() >= 2;
+    auto first_ticks = [&](int mi, bool traj) -> std::span<const double> {
+      if (pm[mi].runs.empty()) return {};
+      // the entry that holds the samples is the first one added for this scenario/method
+      for (const auto& e : runs_) {
+        if (e.metrics.info.scenario == name && e.metrics.info.method == (mi == 0 ? Method::Ours : Method::Ryden)) {
+          return traj ? std::span<const double>(e.d_traj_ticks) : std::span<const double>(e.d_phantom_ticks);
+        }
+      }
+      return {};
+    };
+    TTestResult traj_test, phantom_test;
+    std::string basis;
+    if (per_run_basis) {
+      basis = "per_run_means";
+      traj_test = welch_t_test(pm[0].d_traj, pm[1].d_traj);
+      phantom_test = welch_t_test(pm[0].d_phantom, pm[1].d_phantom);
+    } else {
+      basis = "per_tick_samples_first_run";
+      traj_test = welch_t_test(first_ticks(0, true), first_ticks(1, true));
+      phantom_test = welch_t_test(first_ticks(0, false), first_ticks(1, false));
+    }
+    sj["p_value_d_traj"] = p_or_null(traj_test);
+    sj["t_test_d_traj"] = test_json(traj_test, basis, mm);
+    sj["p_value_d_phantom"] = p_or_null(phantom_test);
+    sj["t_test_d_phantom"] = test_json(phantom_test, basis, mm);
+    const TTestResult time_test = welch_t_test(pm[0].run_time, pm[1].run_time);
+    sj["p_value_run_time"] = p_or_null(time_test);
+    sj["t_test_run_time"] = test_json(time_test, "per_run", 1.0);
+    scenarios[name] = std::move(sj);
+  }
+  json j;
+  j["scenarios"] = std::move(scenarios);
+  return j;
+}
+
+void StudySummary::write(const std::string& study_dir) const {
+  write_text((fs::path(study_dir) / "summary.json").string(), to_json().dump(2) + "\n");
+}
+
+}  // namespace frdac::experiment

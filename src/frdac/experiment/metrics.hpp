@@ -1,0 +1,227 @@
+#pragma once
+/// @file metrics.hpp
+/// Per-tick log records, per-run metrics and the study summary, as the paper defines them
+/// (Sec. IV, Tables I–III; specs/simulator.md 8.1). File layout and CSV columns: docs/experiment.md.
+///
+/// Contract:
+///  - SI units inside (m, s, N). Files: per-tick CSV in SI (column names carry the unit:
+///    `_m`, `_s`, `_us`, `_ms`, `_n`); JSON summaries in mm / ms / s / Hz (keys carry the unit).
+///  - Frames: `tip_R`, `target_R`, `force_R` are in the PSM base frame R (the frame the pipeline
+///    commands in). The metrics are frame-invariant distances.
+///  - The caller (pipeline) supplies what only it can know per tick: the method's own d_phantom
+///    (ours: DIBS d_min; Rydén: tip to nearest downsampled cloud point), the true-surface clearance,
+///    the timings. d_traj is computed here from tip and target, so its definition lives in one place.
+///  - `RunLog::add` does not allocate while the reserved capacity lasts (reserve at construction);
+///    nothing here locks, logs or throws on the per-tick path. File writers throw `MetricsError`
+///    naming the file; NaN means "not measured on this tick" and is written as `nan` (CSV) / null (JSON).
+
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "frdac/core/types.hpp"
+#include "frdac/experiment/config.hpp"
+#include "frdac/experiment/statistics.hpp"
+
+namespace frdac::experiment {
+
+struct MetricsError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+inline constexpr double kNotMeasured = std::numeric_limits<double>::quiet_NaN();
+
+/// What the constraint loop did on a tick (written by name in the CSV `state` column).
+enum class TickState : std::uint8_t {
+  Free = 0,         ///< no violation: free step towards the target
+  Constrained = 1,  ///< violation detected: step from S·F_AC
+  Holding = 2,      ///< supervisor: holding the last good model (stale/failed update)
+  Stopped = 3,      ///< supervisor: robot stopped
+};
+[[nodiscard]] std::string_view tick_state_name(TickState s);
+
+/// One control iteration = one point P_i of the actual tip trajectory (paper n_points).
+struct TickRecord {
+  double t_s = 0.0;                        ///< [s] run clock since run start (simulated, or wall in real-time mode)
+  double wall_s = kNotMeasured;            ///< [s] wall clock since run start
+  int target_index = 0;                    ///< 0-based index i of the current target on the reference
+  Vec3 tip_R = Vec3::Zero();               ///< [m] reported tip P_tip (from joint values) in R
+  Vec3 target_R = Vec3::Zero();            ///< [m] current target Q_i = P_tar on the updated reference in R
+  double d_phantom_m = kNotMeasured;       ///< [m] method's own distance (ours: DIBS d_min; Rydén: tip-to-cloud)
+  double d_traj_polyline_m = kNotMeasured; ///< [m] optional: tip to the closed updated reference polygon
+  double clearance_true_m = kNotMeasured;  ///< [m] signed distance true tool -> true deformed surface (< 0 inside)
+  bool violation = false;                  ///< the method's own violation flag (ours d_min <= d_safe; Rydén HIP != proxy)
+  double ac_eval_s = kNotMeasured;         ///< [s] CPU time of this tick's AC evaluation (proximity query / proxy update)
+  double registration_s = kNotMeasured;    ///< [s] registration time of the model first used on this tick, else NaN
+  double update_latency_s = kNotMeasured;  ///< [s] frame arrival -> first tick using its model (on that tick), else NaN
+  double tick_cost_s = kNotMeasured;       ///< [s] wall time of the whole tick (query + controller + command)
+  Vec3 force_R = Vec3::Zero();             ///< [N] F_AC in R (zero when free)
+  TickState state = TickState::Free;
+  std::uint8_t level = 0;                  ///< deformation level: 0 static, 1 slow, 2 fast, 3 super-fast
+  double deform_s = kNotMeasured;          ///< deformation phase s(t) in [0, 1] (ground truth)
+  std::uint8_t region = 255;               ///< phantom::Region of the true surface point nearest the tool, 255 unknown
+};
+
+/// Fixed facts of a run, set by the caller before it starts.
+struct RunInfo {
+  std::string scenario;                 ///< scenario name (static, dynamic-slow, ...)
+  Method method = Method::Ours;
+  int run = 1;                          ///< 1-based run number within the scenario
+  std::uint64_t seed = 0;
+  double d_safe = 0.010;                ///< [m] d_safe the method used (violations_true_surface counts below it)
+  int n_full = 72;                      ///< reference points
+  double epsilon = 0.008;               ///< [m] target-reached radius
+  std::string clock = "simulated";      ///< "simulated" | "wall": what t_s measures
+  std::string loop_mode = "multi-rate"; ///< "multi-rate" | "single-loop"
+  double fpfh_s = kNotMeasured;         ///< [s] first-round FPFH extraction time (ours only)
+  std::size_t ac_model_size = 0;        ///< AC evaluation size: mesh polygons (ours) / cloud points (Rydén)
+  std::size_t registration_source = 0;  ///< registration size (source points), 0 = none
+  std::size_t registration_target = 0;  ///< registration size (target points), 0 = none
+};
+
+enum class Termination : std::uint8_t {
+  Completed = 0,  ///< the last target was reached
+  Timeout = 1,    ///< the run hit StudyConfig::timeout
+  Stopped = 2,    ///< the supervisor stopped the robot
+  Error = 3,      ///< the run could not proceed (reason says why)
+};
+[[nodiscard]] std::string_view termination_name(Termination t);
+
+/// How the run ended (set by the caller once).
+struct RunEnd {
+  Termination termination = Termination::Error;
+  std::string reason;             ///< one line; empty for Completed
+  double run_time_s = 0.0;        ///< [s] run clock at the end (paper Tables II–III "run time")
+  double wall_time_s = 0.0;       ///< [s] wall time of the whole run
+  int targets_reached = 0;        ///< targets reached (<= n_full)
+};
+
+/// Per-run metrics (SI). Built by RunLog::metrics(); written by to_json in mm / ms.
+struct RunMetrics {
+  RunInfo info;
+  RunEnd end;
+  bool completed = false;
+  std::size_t n_points = 0;        ///< ticks logged = points on the actual tip trajectory
+  Description d_traj;              ///< [m] |P_i - Q_i| per tick (paper: mean = d_traj)
+  Description d_traj_polyline;     ///< [m] tip to the closed updated reference polygon (variant; n = 0 if not supplied)
+  Description d_phantom;           ///< [m] method's own distance (paper d_phantom = mean)
+  Description clearance_true;      ///< [m] signed true clearance
+  std::size_t violations_true_surface = 0;  ///< ticks with clearance_true < d_safe
+  double below_d_safe_duration_s = 0.0;     ///< [s] summed tick intervals with clearance_true < d_safe
+  std::size_t penetration_ticks = 0;        ///< ticks with clearance_true < 0
+  double penetration_duration_s = 0.0;      ///< [s]
+  std::size_t constrained_ticks = 0;        ///< ticks whose own violation flag was set
+  std::size_t holding_ticks = 0;            ///< supervisor holding ticks
+  std::size_t stopped_ticks = 0;            ///< supervisor stopped ticks
+  Description ac_eval;             ///< [s] AC evaluation time per tick
+  Description registration;        ///< [s] registration time per model update
+  Description update_latency;      ///< [s] frame arrival -> constraint use
+  Description tick_interval;       ///< [s] successive t_s differences (jitter = sd, p99)
+  Description tick_cost;           ///< [s] wall time per tick
+  double frequency_hz = 0.0;       ///< paper Table I: 1 / (mean registration + mean AC evaluation); 0 if neither
+  double haptic_rate_hz = 0.0;     ///< (n - 1) / (t_last - t_first) on the run clock
+  double time_per_point_s = 0.0;   ///< run_time / n_points (paper: ~2.2 s ours, ~2.7 s Rydén on hardware)
+
+  [[nodiscard]] nlohmann::json to_json() const;
+};
+
+/// 1/(registration + mean AC evaluation) [Hz], the paper's Table I frequency; 0 when both are 0.
+[[nodiscard]] double paper_frequency_hz(double mean_registration_s, double mean_ac_eval_s);
+
+/// Distance [m] from p to the closed polygon through `ref` (segment ref[k] -> ref[k+1], last -> first).
+/// Brute force O(n); 0 points -> +inf, 1 point -> point distance.
+[[nodiscard]] double distance_to_closed_polyline(const Vec3& p, std::span<const Vec3> ref);
+/// Distance [m] from p to the nearest point of `cloud` (brute force; the Rydén d_phantom definition,
+/// for tests and reference; the pipeline may use a k-d tree). Empty -> +inf.
+[[nodiscard]] double nearest_point_distance(const Vec3& p, std::span<const Vec3> cloud);
+
+/// Accumulates the ticks of one run and turns them into metrics and files.
+class RunLog {
+ public:
+  /// `reserve_ticks`: expected number of ticks (e.g. timeout * rate), preallocated.
+  explicit RunLog(RunInfo info, std::size_t reserve_ticks = 0);
+
+  /// Appends one tick. No allocation while size() < capacity(); never throws except std::bad_alloc.
+  void add(const TickRecord& tick) { ticks_.push_back(tick); }
+  /// Records how the run ended (call once, after the last tick).
+  void finish(const RunEnd& end) { end_ = end; finished_ = true; }
+
+  [[nodiscard]] const RunInfo& info() const { return info_; }
+  [[nodiscard]] const RunEnd& end() const { return end_; }
+  [[nodiscard]] bool finished() const { return finished_; }
+  [[nodiscard]] const std::vector<TickRecord>& ticks() const { return ticks_; }
+  [[nodiscard]] std::size_t size() const { return ticks_.size(); }
+  [[nodiscard]] std::size_t capacity() const { return ticks_.capacity(); }
+
+  /// Per-tick d_traj = |tip_R - target_R| [m].
+  [[nodiscard]] std::vector<double> d_traj_samples() const;
+  /// Per-tick d_phantom [m] (NaN ticks dropped).
+  [[nodiscard]] std::vector<double> d_phantom_samples() const;
+
+  /// All per-run metrics. A log without finish() is treated as Termination::Error "not finished".
+  [[nodiscard]] RunMetrics metrics() const;
+
+  /// Writes the per-tick CSV (columns: kCsvColumns). Throws MetricsError.
+  void write_csv(const std::string& path) const;
+  /// Writes metrics().to_json() (pretty, 2-space indent). Throws MetricsError.
+  void write_json(const std::string& path) const;
+  /// Creates DIR/runs/<scenario>/<method>/ and writes run<k>.csv and run<k>.json there.
+  void write_files(const std::string& study_dir) const;
+
+ private:
+  RunInfo info_;
+  RunEnd end_;
+  bool finished_ = false;
+  std::vector<TickRecord> ticks_;
+};
+
+/// Per-tick CSV header, in column order (documented in docs/experiment.md).
+[[nodiscard]] const std::vector<std::string_view>& csv_columns();
+
+/// DIR/runs/<scenario>/<method>/run<k> (no extension).
+[[nodiscard]] std::string run_file_stem(const std::string& study_dir, std::string_view scenario, Method method, int run);
+
+/// Writes a reference trajectory (rest state, frame R) as CSV `index,x_m,y_m,z_m` to
+/// DIR/runs/<scenario>/reference.csv (used by the report's 3-D figures). Throws MetricsError.
+void write_reference_csv(const std::string& study_dir, std::string_view scenario, std::span<const Vec3> ref_R);
+
+/// Aggregates runs per scenario and method and writes DIR/summary.json:
+/// {"scenarios": {NAME: {"ours": {...}, "ryden": {...}, "p_value_d_traj": p, ...}}, ...}.
+/// Welch t-test on d_traj per scenario: over per-run means when both methods have >= 2 runs, else
+/// over the per-tick samples of run 1 (the paper's static test "across a single trial").
+class StudySummary {
+ public:
+  /// `scenario_order`: names in the order to report (others are appended in order of arrival).
+  explicit StudySummary(std::vector<std::string> scenario_order = {});
+
+  /// Adds a finished run (computes its metrics; keeps per-tick d_traj / d_phantom samples of run 1
+  /// of each scenario and method for the single-trial test). Not thread-safe.
+  void add(const RunLog& log);
+  /// Adds precomputed metrics with the per-tick samples (empty spans allowed).
+  void add(const RunMetrics& metrics, std::span<const double> d_traj_samples = {},
+           std::span<const double> d_phantom_samples = {});
+
+  [[nodiscard]] nlohmann::json to_json() const;
+  /// Writes DIR/summary.json (creates DIR). Throws MetricsError.
+  void write(const std::string& study_dir) const;
+
+  /// Number of runs added.
+  [[nodiscard]] std::size_t size() const { return runs_.size(); }
+
+ private:
+  struct Entry {
+    RunMetrics metrics;
+    std::vector<double> d_traj_ticks;     // only for the first run of a scenario/method
+    std::vector<double> d_phantom_ticks;
+  };
+  std::vector<std::string> order_;
+  std::vector<Entry> runs_;
+};
+
+}  // namespace frdac::experiment
