@@ -1,0 +1,412 @@
+#include "frdac/registration/features.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include <nanoflann.hpp>
+
+#include "frdac/core/rng.hpp"
+#include "frdac/core/timer.hpp"
+#include "frdac/registration/spatial_grid.hpp"
+
+namespace frdac::registration {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+bool finite_points(const std::vector<Vec3>& p) {
+  for (const auto& x : p)
+    if (!x.allFinite()) return false;
+  return true;
+}
+
+// Bins the pair feature of (ps, ns) -> (pt, nt) into the 33-bin SPFH `h` with weight `inc`.
+// Convention (as documented for Open3D/PCL): the source is the point whose normal makes the smaller
+// angle with the connecting line; u = n_s, v = unit(d x u), w = u x v;
+// f1 = atan2(w.n_t, u.n_t) in [-pi, pi], f2 = v.n_t, f3 = u.d/|d| in [-1, 1].
+inline bool add_pair(const Vec3& p1, const Vec3& n1, const Vec3& p2, const Vec3& n2, double inc, double* h) {
+  Vec3 d = p2 - p1;
+  const double D = d.norm();
+  if (D <= 0.0) return false;
+  const double a1 = n1.dot(d) / D, a2 = n2.dot(d) / D;
+  const Vec3* u = &n1;
+  const Vec3* nt = &n2;
+  double f3;
+  if (std::abs(a1) < std::abs(a2)) {  // acos|a1| > acos|a2|: swap roles
+    u = &n2;
+    nt = &n1;
+    d = -d;
+    f3 = -a2;
+  } else {
+    f3 = a1;
+  }
+  Vec3 v = d.cross(*u);
+  const double vn = v.norm();
+  double f1 = 0.0, f2 = 0.0;
+  if (vn > 0.0) {
+    v /= vn;
+    const Vec3 w = u->cross(v);
+    f2 = v.dot(*nt);
+    f1 = std::atan2(w.dot(*nt), u->dot(*nt));
+  }
+  auto bin = [](double x, double lo, double hi) {
+    const int b = static_cast<int>(std::floor(11.0 * (x - lo) / (hi - lo)));
+    return std::clamp(b, 0, 10);
+  };
+  h[bin(f1, -kPi, kPi)] += inc;
+  h[11 + bin(f2, -1.0, 1.0)] += inc;
+  h[22 + bin(f3, -1.0, 1.0)] += inc;
+  return true;
+}
+
+}  // namespace
+
+std::vector<int> grid_subsample(const std::vector<Vec3>& points, double spacing) {
+  std::vector<int> out;
+  if (points.empty()) return out;
+  if (!(spacing > 0.0)) {
+    out.resize(points.size());
+    std::iota(out.begin(), out.end(), 0);
+    return out;
+  }
+  Vec3 lo = points[0];
+  for (const auto& p : points) lo = lo.cwiseMin(p);
+  // Sort (cell key, distance to cell centre, index); keep the first per cell.
+  struct Key {
+    std::int64_t cell;
+    double d2;
+    int idx;
+  };
+  std::vector<Key> keys(points.size());
+  const double inv = 1.0 / spacing;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d c = (points[i] - lo) * inv;
+    const std::int64_t x = static_cast<std::int64_t>(std::floor(c.x()));
+    const std::int64_t y = static_cast<std::int64_t>(std::floor(c.y()));
+    const std::int64_t z = static_cast<std::int64_t>(std::floor(c.z()));
+    const Vec3 centre(x + 0.5, y + 0.5, z + 0.5);
+    keys[i] = {(x * 2097152 + y) * 2097152 + z, (c - centre).squaredNorm(), static_cast<int>(i)};
+  }
+  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+    if (a.cell != b.cell) return a.cell < b.cell;
+    if (a.d2 != b.d2) return a.d2 < b.d2;
+    return a.idx < b.idx;
+  });
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    if (k == 0 || keys[k].cell != keys[k - 1].cell) out.push_back(keys[k].idx);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+FeatureSet compute_fpfh(const std::vector<Vec3>& points, const std::vector<Vec3>* reference_normals,
+                        const FeatureConfig& cfg) {
+  FeatureSet fs;
+  if (points.empty()) {
+    fs.reason = "empty cloud";
+    return fs;
+  }
+  if (!finite_points(points)) {
+    fs.reason = "non-finite point coordinates";
+    return fs;
+  }
+  if (reference_normals && reference_normals->size() != points.size()) {
+    fs.reason = "reference normals size differs from points";
+    return fs;
+  }
+  if (!(cfg.normal_radius > 0.0) || !(cfg.feature_radius > 0.0)) {
+    fs.reason = "radii must be > 0";
+    return fs;
+  }
+  Stopwatch sw;
+  const std::vector<int> surf = grid_subsample(points, cfg.surface_spacing);
+  const std::size_t ns = surf.size();
+  std::vector<Vec3> sp(ns);
+  for (std::size_t k = 0; k < ns; ++k) sp[k] = points[static_cast<std::size_t>(surf[k])];
+
+  // Query points: the surface points or all points. surf_of_query[k] = surface index or -1.
+  const bool all = cfg.points == FeaturePoints::All;
+  const std::size_t nq = all ? points.size() : ns;
+  std::vector<int> surf_of_query(nq, -1);
+  if (all) {
+    for (std::size_t k = 0; k < ns; ++k) surf_of_query[static_cast<std::size_t>(surf[k])] = static_cast<int>(k);
+  } else {
+    std::iota(surf_of_query.begin(), surf_of_query.end(), 0);
+  }
+  auto query_point = [&](std::size_t q) -> const Vec3& { return all ? points[q] : sp[q]; };
+  auto query_input_index = [&](std::size_t q) -> int { return all ? static_cast<int>(q) : surf[q]; };
+
+  // --- normals (PCA over surface neighbours within normal_radius) ---
+  SpatialGrid grid_n;
+  grid_n.build(sp, cfg.normal_radius);
+  std::vector<Vec3> qn(nq, Vec3::Zero());
+  std::vector<char> qn_ok(nq, 0);
+  for (std::size_t q = 0; q < nq; ++q) {
+    const Vec3& p = query_point(q);
+    Vec3 sum = Vec3::Zero();
+    Mat3 sxx = Mat3::Zero();
+    int k = 0;
+    grid_n.for_each_in_radius(p, cfg.normal_radius, [&](int i, double) {
+      const Vec3 x = sp[static_cast<std::size_t>(i)] - p;  // local coordinates for conditioning
+      sum += x;
+      sxx.noalias() += x * x.transpose();
+      ++k;
+    });
+    if (k < 3) continue;
+    const Vec3 mean = sum / k;
+    const Mat3 cov = sxx / k - mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Mat3> es;
+    es.computeDirect(cov);
+    Vec3 n = es.eigenvectors().col(0);
+    if (!n.allFinite() || n.norm() < 0.5) continue;
+    n.normalize();
+    const int in = query_input_index(q);
+    if (reference_normals) {
+      const Vec3& r = (*reference_normals)[static_cast<std::size_t>(in)];
+      if (n.dot(r) < 0) n = -n;
+    } else if (n.dot(cfg.viewpoint - p) < 0) {
+      n = -n;
+    }
+    qn[q] = n;
+    qn_ok[q] = 1;
+  }
+  // Surface normals.
+  std::vector<Vec3> sn(ns, Vec3::Zero());
+  std::vector<char> sn_ok(ns, 0);
+  if (all) {
+    for (std::size_t k = 0; k < ns; ++k) {
+      sn[k] = qn[static_cast<std::size_t>(surf[k])];
+      sn_ok[k] = qn_ok[static_cast<std::size_t>(surf[k])];
+    }
+  } else {
+    sn = qn;
+    sn_ok = qn_ok;
+  }
+  fs.normals_ms = sw.elapsed_ms();
+  sw.reset();
+
+  // --- SPFH of every surface point ---
+  SpatialGrid grid_f;
+  grid_f.build(sp, cfg.feature_radius / 2.0);
+  const double rf = cfg.feature_radius;
+  std::vector<double> spfh(ns * kFpfhDim, 0.0);
+  std::vector<char> spfh_ok(ns, 0);
+  std::vector<int> nb;
+  std::vector<double> nbd2;
+  std::vector<std::uint32_t> nb_off(ns + 1, 0);
+  std::vector<int> nb_all;
+  std::vector<float> nbd2_all;
+  nb_all.reserve(ns * 64);
+  nbd2_all.reserve(ns * 64);
+  auto gather = [&](const Vec3& p, const Vec3& n) {
+    nb.clear();
+    nbd2.clear();
+    grid_f.for_each_in_radius(p, rf, [&](int i, double d2) {
+      if (d2 <= 0.0) return;
+      const auto u = static_cast<std::size_t>(i);
+      if (!sn_ok[u]) return;
+      if (cfg.same_side_neighbours && sn[u].dot(n) <= 0.0) return;
+      nb.push_back(i);
+      nbd2.push_back(d2);
+    });
+  };
+  auto compute_spfh = [&](const Vec3& p, const Vec3& n, double* h) -> bool {
+    if (nb.size() < cfg.min_neighbours) return false;
+    const double inc = 100.0 / static_cast<double>(nb.size());
+    for (int i : nb) add_pair(p, n, sp[static_cast<std::size_t>(i)], sn[static_cast<std::size_t>(i)], inc, h);
+    return true;
+  };
+  for (std::size_t k = 0; k < ns; ++k) {
+    nb_off[k] = static_cast<std::uint32_t>(nb_all.size());
+    if (!sn_ok[k]) continue;
+    gather(sp[k], sn[k]);
+    spfh_ok[k] = compute_spfh(sp[k], sn[k], &spfh[k * kFpfhDim]) ? 1 : 0;
+    nb_all.insert(nb_all.end(), nb.begin(), nb.end());
+    for (double d : nbd2) nbd2_all.push_back(static_cast<float>(d));
+  }
+  nb_off[ns] = static_cast<std::uint32_t>(nb_all.size());
+
+  // --- FPFH of every query point: own SPFH + per-block-normalised 1/d^2-weighted sum of neighbours ---
+  fs.indices.reserve(nq);
+  fs.normals.reserve(nq);
+  fs.data.reserve(nq * kFpfhDim);
+  double own[kFpfhDim];
+  double acc[kFpfhDim];
+  for (std::size_t q = 0; q < nq; ++q) {
+    if (!qn_ok[q]) continue;
+    const Vec3& p = query_point(q);
+    const int s = surf_of_query[q];
+    const int* nbp;
+    const float* dp;
+    std::size_t cnt;
+    std::vector<float> tmpd;
+    if (s >= 0) {
+      if (!spfh_ok[static_cast<std::size_t>(s)]) continue;
+      const auto b = nb_off[static_cast<std::size_t>(s)], e = nb_off[static_cast<std::size_t>(s) + 1];
+      nbp = nb_all.data() + b;
+      dp = nbd2_all.data() + b;
+      cnt = e - b;
+      std::copy_n(&spfh[static_cast<std::size_t>(s) * kFpfhDim], kFpfhDim, own);
+    } else {
+      gather(p, qn[q]);
+      std::fill_n(own, kFpfhDim, 0.0);
+      if (!compute_spfh(p, qn[q], own)) continue;
+      tmpd.assign(nbd2.begin(), nbd2.end());
+      nbp = nb.data();
+      dp = tmpd.data();
+      cnt = nb.size();
+    }
+    std::fill_n(acc, kFpfhDim, 0.0);
+    for (std::size_t t = 0; t < cnt; ++t) {
+      const auto u = static_cast<std::size_t>(nbp[t]);
+      if (!spfh_ok[u]) continue;
+      const double w = 1.0 / static_cast<double>(dp[t]);
+      const double* h = &spfh[u * kFpfhDim];
+      for (int b = 0; b < kFpfhDim; ++b) acc[b] += w * h[b];
+    }
+    for (int blk = 0; blk < 3; ++blk) {
+      double sum = 0.0;
+      for (int b = 0; b < 11; ++b) sum += acc[blk * 11 + b];
+      const double sc = sum > 0.0 ? 100.0 / sum : 0.0;
+      for (int b = 0; b < 11; ++b) acc[blk * 11 + b] *= sc;
+    }
+    fs.indices.push_back(query_input_index(q));
+    fs.normals.push_back(qn[q]);
+    for (int b = 0; b < kFpfhDim; ++b) fs.data.push_back(static_cast<float>(acc[b] + own[b]));
+  }
+  fs.fpfh_ms = sw.elapsed_ms();
+  if (fs.indices.empty()) fs.reason = "no point has enough neighbours for a feature";
+  return fs;
+}
+
+// ------------------------------------------------------------------------------------------------
+// Matching
+
+namespace {
+
+struct FeatureAdaptor {
+  const float* data = nullptr;
+  std::size_t n = 0;
+  [[nodiscard]] std::size_t kdtree_get_point_count() const { return n; }
+  [[nodiscard]] float kdtree_get_pt(std::size_t i, std::size_t d) const { return data[i * kFpfhDim + d]; }
+  template <class BBOX>
+  bool kdtree_get_bbox(BBOX&) const {
+    return false;
+  }
+};
+using FeatureTree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, FeatureAdaptor>, FeatureAdaptor, kFpfhDim,
+                                        std::uint32_t>;
+
+}  // namespace
+
+struct FeatureMatcher::Impl {
+  std::vector<float> data;
+  std::vector<int> indices;
+  FeatureAdaptor adaptor;
+  std::unique_ptr<FeatureTree> tree;
+};
+
+FeatureMatcher::FeatureMatcher() = default;
+FeatureMatcher::~FeatureMatcher() = default;
+FeatureMatcher::FeatureMatcher(FeatureMatcher&&) noexcept = default;
+FeatureMatcher& FeatureMatcher::operator=(FeatureMatcher&&) noexcept = default;
+
+void FeatureMatcher::set_model(const FeatureSet& model) {
+  impl_ = std::make_unique<Impl>();
+  impl_->data = model.data;
+  impl_->indices = model.indices;
+  impl_->adaptor = {impl_->data.data(), impl_->indices.size()};
+  if (!impl_->indices.empty())
+    impl_->tree = std::make_unique<FeatureTree>(kFpfhDim, impl_->adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+}
+
+bool FeatureMatcher::has_model() const { return impl_ && impl_->tree; }
+
+MatchResult FeatureMatcher::match(const FeatureSet& camera, const MatchConfig& cfg, const std::vector<Vec3>* model_points,
+                                  const std::vector<Vec3>* camera_points) const {
+  MatchResult res;
+  Stopwatch sw;
+  if (!has_model() || camera.size() == 0) return res;
+  const std::size_t nc = camera.size();
+  const bool need_second = cfg.ratio < 1.0 || true;  // the ratio is also the cap's ranking score
+  struct Cand {
+    std::uint32_t m;
+    float d1, d2;
+  };
+  std::vector<Cand> fwd(nc);
+  const std::size_t k = std::min<std::size_t>(need_second ? 2 : 1, impl_->indices.size());
+  for (std::size_t j = 0; j < nc; ++j) {
+    std::uint32_t idx[2] = {0, 0};
+    float d[2] = {0.f, std::numeric_limits<float>::infinity()};
+    impl_->tree->knnSearch(camera.row(j), k, idx, d);
+    fwd[j] = {idx[0], d[0], k > 1 ? d[1] : std::numeric_limits<float>::infinity()};
+  }
+  std::vector<char> keep(nc, 1);
+  if (cfg.mutual) {
+    FeatureAdaptor cam{camera.data.data(), nc};
+    FeatureTree ctree(kFpfhDim, cam, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    // Reverse query once per distinct model feature hit.
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> back;  // (model row, best camera row)
+    std::vector<std::uint32_t> rows(nc);
+    for (std::size_t j = 0; j < nc; ++j) rows[j] = fwd[j].m;
+    std::vector<std::uint32_t> uniq = rows;
+    std::sort(uniq.begin(), uniq.end());
+    uniq.erase(std::unique(uniq.begin(), uniq.end()), uniq.end());
+    std::vector<std::uint32_t> best_cam(uniq.size());
+    for (std::size_t u = 0; u < uniq.size(); ++u) {
+      std::uint32_t idx = 0;
+      float d = 0.f;
+      ctree.knnSearch(impl_->data.data() + static_cast<std::size_t>(uniq[u]) * kFpfhDim, 1, &idx, &d);
+      best_cam[u] = idx;
+    }
+    for (std::size_t j = 0; j < nc; ++j) {
+      const auto it = std::lower_bound(uniq.begin(), uniq.end(), rows[j]);
+      if (best_cam[static_cast<std::size_t>(it - uniq.begin())] != j) keep[j] = 0;
+    }
+  }
+  std::vector<Correspondence> c;
+  c.reserve(nc);
+  for (std::size_t j = 0; j < nc; ++j) {
+    if (!keep[j]) continue;
+    const float r = fwd[j].d2 > 0.f && std::isfinite(fwd[j].d2) ? std::sqrt(fwd[j].d1 / fwd[j].d2) : 1.0f;
+    if (cfg.ratio < 1.0 && r >= cfg.ratio) continue;
+    c.push_back({impl_->indices[fwd[j].m], camera.indices[j], r});
+  }
+  if (cfg.tuple_test && model_points && camera_points && c.size() >= 3) {
+    Rng rng(derive_seed(cfg.seed, 11));
+    std::uniform_int_distribution<std::size_t> pick(0, c.size() - 1);
+    std::vector<char> acc(c.size(), 0);
+    std::size_t accepted = 0;
+    const std::size_t trials = cfg.tuple_trials_per_corr * c.size();
+    const double tau = cfg.tuple_scale;
+    auto ok = [&](const Correspondence& a, const Correspondence& b) {
+      const double lm = ((*model_points)[static_cast<std::size_t>(a.source)] - (*model_points)[static_cast<std::size_t>(b.source)]).norm();
+      const double lc = ((*camera_points)[static_cast<std::size_t>(a.target)] - (*camera_points)[static_cast<std::size_t>(b.target)]).norm();
+      return lm > 0 && lc > 0 && lc / lm > tau && lc / lm < 1.0 / tau;
+    };
+    for (std::size_t t = 0; t < trials && accepted < 1000; ++t) {
+      const std::size_t a = pick(rng), b = pick(rng), d = pick(rng);
+      if (a == b || b == d || a == d) continue;
+      if (ok(c[a], c[b]) && ok(c[b], c[d]) && ok(c[a], c[d])) {
+        acc[a] = acc[b] = acc[d] = 1;
+        ++accepted;
+      }
+    }
+    std::vector<Correspondence> kept;
+    for (std::size_t i = 0; i < c.size(); ++i)
+      if (acc[i]) kept.push_back(c[i]);
+    c.swap(kept);
+  }
+  std::stable_sort(c.begin(), c.end(), [](const Correspondence& a, const Correspondence& b) { return a.score < b.score; });
+  res.mutual_count = c.size();
+  if (cfg.max_correspondences > 0 && c.size() > cfg.max_correspondences) c.resize(cfg.max_correspondences);
+  res.correspondences = std::move(c);
+  res.ms = sw.elapsed_ms();
+  return res;
+}
+
+}  // namespace frdac::registration

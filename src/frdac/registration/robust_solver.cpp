@@ -1,0 +1,427 @@
+#include "frdac/registration/robust_solver.hpp"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "frdac/core/rng.hpp"
+#include "frdac/core/timer.hpp"
+
+namespace frdac::registration {
+
+const char* to_string(RegistrationStatus s) {
+  switch (s) {
+    case RegistrationStatus::Ok: return "ok";
+    case RegistrationStatus::InvalidInput: return "invalid_input";
+    case RegistrationStatus::TooFewCorrespondences: return "too_few_correspondences";
+    case RegistrationStatus::Degenerate: return "degenerate";
+    case RegistrationStatus::NoConsensus: return "no_consensus";
+    case RegistrationStatus::ScaleOutOfPrior: return "scale_out_of_prior";
+    case RegistrationStatus::LowOverlap: return "low_overlap";
+  }
+  return "unknown";
+}
+
+// ------------------------------------------------------------------------------------------------
+ScalarTlsResult scalar_tls(const std::vector<double>& x, const std::vector<double>& hw, double cbar2, double lo,
+                           double hi) {
+  ScalarTlsResult res;
+  const std::size_t K = x.size();
+  if (K == 0 || hw.size() != K) return res;
+  struct Ev {
+    double v;
+    int k;
+    bool enter;
+  };
+  std::vector<Ev> ev;
+  ev.reserve(2 * K);
+  for (std::size_t k = 0; k < K; ++k) {
+    if (!(hw[k] > 0.0) || !std::isfinite(x[k])) continue;
+    ev.push_back({x[k] - hw[k], static_cast<int>(k), true});
+    ev.push_back({x[k] + hw[k], static_cast<int>(k), false});
+  }
+  if (ev.empty()) return res;
+  std::sort(ev.begin(), ev.end(), [](const Ev& a, const Ev& b) {
+    if (a.v != b.v) return a.v < b.v;
+    return a.enter && !b.enter;  // closed intervals: enter before exit at a tie
+  });
+  // alpha_k = hw_k / sqrt(cbar2)  =>  w_k = cbar2 / hw_k^2
+  double sw = 0, swx = 0, swx2 = 0;
+  std::size_t cnt = 0;
+  double best_cost = std::numeric_limits<double>::infinity(), best_x = 0;
+  for (std::size_t e = 0; e < ev.size(); ++e) {
+    const auto k = static_cast<std::size_t>(ev[e].k);
+    const double w = cbar2 / (hw[k] * hw[k]);
+    if (ev[e].enter) {
+      sw += w;
+      swx += w * x[k];
+      swx2 += w * x[k] * x[k];
+      ++cnt;
+    } else {
+      sw -= w;
+      swx -= w * x[k];
+      swx2 -= w * x[k] * x[k];
+      --cnt;
+    }
+    // Evaluate once all events at this coordinate are processed (and only non-empty sets).
+    if (e + 1 < ev.size() && ev[e + 1].v == ev[e].v && ev[e + 1].enter == ev[e].enter) continue;
+    if (cnt == 0 || !(sw > 0.0)) continue;
+    const double xh = swx / sw;
+    if (xh < lo || xh > hi) continue;
+    const double cost = std::max(0.0, swx2 - swx * swx / sw) + cbar2 * static_cast<double>(K - cnt);
+    if (cost < best_cost) {
+      best_cost = cost;
+      best_x = xh;
+    }
+  }
+  if (!std::isfinite(best_cost)) return res;
+  // Refine: recompute the exact consensus of the winner (guards against running-sum drift).
+  double s0 = 0, s1 = 0;
+  for (std::size_t k = 0; k < K; ++k)
+    if (hw[k] > 0.0 && std::abs(x[k] - best_x) <= hw[k]) {
+      const double w = 1.0 / (hw[k] * hw[k]);
+      s0 += w;
+      s1 += w * x[k];
+    }
+  if (s0 > 0.0 && s1 / s0 >= lo && s1 / s0 <= hi) best_x = s1 / s0;
+  res.estimate = best_x;
+  res.cost = best_cost;
+  for (std::size_t k = 0; k < K; ++k)
+    if (hw[k] > 0.0 && std::abs(x[k] - best_x) <= hw[k]) res.inliers.push_back(static_cast<int>(k));
+  res.valid = true;
+  return res;
+}
+
+// ------------------------------------------------------------------------------------------------
+namespace {
+
+Mat3 weighted_rotation(const std::vector<Vec3>& a, const std::vector<Vec3>& b, const std::vector<double>& w) {
+  Mat3 H = Mat3::Zero();
+  for (std::size_t k = 0; k < a.size(); ++k) H.noalias() += w[k] * b[k] * a[k].transpose();
+  // R = argmax tr(R^T H) = U diag(1, 1, det(U V^T)) V^T  with H = U S V^T (b ~ R a)
+  Eigen::JacobiSVD<Mat3> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 D = Mat3::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  return svd.matrixU() * D * svd.matrixV().transpose();
+}
+
+}  // namespace
+
+RotationResult gnc_tls_rotation(const std::vector<Vec3>& a, const std::vector<Vec3>& b, double delta,
+                                double gnc_factor, int max_iterations, double cost_threshold) {
+  RotationResult res;
+  const std::size_t K = a.size();
+  if (K < 2 || b.size() != K || !(delta > 0.0)) return res;
+  std::vector<double> w(K, 1.0), r2(K);
+  Mat3 R = weighted_rotation(a, b, w);
+  const double d2 = delta * delta;
+  auto residuals = [&] {
+    double mx = 0;
+    for (std::size_t k = 0; k < K; ++k) {
+      r2[k] = (b[k] - R * a[k]).squaredNorm();
+      mx = std::max(mx, r2[k]);
+    }
+    return mx;
+  };
+  const double rmax = residuals();
+  double mu = d2 / (2.0 * rmax - d2);
+  int it = 0;
+  if (mu > 0.0) {
+    double prev_cost = std::numeric_limits<double>::infinity();
+    for (it = 0; it < max_iterations; ++it) {
+      for (std::size_t k = 0; k < K; ++k) {
+        const double lo = mu / (mu + 1.0) * d2, hi = (mu + 1.0) / mu * d2;
+        if (r2[k] <= lo) w[k] = 1.0;
+        else if (r2[k] >= hi) w[k] = 0.0;
+        else w[k] = delta * std::sqrt(mu * (mu + 1.0)) / std::sqrt(r2[k]) - mu;
+      }
+      double cost = 0;
+      for (std::size_t k = 0; k < K; ++k) cost += w[k] * r2[k];
+      double wsum = 0;
+      for (double x : w) wsum += x;
+      if (wsum <= 0.0) break;
+      R = weighted_rotation(a, b, w);
+      residuals();
+      if (std::abs(cost - prev_cost) < cost_threshold) break;
+      prev_cost = cost;
+      mu *= gnc_factor;
+    }
+  } else {
+    std::fill(w.begin(), w.end(), 1.0);  // all residuals within the bound: the LS rotation stands
+  }
+  res.R = R;
+  res.iterations = it;
+  for (std::size_t k = 0; k < K; ++k)
+    if (w[k] >= 0.5) res.inliers.push_back(static_cast<int>(k));
+  res.valid = true;
+  return res;
+}
+
+TranslationResult tls_translation(const std::vector<Vec3>& a, const std::vector<Vec3>& b, double s, const Mat3& R,
+                                  double bound) {
+  TranslationResult res;
+  const std::size_t K = a.size();
+  if (K == 0 || b.size() != K || !(bound > 0.0)) return res;
+  std::vector<double> comp(K), hw(K, bound);
+  std::vector<int> votes(K, 0);
+  for (int ax = 0; ax < 3; ++ax) {
+    for (std::size_t k = 0; k < K; ++k) comp[k] = (b[k] - s * (R * a[k]))(ax);
+    const ScalarTlsResult r = scalar_tls(comp, hw, 1.0);
+    if (!r.valid) return res;
+    res.t(ax) = r.estimate;
+    for (int k : r.inliers) ++votes[static_cast<std::size_t>(k)];
+  }
+  for (std::size_t k = 0; k < K; ++k)
+    if (votes[k] == 3) res.inliers.push_back(static_cast<int>(k));
+  res.valid = true;
+  return res;
+}
+
+bool fit_similarity(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, const std::vector<int>& idx,
+                    const std::vector<double>* w, bool with_scale, Similarity3& T) {
+  if (idx.size() < 3) return false;
+  double W = 0;
+  Vec3 ma = Vec3::Zero(), mb = Vec3::Zero();
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    const auto i = static_cast<std::size_t>(idx[k]);
+    const double wi = w ? (*w)[k] : 1.0;
+    W += wi;
+    ma += wi * src[i];
+    mb += wi * dst[i];
+  }
+  if (!(W > 0.0)) return false;
+  ma /= W;
+  mb /= W;
+  Mat3 S = Mat3::Zero();
+  double va = 0;
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    const auto i = static_cast<std::size_t>(idx[k]);
+    const double wi = w ? (*w)[k] : 1.0;
+    const Vec3 da = src[i] - ma, db = dst[i] - mb;
+    S.noalias() += wi * db * da.transpose();
+    va += wi * da.squaredNorm();
+  }
+  S /= W;
+  va /= W;
+  if (!(va > 0.0)) return false;
+  Eigen::JacobiSVD<Mat3> svd(S, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Vec3 sv = svd.singularValues();
+  if (!(sv(0) > 0.0) || sv(1) < 1e-9 * sv(0)) return false;  // collinear sources or targets
+  Mat3 D = Mat3::Identity();
+  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1.0;
+  T.R = svd.matrixU() * D * svd.matrixV().transpose();
+  T.s = with_scale ? (sv(0) * D(0, 0) + sv(1) * D(1, 1) + sv(2) * D(2, 2)) / va : 1.0;
+  if (!(T.s > 0.0)) return false;
+  T.t = mb - T.s * (T.R * ma);
+  return true;
+}
+
+double collinearity_ratio(const std::vector<Vec3>& pts, const std::vector<int>& idx) {
+  if (idx.size() < 2) return 0.0;
+  Vec3 m = Vec3::Zero();
+  for (int i : idx) m += pts[static_cast<std::size_t>(i)];
+  m /= static_cast<double>(idx.size());
+  Mat3 C = Mat3::Zero();
+  for (int i : idx) {
+    const Vec3 d = pts[static_cast<std::size_t>(i)] - m;
+    C.noalias() += d * d.transpose();
+  }
+  Eigen::JacobiSVD<Mat3> svd(C);
+  const Vec3 s = svd.singularValues();
+  if (!(s(0) > 0.0)) return 0.0;
+  return std::sqrt(std::max(0.0, s(1)) / s(0));
+}
+
+// ------------------------------------------------------------------------------------------------
+RegistrationResult solve_robust(const std::vector<Vec3>& src, const std::vector<Vec3>& dst,
+                                const RobustSolverConfig& cfg) {
+  RegistrationResult res;
+  Stopwatch total;
+  auto fail = [&](RegistrationStatus st, std::string why) {
+    res.status = st;
+    res.reason = std::move(why);
+    res.inliers.clear();
+    res.T_target_source = Similarity3::identity();
+    res.A_target_source = Affine3::Identity();
+    res.scale = 1.0;
+    res.timings.total_ms = total.elapsed_ms();
+    return res;
+  };
+  const std::size_t N = src.size();
+  if (dst.size() != N) return fail(RegistrationStatus::InvalidInput, "source and target sizes differ");
+  if (!(cfg.noise_bound > 0.0) || !std::isfinite(cfg.noise_bound) || !(cfg.cbar2 > 0.0))
+    return fail(RegistrationStatus::InvalidInput, "noise_bound and cbar2 must be finite and > 0");
+  if (cfg.estimate_scale && !(cfg.scale_min > 0.0 && cfg.scale_min <= cfg.scale_max))
+    return fail(RegistrationStatus::InvalidInput, "scale prior must satisfy 0 < scale_min <= scale_max");
+  if (!cfg.estimate_scale && !(cfg.known_scale > 0.0))
+    return fail(RegistrationStatus::InvalidInput, "known_scale must be > 0");
+  for (std::size_t i = 0; i < N; ++i)
+    if (!src[i].allFinite() || !dst[i].allFinite())
+      return fail(RegistrationStatus::InvalidInput, "non-finite point in correspondence " + std::to_string(i));
+  if (N < 3) return fail(RegistrationStatus::TooFewCorrespondences, "fewer than 3 correspondences (" + std::to_string(N) + ")");
+  {
+    std::vector<int> all(N);
+    std::iota(all.begin(), all.end(), 0);
+    if (collinearity_ratio(src, all) < cfg.collinear_tolerance)
+      return fail(RegistrationStatus::Degenerate, "all source points collinear or coincident");
+    if (collinearity_ratio(dst, all) < cfg.collinear_tolerance)
+      return fail(RegistrationStatus::Degenerate, "all target points collinear or coincident");
+  }
+  const double beta = cfg.noise_bound;
+  const double cbar = std::sqrt(cfg.cbar2);
+  const double pair_bound = 2.0 * beta * cbar;  // bound on | |b_ij| - s|a_ij| |
+  const double min_len = 1e-9;
+
+  // --- 1. scale ---
+  Stopwatch sw;
+  double s_hat = cfg.estimate_scale ? 1.0 : cfg.known_scale;
+  if (cfg.estimate_scale) {
+    const std::size_t M = N * (N - 1) / 2;
+    std::vector<double> x, hw;
+    const bool sub = M > cfg.max_scale_pairs;
+    const std::size_t K = sub ? cfg.max_scale_pairs : M;
+    x.reserve(K);
+    hw.reserve(K);
+    auto add = [&](std::size_t i, std::size_t j) {
+      const double la = (src[j] - src[i]).norm();
+      if (la < min_len) return;
+      const double lb = (dst[j] - dst[i]).norm();
+      const double xi = lb / la, h = pair_bound / la;
+      if (xi + h < cfg.scale_min || xi - h > cfg.scale_max) return;  // cannot be an inlier within the prior
+      x.push_back(xi);
+      hw.push_back(h);
+    };
+    if (!sub) {
+      for (std::size_t i = 0; i < N; ++i)
+        for (std::size_t j = i + 1; j < N; ++j) add(i, j);
+    } else {
+      Rng rng(derive_seed(cfg.seed, 3));
+      std::uniform_int_distribution<std::size_t> pick(0, N - 1);
+      for (std::size_t k = 0; k < K; ++k) {
+        std::size_t i = pick(rng), j = pick(rng);
+        if (i == j) continue;
+        add(std::min(i, j), std::max(i, j));
+      }
+    }
+    const ScalarTlsResult r = scalar_tls(x, hw, 1.0, cfg.scale_min, cfg.scale_max);
+    res.timings.scale_ms = sw.elapsed_ms();
+    if (!r.valid) return fail(RegistrationStatus::ScaleOutOfPrior, "no consistent pair scale inside the prior interval");
+    s_hat = r.estimate;
+  }
+  res.voted_scale = s_hat;
+
+  // --- 2. inlier graph and 3. max clique ---
+  sw.reset();
+  std::vector<int> clique;
+  if (cfg.use_clique) {
+    BitGraph g(N);
+    for (std::size_t i = 0; i < N; ++i)
+      for (std::size_t j = i + 1; j < N; ++j) {
+        const double la = (src[j] - src[i]).norm();
+        const double lb = (dst[j] - dst[i]).norm();
+        if (std::abs(lb - s_hat * la) <= pair_bound) g.add_edge(i, j);
+      }
+    res.timings.graph_ms = sw.elapsed_ms();
+    sw.reset();
+    const CliqueResult cr = max_clique(g, cfg.clique);
+    res.timings.clique_ms = sw.elapsed_ms();
+    clique = cr.vertices;
+    res.clique_optimal = cr.optimal;
+  } else {
+    clique.resize(N);
+    std::iota(clique.begin(), clique.end(), 0);
+    res.clique_optimal = false;
+  }
+  res.clique_size = clique.size();
+  if (clique.size() < std::max<std::size_t>(3, cfg.min_inliers))
+    return fail(RegistrationStatus::NoConsensus,
+                "largest consistent set has " + std::to_string(clique.size()) + " correspondences");
+
+  // --- 4. rotation (GNC-TLS on the clique's chain TIMs, targets divided by s) ---
+  sw.reset();
+  std::vector<Vec3> ta, tb;
+  const std::size_t Kc = clique.size();
+  ta.reserve(Kc);
+  tb.reserve(Kc);
+  for (std::size_t k = 0; k < Kc; ++k) {
+    const auto i = static_cast<std::size_t>(clique[k]), j = static_cast<std::size_t>(clique[(k + 1) % Kc]);
+    ta.push_back(src[j] - src[i]);
+    tb.push_back((dst[j] - dst[i]) / s_hat);
+  }
+  const RotationResult rr = gnc_tls_rotation(ta, tb, 2.0 * beta / s_hat, cfg.gnc_factor, cfg.gnc_max_iterations,
+                                             cfg.gnc_cost_threshold);
+  res.timings.rotation_ms = sw.elapsed_ms();
+  if (!rr.valid) return fail(RegistrationStatus::Degenerate, "rotation estimation failed");
+
+  // --- 5. translation (component-wise TLS on the clique) ---
+  sw.reset();
+  std::vector<Vec3> ca(Kc), cb(Kc);
+  for (std::size_t k = 0; k < Kc; ++k) {
+    ca[k] = src[static_cast<std::size_t>(clique[k])];
+    cb[k] = dst[static_cast<std::size_t>(clique[k])];
+  }
+  const TranslationResult tr = tls_translation(ca, cb, s_hat, rr.R, beta * cbar);
+  res.timings.translation_ms = sw.elapsed_ms();
+  if (!tr.valid) return fail(RegistrationStatus::NoConsensus, "translation estimation failed");
+  std::vector<int> inl;
+  for (int k : tr.inliers) inl.push_back(clique[static_cast<std::size_t>(k)]);
+  Similarity3 T{s_hat, rr.R, tr.t};
+
+  // --- 6. polish and re-selection ---
+  sw.reset();
+  // LS fit on a subset; in known-scale mode the scale is fixed and t recomputed for it.
+  auto fit = [&](const std::vector<int>& idx, Similarity3& out) {
+    if (!fit_similarity(src, dst, idx, nullptr, cfg.estimate_scale, out)) return false;
+    if (!cfg.estimate_scale) {
+      Vec3 ma = Vec3::Zero(), mb = Vec3::Zero();
+      for (int i : idx) {
+        ma += src[static_cast<std::size_t>(i)];
+        mb += dst[static_cast<std::size_t>(i)];
+      }
+      ma /= static_cast<double>(idx.size());
+      mb /= static_cast<double>(idx.size());
+      out.s = cfg.known_scale;
+      out.t = mb - cfg.known_scale * (out.R * ma);
+    }
+    return true;
+  };
+  if (cfg.polish && inl.size() >= 3) {
+    Similarity3 Tp;
+    if (fit(inl, Tp)) T = Tp;
+    const double gate2 = beta * beta * cfg.cbar2;
+    for (int it = 0; it < cfg.reselect_iterations; ++it) {
+      std::vector<int> sel;
+      for (std::size_t i = 0; i < N; ++i)
+        if ((dst[i] - T * src[i]).squaredNorm() <= gate2) sel.push_back(static_cast<int>(i));
+      if (sel.size() < 3) break;
+      const bool same = sel == inl;
+      Similarity3 Tn;
+      if (!fit(sel, Tn)) break;
+      T = Tn;
+      inl = sel;
+      if (same) break;
+    }
+  }
+  res.timings.polish_ms = sw.elapsed_ms();
+  std::sort(inl.begin(), inl.end());
+  if (inl.size() < std::max<std::size_t>(3, cfg.min_inliers))
+    return fail(RegistrationStatus::NoConsensus, "only " + std::to_string(inl.size()) + " final inliers");
+  if (collinearity_ratio(src, inl) < cfg.collinear_tolerance)
+    return fail(RegistrationStatus::Degenerate, "final inliers are collinear: rotation about their line unobservable");
+  if (cfg.estimate_scale && (T.s < cfg.scale_min || T.s > cfg.scale_max))
+    return fail(RegistrationStatus::ScaleOutOfPrior, "polished scale " + std::to_string(T.s) + " outside the prior");
+  double ss = 0;
+  for (int i : inl) ss += (dst[static_cast<std::size_t>(i)] - T * src[static_cast<std::size_t>(i)]).squaredNorm();
+  res.rms_residual = std::sqrt(ss / static_cast<double>(inl.size()));
+  res.status = RegistrationStatus::Ok;
+  res.T_target_source = T;
+  res.A_target_source = T.affine();
+  res.scale = T.s;
+  res.inliers = std::move(inl);
+  res.timings.total_ms = total.elapsed_ms();
+  return res;
+}
+
+}  // namespace frdac::registration
