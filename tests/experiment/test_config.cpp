@@ -1,0 +1,234 @@
+// StudyConfig: defaults = the paper's Sec. III-F, YAML load/save round trip, error messages.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "frdac/experiment/config.hpp"
+
+namespace fe = frdac::experiment;
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::string error_of(const std::string& yaml) {
+  try {
+    (void)fe::parse_study_config(yaml, "test.yaml");
+  } catch (const fe::ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::filesystem::path temp_dir(const std::string& name) {
+  auto p = std::filesystem::temp_directory_path() / ("frdac_test_config_" + name);
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p;
+}
+
+}  // namespace
+
+TEST(StudyConfig, DefaultsAreThePapersParameters) {
+  const auto c = fe::default_study_config();
+  EXPECT_EQ(c.registration.n_m, 8000);
+  EXPECT_EQ(c.registration.n_s, 8000);
+  EXPECT_DOUBLE_EQ(c.registration.fpfh_search_radius, 0.02);
+  EXPECT_DOUBLE_EQ(c.registration.fpfh_normal_radius, 0.06);
+  EXPECT_DOUBLE_EQ(c.ours.dibs_stretch_factor, 1.2);
+  EXPECT_DOUBLE_EQ(c.ours.ctg_radius, 0.005);
+  EXPECT_DOUBLE_EQ(c.ours.d_safe, 0.010);
+  EXPECT_DOUBLE_EQ(c.ryden.d_safe, 0.008);
+  EXPECT_DOUBLE_EQ(c.ryden.r1, 0.00499);
+  EXPECT_DOUBLE_EQ(c.ryden.r2, 0.00501);
+  EXPECT_DOUBLE_EQ(c.ryden.r3, 0.01);
+  EXPECT_DOUBLE_EQ(c.ryden.rf, 0.008);
+  EXPECT_NEAR(c.ryden.theta, 1.0 * kDeg, 1e-15);
+  EXPECT_DOUBLE_EQ(c.ryden.stiffness, 600.0);
+  EXPECT_EQ(c.ryden.cloud_points, 1000);
+  EXPECT_EQ(c.controller.compliance, (std::array<double, 3>{1000, 1000, 1000}));
+  EXPECT_DOUBLE_EQ(c.controller.sigma0, 700.0);   // 0.7 N/mm
+  EXPECT_DOUBLE_EQ(c.controller.sigma1, 10.0);    // 0.01 N s/mm
+  EXPECT_DOUBLE_EQ(c.controller.coulomb, 10.5);
+  EXPECT_DOUBLE_EQ(c.controller.transition, 0.002);
+  EXPECT_NEAR(c.controller.min_motion_angle, 80.0 * kDeg, 1e-15);
+  EXPECT_NEAR(c.controller.max_motion_angle, 110.0 * kDeg, 1e-15);
+  EXPECT_DOUBLE_EQ(c.surgeon.stride_max, 0.002);
+  EXPECT_EQ(c.runs_per_level, 4);
+  EXPECT_DOUBLE_EQ(c.timeout, 600.0);
+  EXPECT_DOUBLE_EQ(c.loop.haptic_rate_hz, 1000.0);
+  EXPECT_DOUBLE_EQ(c.loop.camera_rate_hz, 10.0);
+  EXPECT_FALSE(c.loop.paper_faithful_single_loop);
+  EXPECT_EQ(c.phantom.triangles, 122806);
+  ASSERT_EQ(c.scenarios.size(), 4u);
+  EXPECT_EQ(c.scenarios[0].name, "static");
+  EXPECT_EQ(c.scenarios[1].name, "dynamic-slow");
+  EXPECT_EQ(c.scenarios[2].name, "dynamic-fast");
+  EXPECT_EQ(c.scenarios[3].name, "dynamic-mixed");
+  const auto& st = c.scenarios[0];
+  EXPECT_DOUBLE_EQ(st.epsilon, 0.008);
+  EXPECT_DOUBLE_EQ(st.d_n, 0.01);
+  EXPECT_EQ(st.n_full, 72);
+  EXPECT_EQ(fe::effective_runs(c, st), 1);
+  for (std::size_t i = 1; i < 4; ++i) {
+    EXPECT_DOUBLE_EQ(c.scenarios[i].epsilon, 0.015);
+    EXPECT_DOUBLE_EQ(c.scenarios[i].d_n, 0.02);
+    EXPECT_EQ(fe::effective_runs(c, c.scenarios[i]), 4);
+  }
+  EXPECT_EQ(c.methods, (std::vector<fe::Method>{fe::Method::Ours, fe::Method::Ryden}));
+  EXPECT_EQ(fe::validate(c), "");
+}
+
+TEST(StudyConfig, ShippedStudyYamlIsExactlyTheDefaults) {
+  const std::filesystem::path file = std::filesystem::path(FRDAC_SOURCE_DIR) / "config" / "study.yaml";
+  ASSERT_TRUE(std::filesystem::exists(file)) << file;
+  const auto c = fe::load_study_config(file.string());
+  EXPECT_TRUE(c == fe::default_study_config()) << "config/study.yaml drifted from default_study_config()";
+}
+
+TEST(StudyConfig, EmptyDocumentGivesDefaults) {
+  EXPECT_TRUE(fe::parse_study_config("") == fe::default_study_config());
+  EXPECT_TRUE(fe::parse_study_config("# only a comment\n") == fe::default_study_config());
+}
+
+TEST(StudyConfig, OmittedKeysKeepDefaults) {
+  const auto c = fe::parse_study_config("ours:\n  d_safe_m: 0.015\nseed: 42\n");
+  EXPECT_DOUBLE_EQ(c.ours.d_safe, 0.015);
+  EXPECT_EQ(c.seed, 42u);
+  EXPECT_DOUBLE_EQ(c.ours.ctg_radius, 0.005);  // sibling untouched
+  EXPECT_DOUBLE_EQ(c.ryden.d_safe, 0.008);
+  EXPECT_EQ(c.scenarios.size(), 4u);
+}
+
+TEST(StudyConfig, SaveLoadRoundTripIsExact) {
+  auto c = fe::default_study_config();
+  c.seed = 123456789012345ull;
+  c.noise_scale = 0.3;
+  c.methods = {fe::Method::Ryden};
+  c.ours.d_safe = 0.1 + 0.2;  // not exactly representable in short decimal
+  c.ryden.theta = 1.234567 * kDeg;
+  c.controller.compliance = {1000.0, 2000.5, 1.0 / 3.0};
+  c.surgeon.constrained_step = fe::ConstrainedStep::ComplianceClipped;
+  c.camera.hfov = 0.987654321;
+  c.loop.paper_faithful_single_loop = true;
+  c.phantom.source = "/data/my \"aorta\".ply";
+  c.phantom.unit = "mm";
+  c.scenarios.resize(2);
+  c.scenarios[1].runs = 3;
+  c.scenarios[1].seeds = {7, 8, 9};
+  fe::ScenarioConfig custom = *fe::builtin_scenario("dynamic-fast");
+  custom.name = "dynamic-super-fast";
+  custom.deformation = "super-fast";
+  custom.d_safe_ours = 0.015;
+  c.scenarios.push_back(custom);
+  ASSERT_EQ(fe::validate(c), "");
+
+  const auto dir = temp_dir("roundtrip");
+  const std::string path = (dir / "effective.yaml").string();
+  fe::save_yaml(c, path);
+  const auto back = fe::load_study_config(path);
+  EXPECT_TRUE(back == c) << fe::to_yaml(back);
+  EXPECT_EQ(back.scenarios[2].name, "dynamic-super-fast");
+  EXPECT_EQ(back.phantom.source, c.phantom.source);
+  EXPECT_EQ(fe::to_yaml(back), fe::to_yaml(c));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(StudyConfig, UnknownKeysAreNamedWithTheirPath) {
+  auto e = error_of("ours:\n  d_saf_m: 0.01\n");
+  EXPECT_NE(e.find("test.yaml:2"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown key 'ours.d_saf_m'"), std::string::npos) << e;
+  e = error_of("seeed: 3\n");
+  EXPECT_NE(e.find("unknown key 'seeed'"), std::string::npos) << e;
+  e = error_of("scenarios:\n  static:\n    epsilon: 0.01\n");
+  EXPECT_NE(e.find("unknown key 'scenarios.static.epsilon'"), std::string::npos) << e;
+  e = error_of("deformation:\n  slow:\n    amplitude_m: 0.01\n");
+  EXPECT_NE(e.find("unknown key 'deformation.slow.amplitude_m'"), std::string::npos) << e;
+}
+
+TEST(StudyConfig, BadValuesNameKeyAndValue) {
+  struct Case { const char* yaml; const char* expected; };
+  const Case cases[] = {
+      {"ours:\n  d_safe_m: -0.01\n", "key 'ours.d_safe_m': value '-0.01' must be > 0"},
+      {"ours:\n  d_safe_m: abc\n", "key 'ours.d_safe_m': value 'abc' is not a number"},
+      {"timeout_s: .inf\n", "key 'timeout_s': value '.inf' is not finite"},
+      {"runs_per_level: 2.5\n", "key 'runs_per_level': value '2.5' is not an integer"},
+      {"runs_per_level: 0\n", "key 'runs_per_level': value '0' must be >= 1"},
+      {"seed: -4\n", "key 'seed': value '-4' is not a non-negative integer"},
+      {"methods: [ours, rydn]\n", "key 'methods[1]': value 'rydn' is not a method"},
+      {"methods: [ours, ours]\n", "key 'methods': value 'ours' is listed twice"},
+      {"loop:\n  paper_faithful_single_loop: maybe\n", "key 'loop.paper_faithful_single_loop': value 'maybe' is not a boolean"},
+      {"surgeon:\n  constrained_step: long\n", "key 'surgeon.constrained_step': value 'long' is not one of"},
+      {"controller:\n  compliance: [1, 2]\n", "key 'controller.compliance': value '<sequence>' must be a list of 3 numbers"},
+      {"controller:\n  min_motion_angle_deg: 120\n", "key 'controller.max_motion_angle_deg': value '110' must be > controller.min_motion_angle_deg"},
+      {"ryden:\n  r2_m: 0.004\n", "key 'ryden.r2_m': value '0.004' must be > ryden.r1_m"},
+      {"scenarios:\n  static:\n    deformation: wobbly\n", "key 'scenarios.static.deformation': value 'wobbly' is not one of"},
+      {"scenarios:\n  static:\n    runs: 2\n    seeds: [1]\n", "key 'scenarios.static.seeds': value '1 seeds' must list exactly one seed per run (2)"},
+      {"scenarios:\n  my-test:\n    runs: 2\n", "'my-test' is not a built-in scenario"},
+      {"scenarios:\n  my-test:\n    base: nope\n", "key 'scenarios.my-test.base': value 'nope' is not a built-in scenario"},
+      {"scenarios:\n  Bad Name:\n    base: static\n", "value 'Bad Name' is not a valid name"},
+      {"ours: 3\n", "key 'ours': expected a map"},
+      {"- a\n- b\n", "the document must be a YAML map"},
+      {"ours: {d_safe_m: [1, 2\n", "YAML syntax error"},
+      {"phantom:\n  triangles: 7\n", "key 'phantom.triangles': value '7' must be an even number"},
+  };
+  for (const auto& c : cases) {
+    const std::string e = error_of(c.yaml);
+    EXPECT_NE(e.find(c.expected), std::string::npos) << "yaml:\n" << c.yaml << "error: " << e;
+    EXPECT_EQ(e.rfind("test.yaml", 0), 0u) << "error must start with the origin: " << e;
+  }
+}
+
+TEST(StudyConfig, MissingFileIsAConfigError) {
+  EXPECT_THROW((void)fe::load_study_config("/nonexistent/dir/study.yaml"), fe::ConfigError);
+  EXPECT_THROW(fe::save_yaml(fe::default_study_config(), "/nonexistent/dir/out.yaml"), fe::ConfigError);
+}
+
+TEST(StudyConfig, ScenariosReplaceTheListAndCustomNamesUseBase) {
+  const auto c = fe::parse_study_config(
+      "scenarios:\n"
+      "  dynamic-mixed:\n"
+      "    runs: 2\n"
+      "  mixed-d15:\n"
+      "    base: dynamic-mixed\n"
+      "    d_safe_ours_m: 0.015\n"
+      "  static:\n");
+  ASSERT_EQ(c.scenarios.size(), 3u);
+  EXPECT_EQ(c.scenarios[0].name, "dynamic-mixed");  // file order is run order
+  EXPECT_EQ(c.scenarios[0].runs, 2);
+  EXPECT_EQ(c.scenarios[1].name, "mixed-d15");
+  EXPECT_EQ(c.scenarios[1].deformation, "mixed");
+  EXPECT_DOUBLE_EQ(c.scenarios[1].epsilon, 0.015);
+  EXPECT_EQ(c.scenarios[2].name, "static");
+  EXPECT_DOUBLE_EQ(c.scenarios[2].epsilon, 0.008);
+  EXPECT_DOUBLE_EQ(fe::effective_d_safe(c, c.scenarios[1], fe::Method::Ours), 0.015);
+  EXPECT_DOUBLE_EQ(fe::effective_d_safe(c, c.scenarios[1], fe::Method::Ryden), 0.008);
+  EXPECT_DOUBLE_EQ(fe::effective_d_safe(c, c.scenarios[2], fe::Method::Ours), 0.010);
+  EXPECT_EQ(fe::effective_runs(c, c.scenarios[1]), 4);
+  EXPECT_NE(fe::find_scenario(c, "mixed-d15"), nullptr);
+  EXPECT_EQ(fe::find_scenario(c, "dynamic-slow"), nullptr);
+}
+
+TEST(StudyConfig, RunSeedsAreDeterministicDistinctAndOverridable) {
+  auto c = fe::default_study_config();
+  const auto& slow = c.scenarios[1];
+  const auto& fast = c.scenarios[2];
+  EXPECT_EQ(fe::run_seed(c, slow, 1), fe::run_seed(c, slow, 1));
+  EXPECT_NE(fe::run_seed(c, slow, 1), fe::run_seed(c, slow, 2));
+  EXPECT_NE(fe::run_seed(c, slow, 1), fe::run_seed(c, fast, 1));
+  const auto s1 = fe::run_seed(c, slow, 1);
+  c.seed = 2;
+  EXPECT_NE(fe::run_seed(c, c.scenarios[1], 1), s1);
+  c.scenarios[1].seeds = {11, 22, 33, 44};
+  EXPECT_EQ(fe::run_seed(c, c.scenarios[1], 3), 33u);
+}
+
+TEST(StudyConfig, MethodNames) {
+  EXPECT_EQ(fe::method_name(fe::Method::Ours), "ours");
+  EXPECT_EQ(fe::method_name(fe::Method::Ryden), "ryden");
+  EXPECT_EQ(fe::parse_method("ryden"), fe::Method::Ryden);
+  EXPECT_FALSE(fe::parse_method("Ryden").has_value());
+}

@@ -1,0 +1,345 @@
+// Per-run metrics on a scripted three-step run vs hand-computed values (specs/simulator.md 9),
+// CSV/JSON files, and the summary.json shape.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "frdac/experiment/metrics.hpp"
+
+namespace fe = frdac::experiment;
+using frdac::Vec3;
+using nlohmann::json;
+
+namespace {
+
+std::filesystem::path temp_dir(const std::string& name) {
+  auto p = std::filesystem::temp_directory_path() / ("frdac_test_metrics_" + name);
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p;
+}
+
+std::vector<std::string> read_lines(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string f; std::getline(ss, f, ',');) out.push_back(f);
+  return out;
+}
+
+/// The scripted run: three ticks 0.1 s apart, run ends at 0.3 s, d_safe = 10 mm.
+fe::RunLog scripted_run(fe::Method method = fe::Method::Ours, int run = 1, double shift = 0.0) {
+  fe::RunInfo info;
+  info.scenario = "static";
+  info.method = method;
+  info.run = run;
+  info.seed = 99;
+  info.d_safe = 0.010;
+  info.n_full = 72;
+  info.ac_model_size = 122806;
+  fe::RunLog log(info, 16);
+
+  // Rydén's d_phantom: tip to the nearest point of the downsampled cloud.
+  const std::vector<Vec3> cloud{{0.012, 0, 0}, {0, 0.02, 0}, {0.03, 0.03, 0.03}};
+  // The updated reference as a closed polygon (a 10 mm square at z = 1 mm).
+  const std::vector<Vec3> ref{{0, 0, 0.001}, {0.01, 0, 0.001}, {0.01, 0.01, 0.001}, {0, 0.01, 0.001}};
+
+  fe::TickRecord t;
+  t.t_s = 0.0;
+  t.tip_R = Vec3(0, 0, 0);
+  t.target_R = Vec3(0.003 + shift, 0.004, 0);  // |P - Q| = 5 mm
+  t.d_phantom_m = fe::nearest_point_distance(t.tip_R, cloud);  // 12 mm
+  t.d_traj_polyline_m = fe::distance_to_closed_polyline(Vec3(0.005, -0.002, 0), ref);  // sqrt(5) mm
+  t.clearance_true_m = 0.011;
+  t.ac_eval_s = 0.001;
+  t.registration_s = 0.016;
+  t.update_latency_s = 0.002;
+  log.add(t);
+
+  t = fe::TickRecord{};
+  t.t_s = 0.1;
+  t.target_index = 1;
+  t.tip_R = Vec3(0.001, 0, 0);
+  t.target_R = Vec3(0.001, 0, 0.002);  // 2 mm
+  t.d_phantom_m = 0.009;
+  t.d_traj_polyline_m = fe::distance_to_closed_polyline(Vec3(0.012, 0.005, 0.001), ref);  // 2 mm
+  t.clearance_true_m = 0.0095;  // below d_safe
+  t.violation = true;
+  t.state = fe::TickState::Constrained;
+  t.force_R = Vec3(1.5, -2.0, 0.25);
+  t.ac_eval_s = 0.003;
+  log.add(t);
+
+  t = fe::TickRecord{};
+  t.t_s = 0.2;
+  t.target_index = 1;
+  t.tip_R = Vec3(0, 0, 0);
+  t.target_R = Vec3(0, 0.006, 0.008);  // 10 mm
+  t.d_phantom_m = 0.0105;
+  t.d_traj_polyline_m = fe::distance_to_closed_polyline(Vec3(-0.003, -0.004, 0.001), ref);  // 5 mm
+  t.clearance_true_m = -0.001;  // penetration
+  t.ac_eval_s = 0.002;
+  t.registration_s = 0.018;
+  t.update_latency_s = 0.004;
+  log.add(t);
+
+  fe::RunEnd end;
+  end.termination = fe::Termination::Completed;
+  end.run_time_s = 0.3;
+  end.wall_time_s = 0.05;
+  end.targets_reached = 2;
+  log.finish(end);
+  return log;
+}
+
+}  // namespace
+
+TEST(Metrics, GeometryHelpers) {
+  const std::vector<Vec3> cloud{{0.012, 0, 0}, {0, 0.02, 0}};
+  EXPECT_DOUBLE_EQ(fe::nearest_point_distance(Vec3::Zero(), cloud), 0.012);
+  EXPECT_TRUE(std::isinf(fe::nearest_point_distance(Vec3::Zero(), {})));
+  const std::vector<Vec3> ref{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  EXPECT_NEAR(fe::distance_to_closed_polyline(Vec3(0.5, 0.5, 0), ref), 0.5, 1e-15);
+  EXPECT_NEAR(fe::distance_to_closed_polyline(Vec3(-0.5, 0.5, 0), ref), 0.5, 1e-15);  // closing edge 3 -> 0
+  EXPECT_NEAR(fe::distance_to_closed_polyline(Vec3(2, 2, 0), ref), std::sqrt(2.0), 1e-15);
+  EXPECT_NEAR(fe::distance_to_closed_polyline(Vec3(0.5, 0, 3), ref), 3.0, 1e-15);
+  EXPECT_DOUBLE_EQ(fe::paper_frequency_hz(0.016, 0.007), 1.0 / 0.023);
+  EXPECT_NEAR(fe::paper_frequency_hz(0.016, 0.007), 43.48, 0.005);  // paper Table I, ours
+  EXPECT_NEAR(fe::paper_frequency_hz(0.0, 0.028), 35.71, 0.005);    // paper Table I, Rydén
+  EXPECT_EQ(fe::paper_frequency_hz(0.0, 0.0), 0.0);
+}
+
+TEST(Metrics, ScriptedThreeStepRunMatchesHandComputedValues) {
+  const auto log = scripted_run();
+  const auto m = log.metrics();
+  EXPECT_TRUE(m.completed);
+  EXPECT_EQ(m.n_points, 3u);
+  // d_traj = (5 + 2 + 10) / 3 mm; SD = sqrt(((5-17/3)^2 + (2-17/3)^2 + (10-17/3)^2) / 2)
+  EXPECT_NEAR(m.d_traj.mean, 17.0 / 3.0 * 1e-3, 1e-15);
+  EXPECT_NEAR(m.d_traj.sd, std::sqrt((4.0 / 9 + 121.0 / 9 + 169.0 / 9) / 2.0) * 1e-3, 1e-15);
+  EXPECT_NEAR(m.d_traj.max, 0.010, 1e-15);
+  // point-to-polyline variant: (sqrt(5) + 2 + 5) / 3 mm
+  EXPECT_NEAR(m.d_traj_polyline.mean, (std::sqrt(5.0) + 7.0) / 3.0 * 1e-3, 1e-15);
+  // d_phantom = (12 + 9 + 10.5) / 3 = 10.5 mm; the first value is Rydén's tip-to-cloud definition
+  EXPECT_NEAR(m.d_phantom.mean, 0.0105, 1e-15);
+  EXPECT_NEAR(m.d_phantom.min, 0.009, 1e-15);
+  // true clearance: 11, 9.5, -1 mm; two ticks below d_safe = 10 mm, one penetration
+  EXPECT_NEAR(m.clearance_true.min, -0.001, 1e-15);
+  EXPECT_NEAR(m.clearance_true.mean, (0.011 + 0.0095 - 0.001) / 3.0, 1e-15);
+  EXPECT_EQ(m.violations_true_surface, 2u);
+  EXPECT_NEAR(m.below_d_safe_duration_s, 0.2, 1e-12);  // tick 2 lasts 0.1 s, tick 3 until run end 0.3 s
+  EXPECT_EQ(m.penetration_ticks, 1u);
+  EXPECT_NEAR(m.penetration_duration_s, 0.1, 1e-12);
+  EXPECT_EQ(m.constrained_ticks, 1u);
+  // timings: AC 1, 3, 2 ms; registrations 16 and 18 ms
+  EXPECT_NEAR(m.ac_eval.mean, 0.002, 1e-15);
+  EXPECT_NEAR(m.ac_eval.median, 0.002, 1e-15);
+  EXPECT_EQ(m.registration.n, 2u);
+  EXPECT_NEAR(m.registration.mean, 0.017, 1e-15);
+  EXPECT_NEAR(m.frequency_hz, 1.0 / (0.017 + 0.002), 1e-9);  // 1 / (registration + mean AC)
+  EXPECT_NEAR(m.update_latency.median, 0.003, 1e-15);
+  EXPECT_NEAR(m.haptic_rate_hz, 10.0, 1e-9);  // 2 intervals over 0.2 s
+  EXPECT_NEAR(m.time_per_point_s, 0.1, 1e-12);
+  EXPECT_NEAR(m.tick_interval.mean, 0.1, 1e-12);
+  EXPECT_EQ(m.end.targets_reached, 2);
+
+  const json j = m.to_json();
+  EXPECT_NEAR(j["d_traj_mm"].get<double>(), 17.0 / 3.0, 1e-12);
+  EXPECT_NEAR(j["d_phantom_mm"].get<double>(), 10.5, 1e-12);
+  EXPECT_NEAR(j["min_clearance_true_mm"].get<double>(), -1.0, 1e-12);
+  EXPECT_EQ(j["violations_true_surface"].get<int>(), 2);
+  EXPECT_NEAR(j["ac_eval_ms_median"].get<double>(), 2.0, 1e-12);
+  EXPECT_NEAR(j["frequency_hz"].get<double>(), 1.0 / 0.019, 1e-9);
+  EXPECT_TRUE(j["fpfh_ms"].is_null());          // not measured
+  EXPECT_TRUE(j["tick_cost_us_median"].is_null());  // not measured
+  EXPECT_EQ(j["termination"], "completed");
+}
+
+TEST(Metrics, UnfinishedLogIsReportedAsError) {
+  fe::RunInfo info;
+  info.scenario = "static";
+  fe::RunLog log(info, 4);
+  fe::TickRecord t;
+  t.t_s = 1.5;
+  log.add(t);
+  const auto m = log.metrics();
+  EXPECT_FALSE(m.completed);
+  EXPECT_EQ(m.end.termination, fe::Termination::Error);
+  EXPECT_EQ(m.end.reason, "run log not finished");
+  EXPECT_EQ(m.haptic_rate_hz, 0.0);  // single tick: no rate
+  EXPECT_EQ(m.violations_true_surface, 0u);  // clearance not measured is not a violation
+}
+
+TEST(Metrics, AddDoesNotReallocateWithinReservedCapacity) {
+  fe::RunLog log(fe::RunInfo{}, 1000);
+  const auto* data_before = log.ticks().data();
+  const auto cap = log.capacity();
+  ASSERT_GE(cap, 1000u);
+  fe::TickRecord t;
+  for (int i = 0; i < 1000; ++i) {
+    t.t_s = i * 1e-3;
+    log.add(t);
+  }
+  EXPECT_EQ(log.ticks().data(), data_before);
+  EXPECT_EQ(log.capacity(), cap);
+}
+
+TEST(Metrics, CsvAndJsonFiles) {
+  const auto dir = temp_dir("files");
+  const auto log = scripted_run(fe::Method::Ryden, 2);
+  log.write_files(dir.string());
+  const auto stem = std::filesystem::path(fe::run_file_stem(dir.string(), "static", fe::Method::Ryden, 2));
+  EXPECT_EQ(stem, dir / "runs" / "static" / "ryden" / "run2");
+  const auto lines = read_lines(stem.string() + ".csv");
+  ASSERT_EQ(lines.size(), 4u);
+  const auto header = split(lines[0]);
+  const auto& cols = fe::csv_columns();
+  ASSERT_EQ(header.size(), cols.size());
+  for (std::size_t i = 0; i < cols.size(); ++i) EXPECT_EQ(header[i], cols[i]);
+  for (const char* required : {"t_s", "target_index", "tip_x_m", "tip_y_m", "tip_z_m", "target_x_m", "target_y_m",
+                               "target_z_m", "d_traj_m", "d_phantom_m", "clearance_true_m", "violation", "ac_eval_us",
+                               "registration_ms", "force_x_n", "force_y_n", "force_z_n", "state"}) {
+    EXPECT_NE(std::find(header.begin(), header.end(), required), header.end()) << required;
+  }
+  auto col = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const auto row1 = split(lines[2]);
+  ASSERT_EQ(row1.size(), cols.size());
+  EXPECT_NEAR(std::stod(row1[col("d_traj_m")]), 0.002, 1e-12);
+  EXPECT_NEAR(std::stod(row1[col("ac_eval_us")]), 3000.0, 1e-9);
+  EXPECT_EQ(row1[col("registration_ms")], "nan");
+  EXPECT_EQ(row1[col("state")], "constrained");
+  EXPECT_EQ(row1[col("violation")], "1");
+  EXPECT_EQ(row1[col("below_d_safe_true")], "1");
+  EXPECT_NEAR(std::stod(row1[col("force_y_n")]), -2.0, 1e-12);
+  const auto row0 = split(lines[1]);
+  EXPECT_NEAR(std::stod(row0[col("registration_ms")]), 16.0, 1e-9);
+  EXPECT_EQ(row0[col("below_d_safe_true")], "0");
+
+  std::ifstream jin(stem.string() + ".json");
+  const json j = json::parse(jin);
+  EXPECT_EQ(j["method"], "ryden");
+  EXPECT_EQ(j["run"], 2);
+  EXPECT_EQ(j["n_points"], 3);
+  EXPECT_NEAR(j["d_traj_mm"].get<double>(), 17.0 / 3.0, 1e-12);
+
+  const std::vector<Vec3> ref{{0, 0, 0}, {0.01, 0, 0.005}};
+  fe::write_reference_csv(dir.string(), "static", ref);
+  const auto rl = read_lines(dir / "runs" / "static" / "reference.csv");
+  ASSERT_EQ(rl.size(), 3u);
+  EXPECT_EQ(rl[0], "index,x_m,y_m,z_m");
+  EXPECT_EQ(rl[2], "1,0.01,0,0.005");
+  std::filesystem::remove_all(dir);
+  EXPECT_THROW(log.write_csv("/proc/frdac-no-such-dir/x.csv"), fe::MetricsError);
+}
+
+TEST(StudySummary, ShapeAndTests) {
+  fe::StudySummary summary({"static", "dynamic-slow"});
+  // static: one run per method -> per-tick Welch test on run 1
+  const auto ours_static = scripted_run(fe::Method::Ours, 1);
+  const auto ryden_static = scripted_run(fe::Method::Ryden, 1, 0.004);
+  summary.add(ours_static);
+  summary.add(ryden_static);
+  // dynamic-slow: four runs per method with different d_traj -> Welch over per-run means
+  std::vector<double> means[2];
+  for (int mi = 0; mi < 2; ++mi) {
+    for (int run = 1; run <= 4; ++run) {
+      const double shift = (mi == 0 ? 0.0 : 0.006) + 0.0005 * run * (run % 2 ? 1 : -1);
+      auto log = scripted_run(mi == 0 ? fe::Method::Ours : fe::Method::Ryden, run, shift);
+      fe::RunInfo info = log.info();
+      info.scenario = "dynamic-slow";
+      fe::RunLog copy(info, log.size());
+      for (const auto& t : log.ticks()) copy.add(t);
+      fe::RunEnd end = log.end();
+      if (mi == 1 && run == 3) end.termination = fe::Termination::Timeout;
+      copy.finish(end);
+      means[mi].push_back(copy.metrics().d_traj.mean);
+      summary.add(copy);
+    }
+  }
+  // a scenario that only one method ran
+  {
+    auto log = scripted_run(fe::Method::Ours, 1);
+    fe::RunInfo info = log.info();
+    info.scenario = "dynamic-fast";
+    fe::RunLog copy(info);
+    for (const auto& t : log.ticks()) copy.add(t);
+    copy.finish(log.end());
+    summary.add(copy);
+  }
+  EXPECT_EQ(summary.size(), 11u);
+
+  const auto dir = temp_dir("summary");
+  summary.write(dir.string());
+  std::ifstream in(dir / "summary.json");
+  const json j = json::parse(in);
+  ASSERT_TRUE(j.contains("scenarios"));
+  const auto& sc = j["scenarios"];
+  ASSERT_EQ(sc.size(), 3u);
+  for (const auto& name : {"static", "dynamic-slow", "dynamic-fast"}) {
+    ASSERT_TRUE(sc.contains(name)) << name;
+    const auto& s = sc[name];
+    ASSERT_TRUE(s.contains("p_value_d_traj")) << name;
+    for (const auto& method : {"ours", "ryden"}) {
+      ASSERT_TRUE(s.contains(method)) << name << "/" << method;
+      for (const auto& key : {"runs", "completed", "violations_true_surface", "min_clearance_true_mm", "d_traj_mm",
+                              "d_phantom_mm", "run_time_s", "ac_eval_ms_median", "haptic_rate_hz",
+                              "update_latency_ms_median"}) {
+        EXPECT_TRUE(s[method].contains(key)) << name << "/" << method << "/" << key;
+      }
+    }
+  }
+  // static: one trial each, test over per-tick samples (3 vs 3)
+  const auto& st = sc["static"];
+  EXPECT_EQ(st["t_test_d_traj"]["basis"], "per_tick_samples_first_run");
+  const auto expect_static = fe::welch_t_test(ours_static.d_traj_samples(), ryden_static.d_traj_samples());
+  ASSERT_TRUE(expect_static.ok());
+  EXPECT_NEAR(st["p_value_d_traj"].get<double>(), expect_static.p, 1e-15);
+  EXPECT_EQ(st["ours"]["runs"], 1);
+  EXPECT_EQ(st["ours"]["completed"], 1);
+  EXPECT_EQ(st["ours"]["violations_true_surface"], 2);
+  EXPECT_NEAR(st["ours"]["min_clearance_true_mm"].get<double>(), -1.0, 1e-12);
+  EXPECT_NEAR(st["ours"]["d_traj_mm"].get<double>(), 17.0 / 3.0, 1e-12);
+  EXPECT_NEAR(st["ours"]["d_phantom_mm"].get<double>(), 10.5, 1e-12);
+  EXPECT_NEAR(st["ours"]["run_time_s"].get<double>(), 0.3, 1e-12);
+  EXPECT_NEAR(st["ours"]["ac_eval_ms_median"].get<double>(), 2.0, 1e-12);
+  EXPECT_NEAR(st["ours"]["haptic_rate_hz"].get<double>(), 10.0, 1e-9);
+  EXPECT_NEAR(st["ours"]["update_latency_ms_median"].get<double>(), 3.0, 1e-12);
+  EXPECT_TRUE(st["ours"]["d_traj_mm_sd"].is_null());  // one run: no across-run SD
+
+  // dynamic-slow: per-run means, four each
+  const auto& ds = sc["dynamic-slow"];
+  EXPECT_EQ(ds["t_test_d_traj"]["basis"], "per_run_means");
+  const auto expect_dyn = fe::welch_t_test(means[0], means[1]);
+  ASSERT_TRUE(expect_dyn.ok());
+  EXPECT_NEAR(ds["p_value_d_traj"].get<double>(), expect_dyn.p, 1e-15);
+  EXPECT_NEAR(ds["t_test_d_traj"]["t"].get<double>(), expect_dyn.t, 1e-12);
+  EXPECT_LT(ds["t_test_d_traj"]["t"].get<double>(), 0.0);  // ours - Rydén < 0
+  EXPECT_EQ(ds["ours"]["runs"], 4);
+  EXPECT_EQ(ds["ryden"]["completed"], 3);  // the timeout is counted, not hidden
+  EXPECT_EQ(ds["ryden"]["per_run"]["termination"][2], "timeout");
+  EXPECT_EQ(ds["ryden"]["violations_true_surface"], 8);
+  EXPECT_NEAR(ds["ryden"]["d_traj_mm"].get<double>(), fe::mean(means[1]) * 1e3, 1e-12);
+  EXPECT_NEAR(ds["ryden"]["d_traj_mm_sd"].get<double>(), fe::sd(means[1]) * 1e3, 1e-12);
+  EXPECT_EQ(ds["ours"]["per_run"]["d_traj_mm"].size(), 4u);
+
+  // dynamic-fast: Rydén did not run -> runs 0, nulls, no p-value
+  const auto& df = sc["dynamic-fast"];
+  EXPECT_EQ(df["ryden"]["runs"], 0);
+  EXPECT_TRUE(df["ryden"]["d_traj_mm"].is_null());
+  EXPECT_TRUE(df["p_value_d_traj"].is_null());
+  EXPECT_EQ(df["t_test_d_traj"]["status"], "too_few_samples");
+  std::filesystem::remove_all(dir);
+}
