@@ -350,10 +350,36 @@ void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, Cam
   rtcInitIntersectContext(&ctx);
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
 
+  // Only pixels inside the projection of the scene's bounding box can hit anything: when the box
+  // is entirely in front of the camera, cast rays only in its projected rectangle (exact culling).
+  int r0 = 0, r1 = H, c0 = 0, c1 = W;
+  {
+    RTCBounds b;
+    rtcGetSceneBounds(scene, &b);
+    const double f0 = cfg.focal_px();
+    bool in_front = b.lower_x <= b.upper_x;
+    double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+    for (int k = 0; k < 8 && in_front; ++k) {
+      const Vec3 pw((k & 1) ? b.upper_x : b.lower_x, (k & 2) ? b.upper_y : b.lower_y, (k & 4) ? b.upper_z : b.lower_z);
+      const Vec3 pc = R.transpose() * (pw - o);
+      if (!(pc.z() > 1e-6)) { in_front = false; break; }
+      const double u = f0 * pc.x() / pc.z() + 0.5 * W, v = f0 * pc.y() / pc.z() + 0.5 * H;
+      umin = std::min(umin, u); umax = std::max(umax, u); vmin = std::min(vmin, v); vmax = std::max(vmax, v);
+    }
+    if (!(b.lower_x <= b.upper_x)) { r1 = 0; c1 = 0; }   // empty scene
+    else if (in_front) {
+      c0 = static_cast<int>(std::clamp(std::floor(umin) - 2.0, 0.0, static_cast<double>(W)));
+      c1 = static_cast<int>(std::clamp(std::ceil(umax) + 2.0, 0.0, static_cast<double>(W)));
+      r0 = static_cast<int>(std::clamp(std::floor(vmin) - 2.0, 0.0, static_cast<double>(H)));
+      r1 = static_cast<int>(std::clamp(std::ceil(vmax) + 2.0, 0.0, static_cast<double>(H)));
+    }
+  }
+  std::fill(src.begin(), src.end(), kNoHit);
+
   // Pass 1: primary rays, exact first-hit depth per pixel.
-  for (int r = 0; r < H; ++r) {
+  for (int r = r0; r < r1; ++r) {
     const double yr = ray_y[static_cast<std::size_t>(r)];
-    for (int c = 0; c < W; ++c) {
+    for (int c = c0; c < c1; ++c) {
       const std::size_t idx = static_cast<std::size_t>(r) * static_cast<std::size_t>(W) + static_cast<std::size_t>(c);
       const Vec3 d = R * Vec3(ray_x[static_cast<std::size_t>(c)], yr, 1.0);   // t along d == depth z
       RTCRayHit rh;
@@ -367,7 +393,7 @@ void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, Cam
       rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
       rtcIntersect1(scene, &ctx, &rh);
-      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) { src[idx] = kNoHit; continue; }
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
       ++out.hits;
       double t = rh.ray.tfar;
       Vec3 n;
@@ -408,11 +434,11 @@ void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, Cam
   const Vec3 o_proj = o + cfg.baseline * R.col(0);
   const Vec3f opf = o_proj.cast<float>();
   const bool shadow = cfg.projector_shadow && cfg.baseline != 0.0;
-  for (int r = 0; r < H; ++r) {
+  for (int r = r0; r < r1; ++r) {
     Rng rng(derive_seed(frame_seed, static_cast<std::uint64_t>(r)));
     std::uniform_real_distribution<double> uni(0.0, 1.0);
     std::normal_distribution<double> gauss(0.0, 1.0);
-    for (int c = 0; c < W; ++c) {
+    for (int c = c0; c < c1; ++c) {
       const std::size_t idx = static_cast<std::size_t>(r) * static_cast<std::size_t>(W) + static_cast<std::size_t>(c);
       const std::uint8_t s = src[idx];
       if (s == kNoHit) continue;

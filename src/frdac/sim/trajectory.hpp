@@ -1,0 +1,70 @@
+#pragma once
+/// @file trajectory.hpp
+/// Reference trajectories Ref1 / Ref2 (paper Sec. III-D1, specs/simulator.md 5.2).
+///
+/// Recipe: emulate the "manually selected N_raw vertices on different anatomical regions":
+/// an ideal ring is laid over the tissue as seen from `view_direction` (the camera/robot side);
+/// for each of N_raw angles the mesh vertex facing the viewer whose projection is closest to the
+/// (jittered) ring point is picked. The picked vertices must cover at least `min_regions` distinct
+/// region labels. A circle is fitted exactly as circle-fitting-3d does (circle_fit.hpp), its normal
+/// is oriented away from the tissue (along the mean outward normal of the picked vertices), and
+/// N_full = 72 points are sampled at th_k = 2 pi k / 72, offset by d_n along that normal.
+/// Everything is in the model frame (= world frame W of the phantom at rest); the pipeline re-maps
+/// the points with the registration every iteration. Deterministic for a seed.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "frdac/core/types.hpp"
+#include "frdac/sim/circle_fit.hpp"
+
+namespace frdac::sim {
+
+struct TrajectoryConfig {
+  Vec3 ring_centre = Vec3(0.005, 0.0, 0.060);  ///< ideal ring centre (model frame) [m]; depth along the view is ignored
+  Vec3 view_direction = Vec3::UnitY();         ///< from the viewer towards the tissue (camera looks +y)
+  Vec3 ring_reference = Vec3::UnitZ();         ///< in-plane direction of ring angle 0
+  double ring_radius = 0.035;                  ///< [m]
+  int n_raw = 12;                              ///< selected vertices (the paper does not give N_raw) [A]
+  double selection_jitter = 0.0015;            ///< [m] in-plane Gaussian jitter of the ring points ("manual" picking)
+  double max_facing_angle_deg = 60.0;          ///< only vertices whose normal is within this of -view
+  double offset = 0.010;                       ///< d_n [m] (Ref1 10 mm, Ref2 20 mm)
+  int n_full = 72;                             ///< sampled points
+  bool repeat_first = false;                   ///< linspace(0, 2 pi, n) sampling (last = first)
+  int min_regions = 3;                         ///< distinct region labels required among the picks
+  std::uint64_t seed = 1;
+
+  /// Ref1 (static experiments): d_n = 10 mm, over AA / arch / arch branches / proximal DTA.
+  [[nodiscard]] static TrajectoryConfig ref1();
+  /// Ref2 (dynamic experiments): d_n = 20 mm, larger ring reaching further down the DTA.
+  [[nodiscard]] static TrajectoryConfig ref2();
+};
+
+struct ReferenceTrajectory {
+  enum class Status { Ok, BadConfig, NoCandidates, TooFewRegions, FitFailed };
+  Status status = Status::BadConfig;
+  std::string reason;
+  std::vector<Vec3> points_model;              ///< N_full points [m]
+  CircleFit3 circle;                           ///< fitted circle, normal oriented away from the tissue
+  double offset = 0.0;                         ///< d_n [m]
+  std::vector<std::size_t> raw_vertices;       ///< picked vertex indices
+  std::vector<Vec3> raw_points;                ///< their positions [m]
+  std::vector<std::uint8_t> raw_labels;        ///< their region labels (255 if the mesh has none)
+  std::size_t regions = 0;                     ///< distinct labels among the picks
+  [[nodiscard]] bool ok() const { return status == Status::Ok; }
+};
+[[nodiscard]] const char* to_string(ReferenceTrajectory::Status s);
+
+/// Builds a reference trajectory on `mesh_model` (uses its vertex normals, or area-weighted ones
+/// if absent, and its labels).
+[[nodiscard]] ReferenceTrajectory make_reference_trajectory(const TriangleMesh& mesh_model, const TrajectoryConfig& config);
+
+/// Unsigned distances from points to a mesh surface (exact, brute force with box culling).
+struct SurfaceDistance {
+  double min = 0.0, mean = 0.0, max = 0.0;     ///< [m]
+  std::vector<double> per_point;               ///< [m]
+};
+[[nodiscard]] SurfaceDistance surface_distance(const std::vector<Vec3>& points, const TriangleMesh& mesh);
+
+}  // namespace frdac::sim
