@@ -1,3 +1,3 @@
 frdac_add_test(test_core
-  SOURCES test_closest_point.cpp test_downsample.cpp test_transforms.cpp
+  SOURCES test_closest_point.cpp test_downsample.cpp test_transforms.cpp test_io.cpp
   DEPS frdac::core)
