@@ -134,8 +134,10 @@ HandEyeResult estimate_hand_eye(const std::vector<Vec3>& pc, const std::vector<V
 
 TransformError transform_error(const Rigid3& T_est, const Rigid3& T_true) {
   TransformError e;
-  e.rotation = rotation_angle(T_true.linear().transpose() * T_est.linear());
-  e.translation = (T_est.translation() - T_true.translation()).norm();
+  const Rigid3 E = T_est * T_true.inverse();
+  e.rotation = rotation_angle(E.linear());
+  e.translation = E.translation().norm();
+  e.camera_origin = (T_est.translation() - T_true.translation()).norm();
   return e;
 }
 

@@ -54,10 +54,12 @@ struct HandEyeResult {
                                               const std::vector<Vec3>& points_psmbase,
                                               const HandEyeConfig& config = {});
 
-/// Rotation error [rad] and translation error [m] of an estimate against the truth.
+/// Error of an estimate T_est (camera -> R) against the truth, via the error transform
+/// E = T_est * T_true^-1 (maps a point's true R coordinates to where the estimate puts it).
 struct TransformError {
-  double rotation = 0.0;      ///< geodesic angle of R_true^T R_est [rad]
-  double translation = 0.0;   ///< |t_est - t_true| [m] (the camera origin expressed in R)
+  double rotation = 0.0;       ///< geodesic angle of E (= of R_true^T R_est) [rad]
+  double translation = 0.0;    ///< |E.t| [m]: displacement of the point at the R origin (the RCM, next to the workspace)
+  double camera_origin = 0.0;  ///< |t_est - t_true| [m]: displacement of the camera centre; ~0.55 m lever arm on the rotation error
 };
 [[nodiscard]] TransformError transform_error(const Rigid3& T_est, const Rigid3& T_true);
 
@@ -66,9 +68,9 @@ struct CalibrationConfig {
   int pairs = 50;                       ///< robot poses (paper: 50 point pairs)
   std::uint64_t seed = 1;               ///< pose sampling; camera and PSM use their own config seeds
   FiducialConfig fiducials;
-  double tip_distance_min = 0.100;      ///< tip distance from the RCM [m]
-  double tip_distance_max = 0.180;      ///< [m]
-  double cone_half_angle_deg = 30.0;    ///< tip directions within this angle of -z_R
+  double tip_distance_min = 0.090;      ///< tip distance from the RCM [m]
+  double tip_distance_max = 0.200;      ///< [m]
+  double cone_half_angle_deg = 40.0;    ///< tip directions within this angle of -z_R (pitch limit 53 deg)
   double settle_timeout = 5.0;          ///< [s] max simulated time per pose to settle
   int camera_width = 1280;              ///< calibration renders at the sensor resolution
   int camera_height = 800;

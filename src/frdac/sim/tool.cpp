@@ -1,5 +1,7 @@
 #include "frdac/sim/tool.hpp"
 
+#include <Eigen/Geometry>
+
 #include "frdac/sim/primitives.hpp"
 
 namespace frdac::sim {
