@@ -1,0 +1,8 @@
+set(FRDAC_PHANTOM_SOURCES anatomy.cpp phantom.cpp deformation.cpp measure.cpp)
+set(_existing "")
+foreach(f IN LISTS FRDAC_PHANTOM_SOURCES)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${f})
+    list(APPEND _existing ${f})
+  endif()
+endforeach()
+frdac_add_library(phantom SOURCES ${_existing} PUBLIC_DEPS frdac::core PRIVATE_DEPS fmt::fmt)
