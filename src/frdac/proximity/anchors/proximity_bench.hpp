@@ -1,0 +1,44 @@
+#pragma once
+/// @file proximity_bench.hpp
+/// The `frdac bench proximity` harness (specs/proximity-anchors.md section 3): one process, every
+/// method over identical camera-frame and tool-pose sequences, single-threaded.
+///
+/// Workload: 30 Hz camera frames, 33 queries per frame (1 kHz); the mesh moves by a non-affine
+/// field (the caller's deformation, or a built-in radial pulsation + moving bulge) followed by an
+/// affine perturbation (anisotropic scale +-3 %, shear 1 %, rotation ~1 deg, translation 1.5 mm);
+/// the tool (capsule, radius 5 mm, length 30 mm) follows a circular path over the surface with
+/// gap = 15 + 15 sin(2 pi t / 1.5 s) mm from the capsule surface and a shaft tilt up to 40 deg.
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "frdac/core/types.hpp"
+
+namespace frdac::proximity::anchors {
+
+struct BenchOptions {
+  int frames = 60;                ///< camera frames per method
+  int queries_per_frame = 33;     ///< 1 kHz / 30 Hz
+  double camera_hz = 30.0;
+  int check_every = 10;           ///< every n-th query is checked against brute force
+  int fcl_frames = 4;             ///< FCL's top-down refit is slow: frames for FCL only
+  double radius = 0.005;          ///< [m] tool radius (paper Sec. III-F)
+  double tool_length = 0.030;     ///< [m] capsule axis length
+  std::uint64_t seed = 1;
+  bool run_libraries = true;      ///< CGAL, Embree, FCL
+  /// Optional non-affine deformation: rest-order vertex positions at time t [s]. Empty = built-in.
+  std::function<std::vector<Vec3>(double)> deformation;
+  std::string deformation_name = "built-in radial pulsation + moving bulge";
+  std::string mesh_name = "mesh";
+};
+
+/// Runs every method and returns the JSON object of the `bench proximity` command (without the
+/// "machine" field, which the CLI adds). `progress` receives one line per stage.
+nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOptions& options,
+                                       const std::function<void(const std::string&)>& progress);
+
+}  // namespace frdac::proximity::anchors

@@ -1,0 +1,290 @@
+/// @file capsule_query.cpp
+/// Depth-first DIBS traversal with nearest-child-first order, shared bound across capsules,
+/// warm start, float leaf prefilter and exact double confirmation.
+
+#include "frdac/proximity/capsule_query.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace frdac::proximity {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Record {
+  bool found = false;
+  double d_axis = kInf;
+  double clearance = kInf;
+  int tri = -1;
+  int seg = -1;
+  SegTriResult st;
+};
+
+struct SegCtx {
+  Vec3 p0, p1, u;
+  double uu, inv_uu;
+  double radius;
+  int index;
+};
+
+inline double sphere_lb(const SegCtx& s, const double* c, double r) {
+  const double wx = c[0] - s.p0[0], wy = c[1] - s.p0[1], wz = c[2] - s.p0[2];
+  double t = (wx * s.u[0] + wy * s.u[1] + wz * s.u[2]) * s.inv_uu;
+  t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
+  const double dx = wx - t * s.u[0], dy = wy - t * s.u[1], dz = wz - t * s.u[2];
+  return std::sqrt(dx * dx + dy * dy + dz * dz) - r;
+}
+
+bool finite3(const Vec3& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
+
+}  // namespace
+
+void CapsuleQuery::reset() {
+  warm_triangle_ = -1;
+  have_direction_ = false;
+  have_prev_axis_ = false;
+}
+
+ProximityResult CapsuleQuery::query(const ProximityModel& model, std::span<const Capsule> capsules,
+                                    const QueryOptions& options) {
+  const SnapshotGuard g = model.acquire();
+  return query(*g, capsules, options);
+}
+
+ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> capsules,
+                                    const QueryOptions& options) {
+  ProximityResult res;
+  res.snapshot_version = S.version;
+  if (capsules.empty() || std::isnan(options.max_clearance)) {
+    res.status = QueryStatus::InvalidInput;
+    return res;
+  }
+  for (const Capsule& c : capsules) {
+    if (!finite3(c.p0) || !finite3(c.p1) || !std::isfinite(c.radius) || c.radius < 0.0) {
+      res.status = QueryStatus::InvalidInput;
+      return res;
+    }
+  }
+  const SphereTopology* topo = S.topology.get();
+  if (!topo || topo->empty()) {
+    res.status = QueryStatus::EmptyModel;
+    return res;
+  }
+  const Vec3* P = S.positions.data();
+  const auto& T = topo->triangles;
+  const bool implicit = S.mode == SphereMode::Implicit;
+  const double stretch = topo->config.stretch_factor, deg_area = topo->config.degenerate_area;
+
+  Record rec;
+  double best_clear = options.max_clearance;
+
+  auto try_triangle = [&](const SegCtx& s, int tri, double& best_axis) {
+    const Tri& t = T[tri];
+    const SegTriResult st = segment_triangle_exact(s.p0, s.p1, P[t[0]], P[t[1]], P[t[2]]);
+    ++res.exact_tests;
+    const double d = std::sqrt(st.sq_distance);
+    if (d < best_axis) {
+      best_axis = d;
+      best_clear = d - s.radius;
+      rec.found = true;
+      rec.d_axis = d;
+      rec.clearance = best_clear;
+      rec.tri = tri;
+      rec.seg = s.index;
+      rec.st = st;
+      return true;
+    }
+    return false;
+  };
+
+  SegCtx ctx[1];
+  auto make_ctx = [&](std::size_t k) {
+    const Capsule& c = capsules[k];
+    SegCtx s;
+    s.p0 = c.p0;
+    s.p1 = c.p1;
+    s.u = c.p1 - c.p0;
+    s.uu = s.u.squaredNorm();
+    s.inv_uu = s.uu > 0.0 ? 1.0 / s.uu : 0.0;
+    s.radius = c.radius;
+    s.index = static_cast<int>(k);
+    return s;
+  };
+
+  // Warm start: the previous tick's closest triangle gives an immediate upper bound.
+  bool warm_used = false;
+  if (options.warm_start && warm_triangle_ >= 0 && warm_triangle_ < static_cast<int>(T.size())) {
+    for (std::size_t k = 0; k < capsules.size(); ++k) {
+      ctx[0] = make_ctx(k);
+      double best_axis = best_clear + ctx[0].radius;
+      if (try_triangle(ctx[0], warm_triangle_, best_axis)) warm_used = true;
+    }
+  }
+
+  struct Entry {
+    int node;
+    double lb;
+  };
+  std::array<Entry, 256> stack;  // depth of a median-split tree is <= log2(m) + 1 << 128
+
+  auto node_sphere = [&](int j, Sphere& sp) -> bool {
+    const SphereNode& n = topo->nodes[j];
+    if (!implicit || n.is_leaf() || !n.anchored()) {
+      sp = S.spheres[j];
+      return true;
+    }
+    return implicit_sphere(n, P, stretch, deg_area, sp);
+  };
+
+  for (std::size_t k = 0; k < capsules.size(); ++k) {
+    const SegCtx s = make_ctx(k);
+    double best_axis = best_clear + s.radius;
+    if (!(best_axis > 0.0)) continue;
+    int top = 0;
+    {
+      Sphere sp;
+      const double lb = node_sphere(0, sp) ? sphere_lb(s, sp.c, sp.r) : -kInf;
+      if (lb < best_axis) stack[top++] = {0, lb};
+    }
+    while (top > 0) {
+      const Entry e = stack[--top];
+      if (e.lb >= best_axis) continue;
+      ++res.nodes_visited;
+      const SphereNode& n = topo->nodes[e.node];
+      if (n.is_leaf()) {
+        ++res.leaves_visited;
+        const int leaf = n.leaf;
+        const Sphere& ls = S.spheres[e.node];
+        const double q0[3] = {s.p0[0] - ls.c[0], s.p0[1] - ls.c[1], s.p0[2] - ls.c[2]};
+        const double q1[3] = {s.p1[0] - ls.c[0], s.p1[1] - ls.c[1], s.p1[2] - ls.c[2]};
+        const float f0[3] = {static_cast<float>(q0[0]), static_cast<float>(q0[1]), static_cast<float>(q0[2])};
+        const float f1[3] = {static_cast<float>(q1[0]), static_cast<float>(q1[1]), static_cast<float>(q1[2])};
+        alignas(32) float d2f[8];
+        segment_triangle_sq_float8(f0, f1, S.blocks[leaf], d2f);
+        const int lo = topo->leaf_first[leaf];
+        const int cnt = topo->leaf_first[leaf + 1] - lo;
+        const double mag = std::max(std::sqrt(q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2]),
+                                    std::sqrt(q1[0] * q1[0] + q1[1] * q1[1] + q1[2] * q1[2])) + ls.r;
+        const double margin = 1e-5 * mag + 1e-12;
+        for (;;) {
+          const double thr = best_axis + margin;
+          const double thr2 = thr * thr;
+          int pick = -1;
+          float pd = 0.f;
+          for (int l = 0; l < cnt; ++l) {
+            const float d = d2f[l];
+            if (!(static_cast<double>(d) >= thr2)) {  // NaN lanes are candidates too
+              if (pick < 0 || !(d >= pd)) { pick = l; pd = d; }
+            }
+          }
+          if (pick < 0) break;
+          d2f[pick] = std::numeric_limits<float>::infinity();
+          try_triangle(s, topo->tri_order[lo + pick], best_axis);
+        }
+        if (best_axis <= 0.0) break;
+        continue;
+      }
+      const int a = e.node + 1, b = n.right;
+      Sphere sa, sb;
+      const double la = node_sphere(a, sa) ? sphere_lb(s, sa.c, sa.r) : -kInf;
+      const double lb = node_sphere(b, sb) ? sphere_lb(s, sb.c, sb.r) : -kInf;
+      if (la <= lb) {
+        if (lb < best_axis) stack[top++] = {b, lb};
+        if (la < best_axis) stack[top++] = {a, la};
+      } else {
+        if (la < best_axis) stack[top++] = {a, la};
+        if (lb < best_axis) stack[top++] = {b, lb};
+      }
+    }
+  }
+
+  if (!rec.found) {
+    res.status = QueryStatus::NoneInRange;
+    res.flags |= kNoneInRange;
+    return res;
+  }
+  const Capsule& cap = capsules[rec.seg];
+  res.status = QueryStatus::Ok;
+  res.triangle = rec.tri;
+  res.segment = rec.seg;
+  res.segment_param = rec.st.s;
+  res.p_axis = rec.st.on_segment;
+  res.p_tissue = rec.st.on_triangle;
+  res.barycentric = rec.st.barycentric;
+  res.d_axis = (res.p_tissue - res.p_axis).norm();
+  res.d_min = res.d_axis - cap.radius;
+  if (warm_used && rec.tri == warm_triangle_) res.flags |= kWarmStartHit;
+  if (res.d_min < 0.0) res.flags |= kOverlap;
+  if (res.d_axis > 0.0) {
+    res.direction = (res.p_tissue - res.p_axis) / res.d_axis;
+  } else {
+    res.flags |= kIntersect | kFallbackNormal;
+    const Tri& t = T[rec.tri];
+    Vec3 nrm = (P[t[1]] - P[t[0]]).cross(P[t[2]] - P[t[0]]);
+    const double nn = nrm.norm();
+    if (have_direction_) {
+      res.direction = last_direction_;
+    } else if (nn > 0.0) {
+      nrm /= nn;
+      if (have_prev_axis_) {
+        const double side = nrm.dot(res.p_tissue - prev_axis_);
+        res.direction = side >= 0.0 ? nrm : Vec3(-nrm);
+      } else {
+        res.direction = -nrm;
+      }
+    } else {
+      res.direction = Vec3::UnitZ();
+    }
+  }
+  res.p_tool = res.p_axis + cap.radius * res.direction;
+  res.v_pen = options.v_pen_points_to == VPenPointsTo::Tissue ? res.direction : Vec3(-res.direction);
+  warm_triangle_ = rec.tri;
+  if (res.d_axis > 0.0) {
+    last_direction_ = res.direction;
+    have_direction_ = true;
+  }
+  prev_axis_ = res.p_axis;
+  have_prev_axis_ = true;
+  return res;
+}
+
+ProximityResult brute_force_query(const std::vector<Vec3>& V, const std::vector<Tri>& T,
+                                  std::span<const Capsule> capsules) {
+  ProximityResult res;
+  if (capsules.empty()) {
+    res.status = QueryStatus::InvalidInput;
+    return res;
+  }
+  if (T.empty()) {
+    res.status = QueryStatus::EmptyModel;
+    return res;
+  }
+  double best = kInf;
+  for (std::size_t k = 0; k < capsules.size(); ++k) {
+    const Capsule& c = capsules[k];
+    for (std::size_t t = 0; t < T.size(); ++t) {
+      const SegTriResult st = segment_triangle_exact(c.p0, c.p1, V[T[t][0]], V[T[t][1]], V[T[t][2]]);
+      const double d = std::sqrt(st.sq_distance);
+      if (d - c.radius < best) {
+        best = d - c.radius;
+        res.triangle = static_cast<int>(t);
+        res.segment = static_cast<int>(k);
+        res.segment_param = st.s;
+        res.p_axis = st.on_segment;
+        res.p_tissue = st.on_triangle;
+        res.barycentric = st.barycentric;
+        res.d_axis = d;
+        res.d_min = d - c.radius;
+      }
+    }
+  }
+  res.status = QueryStatus::Ok;
+  if (res.d_axis > 0.0) res.direction = (res.p_tissue - res.p_axis) / res.d_axis;
+  res.p_tool = res.p_axis + capsules[res.segment].radius * res.direction;
+  res.v_pen = res.direction;
+  return res;
+}
+
+}  // namespace frdac::proximity

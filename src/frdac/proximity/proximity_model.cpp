@@ -1,0 +1,112 @@
+/// @file proximity_model.cpp
+/// Double-buffered, versioned model snapshots for the DIBS query.
+
+#include "frdac/proximity/proximity_model.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+namespace frdac::proximity {
+
+std::string to_string(UpdateStatus s) {
+  switch (s) {
+    case UpdateStatus::Ok: return "ok";
+    case UpdateStatus::WrongVertexCount: return "wrong vertex count";
+    case UpdateStatus::NonFiniteVertex: return "non-finite vertex";
+  }
+  return "unknown";
+}
+
+namespace {
+long first_non_finite(const std::vector<Vec3>& v) {
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i][0]) || !std::isfinite(v[i][1]) || !std::isfinite(v[i][2]))
+      return static_cast<long>(i);
+  return -1;
+}
+}  // namespace
+
+ProximityModel::ProximityModel(const TriangleMesh& mesh, const ModelConfig& config) : config_(config) {
+  const long bad = first_non_finite(mesh.vertices);
+  if (bad >= 0)
+    throw std::invalid_argument("ProximityModel: vertex " + std::to_string(bad) + " is not finite");
+  auto topo = build_sphere_topology(mesh.vertices, mesh.triangles, config.tree);
+  UpdateResult res;
+  std::lock_guard<std::mutex> lock(writer_);
+  fill_and_publish(std::move(topo), mesh.vertices, res);
+}
+
+std::uint64_t ProximityModel::version() const { return acquire()->version; }
+
+SnapshotGuard ProximityModel::acquire() const {
+  for (;;) {
+    const int i = current_.load(std::memory_order_seq_cst);
+    slots_[i].readers.fetch_add(1, std::memory_order_seq_cst);
+    if (current_.load(std::memory_order_seq_cst) == i) return SnapshotGuard(&slots_[i].snap, &slots_[i].readers);
+    slots_[i].readers.fetch_sub(1, std::memory_order_seq_cst);
+  }
+}
+
+void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo, const std::vector<Vec3>& vertices,
+                                      UpdateResult& res) {
+  const int back = 1 - current_.load(std::memory_order_seq_cst);
+  Slot& slot = slots_[back];
+  while (slot.readers.load(std::memory_order_seq_cst) != 0) std::this_thread::yield();
+  Snapshot& s = slot.snap;
+  s.topology = std::move(topo);
+  s.positions.assign(vertices.begin(), vertices.end());
+  s.mode = config_.mode;
+  const RefitStats st = refit_spheres(*s.topology, s.positions.data(), config_.mode, s.spheres, &s.blocks);
+  res.max_kappa = st.max_kappa;
+  res.degenerate = st.degenerate;
+  res.flagged = st.flagged;
+  if (config_.mode == SphereMode::Implicit && config_.monitor_implicit) {
+    std::vector<Sphere> scratch;  // monitor only (off the per-tick query path)
+    const RefitStats mon = refit_spheres(*s.topology, s.positions.data(), SphereMode::Certified, scratch);
+    res.max_kappa = mon.max_kappa;
+    res.degenerate = mon.degenerate;
+    res.flagged = mon.flagged;
+  }
+  res.rebuild_recommended = config_.mode != SphereMode::Refit &&
+                            (res.max_kappa > config_.tree.stretch_factor || res.degenerate > 0 ||
+                             (config_.mode == SphereMode::Implicit && res.flagged > 0));
+  s.max_kappa = res.max_kappa;
+  s.version = next_version_++;
+  res.version = s.version;
+  res.status = UpdateStatus::Ok;
+  current_.store(back, std::memory_order_seq_cst);
+}
+
+UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices) {
+  std::lock_guard<std::mutex> lock(writer_);
+  UpdateResult res;
+  const Snapshot& cur = slots_[current_.load()].snap;
+  res.version = cur.version;
+  if (vertices.size() != cur.topology->num_vertices) {
+    res.status = UpdateStatus::WrongVertexCount;
+    res.reason = "expected " + std::to_string(cur.topology->num_vertices) + " vertices, got " +
+                 std::to_string(vertices.size());
+    return res;
+  }
+  const long bad = first_non_finite(vertices);
+  if (bad >= 0) {
+    res.status = UpdateStatus::NonFiniteVertex;
+    res.reason = "vertex " + std::to_string(bad) + " is not finite";
+    return res;
+  }
+  fill_and_publish(cur.topology, vertices, res);
+  return res;
+}
+
+UpdateResult ProximityModel::rebuild() {
+  std::lock_guard<std::mutex> lock(writer_);
+  // The published slot cannot change while we hold the writer lock.
+  const Snapshot& cur = slots_[current_.load()].snap;
+  auto topo = build_sphere_topology(cur.positions, cur.topology->triangles, config_.tree);
+  UpdateResult res;
+  fill_and_publish(std::move(topo), cur.positions, res);
+  return res;
+}
+
+}  // namespace frdac::proximity

@@ -1,0 +1,126 @@
+#pragma once
+/// @file proximity_model.hpp
+/// The tissue model the DIBS query reads: a sphere hierarchy plus the current vertex positions,
+/// published as immutable, versioned snapshots through a double buffer (spec 1.2, D12).
+///
+/// Threading contract:
+///  - any number of query threads call `acquire()` (through `CapsuleQuery`); readers take no lock,
+///    they pin the current slot with an atomic counter and retry only if a swap happened between
+///    reading the slot index and pinning it;
+///  - one writer at a time calls `update()` / `rebuild()` (they serialise on a writer mutex);
+///    the writer fills the slot that is not published, waits until no reader still pins it, and
+///    publishes it with one atomic store. A query therefore always sees one consistent mesh
+///    (positions, spheres, leaf copies and topology of the same version).
+///
+/// Validation at the boundary: `update()` rejects a wrong vertex count or any non-finite
+/// coordinate with a status and keeps the previous snapshot. Degenerate triangles are accepted (the
+/// kernels handle them). Units: metres.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "frdac/core/types.hpp"
+#include "frdac/proximity/segment_triangle.hpp"
+#include "frdac/proximity/sphere_tree.hpp"
+
+namespace frdac::proximity {
+
+struct ModelConfig {
+  SphereTreeConfig tree;                    ///< stretch factor, leaf size, anchor guards
+  SphereMode mode = SphereMode::Certified;  ///< how spheres follow the deformation
+  bool monitor_implicit = false;            ///< mode I: also run the mode-C pass to count violations
+};
+
+enum class UpdateStatus : std::uint8_t {
+  Ok,
+  WrongVertexCount,   ///< vertex count differs from the topology's; previous snapshot kept
+  NonFiniteVertex,    ///< NaN/inf coordinate; previous snapshot kept
+};
+
+[[nodiscard]] std::string to_string(UpdateStatus s);
+
+/// Outcome of one model update.
+struct UpdateResult {
+  UpdateStatus status = UpdateStatus::Ok;
+  std::uint64_t version = 0;     ///< version now published (unchanged on failure)
+  double max_kappa = 0.0;        ///< mode C: largest certified stretch ratio kappa^C
+  std::size_t degenerate = 0;    ///< anchored nodes with a degenerate anchor triangle
+  std::size_t flagged = 0;       ///< nodes whose implicit sphere may miss a vertex (monitor)
+  bool rebuild_recommended = false;  ///< mode C: max_kappa > s or degenerate nodes (spec 1.5)
+  std::string reason;            ///< one line when status != Ok
+};
+
+/// One immutable model version. Obtained through `ProximityModel::acquire()`.
+struct Snapshot {
+  std::shared_ptr<const SphereTopology> topology;
+  std::vector<Vec3> positions;          ///< current vertices [m]
+  std::vector<Sphere> spheres;          ///< per-node spheres of this version (see SphereMode)
+  std::vector<TriBlock8> blocks;        ///< leaf-contiguous float copies of the leaf triangles
+  SphereMode mode = SphereMode::Certified;
+  std::uint64_t version = 0;
+  double max_kappa = 0.0;
+};
+
+class ProximityModel;
+
+/// RAII pin of one snapshot; the snapshot cannot be overwritten while a guard holds it.
+class SnapshotGuard {
+ public:
+  SnapshotGuard() = default;
+  SnapshotGuard(const SnapshotGuard&) = delete;
+  SnapshotGuard& operator=(const SnapshotGuard&) = delete;
+  SnapshotGuard(SnapshotGuard&& o) noexcept : snap_(o.snap_), pin_(o.pin_) { o.snap_ = nullptr; o.pin_ = nullptr; }
+  ~SnapshotGuard() { if (pin_) pin_->fetch_sub(1, std::memory_order_seq_cst); }
+  [[nodiscard]] const Snapshot* operator->() const { return snap_; }
+  [[nodiscard]] const Snapshot& operator*() const { return *snap_; }
+  [[nodiscard]] const Snapshot* get() const { return snap_; }
+
+ private:
+  friend class ProximityModel;
+  SnapshotGuard(const Snapshot* s, std::atomic<int>* pin) : snap_(s), pin_(pin) {}
+  const Snapshot* snap_ = nullptr;
+  std::atomic<int>* pin_ = nullptr;
+};
+
+/// Deforming tissue mesh prepared for DIBS queries (build once per topology, update per frame).
+class ProximityModel {
+ public:
+  /// Builds the hierarchy at the given pose. Throws std::invalid_argument for out-of-range indices,
+  /// a bad config, or non-finite vertices (start-up validation). An empty mesh is allowed: queries
+  /// then return QueryStatus::EmptyModel.
+  explicit ProximityModel(const TriangleMesh& mesh, const ModelConfig& config = {});
+
+  /// Publishes new vertex positions (same count and order as the build mesh): refit per the mode,
+  /// then an atomic swap. On invalid input returns the status and keeps the previous snapshot.
+  UpdateResult update(const std::vector<Vec3>& vertices);
+
+  /// Rebuilds the topology from the current positions (spec 1.4 step 3) and publishes it. Safe to
+  /// call from a background thread while queries run; after it every kappa is 1.
+  UpdateResult rebuild();
+
+  /// Pins and returns the current snapshot (lock-free).
+  [[nodiscard]] SnapshotGuard acquire() const;
+
+  [[nodiscard]] const ModelConfig& config() const { return config_; }
+  [[nodiscard]] std::uint64_t version() const;
+
+ private:
+  struct Slot {
+    Snapshot snap;
+    mutable std::atomic<int> readers{0};
+  };
+  void fill_and_publish(std::shared_ptr<const SphereTopology> topo, const std::vector<Vec3>& vertices,
+                        UpdateResult& res);
+
+  ModelConfig config_;
+  Slot slots_[2];
+  std::atomic<int> current_{0};
+  std::mutex writer_;
+  std::uint64_t next_version_ = 1;
+};
+
+}  // namespace frdac::proximity

@@ -1,0 +1,279 @@
+/// @file segment_triangle.cpp
+/// Exact segment-triangle distance (double) and the 8-wide float prefilter (AVX2/FMA).
+/// Written for frdac from the standard formulation (spec 1.7): crossing test, closest points of
+/// the two endpoints on the triangle (Voronoi-region classification), segment-segment closest
+/// points against the three edges.
+
+#include "frdac/proximity/segment_triangle.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define FRDAC_PROX_AVX2 1
+#endif
+
+namespace frdac::proximity {
+namespace {
+
+inline double clamp01(double x) { return x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x); }
+
+struct PointTri {
+  Vec3 point;
+  Vec3 bary;
+  double d2;
+};
+
+// Closest point of p on a non-degenerate triangle (Voronoi regions of vertices, edges, face).
+PointTri point_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return {a, {1, 0, 0}, ap.squaredNorm()};
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0.0 && d4 <= d3) return {b, {0, 1, 0}, bp.squaredNorm()};
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+    const double v = d1 / (d1 - d3);
+    const Vec3 q = a + v * ab;
+    return {q, {1 - v, v, 0}, (p - q).squaredNorm()};
+  }
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0.0 && d5 <= d6) return {c, {0, 0, 1}, cp.squaredNorm()};
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+    const double w = d2 / (d2 - d6);
+    const Vec3 q = a + w * ac;
+    return {q, {1 - w, 0, w}, (p - q).squaredNorm()};
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    const Vec3 q = b + w * (c - b);
+    return {q, {0, 1 - w, w}, (p - q).squaredNorm()};
+  }
+  const double inv = 1.0 / (va + vb + vc);
+  const double v = vb * inv, w = vc * inv;
+  const Vec3 q = a + v * ab + w * ac;
+  return {q, {1 - v - w, v, w}, (p - q).squaredNorm()};
+}
+
+struct SegSeg {
+  double s, t, d2;
+};
+
+// Closest points of p0 + s u and q0 + t v, s, t in [0, 1] (clamped solution, parallel fallback).
+SegSeg segment_segment(const Vec3& p0, const Vec3& u, const Vec3& q0, const Vec3& v) {
+  const Vec3 w = p0 - q0;
+  const double a = u.squaredNorm(), e = v.squaredNorm(), b = u.dot(v), c = u.dot(w), f = v.dot(w);
+  double s = 0.0, t = 0.0;
+  if (a <= 0.0 && e <= 0.0) {
+    s = t = 0.0;
+  } else if (a <= 0.0) {
+    t = clamp01(f / e);
+  } else if (e <= 0.0) {
+    s = clamp01(-c / a);
+  } else {
+    const double denom = a * e - b * b;
+    s = denom > 1e-14 * a * e ? clamp01((b * f - c * e) / denom) : 0.0;
+    t = (b * s + f) / e;
+    if (t < 0.0) {
+      t = 0.0;
+      s = clamp01(-c / a);
+    } else if (t > 1.0) {
+      t = 1.0;
+      s = clamp01((b - c) / a);
+    }
+  }
+  return {s, t, (w + s * u - t * v).squaredNorm()};
+}
+
+}  // namespace
+
+SegTriResult segment_triangle_exact(const Vec3& p0, const Vec3& p1, const Vec3& a, const Vec3& b,
+                                    const Vec3& c) {
+  const Vec3 u = p1 - p0;
+  const Vec3 ab = b - a, ac = c - a, bc = c - b;
+  const Vec3 n = ab.cross(ac);
+  const double nn = n.squaredNorm();
+  const double lmax2 = std::max({ab.squaredNorm(), ac.squaredNorm(), bc.squaredNorm()});
+  const bool degenerate = !(nn > 1e-20 * lmax2 * lmax2);
+  SegTriResult best;
+  best.sq_distance = std::numeric_limits<double>::infinity();
+
+  if (!degenerate) {
+    // 1. Crossing test (plane straddle, then inside test of the crossing point).
+    const double h0 = n.dot(p0 - a), h1 = n.dot(p1 - a);
+    if (!((h0 > 0.0 && h1 > 0.0) || (h0 < 0.0 && h1 < 0.0)) && h0 != h1) {
+      const double t = clamp01(h0 / (h0 - h1));
+      const Vec3 x = p0 + t * u;
+      const double bu = n.dot((b - x).cross(c - x)) / nn;
+      const double bv = n.dot((c - x).cross(a - x)) / nn;
+      const double bw = 1.0 - bu - bv;
+      if (bu >= 0.0 && bv >= 0.0 && bw >= 0.0) {
+        best.s = t;
+        best.barycentric = Vec3(bu, bv, bw);
+        best.on_triangle = bu * a + bv * b + bw * c;
+        best.on_segment = best.on_triangle;
+        best.sq_distance = 0.0;
+        return best;
+      }
+    }
+    // 2. Endpoints against the whole triangle.
+    const PointTri q0 = point_triangle(p0, a, b, c);
+    best = {p0, q0.point, q0.bary, 0.0, q0.d2};
+    const PointTri q1 = point_triangle(p1, a, b, c);
+    if (q1.d2 < best.sq_distance) best = {p1, q1.point, q1.bary, 1.0, q1.d2};
+  }
+  // 3. Segment against the three edges (the only candidates for a degenerate triangle).
+  const Vec3* starts[3] = {&a, &b, &c};
+  const Vec3 dirs[3] = {ab, bc, a - c};
+  for (int k = 0; k < 3; ++k) {
+    const SegSeg r = segment_segment(p0, u, *starts[k], dirs[k]);
+    if (r.d2 < best.sq_distance) {
+      best.s = r.s;
+      best.on_segment = p0 + r.s * u;
+      best.on_triangle = *starts[k] + r.t * dirs[k];
+      Vec3 bary = Vec3::Zero();
+      bary[k] = 1.0 - r.t;
+      bary[(k + 1) % 3] = r.t;
+      best.barycentric = bary;
+      best.sq_distance = r.d2;
+    }
+  }
+  if (best.s == 0.0) best.on_segment = p0;
+  if (best.s == 1.0) best.on_segment = p1;
+  best.sq_distance = (best.on_segment - best.on_triangle).squaredNorm();
+  return best;
+}
+
+#if FRDAC_PROX_AVX2
+namespace {
+struct F8 {
+  __m256 v;
+};
+inline F8 operator+(F8 a, F8 b) { return {_mm256_add_ps(a.v, b.v)}; }
+inline F8 operator-(F8 a, F8 b) { return {_mm256_sub_ps(a.v, b.v)}; }
+inline F8 operator*(F8 a, F8 b) { return {_mm256_mul_ps(a.v, b.v)}; }
+inline F8 fmadd(F8 a, F8 b, F8 c) { return {_mm256_fmadd_ps(a.v, b.v, c.v)}; }
+inline F8 fnmadd(F8 a, F8 b, F8 c) { return {_mm256_fnmadd_ps(a.v, b.v, c.v)}; }
+inline F8 splat(float x) { return {_mm256_set1_ps(x)}; }
+inline F8 vmin(F8 a, F8 b) { return {_mm256_min_ps(a.v, b.v)}; }
+inline F8 vmax(F8 a, F8 b) { return {_mm256_max_ps(a.v, b.v)}; }
+inline F8 clamp01v(F8 x) { return vmin(vmax(x, splat(0.f)), splat(1.f)); }
+inline F8 sel(F8 mask, F8 a, F8 b) { return {_mm256_blendv_ps(b.v, a.v, mask.v)}; }  // mask ? a : b
+inline F8 ge(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GE_OQ)}; }
+inline F8 gt(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
+inline F8 le(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
+inline F8 vand(F8 a, F8 b) { return {_mm256_and_ps(a.v, b.v)}; }
+inline F8 div(F8 a, F8 b) { return {_mm256_div_ps(a.v, b.v)}; }
+
+struct V3 {
+  F8 x, y, z;
+};
+inline V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline F8 dot(const V3& a, const V3& b) { return fmadd(a.x, b.x, fmadd(a.y, b.y, a.z * b.z)); }
+inline V3 cross(const V3& a, const V3& b) {
+  return {fnmadd(a.z, b.y, a.y * b.z), fnmadd(a.x, b.z, a.z * b.x), fnmadd(a.y, b.x, a.x * b.y)};
+}
+inline V3 neg(const V3& a) { return {splat(0.f) - a.x, splat(0.f) - a.y, splat(0.f) - a.z}; }
+// |w + s u - t v|^2
+inline F8 residual2(const V3& w, F8 s, const V3& u, F8 t, const V3& v) {
+  const F8 x = fnmadd(t, v.x, fmadd(s, u.x, w.x));
+  const F8 y = fnmadd(t, v.y, fmadd(s, u.y, w.y));
+  const F8 z = fnmadd(t, v.z, fmadd(s, u.z, w.z));
+  return dot({x, y, z}, {x, y, z});
+}
+// Squared distance from point w (relative to the edge start) to the edge [0, v], ee = v.v.
+inline F8 point_edge2(const V3& w, const V3& v, F8 ee_safe) {
+  const F8 t = clamp01v(div(dot(w, v), ee_safe));
+  const F8 x = fnmadd(t, v.x, w.x), y = fnmadd(t, v.y, w.y), z = fnmadd(t, v.z, w.z);
+  return dot({x, y, z}, {x, y, z});
+}
+}  // namespace
+
+void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8]) {
+  const V3 A{{_mm256_load_ps(blk.v[0])}, {_mm256_load_ps(blk.v[1])}, {_mm256_load_ps(blk.v[2])}};
+  const V3 B{{_mm256_load_ps(blk.v[3])}, {_mm256_load_ps(blk.v[4])}, {_mm256_load_ps(blk.v[5])}};
+  const V3 C{{_mm256_load_ps(blk.v[6])}, {_mm256_load_ps(blk.v[7])}, {_mm256_load_ps(blk.v[8])}};
+  const V3 P0{splat(p0[0]), splat(p0[1]), splat(p0[2])};
+  const V3 U{splat(p1[0] - p0[0]), splat(p1[1] - p0[1]), splat(p1[2] - p0[2])};
+  const float uu_s = (p1[0] - p0[0]) * (p1[0] - p0[0]) + (p1[1] - p0[1]) * (p1[1] - p0[1]) +
+                     (p1[2] - p0[2]) * (p1[2] - p0[2]);
+  const F8 tiny = splat(1e-30f);
+  const F8 uu = splat(uu_s);
+  const F8 uu_safe = vmax(uu, tiny);
+
+  const V3 e0 = B - A, e1 = C - A, e2 = C - B;
+  const V3 n = cross(e0, e1);
+  const F8 nn = dot(n, n);
+  const F8 nondeg = gt(nn, tiny);
+  const V3 w0 = P0 - A;
+  const V3 w1{w0.x + U.x, w0.y + U.y, w0.z + U.z};
+  const F8 h0 = dot(n, w0), h1 = dot(n, w1);
+  // Edge functions (invariant along n): >= 0 inside.
+  const V3 m0 = cross(n, e0), m1 = cross(n, e2), m2 = cross(n, neg(e1));
+  const V3 w0b = w0 - e0, w0c = w0 - e1, w1b = w1 - e0, w1c = w1 - e1;
+  const F8 g00 = dot(m0, w0), g01 = dot(m1, w0b), g02 = dot(m2, w0c);
+  const F8 g10 = dot(m0, w1), g11 = dot(m1, w1b), g12 = dot(m2, w1c);
+  const F8 tol = splat(-1e-4f) * nn;  // conservative: a point slightly outside counts as inside
+  const F8 in0 = vand(nondeg, vand(ge(g00, tol), vand(ge(g01, tol), ge(g02, tol))));
+  const F8 in1 = vand(nondeg, vand(ge(g10, tol), vand(ge(g11, tol), ge(g12, tol))));
+  const F8 inf = splat(std::numeric_limits<float>::infinity());
+  const F8 nn_safe = vmax(nn, tiny);
+  F8 best = sel(in0, div(h0 * h0, nn_safe), inf);
+  best = vmin(best, sel(in1, div(h1 * h1, nn_safe), inf));
+  // Crossing: endpoints on both sides (or on) the plane and the crossing point inside.
+  {
+    const F8 straddle = vand(nondeg, le(h0 * h1, splat(0.f)));
+    const F8 dh = h0 - h1;
+    const F8 dh_safe = sel(gt(vmax(dh, splat(0.f) - dh), tiny), dh, splat(1.f));
+    const F8 t = clamp01v(div(h0, dh_safe));
+    const F8 gx0 = fmadd(t, g10 - g00, g00), gx1 = fmadd(t, g11 - g01, g01), gx2 = fmadd(t, g12 - g02, g02);
+    const F8 cross_in = vand(straddle, vand(ge(gx0, tol), vand(ge(gx1, tol), ge(gx2, tol))));
+    best = sel(cross_in, splat(0.f), best);
+  }
+  // Segment against each edge: clamped two-parameter solution (s = 0 when nearly parallel).
+  auto segedge = [&](const V3& w, const V3& v) {
+    const F8 e = dot(v, v), b = dot(U, v), c = dot(U, w), f = dot(v, w);
+    const F8 e_safe = vmax(e, tiny);
+    const F8 denom = fnmadd(b, b, uu * e);
+    const F8 ok = gt(denom, splat(1e-3f) * uu * e);
+    const F8 s0 = sel(ok, clamp01v(div(fnmadd(c, e, b * f), vmax(denom, tiny))), splat(0.f));
+    const F8 t = clamp01v(div(fmadd(b, s0, f), e_safe));
+    const F8 s = clamp01v(div(fnmadd(splat(1.f), c, b * t), uu_safe));
+    return residual2(w, s, U, t, v);
+  };
+  best = vmin(best, segedge(w0, e0));
+  best = vmin(best, segedge(w0, e1));
+  best = vmin(best, segedge(w0b, e2));
+  // Endpoint-to-edge and vertex-to-segment distances: exact minimisers in the near-parallel case.
+  const F8 ee0 = vmax(dot(e0, e0), tiny), ee1 = vmax(dot(e1, e1), tiny), ee2 = vmax(dot(e2, e2), tiny);
+  best = vmin(best, point_edge2(w0, e0, ee0));
+  best = vmin(best, point_edge2(w0, e1, ee1));
+  best = vmin(best, point_edge2(w0b, e2, ee2));
+  best = vmin(best, point_edge2(w1, e0, ee0));
+  best = vmin(best, point_edge2(w1, e1, ee1));
+  best = vmin(best, point_edge2(w1b, e2, ee2));
+  // vertices against the segment: vertex X relative to P0 is -(P0 - X)
+  best = vmin(best, point_edge2(neg(w0), U, uu_safe));
+  best = vmin(best, point_edge2(neg(w0b), U, uu_safe));
+  best = vmin(best, point_edge2(neg(w0c), U, uu_safe));
+  _mm256_storeu_ps(out, best.v);
+}
+#else
+void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8]) {
+  const Vec3 q0(p0[0], p0[1], p0[2]), q1(p1[0], p1[1], p1[2]);
+  for (int l = 0; l < 8; ++l) {
+    const Vec3 a(blk.v[0][l], blk.v[1][l], blk.v[2][l]);
+    const Vec3 b(blk.v[3][l], blk.v[4][l], blk.v[5][l]);
+    const Vec3 c(blk.v[6][l], blk.v[7][l], blk.v[8][l]);
+    out[l] = static_cast<float>(segment_triangle_sq(q0, q1, a, b, c));
+  }
+}
+#endif
+
+}  // namespace frdac::proximity

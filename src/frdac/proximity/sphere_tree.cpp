@@ -1,0 +1,310 @@
+/// @file sphere_tree.cpp
+/// DIBS hierarchy build (spec 1.4) and per-frame refits (spec 1.5).
+
+#include "frdac/proximity/sphere_tree.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace frdac::proximity {
+namespace {
+
+struct Builder {
+  const std::vector<Vec3>& V;
+  const std::vector<Tri>& T;
+  SphereTopology& topo;
+  std::vector<Vec3> centroid;
+  std::vector<double> rC;       // certified radius at the build pose, per node
+  std::vector<Vec3> cC;         // centre used by the certified rule at the build pose
+
+  // Top-down median split; emits nodes in depth-first order.
+  void split(int lo, int hi, int depth) {
+    const int idx = static_cast<int>(topo.nodes.size());
+    topo.nodes.emplace_back();
+    topo.nodes[idx].depth = depth;
+    topo.max_depth = std::max(topo.max_depth, depth);
+    const int count = hi - lo;
+    const int B = topo.config.leaf_size;
+    if (count <= B) {
+      topo.nodes[idx].leaf = static_cast<int>(topo.leaf_node.size());
+      topo.leaf_node.push_back(idx);
+      topo.leaf_first.push_back(lo);
+      return;
+    }
+    Aabb box;
+    for (int i = lo; i < hi; ++i) box.extend(centroid[topo.tri_order[i]]);
+    int axis = 0;
+    const Vec3 ext = box.extent();
+    if (ext[1] > ext[axis]) axis = 1;
+    if (ext[2] > ext[axis]) axis = 2;
+    // Left gets a multiple of B when possible, so most leaves are full SIMD blocks.
+    int nleft = ((count + 2 * B - 1) / (2 * B)) * B;
+    if (nleft >= count) nleft = count / 2;
+    const int mid = lo + nleft;
+    std::nth_element(topo.tri_order.begin() + lo, topo.tri_order.begin() + mid, topo.tri_order.begin() + hi,
+                     [&](int a, int b) {
+                       const double ca = centroid[a][axis], cb = centroid[b][axis];
+                       return ca < cb || (ca == cb && a < b);
+                     });
+    split(lo, mid, depth + 1);
+    topo.nodes[idx].right = static_cast<int>(topo.nodes.size());
+    split(mid, hi, depth + 1);
+  }
+
+  static Sphere merge(const Sphere& s1, const Sphere& s2) {
+    const Vec3 c1(s1.c[0], s1.c[1], s1.c[2]), c2(s2.c[0], s2.c[1], s2.c[2]);
+    const double d = (c2 - c1).norm();
+    if (d + s2.r <= s1.r) return s1;
+    if (d + s1.r <= s2.r) return s2;
+    const double R = 0.5 * (d + s1.r + s2.r);
+    const Vec3 c = d > 0.0 ? Vec3(c1 + ((R - s1.r) / d) * (c2 - c1)) : c1;
+    return {{c[0], c[1], c[2]}, R};
+  }
+
+  // Bottom-up: returns the sorted distinct vertex ids of the subtree; fills anchors and ratios.
+  std::vector<int> finish(int idx, std::vector<Sphere>& spheres) {
+    SphereNode& node = topo.nodes[idx];
+    std::vector<int> verts;
+    if (node.is_leaf()) {
+      const int lo = topo.leaf_first[node.leaf];
+      const int hi = node.leaf + 1 < static_cast<int>(topo.leaf_first.size())
+                         ? topo.leaf_first[node.leaf + 1]
+                         : static_cast<int>(topo.tri_order.size());
+      for (int i = lo; i < hi; ++i)
+        for (int k = 0; k < 3; ++k) verts.push_back(T[topo.tri_order[i]][k]);
+      std::sort(verts.begin(), verts.end());
+      verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+      Vec3 g = Vec3::Zero();
+      for (int v : verts) g += V[v];
+      g /= static_cast<double>(verts.size());
+      double r2 = 0.0;
+      for (int v : verts) r2 = std::max(r2, (V[v] - g).squaredNorm());
+      spheres[idx] = {{g[0], g[1], g[2]}, std::sqrt(r2)};
+      leaf_verts_tmp[node.leaf] = verts;
+      return verts;
+    }
+    const int l = idx + 1, r = node.right;
+    std::vector<int> vl = finish(l, spheres);
+    std::vector<int> vr = finish(r, spheres);
+    verts.resize(vl.size() + vr.size());
+    verts.erase(std::set_union(vl.begin(), vl.end(), vr.begin(), vr.end(), verts.begin()), verts.end());
+    vl.clear(); vl.shrink_to_fit(); vr.clear(); vr.shrink_to_fit();
+
+    // Ritter's approximate minimum ball, then the exact radius about its centre.
+    Vec3 p = V[verts[0]];
+    auto farthest = [&](const Vec3& from) {
+      int best = verts[0];
+      double bd = -1.0;
+      for (int v : verts) {
+        const double d = (V[v] - from).squaredNorm();
+        if (d > bd) { bd = d; best = v; }
+      }
+      return best;
+    };
+    const int q = farthest(p);
+    const int q2 = farthest(V[q]);
+    Vec3 c0 = 0.5 * (V[q] + V[q2]);
+    double rad = 0.5 * (V[q] - V[q2]).norm();
+    for (int v : verts) {
+      const double d = (V[v] - c0).norm();
+      if (d > rad) {
+        const double nr = 0.5 * (rad + d);
+        c0 += ((nr - rad) / d) * (V[v] - c0);
+        rad = nr;
+      }
+    }
+    double r0 = 0.0;
+    for (int v : verts) r0 = std::max(r0, (V[v] - c0).squaredNorm());
+    r0 = std::sqrt(r0);
+
+    // Anchors: a farthest from c0, b farthest from a, c farthest from line ab.
+    const int a = farthest(c0);
+    const int b = farthest(V[a]);
+    const Vec3 ab = V[b] - V[a];
+    const double abn2 = ab.squaredNorm();
+    int c = a;
+    double cd = -1.0;
+    for (int v : verts) {
+      const Vec3 w = V[v] - V[a];
+      const double d = abn2 > 0.0 ? (w - (w.dot(ab) / abn2) * ab).squaredNorm() : w.squaredNorm();
+      if (d > cd) { cd = d; c = v; }
+    }
+    const Vec3 e1 = V[b] - V[a], e2 = V[c] - V[a];
+    const Vec3 m = e1.cross(e2);
+    const double L0 = std::sqrt(std::max({e1.squaredNorm(), e2.squaredNorm(), (e2 - e1).squaredNorm()}));
+    const double mn = m.norm();
+    const Sphere& sl = spheres[l];
+    const Sphere& sr = spheres[r];
+    bool anchored = a != b && b != c && a != c && L0 > 0.0 && mn >= topo.config.min_anchor_area * L0 * L0;
+    Vec3 coef = Vec3::Zero();
+    if (anchored) {
+      const Vec3 nu = m / std::sqrt(mn);
+      Mat3 M;
+      M.col(0) = e1; M.col(1) = e2; M.col(2) = nu;
+      coef = M.fullPivLu().solve(c0 - V[a]);
+      anchored = coef.allFinite();
+    }
+    if (anchored) {
+      node.anchor[0] = a; node.anchor[1] = b; node.anchor[2] = c;
+      node.alpha = coef[0]; node.beta = coef[1]; node.gamma = coef[2];
+      node.rho_I = r0 / L0;
+      // Certified rule at the build pose, with the centre the anchors give.
+      Sphere s;
+      implicit_sphere(node, V.data(), topo.config.stretch_factor, 0.0, s);
+      const Vec3 cc(s.c[0], s.c[1], s.c[2]);
+      const double rc = std::max((cc - Vec3(sl.c[0], sl.c[1], sl.c[2])).norm() + sl.r,
+                                 (cc - Vec3(sr.c[0], sr.c[1], sr.c[2])).norm() + sr.r);
+      node.rho_C = rc / L0;
+      spheres[idx] = {{cc[0], cc[1], cc[2]}, rc};
+    } else {
+      node.anchor[0] = node.anchor[1] = node.anchor[2] = -1;
+      spheres[idx] = merge(sl, sr);
+    }
+    return verts;
+  }
+  std::vector<std::vector<int>> leaf_verts_tmp;
+};
+
+}  // namespace
+
+bool implicit_sphere(const SphereNode& node, const Vec3* P, double s, double degenerate_area, Sphere& out) {
+  const Vec3& a = P[node.anchor[0]];
+  const Vec3 e1 = P[node.anchor[1]] - a, e2 = P[node.anchor[2]] - a;
+  const Vec3 m = e1.cross(e2);
+  const double L2 = std::max({e1.squaredNorm(), e2.squaredNorm(), (e2 - e1).squaredNorm()});
+  const double mn = std::sqrt(m.squaredNorm());
+  if (!(mn >= degenerate_area * L2) || !(mn > 0.0)) return false;
+  const Vec3 nu = m * (1.0 / std::sqrt(mn));
+  const Vec3 c = a + node.alpha * e1 + node.beta * e2 + node.gamma * nu;
+  out = {{c[0], c[1], c[2]}, s * node.rho_I * std::sqrt(L2)};
+  return true;
+}
+
+Sphere leaf_sphere(const SphereTopology& topo, std::size_t leaf, const Vec3* P) {
+  const int lo = topo.leaf_vert_first[leaf], hi = topo.leaf_vert_first[leaf + 1];
+  Vec3 g = Vec3::Zero();
+  for (int i = lo; i < hi; ++i) g += P[topo.leaf_verts[i]];
+  g /= static_cast<double>(hi - lo);
+  double r2 = 0.0;
+  for (int i = lo; i < hi; ++i) r2 = std::max(r2, (P[topo.leaf_verts[i]] - g).squaredNorm());
+  return {{g[0], g[1], g[2]}, std::sqrt(r2)};
+}
+
+std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Vec3>& vertices,
+                                                           const std::vector<Tri>& triangles,
+                                                           const SphereTreeConfig& config) {
+  if (config.leaf_size < 1 || config.leaf_size > 8)
+    throw std::invalid_argument("build_sphere_topology: leaf_size must be in 1..8");
+  if (!(config.stretch_factor >= 1.0))
+    throw std::invalid_argument("build_sphere_topology: stretch_factor must be >= 1");
+  const auto nv = static_cast<int>(vertices.size());
+  for (std::size_t t = 0; t < triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k)
+      if (triangles[t][k] < 0 || triangles[t][k] >= nv)
+        throw std::invalid_argument("build_sphere_topology: triangle " + std::to_string(t) +
+                                    " has a vertex index out of range");
+  auto topo = std::make_shared<SphereTopology>();
+  topo->config = config;
+  topo->triangles = triangles;
+  topo->num_vertices = vertices.size();
+  const auto m = static_cast<int>(triangles.size());
+  if (m == 0) {
+    topo->leaf_first.push_back(0);
+    topo->leaf_vert_first.push_back(0);
+    return topo;
+  }
+  Builder b{vertices, triangles, *topo, {}, {}, {}, {}};
+  b.centroid.resize(m);
+  for (int t = 0; t < m; ++t)
+    b.centroid[t] = (vertices[triangles[t][0]] + vertices[triangles[t][1]] + vertices[triangles[t][2]]) / 3.0;
+  topo->tri_order.resize(m);
+  for (int t = 0; t < m; ++t) topo->tri_order[t] = t;
+  topo->nodes.reserve(static_cast<std::size_t>(2 * m / std::max(1, config.leaf_size / 2) + 2));
+  b.split(0, m, 0);
+  topo->leaf_first.push_back(m);
+  b.leaf_verts_tmp.resize(topo->num_leaves());
+  std::vector<Sphere> spheres(topo->nodes.size());
+  b.finish(0, spheres);
+  topo->leaf_vert_first.push_back(0);
+  for (auto& lv : b.leaf_verts_tmp) {
+    topo->leaf_verts.insert(topo->leaf_verts.end(), lv.begin(), lv.end());
+    topo->leaf_vert_first.push_back(static_cast<int>(topo->leaf_verts.size()));
+  }
+  for (int i = static_cast<int>(topo->nodes.size()) - 1; i >= 0; --i)
+    if (!topo->nodes[i].is_leaf() && !topo->nodes[i].anchored()) topo->unanchored.push_back(i);
+  return topo;
+}
+
+RefitStats refit_spheres(const SphereTopology& topo, const Vec3* P, SphereMode mode, std::vector<Sphere>& S,
+                         std::vector<TriBlock8>* blocks) {
+  RefitStats st;
+  S.resize(topo.nodes.size());
+  if (blocks) blocks->resize(topo.num_leaves());
+  const double s = topo.config.stretch_factor;
+  // Leaves (and their float copies).
+  for (std::size_t l = 0; l < topo.num_leaves(); ++l) {
+    const Sphere sp = leaf_sphere(topo, l, P);
+    S[topo.leaf_node[l]] = sp;
+    if (blocks) {
+      TriBlock8& blk = (*blocks)[l];
+      const int lo = topo.leaf_first[l], hi = topo.leaf_first[l + 1];
+      for (int lane = 0; lane < 8; ++lane) {
+        const int i = lo + lane < hi ? lo + lane : lo;
+        const Tri& t = topo.triangles[topo.tri_order[i]];
+        for (int k = 0; k < 3; ++k) {
+          const Vec3& p = P[t[k]];
+          blk.v[3 * k + 0][lane] = static_cast<float>(p[0] - sp.c[0]);
+          blk.v[3 * k + 1][lane] = static_cast<float>(p[1] - sp.c[1]);
+          blk.v[3 * k + 2][lane] = static_cast<float>(p[2] - sp.c[2]);
+        }
+      }
+    }
+  }
+  auto centre = [](const Sphere& x) { return Vec3(x.c[0], x.c[1], x.c[2]); };
+  auto enclose = [&](const Vec3& c, int i) {
+    const Sphere& l = S[i + 1];
+    const Sphere& r = S[topo.nodes[i].right];
+    return std::max((c - centre(l)).norm() + l.r, (c - centre(r)).norm() + r.r);
+  };
+  if (mode == SphereMode::Implicit) {
+    // Unanchored nodes get the plain-refit sphere of their children's (possibly implicit) spheres.
+    auto child = [&](int j) {
+      const SphereNode& n = topo.nodes[j];
+      Sphere x;
+      if (n.is_leaf() || !n.anchored()) return S[j];
+      if (!implicit_sphere(n, P, s, topo.config.degenerate_area, x)) x = {{0, 0, 0}, 1e300};
+      return x;
+    };
+    for (int i : topo.unanchored) {
+      S[i] = Builder::merge(child(i + 1), child(topo.nodes[i].right));
+    }
+    return st;
+  }
+  for (int i = static_cast<int>(topo.nodes.size()) - 1; i >= 0; --i) {
+    const SphereNode& n = topo.nodes[i];
+    if (n.is_leaf()) continue;
+    if (mode == SphereMode::Refit || !n.anchored()) {
+      S[i] = Builder::merge(S[i + 1], S[n.right]);
+      continue;
+    }
+    Sphere imp;
+    if (!implicit_sphere(n, P, s, topo.config.degenerate_area, imp)) {
+      ++st.degenerate;
+      S[i] = Builder::merge(S[i + 1], S[n.right]);
+      continue;
+    }
+    const Vec3 c = centre(imp);
+    const double r = enclose(c, i);
+    S[i] = {{c[0], c[1], c[2]}, r};
+    const double L = imp.r / (s * n.rho_I);
+    const double kappa = r / (n.rho_C * L);
+    st.max_kappa = std::max(st.max_kappa, kappa);
+    if (r > imp.r) ++st.flagged;
+  }
+  return st;
+}
+
+}  // namespace frdac::proximity

@@ -1,0 +1,108 @@
+#pragma once
+/// @file sphere_tree.hpp
+/// DIBS sphere hierarchy (specs/dibs-and-dissipative-controller.md 1.2-1.5; all [R]).
+///
+/// Static part (`SphereTopology`): built once per topology (or on a rebuild) from one pose. Binary
+/// tree in depth-first order (left child of internal node i is i + 1, the right child index is
+/// stored), median split on the longest axis of the centroid box, leaves of <= `leaf_size` (<= 8)
+/// triangles stored contiguously. Internal nodes carry three anchor vertices and the anchor-frame
+/// coefficients of their sphere:
+///   e1 = b - a, e2 = c - a, m = e1 x e2, nu = m / sqrt|m|, centre = a + alpha e1 + beta e2 + gamma nu,
+///   L = max(|e1|, |e2|, |e2 - e1|), implicit radius r_I = s rho_I L, certified build ratio rho_C.
+/// Per-frame part (`NodeSpheres`): what a refit computes from the current vertex positions.
+///
+/// Guarantees (tested): every triangle is in exactly one leaf; leaf spheres are exact (they
+/// contain their vertices, hence their triangles); in mode C every node sphere contains its whole
+/// subtree for any vertex positions; implicit spheres follow any similarity exactly (centre
+/// lambda Q c + t, radius lambda r). Units: metres.
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "frdac/core/types.hpp"
+#include "frdac/proximity/segment_triangle.hpp"
+
+namespace frdac::proximity {
+
+/// How node spheres are kept valid when the mesh moves (spec 1.5).
+enum class SphereMode : std::uint8_t {
+  Certified,  ///< C (default): anchor centre, radius = max over children (|c - c_i| + r_i); exact always
+  Implicit,   ///< I: spheres evaluated from the anchors during the query; exact only while kappa <= s
+  Refit,      ///< R: plain refit, smallest sphere around the two child spheres (baseline, tests)
+};
+
+struct SphereTreeConfig {
+  double stretch_factor = 1.2;  ///< s [-], the paper's DIBS value (Sec. III-F)
+  int leaf_size = 8;            ///< B, triangles per leaf, 1..8 (8 = one SIMD block)
+  double min_anchor_area = 0.1; ///< build guard: |m| >= this * L^2, else the node is unanchored
+  double degenerate_area = 1e-3;///< run-time guard: |m| < this * L^2 marks the node degenerate
+};
+
+/// Static (per-topology) node record, 64 bytes.
+struct SphereNode {
+  std::int32_t right = -1;       ///< internal: right child index; leaf: -1
+  std::int32_t leaf = -1;        ///< leaf: index into the leaf tables; internal: -1
+  std::int32_t anchor[3] = {-1, -1, -1};  ///< anchor vertex ids (a, b, c); -1 when unanchored
+  std::int32_t depth = 0;
+  double alpha = 0, beta = 0, gamma = 0;  ///< centre coefficients in the anchor frame
+  double rho_I = 0;              ///< r0 / L0 (exact build radius ratio)
+  double rho_C = 0;              ///< r0^C / L0 (certified build radius ratio)
+  [[nodiscard]] bool is_leaf() const { return right < 0; }
+  [[nodiscard]] bool anchored() const { return anchor[0] >= 0; }
+};
+
+/// A sphere (centre, radius) in metres.
+struct Sphere {
+  double c[3];
+  double r;
+};
+
+/// The static hierarchy of one mesh topology.
+struct SphereTopology {
+  SphereTreeConfig config;
+  std::vector<Tri> triangles;            ///< the mesh's triangles (original order and ids)
+  std::size_t num_vertices = 0;
+  std::vector<SphereNode> nodes;         ///< depth-first
+  std::vector<std::int32_t> leaf_node;   ///< leaf index -> node index
+  std::vector<std::int32_t> leaf_first;  ///< leaf index -> first slot in `tri_order` (size leaves + 1)
+  std::vector<std::int32_t> tri_order;   ///< leaf-contiguous triangle ids
+  std::vector<std::int32_t> leaf_vert_first;  ///< CSR: leaf -> first in `leaf_verts` (size leaves + 1)
+  std::vector<std::int32_t> leaf_verts;  ///< distinct vertices of each leaf
+  std::vector<std::int32_t> unanchored;  ///< internal nodes without anchors, in decreasing index order
+  int max_depth = 0;
+
+  [[nodiscard]] std::size_t num_leaves() const { return leaf_node.size(); }
+  [[nodiscard]] bool empty() const { return nodes.empty(); }
+};
+
+/// Builds the hierarchy from the given pose (spec 1.4). Triangle indices must be in range
+/// (throws std::invalid_argument otherwise). An empty triangle list gives an empty topology.
+/// O(m log m).
+[[nodiscard]] std::shared_ptr<const SphereTopology> build_sphere_topology(
+    const std::vector<Vec3>& vertices, const std::vector<Tri>& triangles, const SphereTreeConfig& config);
+
+/// Implicit sphere of an anchored node at the given positions (spec 1.3). Returns false and
+/// leaves `out` untouched when the anchor triangle is degenerate (|m| < degenerate_area L^2).
+bool implicit_sphere(const SphereNode& node, const Vec3* positions, double stretch_factor,
+                     double degenerate_area, Sphere& out);
+
+/// Exact leaf sphere: centroid of the leaf's distinct vertices, radius to the farthest one.
+Sphere leaf_sphere(const SphereTopology& topo, std::size_t leaf, const Vec3* positions);
+
+/// Statistics of a refit.
+struct RefitStats {
+  double max_kappa = 0.0;        ///< mode C: max kappa^C = r / (rho_C L) over anchored nodes; else 0
+  std::size_t degenerate = 0;    ///< anchored nodes whose anchor triangle is degenerate now
+  std::size_t flagged = 0;       ///< nodes whose certified radius exceeds the implicit one (monitor)
+};
+
+/// Recomputes per-frame spheres into `spheres` (size = nodes) for the given mode:
+///  - Certified/Refit: every node (one reverse sweep); returns kappa and monitor counts;
+///  - Implicit: leaves and unanchored internal nodes only (the rest is evaluated in the query).
+/// When `blocks` is non-null (size = leaves), the leaf-contiguous float copies of the leaf triangles
+/// (relative to the leaf centre) are refreshed in the same pass.
+RefitStats refit_spheres(const SphereTopology& topo, const Vec3* positions, SphereMode mode,
+                         std::vector<Sphere>& spheres, std::vector<TriBlock8>* blocks = nullptr);
+
+}  // namespace frdac::proximity
