@@ -1,0 +1,982 @@
+#!/usr/bin/python3
+"""frdac study report: PNG figures and HTML tables like the paper's, and one index.html.
+
+Usage:  /usr/bin/python3 scripts/report.py DIR [--quiet]
+
+Reads (layout in docs/experiment.md):
+  DIR/summary.json                                  required
+  DIR/runs/<scenario>/<method>/run<k>.csv|.json     per-tick log and per-run summary (optional)
+  DIR/runs/<scenario>/reference.csv                 rest-state reference trajectory, frame R (optional)
+  DIR/phantom.ply                                   rest-state phantom mesh, frame R, metres (optional)
+  DIR/config.yaml                                   effective config, linked from the page (optional)
+Writes beside summary.json:
+  DIR/fig*.png, DIR/extra_*.png, DIR/tables/*.html, DIR/index.html, DIR/report.json (manifest)
+
+Needs only Debian's python3-numpy and python3-matplotlib (Agg backend). A figure whose inputs are
+missing is skipped with a note in index.html; the script fails (exit 2) only without summary.json.
+"""
+
+import argparse
+import datetime
+import html
+import json
+import math
+import os
+import struct
+import sys
+import traceback
+
+import numpy as np
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+
+# ------------------------------------------------------------------------------------------------
+# Constants: names, colours (paper Fig. 5: green = ours, blue = Rydén), the paper's own numbers.
+
+SCENARIO_ORDER = ["static", "dynamic-slow", "dynamic-fast", "dynamic-mixed"]
+LEVEL_LABEL = {"dynamic-slow": "Slow", "dynamic-fast": "Fast", "dynamic-mixed": "Mixed", "static": "Static"}
+METHODS = ["ours", "ryden"]
+METHOD_LABEL = {"ours": "Exp_ours (mesh FRDAC)", "ryden": "Exp_Rydén (proxy)"}
+SHORT_LABEL = {"ours": "ours", "ryden": "Rydén"}
+COLOR = {"ours": "#2ca02c", "ryden": "#1f77b4"}
+LEVEL_NAMES = {0: "static", 1: "slow", 2: "fast", 3: "super fast"}
+
+PAPER_STATIC = {"ours": {"d_traj_mm": 8.91, "d_phantom_mm": 10.44, "n_points": 149},
+                "ryden": {"d_traj_mm": 10.01, "d_phantom_mm": None, "n_points": 170}}
+PAPER_TIMES = {  # Tables II (ours) and III (Rydén): run time, n_points per run 1..4
+    "ours": {"dynamic-slow": (["7min 22s", "7min 52s", "7min 57s", "7min 56s"], [198, 213, 211, 215]),
+             "dynamic-fast": (["4min 19s", "4min 19s", "4min 36s", "4min 47s"], [117, 119, 125, 130]),
+             "dynamic-mixed": (["4min 31s", "4min 30s", "5min 8s", "4min 29s"], [120, 120, 137, 120])},
+    "ryden": {"dynamic-slow": (["9min 59s", "8min 16s", "7min 25s", "9min 40s"], [218, 176, 160, 211]),
+              "dynamic-fast": (["6min 25s", "7min 28s", "5min 16s", "8min 17s"], [141, 165, 116, 183]),
+              "dynamic-mixed": (["5min 29s", "5min", "9min 59s", "5min"], [118, 113, 219, 115])},
+}
+PAPER_TABLE1 = {  # Table I
+    "ours": {"fpfh": "0.028 s (initial round only)", "reg": "0.016 s", "reg_size": "(8,000, 8,000)",
+             "ac_size": "122,806 polygons", "ac": "0.007 s", "total": "0.023 s", "freq": "43.48 Hz"},
+    "ryden": {"fpfh": "None", "reg": "None", "reg_size": "None", "ac_size": "1,000 points", "ac": "0.028 s",
+              "total": "0.028 s", "freq": "35.71 Hz"},
+}
+
+
+class Skip(Exception):
+    """A figure or table cannot be made from the inputs present; the message says which is missing."""
+
+
+# ------------------------------------------------------------------------------------------------
+# Loading
+
+
+def load_run_csv(path):
+    """Per-tick CSV -> dict column -> numpy array (float), plus 'state' as a str array."""
+    with open(path, encoding="utf-8") as f:
+        header = f.readline().strip().split(",")
+    if not header or header == [""]:
+        raise ValueError(f"{path}: empty CSV")
+    numeric = [i for i, c in enumerate(header) if c != "state"]
+    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=numeric, ndmin=2, dtype=float)
+    cols = {header[i]: data[:, j] for j, i in enumerate(numeric)}
+    if "state" in header:
+        cols["state"] = np.loadtxt(path, delimiter=",", skiprows=1, usecols=[header.index("state")], ndmin=1,
+                                   dtype=str)
+    return cols
+
+
+def read_ply_vertices(path):
+    """Vertex positions (N x 3, float) of a PLY file: ascii, binary_little_endian or binary_big_endian."""
+    types = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
+             "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
+             "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+    with open(path, "rb") as f:
+        if f.readline().strip() != b"ply":
+            raise ValueError(f"{path}: not a PLY file")
+        fmt = None
+        elements = []  # (name, count, [(prop name, type or ('list', count type, item type))])
+        while True:
+            line = f.readline()
+            if not line:
+                raise ValueError(f"{path}: truncated PLY header")
+            words = line.decode("ascii", "replace").split()
+            if not words:
+                continue
+            if words[0] == "format":
+                fmt = words[1]
+            elif words[0] == "element":
+                elements.append((words[1], int(words[2]), []))
+            elif words[0] == "property" and elements:
+                if words[1] == "list":
+                    elements[-1][2].append((words[4], ("list", types[words[2]], types[words[3]])))
+                else:
+                    elements[-1][2].append((words[2], types[words[1]]))
+            elif words[0] == "end_header":
+                break
+        if fmt == "ascii":
+            lines = f.read().decode("ascii", "replace").splitlines()
+            pos = 0
+            for name, count, props in elements:
+                if name == "vertex":
+                    idx = [i for i, (p, _) in enumerate(props) if p in ("x", "y", "z")]
+                    rows = [lines[pos + k].split() for k in range(count)]
+                    return np.array([[float(r[i]) for i in idx] for r in rows], dtype=float)
+                pos += count
+            raise ValueError(f"{path}: no vertex element")
+        endian = "<" if fmt == "binary_little_endian" else ">"
+        for name, count, props in elements:
+            if name == "vertex":
+                if any(isinstance(t, tuple) for _, t in props):
+                    raise ValueError(f"{path}: list properties on vertices are not supported")
+                dtype = np.dtype([(p, endian + t) for p, t in props])
+                buf = f.read(dtype.itemsize * count)
+                v = np.frombuffer(buf, dtype=dtype, count=count)
+                return np.stack([v["x"], v["y"], v["z"]], axis=1).astype(float)
+            # skip a preceding element
+            for _ in range(count):
+                for _, t in props:
+                    if isinstance(t, tuple):
+                        n = struct.unpack(endian + t[1].replace("i1", "b").replace("u1", "B").replace(
+                            "i2", "h").replace("u2", "H").replace("i4", "i").replace("u4", "I"),
+                            f.read(np.dtype(t[1]).itemsize))[0]
+                        f.read(n * np.dtype(t[2]).itemsize)
+                    else:
+                        f.read(np.dtype(t).itemsize)
+        raise ValueError(f"{path}: no vertex element")
+
+
+class Study:
+    """The study directory: summary.json, the per-run files (lazy, cached), optional extras."""
+
+    def __init__(self, root):
+        self.root = root
+        with open(os.path.join(root, "summary.json"), encoding="utf-8") as f:
+            self.summary = json.load(f)
+        if "scenarios" not in self.summary:
+            raise ValueError("summary.json has no 'scenarios' object")
+        names = list(self.summary["scenarios"].keys())
+        self.scenarios = [s for s in SCENARIO_ORDER if s in names] + sorted(s for s in names
+                                                                            if s not in SCENARIO_ORDER)
+        self._csv = {}
+        self._json = {}
+        self._phantom = None
+
+    def scen(self, name):
+        return self.summary["scenarios"].get(name, {})
+
+    def dynamic_scenarios(self):
+        return [s for s in self.scenarios if s != "static"]
+
+    def run_numbers(self, scenario, method):
+        d = os.path.join(self.root, "runs", scenario, method)
+        if not os.path.isdir(d):
+            return []
+        ks = []
+        for f in os.listdir(d):
+            if f.startswith("run") and f.endswith(".csv") and f[3:-4].isdigit():
+                ks.append(int(f[3:-4]))
+        return sorted(ks)
+
+    def run_csv(self, scenario, method, k):
+        key = (scenario, method, k)
+        if key not in self._csv:
+            self._csv[key] = load_run_csv(os.path.join(self.root, "runs", scenario, method, f"run{k}.csv"))
+        return self._csv[key]
+
+    def run_json(self, scenario, method, k):
+        key = (scenario, method, k)
+        if key not in self._json:
+            p = os.path.join(self.root, "runs", scenario, method, f"run{k}.json")
+            self._json[key] = None
+            if os.path.exists(p):
+                with open(p, encoding="utf-8") as f:
+                    self._json[key] = json.load(f)
+        return self._json[key]
+
+    def all_run_jsons(self, method):
+        out = []
+        for s in self.scenarios:
+            for k in self.run_numbers(s, method):
+                j = self.run_json(s, method, k)
+                if j is not None:
+                    out.append(j)
+        return out
+
+    def reference(self, scenario):
+        p = os.path.join(self.root, "runs", scenario, "reference.csv")
+        if not os.path.exists(p):
+            return None
+        a = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
+        return a[:, 1:4] if a.size else None
+
+    def phantom(self):
+        if self._phantom is None:
+            p = os.path.join(self.root, "phantom.ply")
+            self._phantom = read_ply_vertices(p) if os.path.exists(p) else False
+        return None if self._phantom is False else self._phantom
+
+
+# ------------------------------------------------------------------------------------------------
+# Small helpers
+
+
+def finite(a):
+    a = np.asarray(a, dtype=float)
+    return a[np.isfinite(a)]
+
+
+def fmt(x, nd=2, unit=""):
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "—"
+    if isinstance(x, (int, np.integer)):
+        return f"{x}{unit}"
+    return f"{x:.{nd}f}{unit}"
+
+
+def fmt_p(p):
+    if p is None:
+        return "—"
+    if p == 0:
+        return "0"
+    return f"{p:.3g}" if p >= 1e-4 else f"{p:.2e}"
+
+
+def sig_label(p):
+    if p is None:
+        return "n/a"
+    return "p<<0.05" if p < 0.005 else ("p<0.05" if p < 0.05 else "n.s.")
+
+
+def min_sec(seconds):
+    if seconds is None:
+        return "—"
+    s = int(round(seconds))
+    if s < 60:
+        return f"{seconds:.1f}s" if seconds < 10 else f"{s}s"
+    return f"{s // 60}min {s % 60}s"
+
+
+def bracket(ax, x1, x2, y, text, h):
+    ax.plot([x1, x1, x2, x2], [y, y + h, y + h, y], color="k", lw=1.0)
+    ax.text(0.5 * (x1 + x2), y + 1.4 * h, text, ha="center", va="bottom", fontsize=9)
+
+
+def pooled(study, scenario, method, column):
+    vals = []
+    for k in study.run_numbers(scenario, method):
+        c = study.run_csv(scenario, method, k)
+        if column in c:
+            vals.append(finite(c[column]))
+    return np.concatenate(vals) if vals else np.array([])
+
+
+def xyz(cols, prefix):
+    return np.stack([cols[prefix + "_x_m"], cols[prefix + "_y_m"], cols[prefix + "_z_m"]], axis=1)
+
+
+def decimate(a, n_max):
+    if len(a) <= n_max:
+        return a
+    idx = np.linspace(0, len(a) - 1, n_max).astype(int)
+    return a[idx]
+
+
+def plot_3d(ax, phantom, ref, paths, ref_color="k", phantom_color="#d62728"):
+    """Phantom vertices (scatter), closed reference, and tip paths; all in mm, equal aspect."""
+    pts = [p for _, p, _ in paths if len(p)]
+    if ref is not None:
+        pts.append(ref)
+    allp = np.concatenate(pts) if pts else np.zeros((1, 3))
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    if phantom is not None and len(phantom):
+        margin = 0.03
+        m = np.all((phantom >= lo - margin) & (phantom <= hi + margin), axis=1)
+        ph = phantom[m]
+        if len(ph) > 6000:
+            ph = ph[np.random.default_rng(0).choice(len(ph), 6000, replace=False)]
+        if len(ph):
+            ax.scatter(ph[:, 0] * 1e3, ph[:, 1] * 1e3, ph[:, 2] * 1e3, s=1.0, c=phantom_color, alpha=0.25,
+                       depthshade=False, label="phantom (rest)")
+            lo, hi = np.minimum(lo, ph.min(axis=0)), np.maximum(hi, ph.max(axis=0))
+    if ref is not None:
+        r = np.vstack([ref, ref[:1]]) * 1e3
+        ax.plot(r[:, 0], r[:, 1], r[:, 2], color=ref_color, lw=1.6, label="reference")
+        ax.scatter(ref[:, 0] * 1e3, ref[:, 1] * 1e3, ref[:, 2] * 1e3, color=ref_color, s=4)
+    for label, p, color in paths:
+        if len(p):
+            q = decimate(p, 5000) * 1e3
+            ax.plot(q[:, 0], q[:, 1], q[:, 2], color=color, lw=1.1, label=label)
+    ext = np.maximum((hi - lo) * 1e3, 1.0)
+    ax.set_box_aspect(tuple(ext))
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_zlabel("z [mm]")
+    ax.view_init(elev=28, azim=-62)
+    ax.legend(loc="upper left", fontsize=8)
+
+
+# ------------------------------------------------------------------------------------------------
+# Figures. Each returns (caption, notes) or raises Skip.
+
+
+def fig5_static_trajectories(study, out):
+    if "static" not in study.scenarios:
+        raise Skip("no 'static' scenario in summary.json")
+    paths, notes = [], []
+    for m in METHODS:
+        ks = study.run_numbers("static", m)
+        if ks:
+            paths.append((f"tip, {SHORT_LABEL[m]} (run {ks[0]})", xyz(study.run_csv("static", m, ks[0]), "tip"),
+                          COLOR[m]))
+    if not paths:
+        raise Skip("no per-tick CSV under runs/static/")
+    ref = study.reference("static")
+    if ref is None:
+        notes.append("runs/static/reference.csv missing: reference drawn from the logged targets")
+        c = study.run_csv("static", METHODS[0] if study.run_numbers("static", "ours") else "ryden", 1)
+        ref = np.unique(xyz(c, "target"), axis=0) if len(c["t_s"]) else None
+    phantom = study.phantom()
+    if phantom is None:
+        notes.append("phantom.ply missing: phantom not drawn")
+    fig = plt.figure(figsize=(8, 6.5))
+    ax = fig.add_subplot(projection="3d")
+    plot_3d(ax, phantom, ref, paths)
+    ax.set_title("Static tracking of Ref1 (frame R)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return ("Fig. 5 analogue: phantom (red), reference Ref1 (black), tip path of Exp_ours (green) and "
+            "Exp_Rydén (blue), static scenario, PSM base frame R."), notes
+
+
+def fig6_static_boxplots(study, out):
+    if "static" not in study.scenarios:
+        raise Skip("no 'static' scenario in summary.json")
+    data = {m: {c: pooled(study, "static", m, c) for c in ("d_phantom_m", "d_traj_m")} for m in METHODS}
+    if all(len(data[m]["d_traj_m"]) == 0 for m in METHODS):
+        raise Skip("no per-tick CSV under runs/static/")
+    sc = study.scen("static")
+    fig, axes = plt.subplots(1, 2, figsize=(8, 4.2))
+    for ax, col, key, title in ((axes[0], "d_phantom_m", "t_test_d_phantom", "d_phantom"),
+                                (axes[1], "d_traj_m", "t_test_d_traj", "d_traj")):
+        vals = [data[m][col] * 1e3 for m in METHODS]
+        present = [i for i, v in enumerate(vals) if len(v)]
+        bp = ax.boxplot([vals[i] for i in present], positions=[i + 1 for i in present], widths=0.55,
+                        showfliers=False, patch_artist=True)
+        for patch, i in zip(bp["boxes"], present):
+            patch.set_facecolor(COLOR[METHODS[i]])
+            patch.set_alpha(0.55)
+        for med in bp["medians"]:
+            med.set_color("k")
+        ax.set_xticks([1, 2], [SHORT_LABEL[m] for m in METHODS])
+        ax.set_ylabel(f"{title} [mm]")
+        ax.set_title(title)
+        if col == "d_phantom_m":
+            for m in METHODS:
+                ds = (sc.get(m) or {}).get("d_safe_mm")
+                if ds:
+                    ax.axhline(ds, color=COLOR[m], ls="--", lw=1, label=f"d_safe {SHORT_LABEL[m]} {ds:g} mm")
+            ax.legend(fontsize=7, loc="lower right")
+        t = sc.get(key) or {}
+        p = t.get("p")
+        if len(present) == 2 and t.get("status") in ("ok", "zero_variance"):
+            tops = [np.percentile(v, 75) + 1.5 * (np.percentile(v, 75) - np.percentile(v, 25)) for v in vals]
+            top = max(min(max(tops), max(v.max() for v in vals)), max(np.percentile(v, 75) for v in vals))
+            span = max(1e-6, top - min(np.percentile(v, 25) for v in vals))
+            bracket(ax, 1, 2, top + 0.05 * span, f"{sig_label(p)} (p={fmt_p(p)})", 0.03 * span)
+            ax.set_ylim(top=top + 0.25 * span)
+    fig.suptitle("Static tracking: per-tick distributions, one trial per method (outliers not shown)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    basis = (sc.get("t_test_d_traj") or {}).get("basis", "?")
+    return (f"Fig. 6 analogue: d_phantom (method's own distance) and d_traj, Welch t-tests ({basis}); "
+            "p<<0.05 means p<0.005 as in the paper."), []
+
+
+def fig7_mixed_run4(study, out):
+    s = "dynamic-mixed"
+    if s not in study.scenarios:
+        raise Skip("no 'dynamic-mixed' scenario in summary.json")
+    ks = {m: study.run_numbers(s, m) for m in METHODS}
+    if not any(ks.values()):
+        raise Skip("no per-tick CSV under runs/dynamic-mixed/")
+    notes = []
+    paths = []
+    colors = {"ours": "#1f77b4", "ryden": "#d62728"}  # paper Fig. 7: blue = ours, red = Rydén
+    for m in METHODS:
+        if not ks[m]:
+            continue
+        k = 4 if 4 in ks[m] else ks[m][-1]
+        if k != 4:
+            notes.append(f"{SHORT_LABEL[m]}: run 4 missing, run {k} shown")
+        paths.append((f"tip, {SHORT_LABEL[m]} (run {k})", xyz(study.run_csv(s, m, k), "tip"), colors[m]))
+    ref = study.reference(s)
+    if ref is None:
+        notes.append("runs/dynamic-mixed/reference.csv missing: moving targets drawn instead")
+        m0 = next(m for m in METHODS if ks[m])
+        ref = np.unique(xyz(study.run_csv(s, m0, ks[m0][-1]), "target"), axis=0)
+    phantom = study.phantom()
+    if phantom is None:
+        notes.append("phantom.ply missing: phantom not drawn")
+    fig = plt.figure(figsize=(8, 6.5))
+    ax = fig.add_subplot(projection="3d")
+    plot_3d(ax, phantom, ref, paths, ref_color="#2ca02c", phantom_color="#999999")
+    ax.set_title("Dynamic tracking, mixed level, run 4 (frame R)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return ("Fig. 7 analogue: reference Ref2 (green, rest state), tip paths of Exp_ours (blue) and Exp_Rydén "
+            "(red), mixed deformation run 4; phantom at rest in grey."), notes
+
+
+def _levels_boxplot(study, out, column, test_key, ylabel, title, d_safe_lines):
+    levels = study.dynamic_scenarios()
+    if not levels:
+        raise Skip("no dynamic scenario in summary.json")
+    data = {(s, m): pooled(study, s, m, column) * 1e3 for s in levels for m in METHODS}
+    if all(len(v) == 0 for v in data.values()):
+        raise Skip("no per-tick CSV under runs/<dynamic scenario>/")
+    fig, ax = plt.subplots(figsize=(max(6, 2.2 * len(levels) + 2), 4.5))
+    tops = []
+    for li, s in enumerate(levels):
+        for mi, m in enumerate(METHODS):
+            v = data[(s, m)]
+            x = 3 * li + 1 + mi
+            if len(v):
+                bp = ax.boxplot([v], positions=[x], widths=0.7, showfliers=False, patch_artist=True)
+                bp["boxes"][0].set_facecolor(COLOR[m])
+                bp["boxes"][0].set_alpha(0.55)
+                bp["medians"][0].set_color("k")
+                tops.append(bp["whiskers"][1].get_ydata()[1])
+            # per-run means as dots (the t-test's samples when runs > 1)
+            means = ((study.scen(s).get(m) or {}).get("per_run") or {}).get(column.replace("_m", "_mm"), [])
+            means = [x_ for x_ in means if x_ is not None]
+            if means:
+                ax.scatter(np.full(len(means), x) + np.linspace(-0.12, 0.12, len(means)), means, s=12,
+                           color="k", zorder=3)
+    top = max(tops) if tops else 1.0
+    bottom = ax.get_ylim()[0]
+    span = max(1e-6, top - bottom)
+    for li, s in enumerate(levels):
+        t = study.scen(s).get(test_key) or {}
+        if t.get("status") in ("ok", "zero_variance") and all(len(data[(s, m)]) for m in METHODS):
+            bracket(ax, 3 * li + 1, 3 * li + 2, top + 0.04 * span, sig_label(t.get("p")), 0.03 * span)
+    ax.set_ylim(top=top + 0.2 * span)
+    if d_safe_lines:
+        for m in METHODS:
+            ds = [(study.scen(s).get(m) or {}).get("d_safe_mm") for s in levels]
+            ds = [d for d in ds if d]
+            if ds:
+                ax.axhline(ds[0], color=COLOR[m], ls="--", lw=1)
+    ax.set_xticks([3 * li + 1.5 for li in range(len(levels))], [LEVEL_LABEL.get(s, s) for s in levels])
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    handles = [Patch(facecolor=COLOR[m], alpha=0.55, label=SHORT_LABEL[m]) for m in METHODS]
+    handles.append(plt.Line2D([], [], marker="o", ls="", color="k", markersize=4, label="per-run mean"))
+    if d_safe_lines:
+        handles.append(plt.Line2D([], [], ls="--", color="grey", label="d_safe (method colour)"))
+    ax.legend(handles=handles, fontsize=8, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return []
+
+
+def fig8_d_phantom(study, out):
+    notes = _levels_boxplot(study, out, "d_phantom_m", "t_test_d_phantom", "d_phantom [mm]",
+                            "d_phantom per deformation level (per-tick, pooled over runs; outliers not shown)", True)
+    return ("Fig. 8 analogue: d_phantom as each method measures it (ours: DIBS d_min; Rydén: tip to nearest "
+            "downsampled cloud point). Boxes pool the ticks of all runs; dots are run means; marks are Welch "
+            "tests over run means (p<<0.05: p<0.005)."), notes
+
+
+def fig9_d_traj(study, out):
+    notes = _levels_boxplot(study, out, "d_traj_m", "t_test_d_traj", "d_traj [mm]",
+                            "d_traj per deformation level (per-tick, pooled over runs; outliers not shown)", False)
+    return ("Fig. 9 analogue: d_traj = |P_i − Q_i|, tip to the current target on the updated reference. Boxes pool "
+            "the ticks of all runs; dots are run means; marks are Welch tests over run means."), notes
+
+
+def fig11_ac_eval_time(study, out):
+    groups = []
+    for s in study.dynamic_scenarios() or study.scenarios:
+        ks = sorted(set(study.run_numbers(s, "ours")) | set(study.run_numbers(s, "ryden")))
+        for k in ks:
+            groups.append((s, k))
+    if not groups:
+        raise Skip("no per-tick CSV under runs/")
+    fig, ax = plt.subplots(figsize=(max(7, 0.75 * len(groups) + 2), 4.5))
+    for gi, (s, k) in enumerate(groups):
+        for mi, m in enumerate(METHODS):
+            if k not in study.run_numbers(s, m):
+                continue
+            v = finite(study.run_csv(s, m, k).get("ac_eval_us", np.array([]))) / 1e3
+            v = v[v > 0]
+            if len(v):
+                bp = ax.boxplot([v], positions=[3 * gi + 1 + mi], widths=0.7, showfliers=False, patch_artist=True)
+                bp["boxes"][0].set_facecolor(COLOR[m])
+                bp["boxes"][0].set_alpha(0.55)
+                bp["medians"][0].set_color("k")
+    ax.set_yscale("log")
+    ax.set_xticks([3 * gi + 1.5 for gi in range(len(groups))],
+                  [f"{LEVEL_LABEL.get(s, s)}\nrun{k}" for s, k in groups], fontsize=8)
+    ax.set_ylabel("AC evaluation time per tick [ms]")
+    ax.set_title("AC evaluation time per run (outliers not shown)", fontsize=10)
+    ax.legend(handles=[Patch(facecolor=COLOR[m], alpha=0.55, label=SHORT_LABEL[m]) for m in METHODS], fontsize=8)
+    ax.grid(axis="y", which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return ("Fig. 11 analogue: CPU time of each AC evaluation (ours: DIBS query on the registered mesh; Rydén: "
+            "proxy update on the 1,000-point cloud), every dynamic run."), []
+
+
+def extra_clearance(study, out):
+    scen = [s for s in study.scenarios if any(study.run_numbers(s, m) for m in METHODS)]
+    if not scen:
+        raise Skip("no per-tick CSV under runs/")
+    fig, axes = plt.subplots(len(scen), 1, figsize=(11, 2.4 * len(scen) + 0.6), squeeze=False)
+    for ax, s in zip(axes[:, 0], scen):
+        any_data = False
+        for m in METHODS:
+            for i, k in enumerate(study.run_numbers(s, m)):
+                c = study.run_csv(s, m, k)
+                y = c.get("clearance_true_m")
+                if y is None or not np.isfinite(y).any():
+                    continue
+                any_data = True
+                t = c["t_s"]
+                idx = decimate(np.arange(len(t)), 4000)
+                ax.plot(t[idx], y[idx] * 1e3, color=COLOR[m], lw=0.8, alpha=0.8,
+                        label=SHORT_LABEL[m] if i == 0 else None)
+            ds = (study.scen(s).get(m) or {}).get("d_safe_mm")
+            if ds:
+                ax.axhline(ds, color=COLOR[m], ls="--", lw=1, label=f"d_safe {SHORT_LABEL[m]} = {ds:g} mm")
+        ax.axhline(0.0, color="#d62728", lw=1, label="surface (penetration below)")
+        ax.set_ylabel("clearance [mm]")
+        ax.set_title(f"{s}: true clearance of the tool to the true deformed surface", fontsize=9)
+        if any_data:
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+        else:
+            ax.text(0.5, 0.5, "clearance_true_m not logged", transform=ax.transAxes, ha="center")
+    axes[-1, 0].set_xlabel("run time t [s]")
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return ("Testbed extra: signed clearance of the true tool to the true deformed phantom at every tick (the "
+            "safety metric the paper could not measure), all runs; dashed lines: d_safe of each method."), []
+
+
+def extra_ac_hist(study, out):
+    vals = {m: np.concatenate([finite(study.run_csv(s, m, k).get("ac_eval_us", np.array([])))
+                               for s in study.scenarios for k in study.run_numbers(s, m)] or [np.array([])])
+            for m in METHODS}
+    vals = {m: v[v > 0] for m, v in vals.items()}
+    if all(len(v) == 0 for v in vals.values()):
+        raise Skip("no ac_eval_us values in the per-tick CSVs")
+    lo = min(v.min() for v in vals.values() if len(v))
+    hi = max(v.max() for v in vals.values() if len(v))
+    bins = np.logspace(math.log10(lo) - 0.05, math.log10(hi) + 0.05, 60)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for m in METHODS:
+        if len(vals[m]):
+            med = np.median(vals[m])
+            ax.hist(vals[m], bins=bins, color=COLOR[m], alpha=0.55,
+                    label=f"{SHORT_LABEL[m]} (n={len(vals[m])}, median {med:.3g} µs)")
+            ax.axvline(med, color=COLOR[m], lw=1)
+    ax.set_xscale("log")
+    ax.set_xlabel("AC evaluation time per tick [µs]")
+    ax.set_ylabel("ticks")
+    ax.set_title("Distribution of AC evaluation time, all runs", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return "Testbed extra: histogram of AC evaluation times over all ticks of all runs (log scale).", []
+
+
+def extra_timeseries_mixed(study, out):
+    s = "dynamic-mixed"
+    if s not in study.scenarios or not any(study.run_numbers(s, m) for m in METHODS):
+        raise Skip("no per-tick CSV under runs/dynamic-mixed/")
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5.6), sharex=True)
+    notes = []
+    longest = None  # the run whose level column spans the most time draws the level shading
+    for m in METHODS:
+        ks = study.run_numbers(s, m)
+        if not ks:
+            continue
+        k = 4 if 4 in ks else ks[-1]
+        if k != 4:
+            notes.append(f"{SHORT_LABEL[m]}: run 4 missing, run {k} shown")
+        c = study.run_csv(s, m, k)
+        t = c["t_s"]
+        if len(t) and (longest is None or t[-1] > longest["t_s"][-1]):
+            longest = c
+        idx = decimate(np.arange(len(t)), 5000)
+        axes[0].plot(t[idx], c["d_traj_m"][idx] * 1e3, color=COLOR[m], lw=0.9, label=f"{SHORT_LABEL[m]} run {k}")
+        axes[1].plot(t[idx], c["d_phantom_m"][idx] * 1e3, color=COLOR[m], lw=0.9, label=f"{SHORT_LABEL[m]} run {k}")
+    if longest is not None and "level" in longest:
+        t, lev = longest["t_s"], longest["level"]
+        bounds = [0] + list(np.flatnonzero(np.diff(lev) != 0) + 1) + [len(lev)]
+        shades = {1: "#f4f4f4", 2: "#e2e2e2", 3: "#cfcfcf"}
+        for a_, b_ in zip(bounds[:-1], bounds[1:]):
+            t_end = t[b_] if b_ < len(t) else t[-1]
+            for ax in axes:
+                ax.axvspan(t[a_], t_end, color=shades.get(int(lev[a_]), "#ffffff"), zorder=0, lw=0)
+            axes[0].text(t[a_], 1.01, " " + LEVEL_NAMES.get(int(lev[a_]), "?"),
+                         transform=axes[0].get_xaxis_transform(), fontsize=8, va="bottom")
+    axes[0].set_ylabel("d_traj [mm]")
+    axes[1].set_ylabel("d_phantom [mm]")
+    axes[1].set_xlabel("run time t [s]")
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[0].set_title("Mixed level (slow → fast → super fast): d_traj and d_phantom over time", fontsize=10, pad=16)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return ("Testbed extra: d_traj and d_phantom against time in the mixed scenario (run 4); background shade = "
+            "deformation level of the longer run."), notes
+
+
+FIGURES = [
+    ("fig5_static_trajectories.png", "Static trajectories (Fig. 5)", fig5_static_trajectories),
+    ("fig6_static_boxplots.png", "Static d_phantom and d_traj (Fig. 6)", fig6_static_boxplots),
+    ("fig7_mixed_run4_trajectories.png", "Mixed run 4 trajectories (Fig. 7)", fig7_mixed_run4),
+    ("fig8_d_phantom_levels.png", "d_phantom per level (Fig. 8)", fig8_d_phantom),
+    ("fig9_d_traj_levels.png", "d_traj per level (Fig. 9)", fig9_d_traj),
+    ("fig11_ac_eval_time.png", "AC evaluation time per run (Fig. 11)", fig11_ac_eval_time),
+    ("extra_clearance_true.png", "True-surface clearance (testbed)", extra_clearance),
+    ("extra_ac_time_hist.png", "AC evaluation time histogram (testbed)", extra_ac_hist),
+    ("extra_timeseries_mixed.png", "Mixed-level time series (testbed)", extra_timeseries_mixed),
+]
+
+
+# ------------------------------------------------------------------------------------------------
+# Tables (HTML fragments)
+
+
+def html_table(header, rows, cls="t"):
+    out = [f'<table class="{cls}"><thead><tr>' + "".join(f"<th>{h}</th>" for h in header) + "</tr></thead><tbody>"]
+    for r in rows:
+        out.append("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>")
+    out.append("</tbody></table>")
+    return "\n".join(out)
+
+
+def mean_of(runs, key):
+    v = [r.get(key) for r in runs if r.get(key) is not None]
+    return float(np.mean(v)) if v else None
+
+
+def table1_cost(study):
+    rows = []
+    agg = {}
+    for m in METHODS:
+        runs = study.all_run_jsons(m)
+        if runs:
+            src = "run JSONs"
+            reg = mean_of(runs, "registration_ms_mean")
+            ac = mean_of(runs, "ac_eval_ms_mean")
+            size = runs[0].get("ac_model_size")
+            rs = runs[0].get("registration_size") or [0, 0]
+            agg[m] = dict(fpfh=mean_of(runs, "fpfh_ms"), reg=reg, ac=ac, ac_med=mean_of(runs, "ac_eval_ms_median"),
+                          ac_p99=mean_of(runs, "ac_eval_ms_p99"), size=size, rs=rs,
+                          rate=mean_of(runs, "haptic_rate_hz"), lat=mean_of(runs, "update_latency_ms_median"),
+                          tick=mean_of(runs, "tick_cost_us_p99"), n=len(runs), src=src)
+        else:
+            ms = [study.scen(s).get(m) or {} for s in study.scenarios]
+            ms = [x for x in ms if x.get("runs")]
+            agg[m] = dict(fpfh=mean_of(ms, "fpfh_ms"), reg=mean_of(ms, "registration_ms_mean"),
+                          ac=mean_of(ms, "ac_eval_ms_mean"), ac_med=mean_of(ms, "ac_eval_ms_median"), ac_p99=None,
+                          size=ms[0].get("ac_model_size") if ms else None, rs=[0, 0],
+                          rate=mean_of(ms, "haptic_rate_hz"), lat=mean_of(ms, "update_latency_ms_median"), tick=None,
+                          n=sum(x.get("runs", 0) for x in ms), src="summary.json")
+    if not any(a["n"] for a in agg.values()):
+        raise Skip("no runs")
+
+    def tb(m, what):
+        a = agg[m]
+        if what == "fpfh":
+            return "None" if a["fpfh"] is None else f"{a['fpfh'] / 1e3:.4f} s (initial round only)"
+        if what == "reg":
+            return "None" if a["reg"] is None else f"{a['reg'] / 1e3:.4f} s"
+        if what == "reg_size":
+            rs = a["rs"]
+            return "None" if not rs or not rs[0] else f"({rs[0]:,}, {rs[1]:,})"
+        if what == "ac_size":
+            return "—" if not a["size"] else f"{a['size']:,} {'polygons' if m == 'ours' else 'points'}"
+        if what == "ac":
+            return "—" if a["ac"] is None else f"{a['ac'] / 1e3:.6f} s"
+        total = (a["reg"] or 0.0) + (a["ac"] or 0.0)
+        if what == "total":
+            return "—" if total == 0 else f"{total / 1e3:.6f} s"
+        if what == "freq":
+            return "—" if total == 0 else f"{1e3 / total:.2f} Hz"
+        return "—"
+
+    labels = [("fpfh", "FPFH extraction time"), ("reg", "Registration time"), ("reg_size", "Registration size"),
+              ("ac_size", "AC evaluation size"), ("ac", "mean AC evaluation time"), ("total", "Total time cost"),
+              ("freq", "Frequency = 1/(registration + mean AC)")]
+    for key, label in labels:
+        rows.append([label, tb("ours", key), tb("ryden", key), PAPER_TABLE1["ours"][key], PAPER_TABLE1["ryden"][key]])
+    rows.append(["median AC evaluation time", fmt(agg["ours"]["ac_med"], 4, " ms"), fmt(agg["ryden"]["ac_med"], 4, " ms"),
+                 "—", "—"])
+    rows.append(["p99 AC evaluation time", fmt(agg["ours"]["ac_p99"], 4, " ms"), fmt(agg["ryden"]["ac_p99"], 4, " ms"),
+                 "—", "—"])
+    rows.append(["constraint-loop (haptic) rate", fmt(agg["ours"]["rate"], 1, " Hz"), fmt(agg["ryden"]["rate"], 1, " Hz"),
+                 "(single loop)", "(single loop)"])
+    rows.append(["camera-to-constraint latency (median)", fmt(agg["ours"]["lat"], 3, " ms"),
+                 fmt(agg["ryden"]["lat"], 3, " ms"), "—", "—"])
+    rows.append(["p99 tick cost", fmt(agg["ours"]["tick"], 1, " µs"), fmt(agg["ryden"]["tick"], 1, " µs"), "—", "—"])
+    rows.append(["runs averaged", f"{agg['ours']['n']} ({agg['ours']['src']})", f"{agg['ryden']['n']} ({agg['ryden']['src']})",
+                 "", ""])
+    head = ["", "Ours (testbed)", "Rydén's (testbed)", "Ours (paper)", "Rydén's (paper)"]
+    return ("Table I analogue: computational cost. Testbed times are means over runs of per-run means, on this "
+            "machine; the paper's on an HP EliteDesk 800 G5, ROS, TEASER++.", html_table(head, rows))
+
+
+def table_times(study, method):
+    levels = study.dynamic_scenarios()
+    if not levels:
+        raise Skip("no dynamic scenario")
+    nrun = max([len(((study.scen(s).get(method) or {}).get("per_run") or {}).get("run", [])) for s in levels] + [0])
+    if nrun == 0:
+        raise Skip(f"no {method} runs in the dynamic scenarios")
+    rows = []
+    for s in levels:
+        pr = (study.scen(s).get(method) or {}).get("per_run") or {}
+        paper = PAPER_TIMES[method].get(s)
+        runs = pr.get("run", [])
+        trow, nrow = [f"<b>{LEVEL_LABEL.get(s, s)}</b> run time"], [f"<b>{LEVEL_LABEL.get(s, s)}</b> n_points"]
+        for i in range(nrun):
+            if i < len(runs):
+                done = pr["completed"][i]
+                mark = "" if done else f" †{html.escape(pr['termination'][i])}"
+                tt = min_sec(pr["run_time_s"][i]) + mark
+                nn = f"{pr['n_points'][i]}" + ("" if done else f" ({pr['targets_reached'][i]}/72 targets)")
+            else:
+                tt = nn = "—"
+            if paper and i < 4:
+                tt += f'<br><span class="paper">paper: {paper[0][i]}</span>'
+                nn += f'<br><span class="paper">paper: {paper[1][i]}</span>'
+            trow.append(tt)
+            nrow.append(nn)
+        rows += [trow, nrow]
+    head = ["Run No."] + [f"{i + 1}{'st' if i == 0 else 'nd' if i == 1 else 'rd' if i == 2 else 'th'}"
+                          for i in range(nrun)]
+    name = "II" if method == "ours" else "III"
+    return (f"Table {name} analogue: dynamic trajectory tracking time in Exp_{'ours' if method == 'ours' else 'Rydén'} "
+            "(simulated run time; † = run did not complete). The paper's hardware values are shown below each "
+            "cell; they include ~2–3 s of robot motion per point, the testbed's per-step time is a model parameter.",
+            html_table(head, rows))
+
+
+def table_tracking_safety(study):
+    rows = []
+    for s in study.scenarios:
+        sc = study.scen(s)
+        for m in METHODS:
+            x = sc.get(m) or {}
+            if not x.get("runs"):
+                rows.append([s, SHORT_LABEL[m], "0", "—", "—", "—", "—", "—", "—", "—", "—"])
+                continue
+            pm = ""
+            if s == "static" and PAPER_STATIC[m]["d_traj_mm"] is not None:
+                pm = f'<br><span class="paper">paper: {PAPER_STATIC[m]["d_traj_mm"]}</span>'
+            pp = ""
+            if s == "static" and PAPER_STATIC[m]["d_phantom_mm"] is not None:
+                pp = f'<br><span class="paper">paper: {PAPER_STATIC[m]["d_phantom_mm"]}</span>'
+            sd_t = x.get("d_traj_mm_sd")
+            sd_p = x.get("d_phantom_mm_sd")
+            viol = x.get("violations_true_surface")
+            viol_s = f'<span class="{"bad" if viol else "good"}">{viol}</span>'
+            comp = f'{x.get("completed")}/{x.get("runs")}'
+            rows.append([s, SHORT_LABEL[m], comp,
+                         fmt(x.get("d_traj_mm")) + ("" if sd_t is None else f" ± {sd_t:.2f}") + pm,
+                         fmt(x.get("d_phantom_mm")) + ("" if sd_p is None else f" ± {sd_p:.2f}") + pp,
+                         fmt(x.get("min_clearance_true_mm")), viol_s, fmt(x.get("d_safe_mm"), 1),
+                         fmt(x.get("run_time_s"), 1), fmt(x.get("n_points"), 1),
+                         fmt(x.get("frequency_hz"), 1)])
+        t = sc.get("t_test_d_traj") or {}
+        tp = sc.get("t_test_d_phantom") or {}
+        rows.append([s, "<i>Welch t-test</i>", "",
+                     f"t={fmt(t.get('t'))}, df={fmt(t.get('df'), 1)}, p={fmt_p(sc.get('p_value_d_traj'))} "
+                     f"<b>{html.escape(sig_label(sc.get('p_value_d_traj')))}</b><br><small>{t.get('basis', '')}, {t.get('status', '')}</small>",
+                     f"t={fmt(tp.get('t'))}, p={fmt_p(sc.get('p_value_d_phantom'))} <b>{html.escape(sig_label(sc.get('p_value_d_phantom')))}</b>",
+                     "", "", "", f"p={fmt_p(sc.get('p_value_run_time'))}", "", ""])
+    if not rows:
+        raise Skip("no scenarios")
+    head = ["scenario", "method", "completed", "d_traj [mm] (mean ± SD of run means)", "d_phantom [mm]",
+            "min true clearance [mm]", "ticks below d_safe (true surface)", "d_safe [mm]", "run time [s]",
+            "n_points", "1/(reg + AC) [Hz]"]
+    return ("Tracking accuracy and safety per scenario and method. d_phantom is each method's own measure (not "
+            "comparable across methods, as in the paper); the true clearance is measured the same way for both. "
+            "t-tests are ours minus Rydén.", html_table(head, rows))
+
+
+TABLES = [
+    ("table1_cost.html", "Table I — computational cost", table1_cost),
+    ("table2_ours_times.html", "Table II — tracking time, ours", lambda st: table_times(st, "ours")),
+    ("table3_ryden_times.html", "Table III — tracking time, Rydén", lambda st: table_times(st, "ryden")),
+    ("table_tracking_safety.html", "Tracking and safety summary", table_tracking_safety),
+]
+
+
+# ------------------------------------------------------------------------------------------------
+# Checks of the paper's findings (stated from the data; nothing is assumed)
+
+
+def findings(study):
+    items = []
+    dyn = study.dynamic_scenarios()
+    for s in dyn:
+        sc = study.scen(s)
+        o, r = sc.get("ours") or {}, sc.get("ryden") or {}
+        if o.get("runs"):
+            ok = o.get("completed") == o.get("runs") and o.get("violations_true_surface") == 0
+            items.append((ok, f"{s}: ours completed {o.get('completed')}/{o.get('runs')} runs with "
+                              f"{o.get('violations_true_surface')} ticks below d_safe on the true surface "
+                              f"(min clearance {fmt(o.get('min_clearance_true_mm'))} mm)"))
+        if o.get("runs") and r.get("runs"):
+            p = sc.get("p_value_d_traj")
+            lower = (o.get("d_traj_mm") or 0) < (r.get("d_traj_mm") or 0)
+            items.append((lower, f"{s}: d_traj ours {fmt(o.get('d_traj_mm'))} mm vs Rydén {fmt(r.get('d_traj_mm'))} mm "
+                                 f"(Welch p={fmt_p(p)}, {sig_label(p)})"))
+            faster = (o.get("run_time_s") or 0) < (r.get("run_time_s") or 0)
+            items.append((faster, f"{s}: run time ours {fmt(o.get('run_time_s'), 1)} s vs Rydén "
+                                  f"{fmt(r.get('run_time_s'), 1)} s"))
+            items.append((None, f"{s}: Rydén completed {r.get('completed')}/{r.get('runs')} runs, "
+                                f"{r.get('violations_true_surface')} ticks below its d_safe on the true surface"))
+    return items
+
+
+# ------------------------------------------------------------------------------------------------
+# Page
+
+CSS = """
+body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
+h1{font-size:1.5em} h2{font-size:1.2em;border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
+table.t{border-collapse:collapse;margin:.5em 0 1.5em 0;font-size:.88em}
+table.t th,table.t td{border:1px solid #bbb;padding:.3em .55em;text-align:left;vertical-align:top}
+table.t th{background:#f0f0f0}
+.paper{color:#888;font-size:.85em} .note{color:#a05a00} .good{color:#1a7f1a;font-weight:bold}
+.bad{color:#b00020;font-weight:bold} figure{margin:1.5em 0} figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:.9em;color:#444;max-width:900px} code{background:#f4f4f4;padding:0 .2em}
+"""
+
+
+def write_page(study, figures, tables, out_dir):
+    parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>frdac study report</title>",
+             f"<style>{CSS}</style></head><body>",
+             "<h1>frdac in-silico study: forbidden-region dynamic active constraints, ours vs Rydén</h1>",
+             f"<p>Study directory <code>{html.escape(os.path.abspath(study.root))}</code>, report generated "
+             f"{datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}. "
+             "Inputs: <a href='summary.json'>summary.json</a>"]
+    if os.path.exists(os.path.join(study.root, "config.yaml")):
+        parts.append(", effective configuration <a href='config.yaml'>config.yaml</a>")
+    parts.append(", per-run logs under <a href='runs/'>runs/</a>. Scenarios: " +
+                 ", ".join(html.escape(s) for s in study.scenarios) + ".</p>")
+    parts.append("<p>All numbers come from the simulated testbed (specs/simulator.md), not from the paper's "
+                 "hardware; the paper's values are shown in grey where it gives them.</p>")
+
+    items = findings(study)
+    if items:
+        parts.append("<h2>Checks against the paper's findings</h2><ul>")
+        for ok, text in items:
+            mark = "" if ok is None else ("<span class='good'>✓</span> " if ok else "<span class='bad'>✗</span> ")
+            parts.append(f"<li>{mark}{html.escape(text)}</li>")
+        parts.append("</ul>")
+
+    parts.append("<h2>Tables</h2>")
+    for t in tables:
+        if t["status"] == "ok":
+            parts.append(f"<h3>{html.escape(t['title'])}</h3><p>{html.escape(t['caption'])} "
+                         f"(<a href='tables/{t['file']}'>{t['file']}</a>)</p>{t['html']}")
+        else:
+            parts.append(f"<h3>{html.escape(t['title'])}</h3><p class='note'>skipped: {html.escape(t['note'])}</p>")
+
+    parts.append("<h2>Figures</h2>")
+    for f in figures:
+        if f["status"] == "ok":
+            notes = "".join(f"<br><span class='note'>note: {html.escape(n)}</span>" for n in f["notes"])
+            parts.append(f"<figure><img src=\"{f['file']}\" alt=\"{html.escape(f['title'])}\">"
+                         f"<figcaption><b>{html.escape(f['title'])}.</b> {html.escape(f['caption'])}{notes}"
+                         "</figcaption></figure>")
+        else:
+            parts.append(f"<figure><figcaption><b>{html.escape(f['title'])}</b> — "
+                         f"<span class='note'>skipped: {html.escape(f['note'])}</span></figcaption></figure>")
+    parts.append("</body></html>")
+    with open(os.path.join(out_dir, "index.html"), "w", encoding="utf-8") as fh:
+        fh.write("\n".join(parts))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("dir", help="study directory containing summary.json")
+    ap.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    args = ap.parse_args(argv)
+
+    def say(msg):
+        if not args.quiet:
+            print(f"report: {msg}", file=sys.stderr)
+
+    if not os.path.exists(os.path.join(args.dir, "summary.json")):
+        print(f"report: {os.path.join(args.dir, 'summary.json')} not found (run the study first)", file=sys.stderr)
+        return 2
+    try:
+        study = Study(args.dir)
+    except (OSError, ValueError) as e:
+        print(f"report: cannot read {os.path.join(args.dir, 'summary.json')}: {e}", file=sys.stderr)
+        return 2
+
+    figures = []
+    for file, title, fn in FIGURES:
+        entry = {"file": file, "title": title, "status": "ok", "caption": "", "notes": [], "note": ""}
+        out = os.path.join(args.dir, file)
+        try:
+            entry["caption"], entry["notes"] = fn(study, out)
+            say(f"wrote {file}")
+        except Skip as e:
+            entry.update(status="skipped", note=str(e))
+            say(f"skipped {file}: {e}")
+        except Exception as e:  # noqa: BLE001 -- a broken input must not stop the other figures
+            entry.update(status="skipped", note=f"error: {type(e).__name__}: {e}")
+            say(f"failed {file}:\n{traceback.format_exc()}")
+        finally:
+            plt.close("all")
+        if entry["status"] != "ok" and os.path.exists(out):
+            os.remove(out)  # never leave a stale figure from an earlier report
+        figures.append(entry)
+
+    tables = []
+    os.makedirs(os.path.join(args.dir, "tables"), exist_ok=True)
+    for file, title, fn in TABLES:
+        entry = {"file": file, "title": title, "status": "ok", "caption": "", "html": "", "note": ""}
+        try:
+            entry["caption"], entry["html"] = fn(study)
+            with open(os.path.join(args.dir, "tables", file), "w", encoding="utf-8") as fh:
+                fh.write(f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+                         f"<style>{CSS}</style></head><body><h3>{html.escape(title)}</h3>"
+                         f"<p>{html.escape(entry['caption'])}</p>{entry['html']}</body></html>")
+            say(f"wrote tables/{file}")
+        except Skip as e:
+            entry.update(status="skipped", note=str(e))
+        except Exception as e:  # noqa: BLE001
+            entry.update(status="skipped", note=f"error: {type(e).__name__}: {e}")
+            say(f"failed {file}:\n{traceback.format_exc()}")
+        tables.append(entry)
+
+    write_page(study, figures, tables, args.dir)
+    manifest = {"figures": [f["file"] for f in figures if f["status"] == "ok"],
+                "tables": ["tables/" + t["file"] for t in tables if t["status"] == "ok"],
+                "skipped": [{"file": x["file"], "reason": x["note"]} for x in figures + tables if x["status"] != "ok"],
+                "index": "index.html"}
+    with open(os.path.join(args.dir, "report.json"), "w", encoding="utf-8") as fh:
+        json.dump(manifest, fh, indent=2)
+    say(f"wrote {os.path.join(args.dir, 'index.html')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,133 @@
+// Runs scripts/report.py (Debian's /usr/bin/python3 + python3-matplotlib) on small synthetic study
+// directories and checks that every expected file is produced. Skipped when python3 or matplotlib
+// is missing. Set FRDAC_KEEP_REPORT=DIR to keep the full synthetic report for inspection.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "synthetic_study.hpp"
+
+namespace fs = std::filesystem;
+namespace ft = frdac::experiment::testing;
+
+namespace {
+
+const char* kPython = "/usr/bin/python3";
+
+bool python_with_matplotlib() {
+  if (!fs::exists(kPython)) return false;
+  const std::string cmd = std::string(kPython) + " -c 'import matplotlib, numpy' >/dev/null 2>&1";
+  return std::system(cmd.c_str()) == 0;
+}
+
+int run_report(const fs::path& dir, const fs::path& log) {
+  const fs::path script = fs::path(FRDAC_SOURCE_DIR) / "scripts" / "report.py";
+  const std::string cmd = std::string(kPython) + " '" + script.string() + "' '" + dir.string() + "' >'" +
+                          log.string() + "' 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("frdac_test_report_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+const std::vector<std::string> kFigures{
+    "fig5_static_trajectories.png", "fig6_static_boxplots.png",   "fig7_mixed_run4_trajectories.png",
+    "fig8_d_phantom_levels.png",    "fig9_d_traj_levels.png",     "fig11_ac_eval_time.png",
+    "extra_clearance_true.png",     "extra_ac_time_hist.png",     "extra_timeseries_mixed.png"};
+const std::vector<std::string> kTables{"table1_cost.html", "table2_ours_times.html", "table3_ryden_times.html",
+                                       "table_tracking_safety.html"};
+
+}  // namespace
+
+TEST(Report, FullSyntheticStudyProducesEveryFigureAndTable) {
+  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
+  const char* keep = std::getenv("FRDAC_KEEP_REPORT");
+  const fs::path dir = keep ? fs::path(keep) : fresh_dir("full");
+  if (keep) fs::create_directories(dir);
+  ft::write_synthetic_study(dir.string());
+  const fs::path log = dir / "report.log";
+  ASSERT_EQ(run_report(dir, log), 0) << slurp(log);
+  ASSERT_TRUE(fs::exists(dir / "index.html")) << slurp(log);
+  const std::string index = slurp(dir / "index.html");
+  for (const auto& f : kFigures) {
+    EXPECT_TRUE(fs::exists(dir / f)) << f << "\n" << slurp(log);
+    if (fs::exists(dir / f)) {
+      EXPECT_GT(fs::file_size(dir / f), 10000u) << f;  // a real plot, not an empty canvas
+    }
+    EXPECT_NE(index.find("src=\"" + f + "\""), std::string::npos) << f << " not linked from index.html";
+  }
+  for (const auto& t : kTables) {
+    EXPECT_TRUE(fs::exists(dir / "tables" / t)) << t;
+  }
+  EXPECT_NE(index.find("Table I"), std::string::npos);
+  EXPECT_NE(index.find("Table II"), std::string::npos);
+  EXPECT_NE(index.find("Table III"), std::string::npos);
+  EXPECT_EQ(index.find("skipped"), std::string::npos) << "a figure was skipped with complete inputs";
+  // the manifest lists what was produced
+  const auto manifest = nlohmann::json::parse(slurp(dir / "report.json"));
+  EXPECT_EQ(manifest["figures"].size(), kFigures.size());
+  EXPECT_TRUE(manifest["skipped"].empty());
+  if (!keep) fs::remove_all(dir);
+}
+
+TEST(Report, MissingOptionalInputsAreSkippedWithANote) {
+  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
+  const fs::path dir = fresh_dir("partial");
+  ft::SyntheticStudyOptions opt;
+  opt.dynamic_runs = 2;
+  opt.with_phantom = false;
+  opt.with_reference = false;
+  opt.with_config = false;
+  ft::write_synthetic_study(dir.string(), opt);
+  fs::remove_all(dir / "runs" / "dynamic-mixed");  // no mixed runs at all
+  const fs::path log = dir / "report.log";
+  ASSERT_EQ(run_report(dir, log), 0) << slurp(log);
+  const std::string index = slurp(dir / "index.html");
+  EXPECT_TRUE(fs::exists(dir / "fig6_static_boxplots.png"));
+  EXPECT_TRUE(fs::exists(dir / "fig5_static_trajectories.png"));  // drawn without the phantom
+  EXPECT_FALSE(fs::exists(dir / "fig7_mixed_run4_trajectories.png"));
+  EXPECT_NE(index.find("skipped"), std::string::npos);
+  EXPECT_NE(index.find("phantom.ply"), std::string::npos) << "the note should name the missing input";
+  fs::remove_all(dir);
+}
+
+TEST(Report, SummaryOnlyDirectoryStillGivesAnIndex) {
+  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
+  const fs::path dir = fresh_dir("summary_only");
+  ft::SyntheticStudyOptions opt;
+  opt.dynamic_runs = 2;
+  ft::write_synthetic_study(dir.string(), opt);
+  fs::remove_all(dir / "runs");
+  const fs::path log = dir / "report.log";
+  ASSERT_EQ(run_report(dir, log), 0) << slurp(log);
+  EXPECT_TRUE(fs::exists(dir / "index.html"));
+  EXPECT_TRUE(fs::exists(dir / "tables" / "table_tracking_safety.html"));
+  fs::remove_all(dir);
+}
+
+TEST(Report, MissingSummaryIsAnError) {
+  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
+  const fs::path dir = fresh_dir("empty");
+  const fs::path log = fs::temp_directory_path() / "frdac_test_report_empty.log";
+  EXPECT_NE(run_report(dir, log), 0);
+  EXPECT_NE(slurp(log).find("summary.json"), std::string::npos) << slurp(log);
+  fs::remove_all(dir);
+  fs::remove(log);
+}
