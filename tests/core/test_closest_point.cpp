@@ -182,7 +182,7 @@ TEST(ClosestPoint, SegmentSegmentMatchesReference) {
   for (int i = 0; i < n; ++i) {
     const double sc = g.scale();
     Vec3 p0 = sc * g.vec(), p1 = sc * g.vec(), q0 = sc * g.vec(), q1 = sc * g.vec();
-    const int kind = g.pick(10);
+    const int kind = g.pick(12);
     switch (kind) {
       case 0: case 1: case 2: break;                                                        // generic
       case 3: { const Vec3 off = sc * g.vec(); const double k = g.uni(-2, 2); q0 = p0 + off; q1 = q0 + k * (p1 - p0); break; }  // parallel
@@ -192,6 +192,12 @@ TEST(ClosestPoint, SegmentSegmentMatchesReference) {
       case 7: q0 = p0, q1 = p1; break;                                                      // coincident
       case 8: p1 = p0; break;                                                               // zero-length first
       case 9: p1 = p0, q1 = q0; break;                                                      // both points
+      case 10: case 11: {                                                                   // nearly parallel
+        const double ang = std::pow(10.0, g.uni(-12.0, -3.0));
+        q0 = p0 + 0.3 * sc * g.vec();
+        q1 = q0 + g.uni(-2, 2) * (p1 - p0) + ang * (p1 - p0).norm() * g.unit();
+        break;
+      }
     }
     const SegmentSegmentResult r = closest_segment_segment(p0, p1, q0, q1);
     SCOPED_TRACE(testing::Message() << "case " << i << " kind " << kind);

@@ -164,7 +164,14 @@ SegmentSegmentResult closest_segment_segment(const Vec3& p0, const Vec3& p1, con
   const double b = d1.dot(d2), c = d1.dot(r), f = d2.dot(r);
   const double denom = a * e - b * b;  // = |d1 x d2|^2 >= 0
   if (denom > 1e-24 * a * e) {
-    double s = clamp01((b * f - c * e) / denom);
+    const double s_raw = (b * f - c * e) / denom;
+    const double t_raw = (b * s_raw + f) / e;
+    // Stationary point inside the square: the unique minimiser of the strictly convex quadratic.
+    if (s_raw >= 0.0 && s_raw <= 1.0 && t_raw >= 0.0 && t_raw <= 1.0) {
+      consider(s_raw, t_raw);
+      return best;
+    }
+    double s = clamp01(s_raw);
     const double t = clamp01((b * s + f) / e);  // best t for this s
     s = clamp01((b * t - c) / a);               // best s for that t
     consider(s, t);
