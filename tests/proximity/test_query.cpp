@@ -1,0 +1,178 @@
+// D5-D8: query == brute force on >= 1e4 random capsules per mesh, before and after deformations,
+// in each mode; witness contract; cut-off; warm start.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "frdac/proximity/capsule_query.hpp"
+#include "frdac/proximity/synthetic_meshes.hpp"
+#include "test_util.hpp"
+#ifdef FRDAC_HAVE_PHANTOM
+#include "frdac/phantom/phantom.hpp"
+#endif
+
+using namespace frdac;
+using namespace frdac::proximity;
+using namespace frdac::proximity::testing;
+
+namespace {
+
+// Independent reference: every triangle, pruned only by its own exact bounding sphere.
+struct Reference {
+  const std::vector<Vec3>& V;
+  const std::vector<Tri>& T;
+  std::vector<Vec4> sph;  // centre, radius
+  Reference(const std::vector<Vec3>& v, const std::vector<Tri>& t) : V(v), T(t) {
+    for (const Tri& tr : T) {
+      const Vec3 c = (V[tr[0]] + V[tr[1]] + V[tr[2]]) / 3.0;
+      double r = 0;
+      for (int k = 0; k < 3; ++k) r = std::max(r, (V[tr[k]] - c).norm());
+      sph.emplace_back(c[0], c[1], c[2], r * (1 + 1e-12) + 1e-15);
+    }
+  }
+  double axis_distance(const Capsule& c) const {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < T.size(); ++i) {
+      const Vec3 ctr = sph[i].head<3>();
+      const double t = closest_t(c, ctr);
+      if ((c.p0 + t * (c.p1 - c.p0) - ctr).norm() - sph[i][3] >= best) continue;
+      best = std::min(best, std::sqrt(segment_triangle_sq(c.p0, c.p1, V[T[i][0]], V[T[i][1]], V[T[i][2]])));
+    }
+    return best;
+  }
+  static double closest_t(const Capsule& c, const Vec3& p) {
+    const Vec3 u = c.p1 - c.p0;
+    const double uu = u.squaredNorm();
+    return uu > 0 ? std::clamp((p - c.p0).dot(u) / uu, 0.0, 1.0) : 0.0;
+  }
+};
+
+void check_witness(const ProximityResult& r, const Capsule& c, const std::vector<Vec3>& V,
+                   const std::vector<Tri>& T, double tol) {
+  ASSERT_EQ(r.status, QueryStatus::Ok);
+  ASSERT_GE(r.triangle, 0);
+  const Vec3 on_axis = c.p0 + r.segment_param * (c.p1 - c.p0);
+  EXPECT_NEAR((on_axis - r.p_axis).norm(), 0.0, tol);
+  EXPECT_GE(r.segment_param, 0.0);
+  EXPECT_LE(r.segment_param, 1.0);
+  EXPECT_GE(r.barycentric.minCoeff(), -1e-9);
+  EXPECT_NEAR(r.barycentric.sum(), 1.0, 1e-9);
+  const Tri& t = T[r.triangle];
+  const Vec3 q = r.barycentric[0] * V[t[0]] + r.barycentric[1] * V[t[1]] + r.barycentric[2] * V[t[2]];
+  EXPECT_NEAR((q - r.p_tissue).norm(), 0.0, tol);
+  EXPECT_NEAR((r.p_axis - r.p_tissue).norm(), r.d_axis, tol);
+  EXPECT_NEAR(r.d_min, r.d_axis - c.radius, tol);
+  EXPECT_NEAR(r.direction.norm(), 1.0, 1e-9);
+  EXPECT_NEAR((r.p_tool - (r.p_axis + c.radius * r.direction)).norm(), 0.0, tol);
+  EXPECT_TRUE(std::isfinite(r.d_min));
+}
+
+// Runs n capsules on the mesh in its current pose for all three modes, plus the deformed pose.
+void run_mesh(const TriangleMesh& mesh, int n, std::uint64_t seed) {
+  const double D = diameter(mesh.vertices);
+  const double tol = 1e-9 * D;
+  std::mt19937_64 rng(seed);
+  for (int state = 0; state < 2; ++state) {
+    std::vector<Vec3> V = mesh.vertices;
+    std::vector<Vec3> Vi = mesh.vertices;  // pose for mode I (within the stretch bound)
+    if (state == 1) {
+      V = deform(mesh.vertices, rng, D, 0.002);
+      // mode I: smooth field shrunk until the monitor reports no violated implicit sphere
+      double k = 1.0;
+      for (int it = 0; it < 12; ++it) {
+        std::mt19937_64 r2(seed + 99);
+        Vi = deform(mesh.vertices, r2, D * k, 0.0);
+        ModelConfig cfg;
+        cfg.mode = SphereMode::Implicit;
+        cfg.monitor_implicit = true;
+        ProximityModel probe(mesh, cfg);
+        if (probe.update(Vi).flagged == 0) break;
+        k *= 0.5;
+      }
+    }
+    for (SphereMode mode : {SphereMode::Certified, SphereMode::Refit, SphereMode::Implicit}) {
+      const std::vector<Vec3>& P = mode == SphereMode::Implicit ? Vi : V;
+      Reference ref(P, mesh.triangles);
+      ModelConfig cfg;
+      cfg.mode = mode;
+      ProximityModel model(mesh, cfg);
+      ASSERT_EQ(model.update(P).status, UpdateStatus::Ok);
+      CapsuleQuery warm, cold;
+      std::mt19937_64 rc(seed * 7 + state);
+      const int count = mode == SphereMode::Certified ? n : n / 4;
+      for (int i = 0; i < count; ++i) {
+        const Capsule c = random_capsule(rc, mesh, D);
+        const ProximityResult r = warm.query(model, c);
+        const double want = ref.axis_distance(c);
+        ASSERT_NEAR(r.d_axis, want, tol) << "mode " << int(mode) << " state " << state << " i " << i;
+        check_witness(r, c, P, mesh.triangles, tol);
+        if (i % 10 == 0) {  // D8 warm start vs cold
+          QueryOptions no_warm;
+          no_warm.warm_start = false;
+          const ProximityResult r2 = cold.query(model, c, no_warm);
+          EXPECT_EQ(r2.d_axis, r.d_axis);
+        }
+        if (i % 10 == 5) {  // D7 cut-off
+          QueryOptions cut;
+          cut.max_clearance = (want - c.radius) * (i % 20 < 10 ? 0.9 : 1.1) + 1e-6 * (i % 20 < 10 ? -1 : 1);
+          const ProximityResult r3 = cold.query(model, c, cut);
+          if (want - c.radius >= cut.max_clearance) {
+            EXPECT_EQ(r3.status, QueryStatus::NoneInRange);
+            EXPECT_TRUE(r3.flags & kNoneInRange);
+          } else {
+            ASSERT_EQ(r3.status, QueryStatus::Ok);
+            EXPECT_NEAR(r3.d_axis, want, tol);
+          }
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+TEST(Query, D5D6Icosphere1k) { run_mesh(icosphere(3), 10000, 1); }
+TEST(Query, D5D6Icosphere20k) { run_mesh(icosphere(5), 10000, 2); }
+TEST(Query, D5D6Tube) { run_mesh(tube(0.012, 0.12, 48, 60), 10000, 3); }
+TEST(Query, D5D6ProceduralAorta) { run_mesh(procedural_aorta(12000, 48), 10000, 4); }
+
+TEST(Query, D5D6Phantom) {
+#ifdef FRDAC_HAVE_PHANTOM
+  phantom::PhantomConfig pc;
+  pc.triangles = 12000;
+  TriangleMesh m;
+  try {
+    m = phantom::generate_phantom(pc);
+  } catch (const std::exception& e) {
+    GTEST_SKIP() << "phantom generation failed: " << e.what();
+  }
+  run_mesh(m, 10000, 5);
+#else
+  GTEST_SKIP() << "frdac::phantom not built";
+#endif
+}
+
+TEST(Query, D5D6CtAorta) {
+  const std::string path = std::string(FRDAC_SHARED_DATA_DIR) + "/aorta-ct.stl";
+  TriangleMesh m;
+  if (!std::filesystem::exists(path) || !read_stl(path, 1e-3, m)) GTEST_SKIP() << "no " << path;
+  run_mesh(m, 10000, 6);
+}
+
+TEST(Query, MultiSegmentSharesBest) {
+  const auto mesh = icosphere(4, 0.05);
+  ProximityModel model(mesh);
+  CapsuleQuery q;
+  std::mt19937_64 rng(8);
+  for (int i = 0; i < 500; ++i) {
+    const Capsule shaft = random_capsule(rng, mesh, 0.1);
+    Capsule tip = random_capsule(rng, mesh, 0.1);
+    tip.radius = 0.5 * shaft.radius;
+    const Capsule both[2] = {shaft, tip};
+    const ProximityResult r = q.query(model, std::span<const Capsule>(both, 2));
+    const auto b0 = brute_force_query(mesh.vertices, mesh.triangles, std::span<const Capsule>(&shaft, 1));
+    const auto b1 = brute_force_query(mesh.vertices, mesh.triangles, std::span<const Capsule>(&tip, 1));
+    ASSERT_NEAR(r.d_min, std::min(b0.d_min, b1.d_min), 1e-12);
+    EXPECT_EQ(r.segment, b0.d_min <= b1.d_min ? 0 : 1);
+  }
+}

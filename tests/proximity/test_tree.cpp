@@ -1,0 +1,211 @@
+// D1 build, D2 similarity invariance, D3 monitor, D4 certified containment, D11 rebuild trigger,
+// D12 concurrency.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <atomic>
+#include <thread>
+
+#include "frdac/proximity/capsule_query.hpp"
+#include "frdac/proximity/synthetic_meshes.hpp"
+#include "test_util.hpp"
+
+using namespace frdac;
+using namespace frdac::proximity;
+using namespace frdac::proximity::testing;
+
+namespace {
+
+// Collect subtree vertices of every node (small meshes only).
+std::vector<std::vector<int>> subtree_vertices(const SphereTopology& t) {
+  std::vector<std::vector<int>> sv(t.nodes.size());
+  for (int i = static_cast<int>(t.nodes.size()) - 1; i >= 0; --i) {
+    const SphereNode& n = t.nodes[i];
+    if (n.is_leaf()) {
+      for (int k = t.leaf_vert_first[n.leaf]; k < t.leaf_vert_first[n.leaf + 1]; ++k) sv[i].push_back(t.leaf_verts[k]);
+    } else {
+      sv[i] = sv[i + 1];
+      sv[i].insert(sv[i].end(), sv[n.right].begin(), sv[n.right].end());
+    }
+  }
+  return sv;
+}
+
+void expect_contains(const Sphere& s, const std::vector<Vec3>& V, const std::vector<int>& ids, double tol) {
+  for (int v : ids) {
+    const double d = (V[v] - Vec3(s.c[0], s.c[1], s.c[2])).norm();
+    ASSERT_LE(d, s.r + tol);
+  }
+}
+
+}  // namespace
+
+TEST(SphereTree, D1BuildStructure) {
+  for (const auto& mesh : {icosphere(3), icosphere(5), tube(0.012, 0.1, 48, 40), procedural_aorta(20000, 64)}) {
+    auto topo = build_sphere_topology(mesh.vertices, mesh.triangles, SphereTreeConfig{});
+    const std::size_t m = mesh.triangles.size();
+    std::vector<int> seen(m, 0);
+    for (std::size_t l = 0; l < topo->num_leaves(); ++l) {
+      const int cnt = topo->leaf_first[l + 1] - topo->leaf_first[l];
+      EXPECT_GE(cnt, 1);
+      EXPECT_LE(cnt, 8);
+      for (int i = topo->leaf_first[l]; i < topo->leaf_first[l + 1]; ++i) ++seen[topo->tri_order[i]];
+    }
+    for (int s : seen) ASSERT_EQ(s, 1);
+    EXPECT_LE(topo->max_depth, static_cast<int>(std::ceil(std::log2(double(m) / 8))) + 1);
+    std::vector<Sphere> S;
+    refit_spheres(*topo, mesh.vertices.data(), SphereMode::Certified, S);
+    const auto sv = subtree_vertices(*topo);
+    const double tol = 1e-12 * diameter(mesh.vertices);
+    for (std::size_t i = 0; i < topo->nodes.size(); ++i) {
+      const SphereNode& n = topo->nodes[i];
+      expect_contains(S[i], mesh.vertices, sv[i], tol);
+      if (!n.is_leaf() && n.anchored()) {
+        Sphere imp;
+        ASSERT_TRUE(implicit_sphere(n, mesh.vertices.data(), 1.2, 1e-3, imp));
+        expect_contains(imp, mesh.vertices, sv[i], tol);
+        EXPECT_TRUE(n.anchor[0] != n.anchor[1] && n.anchor[1] != n.anchor[2] && n.anchor[0] != n.anchor[2]);
+        const Vec3 a = mesh.vertices[n.anchor[0]], b = mesh.vertices[n.anchor[1]], c = mesh.vertices[n.anchor[2]];
+        const double L2 = std::max({(b - a).squaredNorm(), (c - a).squaredNorm(), (c - b).squaredNorm()});
+        EXPECT_GE((b - a).cross(c - a).norm(), 0.1 * L2 * (1 - 1e-12));
+      }
+    }
+  }
+}
+
+TEST(SphereTree, D2SimilarityInvariance) {
+  const auto mesh = icosphere(4);
+  auto topo = build_sphere_topology(mesh.vertices, mesh.triangles, SphereTreeConfig{});
+  const auto sv = subtree_vertices(*topo);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int it = 0; it < 20; ++it) {
+    const double lam = 0.5 + 1.5 * u(rng);
+    const Mat3 Q = Eigen::AngleAxisd(6.28 * u(rng), rand_unit(rng)).toRotationMatrix();
+    const Vec3 t = 0.1 * rand_unit(rng);
+    std::vector<Vec3> V;
+    for (const auto& p : mesh.vertices) V.push_back(lam * (Q * p) + t);
+    for (std::size_t i = 0; i < topo->nodes.size(); ++i) {
+      const SphereNode& n = topo->nodes[i];
+      if (n.is_leaf() || !n.anchored()) continue;
+      Sphere s0, s1;
+      ASSERT_TRUE(implicit_sphere(n, mesh.vertices.data(), 1.2, 1e-3, s0));
+      ASSERT_TRUE(implicit_sphere(n, V.data(), 1.2, 1e-3, s1));
+      const Vec3 want = lam * (Q * Vec3(s0.c[0], s0.c[1], s0.c[2])) + t;
+      EXPECT_NEAR((Vec3(s1.c[0], s1.c[1], s1.c[2]) - want).norm(), 0.0, 1e-12 * (lam * s0.r + 0.1));
+      EXPECT_NEAR(s1.r, lam * s0.r, 1e-12 * lam * s0.r);
+      expect_contains(s1, V, sv[i], 1e-12);
+    }
+  }
+}
+
+TEST(SphereTree, D3MonitorHasNoFalseNegatives) {
+  const auto mesh = tube(0.012, 0.12, 40, 50);
+  auto topo = build_sphere_topology(mesh.vertices, mesh.triangles, SphereTreeConfig{});
+  const auto sv = subtree_vertices(*topo);
+  std::mt19937_64 rng(5);
+  for (int it = 0; it < 6; ++it) {
+    const auto V = deform(mesh.vertices, rng, 0.12, 0.002 * it);
+    std::vector<Sphere> C;
+    refit_spheres(*topo, V.data(), SphereMode::Certified, C);
+    for (std::size_t i = 0; i < topo->nodes.size(); ++i) {
+      const SphereNode& n = topo->nodes[i];
+      if (n.is_leaf() || !n.anchored()) continue;
+      Sphere imp;
+      if (!implicit_sphere(n, V.data(), 1.2, 1e-3, imp)) continue;
+      bool misses = false;
+      for (int v : sv[i]) {
+        if ((V[v] - Vec3(imp.c[0], imp.c[1], imp.c[2])).norm() > imp.r) misses = true;
+      }
+      if (misses) {
+        EXPECT_GT(C[i].r, imp.r) << "node " << i;  // flagged by r^C > r^I
+      }
+    }
+  }
+}
+
+TEST(SphereTree, D4CertifiedContainsUnderArbitraryDeformation) {
+  for (const auto& mesh : {icosphere(3), tube(0.01, 0.08, 32, 30)}) {
+    auto topo = build_sphere_topology(mesh.vertices, mesh.triangles, SphereTreeConfig{});
+    const auto sv = subtree_vertices(*topo);
+    std::mt19937_64 rng(11);
+    const double D = diameter(mesh.vertices);
+    for (int it = 0; it < 8; ++it) {
+      auto V = deform(mesh.vertices, rng, D, 0.5 * it / 7.0);  // noise up to 50 % of the size
+      if (it == 7)
+        for (auto& p : V) p = Vec3(p[0], 0.0, 0.0);  // collapse onto a line
+      for (SphereMode mode : {SphereMode::Certified, SphereMode::Refit}) {
+        std::vector<Sphere> S;
+        refit_spheres(*topo, V.data(), mode, S);
+        for (std::size_t i = 0; i < topo->nodes.size(); ++i) expect_contains(S[i], V, sv[i], 1e-12 * D);
+      }
+    }
+  }
+}
+
+TEST(SphereTree, D11RebuildTrigger) {
+  const auto mesh = procedural_aorta(20000, 64);
+  ProximityModel model(mesh);
+  std::mt19937_64 rng(2);
+  // rigid motion and uniform scale: no node flagged
+  for (int it = 0; it < 3; ++it) {
+    const Mat3 Q = Eigen::AngleAxisd(1.0 + it, rand_unit(rng)).toRotationMatrix();
+    const double lam = 0.6 + 0.5 * it;
+    std::vector<Vec3> V;
+    for (const auto& p : mesh.vertices) V.push_back(lam * (Q * p) + Vec3(0.1, -0.2, 0.3));
+    const UpdateResult r = model.update(V);
+    ASSERT_EQ(r.status, UpdateStatus::Ok);
+    EXPECT_LE(r.max_kappa, 1.0 + 1e-9);
+    EXPECT_FALSE(r.rebuild_recommended);
+  }
+  // one-axis 1.5x stretch of a region
+  std::vector<Vec3> V = mesh.vertices;
+  for (auto& p : V)
+    if (p[2] > 0.03) p[1] = 1.5 * p[1];
+  UpdateResult r = model.update(V);
+  EXPECT_GT(r.max_kappa, 1.2);
+  EXPECT_TRUE(r.rebuild_recommended);
+  // still exact before the rebuild, and kappa = 1 after it
+  CapsuleQuery q;
+  const Capsule cap{Vec3(0.03, 0.05, 0.05), Vec3(0.05, 0.04, 0.07), 0.005};
+  const double before = q.query(model, cap).d_min;
+  const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&cap, 1));
+  EXPECT_NEAR(before, bf.d_min, 1e-12);
+  r = model.rebuild();
+  EXPECT_LE(r.max_kappa, 1.0 + 1e-9);
+  EXPECT_FALSE(r.rebuild_recommended);
+  q.reset();
+  EXPECT_NEAR(q.query(model, cap).d_min, bf.d_min, 1e-12);
+}
+
+TEST(SphereTree, D12ConcurrentQueriesSeeConsistentSnapshots) {
+  const auto mesh = icosphere(4, 0.05);
+  ProximityModel model(mesh);
+  // Each version v is the sphere scaled by (1 + 0.01 v): a consistent snapshot answers the
+  // distance from the centre to a radius-0 capsule exactly as the scaled sphere does.
+  std::atomic<bool> stop{false};
+  std::atomic<int> bad{0}, done{0};
+  std::thread reader([&] {
+    CapsuleQuery q;
+    const Capsule cap{Vec3(0.2, 0, 0), Vec3(0.2, 0, 0), 0.0};
+    while (!stop.load()) {
+      const SnapshotGuard g = model.acquire();
+      const ProximityResult r = q.query(*g, std::span<const Capsule>(&cap, 1));
+      const auto bf = brute_force_query(g->positions, mesh.triangles, std::span<const Capsule>(&cap, 1));
+      if (std::abs(r.d_min - bf.d_min) > 1e-12 || r.snapshot_version != g->version) ++bad;
+      ++done;
+    }
+  });
+  for (int v = 1; v <= 200; ++v) {
+    std::vector<Vec3> V;
+    const double s = 1.0 + 0.01 * (v % 7);
+    for (const auto& p : mesh.vertices) V.push_back(s * p);
+    ASSERT_EQ(model.update(V).status, UpdateStatus::Ok);
+    if (v % 50 == 0) model.rebuild();
+  }
+  while (done.load() < 20) std::this_thread::yield();
+  stop = true;
+  reader.join();
+  EXPECT_EQ(bad.load(), 0);
+  EXPECT_GT(done.load(), 0);
+}
