@@ -1,15 +1,32 @@
 #pragma once
 /// @file io.hpp
-/// Mesh and point-cloud file I/O.
+/// Mesh and point-cloud file I/O (own parsers; no third-party reader, so errors are precise).
 ///
-/// Formats: meshes PLY (ASCII, binary little/big endian), STL (ASCII, binary), OBJ (v/f, polygons
-/// fan-triangulated, negative indices); clouds PLY and PCD (ascii, binary; x y z [normal_x ..]).
-/// The format is chosen from the file extension (case-insensitive).
+/// Formats (chosen from the file extension, case-insensitive):
+///  - meshes: PLY (read ASCII / binary little / binary big endian; written ASCII or binary little
+///    endian with double x y z, optional double nx ny nz and uchar `label` vertex properties, and
+///    `list uchar int vertex_indices` faces), STL (ASCII and binary; binary is float by format),
+///    OBJ (v / vn / vt and f with v, v/vt, v//vn, v/vt/vn corners, negative indices, polygons
+///    fan-triangulated; other statements ignored).
+///  - clouds: PLY (the vertex element; faces are skipped) and PCD (DATA ascii / binary, any field
+///    layout with x y z and optional normal_x normal_y normal_z; binary_compressed is rejected).
+/// Round trips: PLY/PCD/OBJ/ASCII STL are exact for doubles (shortest round-trip decimal or raw
+/// doubles); binary STL keeps float precision. Vertex normals round-trip through PLY and OBJ
+/// (OBJ normals are taken as per-vertex only when every corner uses vn i with v i), labels through
+/// PLY only.
+/// STL triangle soups are welded on read: vertices with exactly equal coordinates (-0 == +0) are
+/// merged in first-occurrence order. Readers keep faces that repeat a vertex index (they occur in
+/// real STL files); call `validate()` where such faces are not acceptable.
 ///
-/// Errors: every reader throws `IoError` whose message names the file and the problem (missing
-/// file, bad header, truncated data, index out of range, NaN/Inf coordinates, empty content).
-/// Readers never crash on malformed input. Writers throw IoError when the file cannot be written.
-/// Units: files are converted to metres with `LengthUnit` (files from CT/CAD are often in mm).
+/// Errors: every reader throws `IoError` whose message is "<path>: <problem>" and names the problem
+/// (missing file, unknown extension, empty file, bad/unsupported header, truncated data, count
+/// mismatch / trailing data, index out of range, NaN/Inf coordinate, no vertices / faces / points),
+/// with the element index or line number where it helps. Header counts are checked against the
+/// bytes present before anything is allocated. Readers never crash on malformed input (fuzz-tested).
+/// Writers throw IoError when the file cannot be written or the data would not read back
+/// (non-finite coordinates, indices out of range, attribute counts that differ from vertex counts).
+/// Units: files are converted to metres with `LengthUnit` (files from CT/CAD are often in mm);
+/// normals are directions and are never scaled. Not thread-hostile: no global state.
 
 #include <stdexcept>
 #include <string>
@@ -25,7 +42,8 @@ struct IoError : std::runtime_error {
 enum class LengthUnit { Metre, Millimetre };
 /// Metres per file unit.
 [[nodiscard]] constexpr double metres_per(LengthUnit u) { return u == LengthUnit::Millimetre ? 1e-3 : 1.0; }
-/// Parses "m" or "mm"; throws std::invalid_argument otherwise.
+/// Parses "m" or "mm" (also "metre(s)", "meter(s)", "millimetre(s)", "millimeter(s)", any case);
+/// throws std::invalid_argument otherwise.
 [[nodiscard]] LengthUnit parse_length_unit(const std::string& text);
 
 enum class Encoding { Ascii, Binary };
