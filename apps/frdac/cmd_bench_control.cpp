@@ -1,0 +1,301 @@
+/// `frdac bench control --json [--seed S]`: per-tick cost of the dissipative controller, the Rydén
+/// proxy's evaluation-time and iteration distribution on simulated noisy clouds of the phantom, and
+/// the passivity figure over 10,000 random runs (docs/control.md).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "frdac/control/dissipative_controller.hpp"
+#include "frdac/control/passivity.hpp"
+#include "frdac/control/ryden_proxy.hpp"
+#include "frdac/core/downsample.hpp"
+#include "frdac/core/rng.hpp"
+#include "frdac/core/timer.hpp"
+#include "frdac/phantom/deformation.hpp"
+#include "frdac/phantom/phantom.hpp"
+#include "frdac/sim/depth_camera.hpp"
+#include "frdac/sim/scene.hpp"
+
+namespace {
+
+using frdac::Vec3;
+using namespace frdac::control;
+
+struct Options {
+  bool json = false;
+  std::uint64_t seed = 1;
+  std::size_t passivity_runs = 10000;
+  std::size_t frames = 120;            // cloud frames (10 Hz) for the proxy benchmark
+  std::size_t evals_per_frame = 4;     // proxy evaluations per frame (the paper's loop ran at ~35 Hz)
+  std::size_t max_iterations = 50000;  // reproduction cap (spec section 1)
+  std::size_t triangles = 40000;       // phantom resolution for the simulated camera
+  double sigma = 0.00035;              // [m] axial depth noise at 500 mm for the camera / surface sample
+};
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const auto hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+// ------------------------------------------------------------------------------------------------
+// Dissipative controller: per-tick cost on a realistic input stream (approach, contact, sliding,
+// release, rotating axis), timed tick by tick and in batches.
+nlohmann::json bench_dissipative(std::uint64_t seed) {
+  frdac::Rng rng(frdac::derive_seed(seed, 1));
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  constexpr std::size_t kTicks = 200000;
+  std::vector<DissipativeInput> inputs(kTicks);
+  Vec3 n = Vec3(0.2, -0.3, -1.0).normalized();
+  double d = 0.015;
+  for (std::size_t k = 0; k < kTicks; ++k) {
+    n = (n + 0.02 * Vec3(u(rng), u(rng), u(rng))).normalized();
+    const Vec3 dx = 2e-5 * Vec3(u(rng), u(rng), u(rng)) + 1e-5 * std::sin(1e-3 * static_cast<double>(k)) * n;
+    d = std::clamp(d - dx.dot(n), 0.0, 0.02);
+    DissipativeInput& in = inputs[k];
+    in.d_min = d;
+    in.v_pen = -n;
+    in.v_mov = n + 0.5 * Vec3(u(rng), u(rng), u(rng));
+    in.target_distance = 0.01;
+    in.dx = dx;
+    in.period = 1e-3;
+  }
+  DissipativeController ctl;
+  std::vector<double> tick_ns;
+  tick_ns.reserve(kTicks);
+  double sink = 0.0;
+  std::size_t active = 0;
+  for (const auto& in : inputs) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const DissipativeOutput out = ctl.update(in);
+    const auto t1 = std::chrono::steady_clock::now();
+    sink += out.force.x();
+    active += (out.flags & dissipative_flags::kActive) ? 1 : 0;
+    tick_ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+  }
+  // Timer overhead (two steady_clock reads), measured the same way.
+  std::vector<double> empty_ns;
+  empty_ns.reserve(20000);
+  for (int i = 0; i < 20000; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto t1 = std::chrono::steady_clock::now();
+    empty_ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+  }
+  // Batched mean (no per-tick timer).
+  ctl.reset();
+  frdac::Stopwatch sw;
+  for (const auto& in : inputs) sink += ctl.update(in).force.y();
+  const double batch_ns = 1e9 * sw.elapsed_s() / static_cast<double>(kTicks);
+  return {{"ticks", kTicks},
+          {"active_fraction", static_cast<double>(active) / static_cast<double>(kTicks)},
+          {"tick_ns_median", quantile(tick_ns, 0.5)},
+          {"tick_ns_p99", quantile(tick_ns, 0.99)},
+          {"tick_ns_max", quantile(tick_ns, 1.0)},
+          {"tick_ns_mean_batched", batch_ns},
+          {"timer_overhead_ns_median", quantile(empty_ns, 0.5)},
+          {"note", "per-tick times include the timer overhead; tick_ns_mean_batched has none"},
+          {"checksum", sink}};
+}
+
+// ------------------------------------------------------------------------------------------------
+// Rydén proxy on noisy 1,000-point clouds of the phantom.
+struct CloudSource {
+  std::string name;
+  frdac::sim::SceneConfig scene;
+  std::unique_ptr<frdac::phantom::Deformation> deformation;
+  std::unique_ptr<frdac::sim::DepthCamera> camera;
+  Vec3 roi = Vec3::Zero();
+  Vec3 normal = Vec3::Zero();    // outward surface normal at the ROI (towards the camera side)
+  double spacing_mm = 0.0;       // mean nearest-neighbour spacing of the last cloud
+};
+
+/// A 1,000-point cloud around the ROI at time t (world frame).
+std::vector<Vec3> make_cloud(CloudSource& src, double t, std::uint64_t frame, double roi_radius,
+                             double sigma, frdac::Rng& rng) {
+  std::vector<Vec3> pts;
+  const auto verts = src.deformation->vertices_at(t);
+  if (src.camera) {
+    src.camera->update_tissue(verts);
+    const auto f = src.camera->capture(t, frame);
+    if (f.status == frdac::sim::CaptureStatus::Ok) {
+      frdac::PointCloud roi_cloud;
+      for (const auto& p : f.cloud.points) {
+        const Vec3 w = src.scene.T_world_camera * p;
+        if ((w - src.roi).norm() < roi_radius) roi_cloud.points.push_back(w);
+      }
+      if (roi_cloud.size() >= 1000) pts = frdac::downsample_uniform(roi_cloud, 1000).points;
+    }
+  }
+  if (pts.empty()) {  // surface sample of the visible patch with depth noise along the view ray
+    src.camera.reset();
+    src.name = "phantom_surface_sample";
+    const Vec3 eye = src.scene.T_world_camera.translation();
+    const auto& normals = src.deformation->normals();
+    std::vector<Vec3> visible;
+    for (std::size_t i = 0; i < verts.size(); ++i)
+      if ((verts[i] - src.roi).norm() < roi_radius && normals[i].dot(eye - verts[i]) > 0.0) visible.push_back(verts[i]);
+    std::normal_distribution<double> g(0.0, sigma);
+    const auto idx = frdac::uniform_indices(visible.size(), 1000);
+    for (auto i : idx) {
+      const Vec3 ray = (visible[i] - eye).normalized();
+      pts.push_back(visible[i] + g(rng) * ray);
+    }
+  }
+  return pts;
+}
+
+double mean_spacing(const std::vector<Vec3>& pts) {
+  if (pts.size() < 2) return 0.0;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    double best = 1e9;
+    for (std::size_t j = 0; j < pts.size(); ++j)
+      if (i != j) best = std::min(best, (pts[i] - pts[j]).squaredNorm());
+    sum += std::sqrt(best);
+  }
+  return sum / static_cast<double>(pts.size());
+}
+
+nlohmann::json bench_ryden(const Options& o) {
+  CloudSource src;
+  src.scene = frdac::sim::SceneConfig::default_scene();
+  src.roi = src.scene.roi_world;
+  frdac::phantom::PhantomConfig pc;
+  pc.triangles = o.triangles;
+  frdac::cli::progress("bench control: generating the phantom (" + std::to_string(o.triangles) + " triangles)");
+  frdac::TriangleMesh mesh = frdac::phantom::generate_phantom(pc);
+  // Outward normal at the ROI: the nearest vertex normal.
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+    if ((mesh.vertices[i] - src.roi).squaredNorm() < (mesh.vertices[best] - src.roi).squaredNorm()) best = i;
+  src.normal = mesh.vertex_normals.empty() ? Vec3(0, -1, 0) : mesh.vertex_normals[best].normalized();
+  frdac::phantom::DeformationConfig dc;
+  dc.level = frdac::phantom::Level::Fast;
+  dc.amplitude = 0.003;  // [m] explicit: ~3.6 mm surface range as the paper's "fast" level
+  src.deformation = std::make_unique<frdac::phantom::Deformation>(mesh, dc);
+  try {
+    frdac::sim::CameraConfig cc;
+    cc.sigma_z_ref = o.sigma;
+    src.camera = std::make_unique<frdac::sim::DepthCamera>(cc, src.scene.T_world_camera);
+    if (const auto why = src.camera->set_tissue(mesh); !why.empty()) src.camera.reset();
+    else src.name = "simulated_depth_camera";
+  } catch (const std::exception& e) {
+    frdac::cli::progress(std::string("bench control: camera unavailable (") + e.what() + ")");
+    src.camera.reset();
+  }
+  if (!src.camera) src.name = "phantom_surface_sample";
+
+  nlohmann::json modes = nlohmann::json::object();
+  nlohmann::json headline;
+  for (const ProxyMode mode : {ProxyMode::persistent, ProxyMode::push_out}) {
+    RydenConfig rc;
+    rc.mode = mode;
+    rc.max_iterations = o.max_iterations;
+    RydenProxy proxy(rc);
+    frdac::Rng rng(frdac::derive_seed(o.seed, 2));
+    // HIP path: a circle of radius 20 mm around the ROI, 9 mm outside the surface (inside the 13 mm
+    // forbidden-region stand-off), with a 3 mm in/out wobble; ~2 mm per evaluation.
+    const Vec3 t1 = src.normal.unitOrthogonal();
+    const Vec3 t2 = src.normal.cross(t1);
+    std::vector<double> eval_us, iters;
+    std::size_t capped = 0, violations = 0, evals = 0, entrenched = 0;
+    double spacing = 0.0, build_us = 0.0;
+    for (std::size_t f = 0; f < o.frames; ++f) {
+      const double t = 0.1 * static_cast<double>(f);
+      const auto pts = make_cloud(src, t, f, 0.040, o.sigma, rng);
+      const auto info = proxy.set_cloud(pts);
+      build_us += 1e6 * info.build_time_s;
+      if (f == 0) spacing = mean_spacing(pts);
+      for (std::size_t e = 0; e < o.evals_per_frame; ++e) {
+        const double s = static_cast<double>(f * o.evals_per_frame + e);
+        const double phi = 0.1 * s;  // 2 mm of arc per evaluation at 20 mm radius
+        const Vec3 hip = src.roi + 0.020 * (std::cos(phi) * t1 + std::sin(phi) * t2) +
+                         (0.009 + 0.003 * std::sin(0.37 * s)) * src.normal;
+        const auto r = proxy.evaluate(hip);
+        eval_us.push_back(1e6 * r.eval_time_s);
+        iters.push_back(static_cast<double>(r.iterations));
+        capped += r.status == ProxyStatus::capped;
+        violations += r.violation;
+        entrenched += r.state == ProxyState::entrenched;
+        ++evals;
+      }
+    }
+    nlohmann::json m = {{"evaluations", evals},
+                        {"eval_us_median", quantile(eval_us, 0.5)},
+                        {"eval_us_p99", quantile(eval_us, 0.99)},
+                        {"eval_us_max", quantile(eval_us, 1.0)},
+                        {"eval_us_min", quantile(eval_us, 0.0)},
+                        {"iterations_median", quantile(iters, 0.5)},
+                        {"iterations_p99", quantile(iters, 0.99)},
+                        {"iterations_max", quantile(iters, 1.0)},
+                        {"capped", capped},
+                        {"violations", violations},
+                        {"entrenched_final", entrenched},
+                        {"kdtree_build_us_mean", build_us / static_cast<double>(o.frames)},
+                        {"cloud_spacing_mm", 1e3 * spacing}};
+    modes[mode == ProxyMode::persistent ? "mode_A_persistent" : "mode_B_push_out"] = m;
+    if (mode == ProxyMode::persistent) headline = m;
+  }
+  headline["max_iterations_cap"] = o.max_iterations;
+  headline["cloud_points"] = 1000;
+  headline["cloud_source"] = src.name;
+  headline["phantom_triangles"] = o.triangles;
+  headline["depth_noise_sigma_mm"] = 1e3 * o.sigma;
+  headline["deformation"] = "fast, amplitude 3 mm along the rest normals, 1.5 Hz, clouds at 10 Hz";
+  headline["modes"] = modes;
+  return headline;
+}
+
+void add(frdac::cli::Parents& p) {
+  auto* c = p.bench.add_subcommand("control", "Controller tick cost, Rydén proxy evaluation times, passivity");
+  auto o = std::make_shared<Options>();
+  c->add_flag("--json", o->json, "JSON on stdout (the only output format)");
+  c->add_option("--seed", o->seed, "base seed");
+  c->add_option("--passivity-runs", o->passivity_runs, "random passivity runs (default 10000)");
+  c->add_option("--frames", o->frames, "cloud frames for the proxy benchmark (default 120)");
+  c->add_option("--proxy-cap", o->max_iterations, "proxy iteration cap N_max (default 50000)");
+  c->add_option("--triangles", o->triangles, "phantom triangles for the simulated camera (default 40000)");
+  c->callback([o] {
+    nlohmann::json j;
+    j["machine"] = frdac::cli::machine_description();
+    j["seed"] = o->seed;
+    frdac::cli::progress("bench control: dissipative controller tick");
+    j["controllers"]["dissipative"] = bench_dissipative(o->seed);
+    frdac::cli::progress("bench control: Rydén proxy on simulated phantom clouds");
+    try {
+      j["controllers"]["ryden"] = bench_ryden(*o);
+    } catch (const std::exception& e) {
+      std::cerr << "frdac bench control: the proxy benchmark failed: " << e.what() << std::endl;
+      throw CLI::RuntimeError(1);
+    }
+    frdac::cli::progress("bench control: passivity over " + std::to_string(o->passivity_runs) + " random runs");
+    frdac::Stopwatch sw;
+    const auto pr = random_passivity_study(o->seed, o->passivity_runs);
+    j["passivity"] = {{"runs", pr.runs},
+                      {"ticks_per_run", pr.runs ? pr.ticks / pr.runs : 0},
+                      {"max_prefix_energy_J", pr.max_prefix_energy},
+                      {"min_dissipation_J", pr.min_dissipation},
+                      {"max_identity_residual_J", pr.max_identity_residual},
+                      {"max_force_into_tissue_N", pr.max_force_into_tissue},
+                      {"max_damping_power_J", pr.max_damping_power},
+                      {"active_tick_fraction", pr.ticks ? static_cast<double>(pr.active_ticks) / static_cast<double>(pr.ticks) : 0.0},
+                      {"all_finite", pr.all_finite},
+                      {"passed", pr.max_prefix_energy <= 1e-12 && pr.all_finite},
+                      {"seconds", sw.elapsed_s()}};
+    frdac::cli::print_json(j);
+  });
+}
+
+}  // namespace
+
+FRDAC_REGISTER_COMMAND(add);
