@@ -83,13 +83,14 @@ endif()
 # The stages, in the order of the data flow of the paper's Algorithm 1:
 #   phantom/sim -> camera cloud -> registration -> model update -> proximity (DIBS)
 #   -> dissipative controller -> hybrid force-position -> robot (PSM)
-set(FRDAC_STAGES core phantom sim registration proximity control pipeline experiment)
+set(FRDAC_STAGES core phantom sim registration proximity control pipeline experiment study)
 set(FRDAC_STAGE_TARGETS "")
 foreach(stage IN LISTS FRDAC_STAGES)
   # core: geometry types, transforms, closest points, I/O     phantom: aorta + respiratory deformation
   # sim: depth camera, PSM, hand-eye, trajectories             registration: FPFH + TEASER-style + affine
   # proximity: DIBS sphere tree                                control: dissipative, hybrid, Rydén proxy
-  # pipeline: Algorithm 1, multi-rate loop, supervisor         experiment: study, metrics, statistics, report
+  # pipeline: Algorithm 1, multi-rate loop, supervisor         experiment: config, metrics, statistics, report
+  # study: the in-silico world (phantom + camera + PSM) and the study runner
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/frdac/${stage}/CMakeLists.txt)
     add_subdirectory(src/frdac/${stage})
     list(APPEND FRDAC_STAGE_TARGETS frdac::${stage})

@@ -3,4 +3,5 @@ file(GLOB FRDAC_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*
 add_executable(frdac main.cpp ${FRDAC_CLI_COMMANDS})
 target_link_libraries(frdac PRIVATE frdac::options CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
   ${FRDAC_STAGE_TARGETS} ${FRDAC_CLI_EXTRA_LIBS})
+target_compile_definitions(frdac PRIVATE FRDAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 install(TARGETS frdac RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

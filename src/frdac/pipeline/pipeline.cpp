@@ -1,0 +1,386 @@
+#include "frdac/pipeline/pipeline.hpp"
+
+#include <Eigen/SVD>
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+#include <stdexcept>
+
+#include "frdac/core/downsample.hpp"
+#include "frdac/core/timer.hpp"
+
+namespace frdac::pipeline {
+
+const char* to_string(Method m) { return m == Method::Ours ? "ours" : "ryden"; }
+
+/// One published model version (immutable once published).
+struct FrdacPipeline::ModelState {
+  std::uint64_t version = 0;
+  double t_capture = 0.0;
+  double registration_ms = 0.0;
+  std::chrono::steady_clock::time_point published;
+  Affine3 T_psmbase_model = Affine3::Identity();
+  std::vector<Vec3> reference_R;
+  std::vector<Vec3> cloud_R;  // Rydén: downsampled camera cloud in R
+};
+
+/// Outcome of the newest frame, good or bad, for the supervisor on the haptic side.
+struct FrdacPipeline::FrameEvent {
+  std::uint64_t seq = 0;
+  double t_capture = 0.0;
+  double t_delivered = 0.0;
+  bool ok = false;
+  FaultCause cause = FaultCause::None;
+  std::string reason;
+};
+
+std::string PipelineConfig::validate() const {
+  if (camera_points < 3) return "camera_points must be >= 3";
+  if (!(ctg_radius >= 0.0) || !std::isfinite(ctg_radius)) return "ctg_radius must be finite and >= 0";
+  if (!(ctg_length >= 0.0) || !std::isfinite(ctg_length)) return "ctg_length must be finite and >= 0";
+  if (!(tick_period > 0.0) || !std::isfinite(tick_period)) return "tick_period must be > 0";
+  if (!(surgeon_speed > 0.0) || !std::isfinite(surgeon_speed)) return "surgeon_speed must be > 0";
+  if (!(query_margin >= 0.0)) return "query_margin must be >= 0";
+  if (ryden_cloud_points < 1) return "ryden_cloud_points must be >= 1";
+  if (!(plausibility.min_singular > 0.0 && plausibility.min_singular < plausibility.max_singular))
+    return "plausibility band must satisfy 0 < min_singular < max_singular";
+  if (auto r = control::validate(controller); !r.empty()) return "controller: " + r;
+  if (auto r = control::validate(ryden); !r.empty()) return "ryden: " + r;
+  return {};
+}
+
+namespace {
+
+control::VirtualSurgeonConfig surgeon_config(const PipelineConfig& c) {
+  control::VirtualSurgeonConfig s = c.surgeon;
+  s.stride_max = c.surgeon_speed * c.tick_period;
+  return s;
+}
+
+control::DissipativeConfig controller_config(const PipelineConfig& c) {
+  control::DissipativeConfig d = c.controller;
+  // The DIBS query reports v_pen tool -> tissue (Algorithm 1's FRDAC branch); the baseline wiring
+  // feeds HIP -> proxy (away from the tissue). Each method tells the controller which it sends.
+  d.v_pen_points_to = c.method == Method::Ours ? control::PenAxis::tissue : control::PenAxis::tool;
+  return d;
+}
+
+bool finite(const Vec3& v) { return v.allFinite(); }
+
+}  // namespace
+
+FrdacPipeline::FrdacPipeline(const PipelineConfig& config, PipelineInputs inputs)
+    : config_(config),
+      inputs_(std::move(inputs)),
+      controller_(controller_config(config)),
+      proxy_(config.ryden),
+      surgeon_(surgeon_config(config)),
+      supervisor_(config.supervisor) {
+  if (auto r = config_.validate(); !r.empty()) throw std::invalid_argument("pipeline config: " + r);
+  if (inputs_.reference_model.empty()) throw std::invalid_argument("pipeline: empty reference trajectory");
+  if (!all_finite(inputs_.reference_model)) throw std::invalid_argument("pipeline: non-finite reference trajectory");
+  if (inputs_.cloud_model.size() < 3) throw std::invalid_argument("pipeline: the registration model cloud has fewer than 3 points");
+  if (auto r = validate(inputs_.cloud_model); !r.empty()) throw std::invalid_argument("pipeline: model cloud: " + r);
+  if (!inputs_.T_psmbase_camera.matrix().allFinite()) throw std::invalid_argument("pipeline: non-finite T_psmbase_camera");
+  if (config_.method == Method::Ours) {
+    if (auto r = validate(inputs_.mesh_model); !r.empty()) throw std::invalid_argument("pipeline: model mesh: " + r);
+  }
+  config_.surgeon = surgeon_config(config_);
+  config_.controller = controller_config(config_);
+  tracker_ = std::make_unique<registration::RegistrationTracker>(inputs_.cloud_model, config_.registration);
+  if (config_.method == Method::Ours) {
+    dibs_ = std::make_unique<proximity::ProximityModel>(inputs_.mesh_model, config_.dibs);
+    scratch_vertices_.resize(inputs_.mesh_model.vertices.size());
+    Vec3 c = Vec3::Zero();
+    for (const auto& v : inputs_.mesh_model.vertices) c += v;
+    model_centroid_ = c / static_cast<double>(inputs_.mesh_model.vertices.size());
+  } else {
+    Vec3 c = Vec3::Zero();
+    for (const auto& v : inputs_.cloud_model.points) c += v;
+    model_centroid_ = c / static_cast<double>(inputs_.cloud_model.size());
+  }
+  reset(0.0);
+}
+
+FrdacPipeline::~FrdacPipeline() = default;
+
+double FrdacPipeline::model_features_ms() const { return tracker_->model_features_ms(); }
+
+std::vector<Vec3> FrdacPipeline::reference_R() const {
+  auto s = state_.load();
+  return s ? s->reference_R : std::vector<Vec3>{};
+}
+
+Affine3 FrdacPipeline::T_psmbase_model() const {
+  auto s = state_.load();
+  return s ? s->T_psmbase_model : Affine3::Identity();
+}
+
+void FrdacPipeline::reset(double t0) {
+  surgeon_.reset();
+  controller_.reset();
+  proxy_.reset();
+  query_.reset();
+  supervisor_.reset(t0);
+  have_prev_tip_ = false;
+  last_outward_.setZero();
+  // A model published before the reset stays valid: tell the supervisor about it again.
+  seen_event_ = 0;
+  current_.reset();
+}
+
+FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, double t_delivered) noexcept {
+  FrameReport rep;
+  Stopwatch total;
+  rep.t_capture = cloud_camera.stamp;
+  rep.t_delivered = t_delivered;
+  auto publish_event = [&](bool ok) {
+    auto ev = std::make_shared<FrameEvent>();
+    ev->seq = next_event_++;
+    ev->t_capture = rep.t_capture;
+    ev->t_delivered = t_delivered;
+    ev->ok = ok;
+    ev->cause = rep.cause;
+    ev->reason = rep.reason;
+    event_.store(std::move(ev));
+  };
+  try {
+    // 1. Validate at the boundary.
+    if (cloud_camera.empty()) {
+      rep.cause = FaultCause::RegistrationFailed;
+      rep.reason = "empty camera cloud";
+      publish_event(false);
+      rep.total_ms = total.elapsed_ms();
+      return rep;
+    }
+    PointCloud clean;
+    const PointCloud* input = &cloud_camera;
+    if (!all_finite(cloud_camera.points)) {
+      // Drop non-finite points (a sensor glitch must not poison the k-d trees); report it.
+      clean.stamp = cloud_camera.stamp;
+      clean.points.reserve(cloud_camera.size());
+      for (const auto& p : cloud_camera.points)
+        if (p.allFinite()) clean.points.push_back(p);
+      input = &clean;
+      if (clean.size() < 3) {
+        rep.cause = FaultCause::NonFiniteInput;
+        rep.reason = "camera cloud has fewer than 3 finite points";
+        publish_event(false);
+        rep.total_ms = total.elapsed_ms();
+        return rep;
+      }
+    }
+    // 2. Registration (AC generation).
+    Stopwatch sw;
+    const PointCloud cloud_ds = downsample_uniform(*input, config_.camera_points);
+    rep.registration = tracker_->update(cloud_ds);
+    rep.registration_ms = sw.elapsed_ms();
+    if (rep.registration.status == registration::TrackStatus::Failed || !rep.registration.has_model) {
+      rep.cause = FaultCause::RegistrationFailed;
+      rep.reason = rep.registration.reason.empty() ? "registration failed" : rep.registration.reason;
+      publish_event(false);
+      rep.total_ms = total.elapsed_ms();
+      return rep;
+    }
+    // 3. Plausibility of the new model.
+    const Affine3 T_camera_model = rep.registration.T_camera_model;
+    const Affine3 T_psmbase_model = inputs_.T_psmbase_camera * T_camera_model;
+    {
+      Eigen::JacobiSVD<Mat3> svd(T_camera_model.linear());
+      const Vec3 sv = svd.singularValues();
+      const Vec3 centroid_R = T_psmbase_model * model_centroid_;
+      std::string why;
+      if (!T_psmbase_model.matrix().allFinite()) {
+        why = "non-finite transform";
+      } else if (T_camera_model.linear().determinant() <= 0.0) {
+        why = "reflection (det <= 0)";
+      } else if (sv(2) < config_.plausibility.min_singular || sv(0) > config_.plausibility.max_singular) {
+        why = fmt::format("singular values {:.3f}..{:.3f} outside [{:.2f}, {:.2f}]", sv(2), sv(0),
+                          config_.plausibility.min_singular, config_.plausibility.max_singular);
+      } else if (have_good_ && (centroid_R - last_centroid_R_).norm() > config_.plausibility.max_jump) {
+        why = fmt::format("model jumped {:.1f} mm since the last good frame",
+                          (centroid_R - last_centroid_R_).norm() * 1e3);
+      }
+      if (!why.empty()) {
+        rep.cause = FaultCause::RegistrationImplausible;
+        rep.reason = why;
+        publish_event(false);
+        rep.total_ms = total.elapsed_ms();
+        return rep;
+      }
+      last_centroid_R_ = centroid_R;
+    }
+    rep.T_psmbase_model = T_psmbase_model;
+    // 4. Model update (ours): the AC mesh in R, then the DIBS refit (double-buffered).
+    auto state = std::make_shared<ModelState>();
+    state->T_psmbase_model = T_psmbase_model;
+    state->t_capture = cloud_camera.stamp;
+    state->registration_ms = rep.registration_ms;
+    state->reference_R.reserve(inputs_.reference_model.size());
+    for (const auto& p : inputs_.reference_model) state->reference_R.push_back(T_psmbase_model * p);
+    sw.reset();
+    if (config_.method == Method::Ours) {
+      const auto& V = inputs_.mesh_model.vertices;
+      const Mat3 L = T_psmbase_model.linear();
+      const Vec3 t = T_psmbase_model.translation();
+      for (std::size_t i = 0; i < V.size(); ++i) scratch_vertices_[i] = L * V[i] + t;
+      const auto up = dibs_->update(scratch_vertices_);
+      if (up.status != proximity::UpdateStatus::Ok) {
+        rep.cause = FaultCause::RegistrationImplausible;
+        rep.reason = "DIBS update rejected the model: " + up.reason;
+        publish_event(false);
+        rep.total_ms = total.elapsed_ms();
+        return rep;
+      }
+      if (config_.rebuild_on_stretch && up.rebuild_recommended) {
+        dibs_->rebuild();
+        rep.rebuilt = true;
+      }
+    } else {
+      const PointCloud small = downsample_uniform(*input, config_.ryden_cloud_points);
+      state->cloud_R.reserve(small.size());
+      for (const auto& p : small.points) state->cloud_R.push_back(inputs_.T_psmbase_camera * p);
+    }
+    rep.model_update_ms = sw.elapsed_ms();
+    state->version = next_version_++;
+    state->published = std::chrono::steady_clock::now();
+    rep.version = state->version;
+    state_.store(std::move(state));
+    have_good_ = true;
+    rep.ok = true;
+    publish_event(true);
+  } catch (const std::exception& e) {
+    rep.ok = false;
+    rep.cause = FaultCause::RegistrationFailed;
+    rep.reason = std::string("exception in the camera half: ") + e.what();
+    publish_event(false);
+  }
+  rep.total_ms = total.elapsed_ms();
+  return rep;
+}
+
+TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
+  TickOutput out;
+  const auto t_start = std::chrono::steady_clock::now();
+  out.command = in.setpoint;  // default: hold the setpoint
+
+  // 1. Newest frame event -> supervisor; newest model -> this tick.
+  if (auto ev = event_.load(); ev && ev->seq != seen_event_) {
+    seen_event_ = ev->seq;
+    supervisor_.on_frame(ev->t_capture, ev->t_delivered, ev->ok, ev->cause, ev->reason);
+  }
+  if (auto s = state_.load(); s && (!current_ || s->version != current_->version)) {
+    current_ = std::move(s);
+    out.new_model = true;
+    out.registration_ms = current_->registration_ms;
+    out.model_wall_age_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - current_->published).count();
+    if (config_.method == Method::Ryden) proxy_.set_cloud(std::span<const Vec3>(current_->cloud_R));
+  }
+  out.have_model = current_ != nullptr;
+  out.model_version = current_ ? current_->version : 0;
+
+  const bool inputs_finite = finite(in.tip) && finite(in.setpoint) && finite(in.rcm) && std::isfinite(in.t);
+  const Vec3 dx_tool = (have_prev_tip_ && inputs_finite) ? Vec3(in.tip - prev_tip_) : Vec3::Zero();
+  if (inputs_finite) {
+    prev_tip_ = in.tip;
+    have_prev_tip_ = true;
+  }
+
+  bool finite_all = inputs_finite;
+  double clearance = std::numeric_limits<double>::infinity();
+  Vec3 outward = last_outward_;
+  control::TargetUpdate tu;
+  control::DissipativeOutput ctl;
+  if (current_ && inputs_finite) {
+    // 2. Target bookkeeping on the re-mapped reference (Algorithm 1).
+    tu = surgeon_.update_target(std::span<const Vec3>(current_->reference_R), in.tip);
+    out.target_index = tu.index;
+    out.target = tu.target;
+    out.finished = tu.finished;
+    // 3. AC evaluation.
+    const auto t_ac = std::chrono::steady_clock::now();
+    control::DissipativeInput din;
+    if (config_.method == Method::Ours) {
+      proximity::Capsule ctg;
+      ctg.p0 = in.tip;
+      const Vec3 back = in.rcm - in.tip;
+      const double len = back.norm();
+      ctg.p1 = len > 1e-9 ? Vec3(in.tip + back * (std::min(config_.ctg_length, len) / len)) : in.tip;
+      ctg.radius = config_.ctg_radius;
+      proximity::QueryOptions opt;
+      opt.max_clearance = config_.controller.d_safe + config_.query_margin;
+      opt.v_pen_points_to = proximity::VPenPointsTo::Tissue;
+      const auto q = query_.query(*dibs_, ctg, opt);
+      out.ac_eval_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ac).count();
+      din.v_mov = tu.v_mov;
+      din.target_distance = tu.distance;
+      din.dx = dx_tool;
+      din.period = config_.tick_period;
+      if (q.status == proximity::QueryStatus::Ok) {
+        out.d_min = q.d_min;
+        out.d_phantom = q.d_min;
+        out.p_tool = q.p_tool;
+        out.p_tissue = q.p_tissue;
+        din.d_min = q.d_min;
+        din.v_pen = q.v_pen;
+        clearance = q.d_min;
+        outward = -q.direction;
+        out.violation = q.d_min <= config_.controller.d_safe;
+      } else if (q.status == proximity::QueryStatus::NoneInRange) {
+        din.none_in_range = true;
+        out.d_phantom = opt.max_clearance;  // at least this far: logged as the cut-off
+      } else {
+        finite_all = false;  // invalid query input or empty model: safe output
+      }
+    } else {
+      const auto pr = proxy_.evaluate(in.tip);
+      out.ac_eval_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ac).count();
+      out.proxy_iterations = pr.iterations;
+      out.d_phantom = proxy_.nearest_point_distance(in.tip);
+      out.p_tool = pr.hip;
+      out.p_tissue = pr.proxy;
+      out.violation = pr.violation;
+      if (pr.violation) outward = pr.v_pen;
+      clearance = std::isfinite(out.d_phantom) ? out.d_phantom - config_.ctg_radius
+                                               : std::numeric_limits<double>::infinity();
+      din = control::controller_input_from_proxy(pr, config_.controller, tu.v_mov, tu.distance, dx_tool,
+                                                 config_.tick_period);
+      if (pr.status == control::ProxyStatus::bad_input) finite_all = false;
+    }
+    // 4. Enforcement: the dissipative controller (runs every tick; releases itself outside).
+    ctl = controller_.update(din);
+    if (!ctl.ok() && !din.none_in_range) finite_all = finite_all && ctl.ok();
+    out.force = ctl.force;
+    if (!finite(out.force)) {
+      out.force.setZero();
+      finite_all = false;
+    }
+  }
+  if (outward.allFinite() && outward.squaredNorm() > 0.5) last_outward_ = outward;
+
+  // 5. Supervisor decides what the robot may do.
+  const SafetyDecision dec = supervisor_.on_tick(in.t, finite_all, clearance);
+  out.safety = dec.state;
+  if (!dec.allow_constraint) out.force.setZero();
+
+  // 6. Virtual surgeon step.
+  if (current_ && inputs_finite && dec.allow_target_motion) {
+    const auto step = surgeon_.step(in.tip, tu.target, out.violation, out.force);
+    out.step_kind = step.kind;
+    out.dx = step.dx * dec.speed_scale;
+  } else if (dec.state == SafetyState::Retreat && inputs_finite && last_outward_.squaredNorm() > 0.5) {
+    out.dx = surgeon_.config().stride_max * last_outward_.normalized();
+    out.step_kind = control::StepKind::constrained;
+  } else {
+    out.dx.setZero();
+    out.step_kind = inputs_finite ? control::StepKind::finished : control::StepKind::invalid;
+    if (!(current_ && inputs_finite)) out.step_kind = control::StepKind::invalid;
+  }
+  if (!finite(out.dx)) out.dx.setZero();
+  if (finite(in.setpoint)) out.command = in.setpoint + out.dx;
+  out.tick_cost_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return out;
+}
+
+}  // namespace frdac::pipeline

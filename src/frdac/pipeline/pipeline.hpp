@@ -1,0 +1,196 @@
+#pragma once
+/// @file pipeline.hpp
+/// The FRDAC pipeline: the paper's Algorithm 1 for both methods, split into a camera-rate half and
+/// a haptic-rate half that share lock-free snapshots (beyond the paper: the paper runs both halves
+/// in one 43 Hz loop; here the constraint runs at 1 kHz or more against the newest model).
+///
+///   camera half  (`on_camera_frame`, camera thread, ~10 Hz):
+///     cloud_C -> uniform downsample to N_m -> RegistrationTracker (FPFH once, reuse, affine)
+///     -> plausibility check -> T_psmbase_model = T_psmbase_camera * T_camera_model
+///     -> ours: model mesh to R, DIBS certified refit (ProximityModel::update, double-buffered)
+///     -> reference trajectory to R; Rydén: cloud to R, downsampled to 1,000 points
+///     -> publish one immutable ModelState (atomic shared_ptr swap).
+///   haptic half  (`tick`, haptic thread, 1 kHz):
+///     newest ModelState -> target bookkeeping (VirtualSurgeon) -> AC evaluation
+///     (ours: DIBS capsule query; Rydén: proxy) -> dissipative controller -> SafetySupervisor
+///     -> virtual-surgeon step -> servo_cp goal = setpoint_cp + dx.
+///
+/// Frames: the pipeline sees only the camera frame C and the PSM base frame R (origin at the RCM),
+/// plus the *estimated* `T_psmbase_camera` from hand-eye calibration. Units SI.
+///
+/// Threading: `on_camera_frame` from one thread, `tick` from one (possibly other) thread. `tick`
+/// takes no lock and allocates nothing, except the Rydén proxy's k-d tree rebuild on the first tick
+/// that sees a new cloud (once per camera frame, 1,000 points). Nothing throws out of either call:
+/// failures are statuses, and the supervisor turns them into safe outputs (hold, zero force).
+
+#include <atomic>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "frdac/control/baseline_wiring.hpp"
+#include "frdac/control/dissipative_controller.hpp"
+#include "frdac/control/ryden_proxy.hpp"
+#include "frdac/control/virtual_surgeon.hpp"
+#include "frdac/core/transforms.hpp"
+#include "frdac/core/types.hpp"
+#include "frdac/pipeline/supervisor.hpp"
+#include "frdac/proximity/capsule_query.hpp"
+#include "frdac/proximity/proximity_model.hpp"
+#include "frdac/registration/tracker.hpp"
+
+namespace frdac::pipeline {
+
+enum class Method : std::uint8_t { Ours, Ryden };
+[[nodiscard]] const char* to_string(Method m);
+
+/// Bounds a registration must satisfy to be used (else `RegistrationImplausible`).
+struct PlausibilityConfig {
+  double min_singular = 0.80;       ///< smallest singular value of the model->camera linear part
+  double max_singular = 1.25;       ///< largest
+  double max_jump = 0.015;          ///< [m] largest move of the model centroid between good frames
+};
+
+struct PipelineConfig {
+  Method method = Method::Ours;
+  // AC generation [paper III-F]
+  std::size_t camera_points = 8000;   ///< N_m: camera cloud downsampled to this (uniform)
+  registration::TrackerConfig registration;
+  PlausibilityConfig plausibility;
+  // AC evaluation (ours)
+  proximity::ModelConfig dibs;        ///< stretch factor 1.2, certified refit by default
+  double ctg_radius = 0.005;          ///< [m] CTG cylinder radius [paper III-F]
+  double ctg_length = 0.030;          ///< [m] CTG length from the tip back along the shaft (not in the paper) [R]
+  double query_margin = 0.020;        ///< [m] cut-off = d_safe + margin (beyond it no force can arise)
+  bool rebuild_on_stretch = true;     ///< rebuild the sphere tree when the refit recommends it
+  // AC evaluation (Rydén)
+  control::RydenConfig ryden = control::RydenConfig::realtime();
+  std::size_t ryden_cloud_points = 1000;  ///< [paper Table I]
+  // AC enforcement (both methods share it) [paper III-C, III-F]
+  control::DissipativeConfig controller;
+  control::VirtualSurgeonConfig surgeon;  ///< epsilon; `stride_max` is overwritten from surgeon_speed
+  double surgeon_speed = 0.020;       ///< [m/s] virtual surgeon's longest step per second (stride per tick = speed * period) [R]
+  double tick_period = 1e-3;          ///< [s] haptic period
+  SupervisorConfig supervisor;
+
+  /// Empty when usable, otherwise a one-line reason.
+  [[nodiscard]] std::string validate() const;
+};
+
+/// What the pipeline is given at start-up.
+struct PipelineInputs {
+  TriangleMesh mesh_model;            ///< pre-scanned tissue model, model frame (the AC mesh)
+  PointCloud cloud_model;             ///< registration model cloud (N_s points, normals), model frame
+  std::vector<Vec3> reference_model;  ///< reference trajectory (N_full points), model frame
+  Rigid3 T_psmbase_camera = Rigid3::Identity();  ///< hand-eye estimate
+};
+
+/// What one camera frame did (returned to the camera thread; also published to the haptic side).
+struct FrameReport {
+  bool ok = false;
+  FaultCause cause = FaultCause::None;
+  std::string reason;
+  registration::TrackingResult registration;
+  double t_capture = 0.0;             ///< [s] the cloud's stamp
+  double t_delivered = 0.0;           ///< [s] pipeline clock when it arrived
+  double registration_ms = 0.0;       ///< downsample + tracker [ms]
+  double model_update_ms = 0.0;       ///< mesh transform + DIBS refit (+ rebuild) [ms]
+  double total_ms = 0.0;              ///< whole call [ms]
+  bool rebuilt = false;               ///< the sphere tree was rebuilt
+  std::uint64_t version = 0;          ///< ModelState version published (0 when not)
+  Affine3 T_psmbase_model = Affine3::Identity();
+};
+
+/// Haptic tick input (frame R).
+struct TickInput {
+  double t = 0.0;                     ///< [s] pipeline clock
+  Vec3 tip = Vec3::Zero();            ///< measured_cp [m]
+  Vec3 setpoint = Vec3::Zero();       ///< setpoint_cp [m] (increments are computed from it, CRTK)
+  Vec3 rcm = Vec3::Zero();            ///< RCM [m] (the origin of R for a PSM)
+};
+
+/// Haptic tick output (frame R).
+struct TickOutput {
+  Vec3 command = Vec3::Zero();        ///< servo_cp goal = setpoint + dx [m]
+  Vec3 dx = Vec3::Zero();             ///< commanded increment [m]
+  Vec3 force = Vec3::Zero();          ///< F_AC [N]
+  bool violation = false;             ///< Algorithm 1's flag (ours d_min <= d_safe; Rydén HIP != proxy)
+  bool finished = false;              ///< the last target was reached
+  bool have_model = false;            ///< a model has been published
+  std::size_t target_index = 0;
+  Vec3 target = Vec3::Zero();         ///< current target [m]
+  double d_min = std::numeric_limits<double>::infinity();      ///< ours: DIBS clearance [m]
+  double d_phantom = std::numeric_limits<double>::quiet_NaN(); ///< the paper's per-method d_phantom [m]
+  Vec3 p_tool = Vec3::Zero(), p_tissue = Vec3::Zero();         ///< closest pair (ours) / HIP, proxy (Rydén)
+  double ac_eval_s = 0.0;             ///< [s] wall time of the AC evaluation
+  double tick_cost_s = 0.0;           ///< [s] wall time of the whole tick
+  SafetyState safety = SafetyState::Nominal;
+  control::StepKind step_kind = control::StepKind::free;
+  std::uint64_t model_version = 0;
+  bool new_model = false;             ///< first tick using `model_version`
+  double registration_ms = std::numeric_limits<double>::quiet_NaN();  ///< of the new model (when new_model)
+  double model_wall_age_s = std::numeric_limits<double>::quiet_NaN(); ///< wall time since the new model was published
+  std::size_t proxy_iterations = 0;   ///< Rydén
+};
+
+class FrdacPipeline {
+ public:
+  /// Validates and prepares everything (feature extraction of the model, sphere tree build).
+  /// Throws std::invalid_argument at start-up for an invalid config or inputs.
+  FrdacPipeline(const PipelineConfig& config, PipelineInputs inputs);
+  ~FrdacPipeline();
+  FrdacPipeline(const FrdacPipeline&) = delete;
+  FrdacPipeline& operator=(const FrdacPipeline&) = delete;
+
+  /// Camera half: registers one cloud (camera frame C) delivered at pipeline time `t_delivered`.
+  FrameReport on_camera_frame(const PointCloud& cloud_camera, double t_delivered) noexcept;
+
+  /// Haptic half: one constraint tick.
+  TickOutput tick(const TickInput& in) noexcept;
+
+  /// Starts a new run: target 0, controller and proxy released, supervisor reset at t0.
+  void reset(double t0);
+
+  [[nodiscard]] const PipelineConfig& config() const { return config_; }
+  [[nodiscard]] const SafetySupervisor& supervisor() const { return supervisor_; }
+  [[nodiscard]] const control::DissipativeController& controller() const { return controller_; }
+  [[nodiscard]] const PipelineInputs& inputs() const { return inputs_; }
+  [[nodiscard]] double model_features_ms() const;
+  /// The newest published reference trajectory in R (empty before the first model). Not for the tick path.
+  [[nodiscard]] std::vector<Vec3> reference_R() const;
+  /// The newest published T_psmbase_model (identity before the first model).
+  [[nodiscard]] Affine3 T_psmbase_model() const;
+
+ private:
+  struct ModelState;
+  struct FrameEvent;
+
+  PipelineConfig config_;
+  PipelineInputs inputs_;
+  std::unique_ptr<registration::RegistrationTracker> tracker_;
+  std::unique_ptr<proximity::ProximityModel> dibs_;
+  std::atomic<std::shared_ptr<const ModelState>> state_;
+  std::atomic<std::shared_ptr<const FrameEvent>> event_;
+  std::uint64_t next_version_ = 1;
+  std::uint64_t next_event_ = 1;
+  bool have_good_ = false;
+  Vec3 last_centroid_R_ = Vec3::Zero();
+  Vec3 model_centroid_ = Vec3::Zero();
+  std::vector<Vec3> scratch_vertices_;
+
+  // haptic side (touched only by tick/reset)
+  proximity::CapsuleQuery query_;
+  control::DissipativeController controller_;
+  control::RydenProxy proxy_;
+  control::VirtualSurgeon surgeon_;
+  SafetySupervisor supervisor_;
+  std::shared_ptr<const ModelState> current_;
+  std::uint64_t seen_event_ = 0;
+  bool have_prev_tip_ = false;
+  Vec3 prev_tip_ = Vec3::Zero();
+  Vec3 last_outward_ = Vec3::Zero();
+};
+
+}  // namespace frdac::pipeline

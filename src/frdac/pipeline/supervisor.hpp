@@ -1,0 +1,115 @@
+#pragma once
+/// @file supervisor.hpp
+/// Safety supervisor of the FRDAC pipeline (beyond the paper, issue 7 item 3).
+///
+/// It watches the data the constraint depends on and decides, every haptic tick, what the robot
+/// may do. Reactions (each logged once per episode with its cause and the simulated/wall time):
+///
+/// | cause                        | detected when                                        | reaction |
+/// |------------------------------|------------------------------------------------------|----------|
+/// | `MissingCamera`              | no frame yet `missing_frame_s` after start           | Stop (no model at all) |
+/// | `StaleCamera`                | newest frame older than `stale_frame_s`              | Hold the last good model; Stop after `hold_max_s` |
+/// | `RegistrationFailed`         | the registration returned a failure status           | Hold the last good model; Stop after `hold_max_s` |
+/// | `RegistrationImplausible`    | scale / jump / anisotropy outside the configured band| treated as a failure (model not used) |
+/// | `NonFiniteInput`             | NaN/inf in tip, target, query or force               | zero force and zero step this tick (Hold) |
+/// | `ForbiddenRegionEntered`     | estimated clearance d_min < `breach_clearance`       | Retreat: step along the outward normal only, no motion towards the target; Stop after `breach_max_s` |
+///
+/// States: `Nominal` (full Algorithm 1), `Holding` (constraint runs on the last good model, the
+/// virtual surgeon continues at `hold_speed_scale` of its speed), `Retreat`, `Stopped` (the robot
+/// holds its setpoint, zero force). `Stopped` is latched until `reset()` unless
+/// `auto_resume` is set, in which case `resume_good_frames` consecutive good frames resume.
+/// Not thread-safe by itself: the pipeline calls it from the haptic thread only, and feeds frame
+/// events through atomics (see pipeline.hpp).
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace frdac::pipeline {
+
+enum class SafetyState : std::uint8_t { Nominal, Holding, Retreat, Stopped };
+enum class FaultCause : std::uint8_t {
+  None,
+  MissingCamera,
+  StaleCamera,
+  RegistrationFailed,
+  RegistrationImplausible,
+  NonFiniteInput,
+  ForbiddenRegionEntered,
+};
+
+[[nodiscard]] const char* to_string(SafetyState s);
+[[nodiscard]] const char* to_string(FaultCause c);
+
+struct SupervisorConfig {
+  double missing_frame_s = 1.0;      ///< [s] no frame at all this long after start -> Stop
+  double stale_frame_s = 0.35;       ///< [s] newest frame older than this -> Holding (10 Hz + 60 ms latency + margin)
+  double hold_max_s = 1.0;           ///< [s] Holding longer than this -> Stopped
+  double hold_speed_scale = 0.25;    ///< surgeon speed factor while Holding
+  double breach_clearance = 0.0;     ///< [m] estimated tool clearance below this -> Retreat
+  double breach_max_s = 0.5;         ///< [s] Retreat longer than this -> Stopped
+  bool auto_resume = true;           ///< leave Stopped after `resume_good_frames` good frames
+  int resume_good_frames = 3;
+};
+
+/// One logged supervisor event.
+struct SafetyEvent {
+  double t = 0.0;                    ///< [s] time of the event (the pipeline's clock)
+  FaultCause cause = FaultCause::None;
+  SafetyState from = SafetyState::Nominal;
+  SafetyState to = SafetyState::Nominal;
+  std::string detail;                ///< one line
+};
+
+/// What the haptic tick is allowed to do.
+struct SafetyDecision {
+  SafetyState state = SafetyState::Nominal;
+  bool allow_target_motion = true;   ///< the virtual surgeon may move towards the target
+  bool allow_constraint = true;      ///< the constraint force may be computed and applied
+  double speed_scale = 1.0;          ///< multiplies the surgeon's stride
+};
+
+class SafetySupervisor {
+ public:
+  explicit SafetySupervisor(const SupervisorConfig& config = {});
+
+  /// Starts supervising at time t0 (clears the state and the log).
+  void reset(double t0);
+
+  /// A camera frame was delivered (capture time, delivery time) and registered: `ok` false for a
+  /// failed or implausible registration (with its cause and a one-line reason).
+  void on_frame(double t_capture, double t_delivered, bool ok, FaultCause cause = FaultCause::None,
+                const std::string& reason = {});
+
+  /// Decides the tick at time t. `finite_inputs` false when anything the tick read is non-finite;
+  /// `clearance` is the estimated tool clearance (d_min; +inf when not available).
+  SafetyDecision on_tick(double t, bool finite_inputs, double clearance);
+
+  [[nodiscard]] SafetyState state() const { return state_; }
+  [[nodiscard]] const std::vector<SafetyEvent>& events() const { return events_; }
+  [[nodiscard]] const SupervisorConfig& config() const { return config_; }
+  /// Time since the last good model (capture time of the newest good frame) [s].
+  [[nodiscard]] double model_age(double t) const;
+
+ private:
+  void transition(double t, SafetyState to, FaultCause cause, const std::string& detail);
+
+  SupervisorConfig config_;
+  SafetyState state_ = SafetyState::Nominal;
+  FaultCause active_cause_ = FaultCause::None;
+  double t0_ = 0.0;
+  double last_good_capture_ = -std::numeric_limits<double>::infinity();
+  double last_frame_capture_ = -std::numeric_limits<double>::infinity();
+  double hold_since_ = 0.0;
+  double retreat_since_ = 0.0;
+  bool any_good_frame_ = false;
+  bool last_frame_failed_ = false;
+  FaultCause last_failure_cause_ = FaultCause::None;
+  std::string last_failure_reason_;
+  int good_frames_in_row_ = 0;
+  bool nonfinite_active_ = false;
+  std::vector<SafetyEvent> events_;
+};
+
+}  // namespace frdac::pipeline

@@ -1,0 +1,517 @@
+#include "frdac/study/runner.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <fmt/format.h>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "frdac/core/downsample.hpp"
+#include "frdac/core/io.hpp"
+#include "frdac/core/mesh_ops.hpp"
+#include "frdac/core/rng.hpp"
+#include "frdac/core/timer.hpp"
+#include "frdac/phantom/deformation.hpp"
+#include "frdac/phantom/measure.hpp"
+#include "frdac/phantom/phantom.hpp"
+#include "frdac/pipeline/pipeline.hpp"
+#include "frdac/proximity/capsule_query.hpp"
+#include "frdac/proximity/proximity_model.hpp"
+#include "frdac/sim/depth_camera.hpp"
+#include "frdac/sim/psm.hpp"
+
+namespace frdac::study {
+
+namespace {
+
+using experiment::Method;
+
+sim::CameraConfig camera_config(const experiment::StudyConfig& c, std::uint64_t seed) {
+  sim::CameraConfig cc;
+  cc.width = c.camera.width;
+  cc.height = c.camera.height;
+  cc.hfov_deg = c.camera.hfov * 180.0 / M_PI;
+  cc.z_min = c.camera.min_range;
+  cc.z_max = c.camera.max_range;
+  cc.sigma_z_ref = c.camera.sigma_z_500;
+  cc.z_ref = 0.5;
+  cc.seed = seed;
+  cc.scale_noise(c.noise_scale);
+  return cc;
+}
+
+sim::PsmConfig psm_config(const experiment::StudyConfig& c, std::uint64_t seed) {
+  sim::PsmConfig pc;
+  pc.dt = c.loop.world_dt;
+  pc.latency = c.robot.latency;
+  pc.v_max = c.robot.v_max;
+  pc.tau = c.robot.tau;
+  pc.bias_rms = c.robot.bias_rms;
+  pc.jitter_sigma = c.robot.jitter;
+  pc.tool_radius = c.ours.ctg_radius;
+  pc.seed = seed;
+  pc.scale_noise(c.noise_scale);
+  return pc;
+}
+
+sim::TrajectoryConfig trajectory_config(const experiment::ScenarioConfig& s) {
+  sim::TrajectoryConfig t = (s.reference == "ref2") ? sim::TrajectoryConfig::ref2() : sim::TrajectoryConfig::ref1();
+  t.offset = s.d_n;
+  t.n_full = s.n_full;
+  return t;
+}
+
+control::ConstrainedStep constrained_step(experiment::ConstrainedStep s) {
+  switch (s) {
+    case experiment::ConstrainedStep::Stride: return control::ConstrainedStep::stride;
+    case experiment::ConstrainedStep::UnitMillimetre: return control::ConstrainedStep::unit_mm;
+    case experiment::ConstrainedStep::ComplianceClipped: return control::ConstrainedStep::compliance_clipped;
+  }
+  return control::ConstrainedStep::stride;
+}
+
+pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const experiment::ScenarioConfig& s,
+                                         Method m) {
+  pipeline::PipelineConfig p;
+  p.method = m == Method::Ours ? pipeline::Method::Ours : pipeline::Method::Ryden;
+  p.camera_points = static_cast<std::size_t>(c.registration.n_m);
+  // The paper lists "FPFH search radius = 0.02 m, normal radius = 0.06 m"; like the spec we read
+  // the labels as swapped (normals on the smaller neighbourhood), see docs/pipeline.md.
+  const double r_small = std::min(c.registration.fpfh_search_radius, c.registration.fpfh_normal_radius);
+  const double r_large = std::max(c.registration.fpfh_search_radius, c.registration.fpfh_normal_radius);
+  for (auto* f : {&p.registration.model_features, &p.registration.camera_features}) {
+    f->normal_radius = r_small;
+    f->feature_radius = r_large;
+  }
+  p.registration.auto_reextract = true;
+  p.dibs.tree.stretch_factor = c.ours.dibs_stretch_factor;
+  p.ctg_radius = c.ours.ctg_radius;
+  p.ctg_length = c.ours.ctg_length;
+  p.controller.sigma0 = c.controller.sigma0;
+  p.controller.sigma1 = c.controller.sigma1;
+  p.controller.coulomb_force = c.controller.coulomb;
+  p.controller.transition = c.controller.transition;
+  p.controller.phi_min = c.controller.min_motion_angle;
+  p.controller.phi_max = c.controller.max_motion_angle;
+  p.controller.d_safe = experiment::effective_d_safe(c, s, m);
+  p.ryden.r1 = c.ryden.r1;
+  p.ryden.r2 = c.ryden.r2;
+  p.ryden.r3 = c.ryden.r3;
+  p.ryden.rf = c.ryden.rf;
+  p.ryden.theta = c.ryden.theta;
+  p.ryden.stiffness = c.ryden.stiffness;
+  p.ryden.d_safe = c.ryden.d_safe;
+  p.ryden_cloud_points = static_cast<std::size_t>(c.ryden.cloud_points);
+  p.surgeon.epsilon = s.epsilon;
+  p.surgeon.hybrid.compliance = Vec3(c.controller.compliance[0], c.controller.compliance[1], c.controller.compliance[2]);
+  p.surgeon.hybrid.constrained_step = constrained_step(c.surgeon.constrained_step);
+  p.surgeon.latch_violation = !c.surgeon.reset_violation_each_iteration;
+  p.tick_period = 1.0 / c.loop.haptic_rate_hz;
+  // The paper's stride_max is per loop iteration of its 43.48 Hz loop; the virtual surgeon's speed
+  // is that stride per camera period, so the same stride gives the same hand speed at any haptic rate.
+  p.surgeon_speed = c.surgeon.stride_max * c.loop.camera_rate_hz;
+  return p;
+}
+
+phantom::DeformationConfig deformation_config(const experiment::StudyConfig& c, const experiment::ScenarioConfig& s,
+                                              const TriangleMesh& rest) {
+  phantom::DeformationConfig d;
+  d.level = phantom::parse_level(s.deformation);
+  const std::string& prof = c.deformation.profile;
+  d.profile = prof == "breathing" ? phantom::Profile::Breathing
+              : prof == "pump"    ? phantom::Profile::Pump
+                                  : phantom::Profile::Sine;
+  d.mixed_segment_s = c.deformation.mixed_segment_s;
+  const experiment::DeformationLevelConfig* lc = nullptr;
+  double paper = 0.0;
+  switch (d.level) {
+    case phantom::Level::Slow: lc = &c.deformation.slow; paper = phantom::kPaperRangeSlow; break;
+    case phantom::Level::Fast: lc = &c.deformation.fast; paper = phantom::kPaperRangeFast; break;
+    case phantom::Level::SuperFast: lc = &c.deformation.super_fast; paper = phantom::kPaperRangeSuperFast; break;
+    default: break;
+  }
+  if (lc) {
+    d.frequency = lc->frequency_hz;
+    // The calibrated amplitudes reproduce the paper's magnitudes on the procedural phantom; any
+    // other magnitude (or mesh) is calibrated here by the same measurement.
+    if (std::abs(lc->magnitude - paper) > 1e-9 || c.phantom.source != "procedural" || d.profile != phantom::Profile::Sine)
+      d.amplitude = phantom::calibrate_amplitude(rest, d.level, lc->magnitude, {}, d.profile);
+  }
+  return d;
+}
+
+experiment::TickState tick_state(const pipeline::TickOutput& o) {
+  switch (o.safety) {
+    case pipeline::SafetyState::Stopped: return experiment::TickState::Stopped;
+    case pipeline::SafetyState::Holding: return experiment::TickState::Holding;
+    default: break;
+  }
+  return o.violation ? experiment::TickState::Constrained : experiment::TickState::Free;
+}
+
+std::uint8_t level_code(phantom::Level l) {
+  switch (l) {
+    case phantom::Level::Slow: return 1;
+    case phantom::Level::Fast: return 2;
+    case phantom::Level::SuperFast: return 3;
+    default: return 0;
+  }
+}
+
+/// Injected garbage: a cloud of uniform noise in front of the camera (registration must fail).
+PointCloud garbage_cloud(std::size_t n, std::uint64_t seed, double stamp) {
+  Rng rng(seed);
+  std::uniform_real_distribution<double> u(-0.15, 0.15), z(0.45, 0.65);
+  PointCloud c;
+  c.stamp = stamp;
+  c.points.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) c.points.emplace_back(u(rng), u(rng), z(rng));
+  return c;
+}
+
+}  // namespace
+
+StudyAssets prepare_assets(const experiment::StudyConfig& config, const Progress& progress) {
+  StudyAssets a;
+  Stopwatch sw;
+  if (config.phantom.source == "procedural") {
+    if (progress) progress(fmt::format("phantom: generating {} triangles", config.phantom.triangles));
+    phantom::PhantomConfig pc;
+    pc.triangles = static_cast<std::size_t>(config.phantom.triangles);
+    a.phantom = phantom::generate_phantom(pc);
+  } else {
+    if (progress) progress("phantom: loading " + config.phantom.source);
+    a.phantom = read_mesh(config.phantom.source, parse_length_unit(config.phantom.unit));
+    if (a.phantom.vertex_normals.size() != a.phantom.vertices.size())
+      a.phantom.vertex_normals = area_weighted_vertex_normals(a.phantom);
+  }
+  if (auto r = validate(a.phantom); !r.empty()) throw std::runtime_error("phantom: " + r);
+  a.phantom_ms = sw.elapsed_ms();
+  // Registration model cloud: N_s vertices spread uniformly over the surface (farthest point).
+  const PointCloud all = vertices_as_cloud(a.phantom);
+  a.model_cloud = downsample_farthest(all, static_cast<std::size_t>(config.registration.n_s));
+  a.scene = sim::SceneConfig::default_scene();
+  a.ref1 = sim::make_reference_trajectory(a.phantom, sim::TrajectoryConfig::ref1());
+  a.ref2 = sim::make_reference_trajectory(a.phantom, sim::TrajectoryConfig::ref2());
+  // Hand-eye calibration, once per study, at the study's noise level.
+  if (progress) progress(fmt::format("hand-eye calibration: {} poses", config.calibration.pairs));
+  sw.reset();
+  sim::CalibrationConfig cal;
+  cal.pairs = config.calibration.pairs;
+  cal.seed = derive_seed(config.seed, 0xCA1);
+  a.calibration = sim::simulate_hand_eye_calibration(a.scene, camera_config(config, derive_seed(config.seed, 0xCA2)),
+                                                     psm_config(config, derive_seed(config.seed, 0xCA3)), cal);
+  a.calibration_ms = sw.elapsed_ms();
+  if (!a.calibration.estimate.ok())
+    throw std::runtime_error("hand-eye calibration failed: " + a.calibration.estimate.reason);
+  if (progress)
+    progress(fmt::format("hand-eye calibration: rotation error {:.3f} deg, translation error {:.3f} mm, FRE {:.3f} mm",
+                         a.calibration.error.rotation * 180.0 / M_PI, a.calibration.error.translation * 1e3,
+                         a.calibration.estimate.rms_residual * 1e3));
+  return a;
+}
+
+RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& assets, const RunSpec& spec,
+                   const RunOptions& options) {
+  if (!spec.scenario) throw std::invalid_argument("run_one: no scenario");
+  const auto& sc = *spec.scenario;
+  RunOutcome outcome;
+  Stopwatch wall;
+
+  experiment::RunInfo info;
+  info.scenario = sc.name;
+  info.method = spec.method;
+  info.run = spec.run;
+  info.seed = spec.seed;
+  info.d_safe = experiment::effective_d_safe(config, sc, spec.method);
+  info.n_full = sc.n_full;
+  info.epsilon = sc.epsilon;
+  info.clock = "simulated";
+  info.loop_mode = "multi-rate";
+  info.ac_model_size = spec.method == Method::Ours ? assets.phantom.num_triangles()
+                                                   : static_cast<std::size_t>(config.ryden.cloud_points);
+  info.registration_source = assets.model_cloud.size();
+  info.registration_target = static_cast<std::size_t>(config.registration.n_m);
+  const double timeout = options.max_sim_time > 0 ? options.max_sim_time : config.timeout;
+  const double dt = config.loop.world_dt;
+  const double haptic_period = 1.0 / config.loop.haptic_rate_hz;
+  auto log = std::make_unique<experiment::RunLog>(
+      info, static_cast<std::size_t>(std::min(timeout, 120.0) / haptic_period) + 16);
+
+  auto fail = [&](const std::string& reason) {
+    experiment::RunEnd end;
+    end.termination = experiment::Termination::Error;
+    end.reason = reason;
+    end.wall_time_s = wall.elapsed_s();
+    log->finish(end);
+    outcome.log = std::move(log);
+    return std::move(outcome);
+  };
+
+  // ---- The world (truths).
+  const sim::SceneConfig& scene = assets.scene;
+  const Rigid3 T_psmbase_world = scene.T_world_psmbase.inverse();
+  std::unique_ptr<phantom::Deformation> deform;
+  try {
+    deform = std::make_unique<phantom::Deformation>(assets.phantom, deformation_config(config, sc, assets.phantom));
+  } catch (const std::exception& e) {
+    return fail(std::string("deformation: ") + e.what());
+  }
+  const double w_max = *std::max_element(deform->weights().begin(), deform->weights().end());
+  const sim::ReferenceTrajectory ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(sc));
+  if (!ref.ok()) return fail(std::string("reference trajectory: ") + ref.reason);
+
+  sim::CameraConfig cam_cfg = camera_config(config, derive_seed(spec.seed, 1));
+  std::unique_ptr<sim::DepthCamera> camera;
+  try {
+    camera = std::make_unique<sim::DepthCamera>(cam_cfg, scene.T_world_camera);
+  } catch (const std::exception& e) {
+    return fail(std::string("camera: ") + e.what());
+  }
+  if (auto r = camera->set_tissue(assets.phantom); !r.empty()) return fail("camera: " + r);
+  sim::FrameSchedule schedule;
+  schedule.period = 1.0 / config.loop.camera_rate_hz;
+  schedule.latency = config.camera.latency;
+  schedule.jitter = config.camera.latency_jitter;
+  schedule.seed = derive_seed(spec.seed, 3);
+  if (auto r = schedule.validate(); !r.empty()) return fail("camera schedule: " + r);
+
+  const Vec3 tip0_R = T_psmbase_world * scene.home_tip_world;
+  sim::SimulatedPsm psm(psm_config(config, derive_seed(spec.seed, 2)), tip0_R);
+
+  // ---- The system under test.
+  pipeline::PipelineInputs inputs;
+  inputs.mesh_model = assets.phantom;  // the pre-scanned model: the phantom at rest, model frame = W
+  inputs.cloud_model = assets.model_cloud;
+  inputs.reference_model = ref.points_model;
+  inputs.T_psmbase_camera = assets.calibration.estimate.T_psmbase_camera;
+  std::unique_ptr<pipeline::FrdacPipeline> pipe;
+  try {
+    pipe = std::make_unique<pipeline::FrdacPipeline>(pipeline_config(config, sc, spec.method), std::move(inputs));
+  } catch (const std::exception& e) {
+    return fail(std::string("pipeline: ") + e.what());
+  }
+  outcome.fpfh_ms = pipe->model_features_ms();
+
+  // ---- Ground truth clearance: certified DIBS on the true mesh, refreshed lazily (exact near d_safe).
+  proximity::ProximityModel truth(assets.phantom);
+  proximity::CapsuleQuery truth_query;
+  double truth_scale = 0.0;
+  const double truth_tolerance = 5e-5;  // [m] largest error of a logged clearance away from d_safe
+
+  struct Pending {
+    sim::CameraFrame frame;
+    double delivery = 0.0;
+  };
+  std::deque<Pending> pending;
+  std::int64_t next_frame = 0;
+  double last_delivery = 0.0, last_frame_ms = 0.0;
+  int targets_reached = 0;
+  double stopped_since = -1.0;
+  experiment::RunEnd end;
+  end.termination = experiment::Termination::Timeout;
+  end.reason = fmt::format("timeout after {:.0f} s", timeout);
+  const std::int64_t ticks_per_haptic = std::max<std::int64_t>(1, std::llround(haptic_period / dt));
+  const auto inside = [](double t, double a, double b) { return a >= 0 && t >= a && t < b; };
+
+  pipe->reset(0.0);
+  std::int64_t step = 0;
+  for (;; ++step) {
+    const double t = static_cast<double>(step) * dt;
+    if (t > timeout) break;
+    // Camera exposure: geometry and tool frozen at t_k.
+    while (schedule.capture_time(next_frame) <= t + 1e-12) {
+      const double tk = schedule.capture_time(next_frame);
+      camera->update_tissue(deform->vertices_at(tk));
+      camera->set_tool(sim::ToolPose{scene.rcm_world(), scene.T_world_psmbase * psm.true_tip()});
+      Pending p;
+      camera->capture(tk, static_cast<std::uint64_t>(next_frame), p.frame);
+      p.delivery = schedule.delivery_time(next_frame);
+      ++outcome.frames_captured;
+      if (!inside(tk, options.faults.camera_blackout_from, options.faults.camera_blackout_to))
+        pending.push_back(std::move(p));
+      ++next_frame;
+    }
+    // Delivery: register at the delivery tick; the model is used from the next haptic tick.
+    while (!pending.empty() && pending.front().delivery <= t + 1e-12) {
+      PointCloud& cloud = pending.front().frame.cloud;
+      const double tk = cloud.stamp;
+      if (inside(tk, options.faults.registration_garbage_from, options.faults.registration_garbage_to))
+        cloud = garbage_cloud(cloud.size(), derive_seed(spec.seed, 77 + static_cast<std::uint64_t>(step)), tk);
+      if (inside(tk, options.faults.nan_cloud_from, options.faults.nan_cloud_to))
+        for (auto& p : cloud.points) p = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+      const auto rep = pipe->on_camera_frame(cloud, t);
+      if (rep.ok) ++outcome.frames_registered; else ++outcome.frames_failed;
+      last_delivery = t;
+      last_frame_ms = rep.total_ms;
+      pending.pop_front();
+    }
+    // Haptic tick.
+    if (step % ticks_per_haptic == 0) {
+      pipeline::TickInput in;
+      in.t = t;
+      in.tip = psm.measured_cp();
+      if (inside(t, options.faults.nan_tip_from, options.faults.nan_tip_to))
+        in.tip = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+      in.setpoint = psm.setpoint_cp();
+      in.rcm = Vec3::Zero();
+      const auto out = pipe->tick(in);
+      if (out.safety != pipeline::SafetyState::Stopped && out.command.allFinite()) psm.servo_cp(out.command);
+
+      // Truth: the true tool capsule against the true surface at t.
+      const Vec3 tip_W = scene.T_world_psmbase * psm.true_tip();
+      const Vec3 rcm_W = scene.rcm_world();
+      proximity::Capsule ctg;
+      ctg.p0 = tip_W;
+      const Vec3 back = rcm_W - tip_W;
+      ctg.p1 = tip_W + back * (std::min(config.ours.ctg_length, back.norm()) / std::max(back.norm(), 1e-12));
+      ctg.radius = config.ours.ctg_radius;
+      const double c_now = deform->scale_at(t);
+      auto res = truth_query.query(truth, ctg);
+      double drift = std::abs(c_now - truth_scale) * w_max;
+      if (drift > truth_tolerance || res.d_min - drift < info.d_safe + 0.002) {
+        if (drift > 0.0) {
+          truth.update(deform->vertices_at_scale(c_now));
+          truth_scale = c_now;
+          res = truth_query.query(truth, ctg);
+        }
+      }
+      experiment::TickRecord rec;
+      rec.t_s = t;
+      rec.wall_s = wall.elapsed_s();
+      rec.target_index = static_cast<int>(out.target_index);
+      rec.tip_R = in.tip;
+      rec.target_R = out.target;
+      rec.d_phantom_m = std::isfinite(out.d_phantom) ? out.d_phantom : experiment::kNotMeasured;
+      rec.clearance_true_m = res.status == proximity::QueryStatus::Ok ? res.d_min : experiment::kNotMeasured;
+      rec.violation = out.violation;
+      rec.ac_eval_s = out.have_model ? out.ac_eval_s : experiment::kNotMeasured;
+      if (out.new_model) {
+        rec.registration_s = out.registration_ms * 1e-3;
+        rec.update_latency_s = last_frame_ms * 1e-3 + (t - last_delivery);
+      }
+      rec.tick_cost_s = out.tick_cost_s;
+      rec.force_R = out.force;
+      rec.state = tick_state(out);
+      rec.level = level_code(deform->level_at(t));
+      rec.deform_s = deform->profile_at(t);
+      if (res.triangle >= 0 && !assets.phantom.labels.empty())
+        rec.region = assets.phantom.labels[static_cast<std::size_t>(assets.phantom.triangles[res.triangle][0])];
+      if (out.have_model) log->add(rec);  // n_points: iterations of the constraint loop with a model
+      targets_reached = static_cast<int>(out.target_index) + (out.finished ? 1 : 0);
+      if (out.finished) {
+        end.termination = experiment::Termination::Completed;
+        end.reason.clear();
+        break;
+      }
+      if (out.safety == pipeline::SafetyState::Stopped) {
+        if (stopped_since < 0) stopped_since = t;
+        if (t - stopped_since > 5.0) {
+          end.termination = experiment::Termination::Stopped;
+          end.reason = "the supervisor stopped the robot for more than 5 s";
+          break;
+        }
+      } else {
+        stopped_since = -1.0;
+      }
+    }
+    psm.tick();
+  }
+  end.run_time_s = static_cast<double>(step) * dt;
+  end.wall_time_s = wall.elapsed_s();
+  end.targets_reached = targets_reached;
+  log->finish(end);
+  for (const auto& e : pipe->supervisor().events())
+    outcome.safety_events.push_back(fmt::format("{:.3f} {} {}->{}: {}", e.t, pipeline::to_string(e.cause),
+                                                pipeline::to_string(e.from), pipeline::to_string(e.to), e.detail));
+  outcome.log = std::move(log);
+  return outcome;
+}
+
+nlohmann::json run_study(const experiment::StudyConfig& config, const std::string& out_dir, int jobs,
+                         const Progress& progress) {
+  namespace fs = std::filesystem;
+  fs::create_directories(out_dir);
+  experiment::save_yaml(config, (fs::path(out_dir) / "config.yaml").string());
+  const StudyAssets assets = prepare_assets(config, progress);
+  write_mesh((fs::path(out_dir) / "phantom.ply").string(), assets.phantom);
+
+  // The work list, in the config's order; both methods of a run share its seed.
+  std::vector<RunSpec> specs;
+  std::vector<std::string> order;
+  for (const auto& sc : config.scenarios) {
+    order.push_back(sc.name);
+    const auto ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(sc));
+    if (ref.ok()) {
+      std::vector<Vec3> ref_R;
+      const Rigid3 T_psmbase_world = assets.scene.T_world_psmbase.inverse();
+      for (const auto& p : ref.points_model) ref_R.push_back(T_psmbase_world * p);
+      experiment::write_reference_csv(out_dir, sc.name, ref_R);
+    }
+    const int runs = experiment::effective_runs(config, sc);
+    for (int r = 1; r <= runs; ++r)
+      for (const auto m : config.methods) specs.push_back({&sc, m, r, experiment::run_seed(config, sc, r)});
+  }
+
+  experiment::StudySummary summary(order);
+  std::mutex mu;
+  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> done{0};
+  std::vector<std::string> errors;
+  std::vector<std::unique_ptr<experiment::RunLog>> logs(specs.size());
+  nlohmann::json safety = nlohmann::json::object();
+  auto worker = [&] {
+    for (;;) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= specs.size()) return;
+      const auto& s = specs[i];
+      RunOutcome o;
+      try {
+        o = run_one(config, assets, s);
+      } catch (const std::exception& e) {
+        std::lock_guard lk(mu);
+        errors.push_back(fmt::format("{} {} run {}: {}", s.scenario->name, experiment::method_name(s.method), s.run, e.what()));
+        continue;
+      }
+      o.log->write_files(out_dir);
+      const auto m = o.log->metrics();
+      std::lock_guard lk(mu);
+      logs[i] = std::move(o.log);
+      safety[fmt::format("{}/{}/run{}", s.scenario->name, experiment::method_name(s.method), s.run)] = o.safety_events;
+      const std::size_t k = ++done;
+      if (progress)
+        progress(fmt::format("[{}/{}] {} {} run {}: {} in {:.1f} s simulated ({:.1f} s wall), {} targets, d_traj {:.2f} mm, "
+                             "min true clearance {:.2f} mm, {} ticks below d_safe",
+                             k, specs.size(), s.scenario->name, experiment::method_name(s.method), s.run,
+                             experiment::termination_name(m.end.termination), m.end.run_time_s, m.end.wall_time_s,
+                             m.end.targets_reached, m.d_traj.mean * 1e3, m.clearance_true.min * 1e3,
+                             m.violations_true_surface));
+    }
+  };
+  const int n = std::max(1, jobs);
+  std::vector<std::thread> pool;
+  for (int j = 0; j < n; ++j) pool.emplace_back(worker);
+  for (auto& th : pool) th.join();
+  // Aggregate in the work-list order, whatever order the workers finished in (deterministic).
+  for (const auto& l : logs)
+    if (l) summary.add(*l);
+  summary.write(out_dir);
+  nlohmann::json j = summary.to_json();
+  nlohmann::json extra;
+  extra["calibration"] = {{"rotation_error_deg", assets.calibration.error.rotation * 180.0 / M_PI},
+                          {"translation_error_mm", assets.calibration.error.translation * 1e3},
+                          {"rms_residual_mm", assets.calibration.estimate.rms_residual * 1e3}};
+  extra["phantom"] = {{"triangles", assets.phantom.num_triangles()}, {"vertices", assets.phantom.num_vertices()},
+                      {"generation_ms", assets.phantom_ms}};
+  extra["safety_events"] = safety;
+  extra["errors"] = errors;
+  std::ofstream((fs::path(out_dir) / "study_extra.json").string()) << extra.dump(2);
+  return j;
+}
+
+}  // namespace frdac::study

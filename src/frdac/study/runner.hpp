@@ -1,0 +1,92 @@
+#pragma once
+/// @file runner.hpp
+/// The in-silico study harness: builds the simulated world (procedural phantom + respiratory
+/// deformation, depth camera, PSM, hand-eye calibration, reference trajectories), runs the FRDAC
+/// pipeline against it for each scenario, run and method, and records the paper's metrics plus the
+/// ground truth the paper could not measure (clearance of the true tool to the true surface at every
+/// tick).
+///
+/// Time base (deterministic simulated-time mode, the default): the world advances in steps of
+/// `loop.world_dt` (1 ms). Camera frame k is exposed at t_k = k / camera_rate (geometry and tool
+/// frozen at t_k), delivered at t_k + latency (+ jitter), and registered at its delivery tick; the
+/// new model is used from the next haptic tick. The haptic loop runs every 1 / haptic_rate s of
+/// simulated time. Wall-clock costs are measured and logged, but never change what happens, so a
+/// run is reproducible for a seed on any machine.
+///
+/// Frames: world W (the phantom, = the model frame at rest), camera C, PSM base R. The pipeline sees
+/// only C, R and the *estimated* T_psmbase_camera; the metrics use the truths.
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "frdac/core/types.hpp"
+#include "frdac/experiment/config.hpp"
+#include "frdac/experiment/metrics.hpp"
+#include "frdac/sim/hand_eye.hpp"
+#include "frdac/sim/scene.hpp"
+#include "frdac/sim/trajectory.hpp"
+
+namespace frdac::study {
+
+using Progress = std::function<void(const std::string&)>;
+
+/// Everything the study prepares once (expensive) and shares between runs (read-only).
+struct StudyAssets {
+  TriangleMesh phantom;                  ///< rest phantom, world frame W (= model frame), labels + normals
+  PointCloud model_cloud;                ///< registration model cloud: N_s phantom vertices with normals
+  sim::SceneConfig scene;                ///< truths: T_world_camera, T_world_psmbase
+  sim::ReferenceTrajectory ref1, ref2;   ///< model frame
+  sim::CalibrationReport calibration;    ///< hand-eye: the estimate the pipeline uses
+  double phantom_ms = 0.0, calibration_ms = 0.0;
+};
+
+/// Builds the assets for a study config (phantom, model cloud, references, calibration).
+/// Throws std::runtime_error with a clear message when the phantom cannot be made/loaded or the
+/// calibration fails.
+[[nodiscard]] StudyAssets prepare_assets(const experiment::StudyConfig& config, const Progress& progress = {});
+
+/// One run to do.
+struct RunSpec {
+  const experiment::ScenarioConfig* scenario = nullptr;
+  experiment::Method method = experiment::Method::Ours;
+  int run = 1;                 ///< 1-based
+  std::uint64_t seed = 1;      ///< run seed (the same for both methods)
+};
+
+/// Fault injection for tests of the supervisor (simulated time [s]).
+struct FaultInjection {
+  double camera_blackout_from = -1.0, camera_blackout_to = -1.0;  ///< frames captured in [from, to) are lost
+  double registration_garbage_from = -1.0, registration_garbage_to = -1.0;  ///< clouds replaced by noise
+  double nan_tip_from = -1.0, nan_tip_to = -1.0;                  ///< measured_cp reported as NaN
+  double nan_cloud_from = -1.0, nan_cloud_to = -1.0;              ///< clouds full of NaN
+};
+
+struct RunOptions {
+  double max_sim_time = -1.0;  ///< [s] overrides the config timeout when > 0
+  FaultInjection faults;
+  bool keep_safety_events = true;
+};
+
+/// What a run produced besides the log.
+struct RunOutcome {
+  std::unique_ptr<experiment::RunLog> log;
+  std::vector<std::string> safety_events;  ///< "t cause from->to: detail"
+  std::size_t frames_captured = 0, frames_registered = 0, frames_failed = 0;
+  double fpfh_ms = 0.0;
+};
+
+/// Runs one scenario/method/run in deterministic simulated time. Never throws for data problems
+/// (they end the run with Termination::Error and a reason); throws std::invalid_argument for an
+/// invalid spec.
+[[nodiscard]] RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& assets,
+                                 const RunSpec& spec, const RunOptions& options = {});
+
+/// Runs the whole study into `out_dir` (runs/..., summary.json, config.yaml, reference CSVs,
+/// phantom.ply), using up to `jobs` worker threads (each run is single-threaded and deterministic).
+/// Returns the summary JSON.
+nlohmann::json run_study(const experiment::StudyConfig& config, const std::string& out_dir, int jobs,
+                         const Progress& progress = {});
+
+}  // namespace frdac::study
