@@ -147,6 +147,24 @@ void BM_PointSegmentParam(benchmark::State& state) {
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
 }
+/// Tool-near-tissue configuration: both segment endpoints over the face, same side.
+void BM_SegmentTriangleOverFace(benchmark::State& state) {
+  const Cases& k = cases();
+  std::vector<Vec3> s0, s1;
+  for (std::size_t i = 0; i < Cases::kN; ++i) {
+    const Vec3 n = (k.b[i] - k.a[i]).cross(k.c[i] - k.a[i]).normalized();
+    const Vec3 g = (k.a[i] + k.b[i] + k.c[i]) / 3.0;
+    s0.push_back(g + 0.2 * (k.a[i] - g) + 0.1 * n);
+    s1.push_back(g + 0.2 * (k.b[i] - g) + 0.3 * n);
+  }
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(closest_segment_triangle(s0[i], s1[i], k.a[i], k.b[i], k.c[i]));
+    i = (i + 1) & (Cases::kN - 1);
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+BENCHMARK(BM_SegmentTriangleOverFace);
 BENCHMARK(BM_PointTriangle);
 BENCHMARK(BM_SegmentSegment);
 BENCHMARK(BM_SegmentTriangle);

@@ -245,7 +245,7 @@ TEST(ClosestPoint, SegmentTriangleMatchesReference) {
     const Vec3 nrm = (b - a).cross(c - a);
     const Vec3 nhat = nrm.norm() > 0 ? Vec3(nrm.normalized()) : g.unit();
     const Vec3 inside = (a + b + c) / 3.0 + 0.3 * ((a - (a + b + c) / 3.0) * g.uni(0, 1));
-    const int kind = g.pick(10);
+    const int kind = g.pick(12);
     switch (kind) {
       case 0: case 1: case 2: break;                                                  // generic
       case 3: p0 = inside + g.uni(0.01, 1) * sc * nhat; p1 = inside - g.uni(0.01, 1) * sc * nhat; break;  // crossing
@@ -255,6 +255,17 @@ TEST(ClosestPoint, SegmentTriangleMatchesReference) {
       case 7: p0 = a + g.uni(-0.5, 0.5) * (b - a); p1 = a + g.uni(0.5, 1.5) * (b - a); break;  // collinear with an edge
       case 8: p1 = p0; break;                                                          // zero-length segment
       case 9: p0 = a + 0.5 * (b - a) + g.uni(0, 0.2) * sc * nhat; p1 = p0 + sc * g.unit(); break;  // near an edge
+      case 10: case 11: {  // both endpoints over the face, same side (endpoint fast path)
+        auto interior = [&] {
+          double u = g.uni(0, 1), v = g.uni(0, 1);
+          if (u + v > 1.0) u = 1.0 - u, v = 1.0 - v;
+          return Vec3(a + u * (b - a) + v * (c - a));
+        };
+        const double side = g.pick(2) ? 1.0 : -1.0;
+        p0 = interior() + side * g.uni(0.0, 0.5) * sc * nhat;
+        p1 = interior() + side * g.uni(0.0, 0.5) * sc * nhat;
+        break;
+      }
     }
     const SegmentTriangleResult r = closest_segment_triangle(p0, p1, a, b, c);
     SCOPED_TRACE(testing::Message() << "case " << i << " kind " << kind << " tkind " << tkind);

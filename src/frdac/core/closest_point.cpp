@@ -200,12 +200,14 @@ SegmentTriangleResult closest_segment_triangle(const Vec3& p0, const Vec3& p1, c
 
   SegmentTriangleResult best{};
   best.sq_distance = std::numeric_limits<double>::infinity();
+  bool crossed_plane = false;
   if (!degenerate) {
     // Crossing test restricted to the segment: endpoints on opposite sides (or on) the plane.
     const Vec3& n = shape.n;
     const double nn = shape.nn;
     const double h0 = n.dot(p0 - a), h1 = n.dot(p1 - a);
-    if ((h0 <= 0.0 && h1 >= 0.0) || (h0 >= 0.0 && h1 <= 0.0)) {
+    crossed_plane = (h0 <= 0.0 && h1 >= 0.0) || (h0 >= 0.0 && h1 <= 0.0);
+    if (crossed_plane) {
       const double dh = h0 - h1;
       if (dh != 0.0) {  // dh == 0 means the segment lies in the plane: handled by the boundary cases
         const double s = clamp01(h0 / dh);
@@ -229,6 +231,12 @@ SegmentTriangleResult closest_segment_triangle(const Vec3& p0, const Vec3& p1, c
     if (r0.sq_distance < best.sq_distance) best = {p0, r0.point, r0.barycentric, 0.0, r0.sq_distance};
     const PointTriangleResult r1 = closest_point_triangle(p1, a, b, c);
     if (r1.sq_distance < best.sq_distance) best = {p1, r1.point, r1.barycentric, 1.0, r1.sq_distance};
+    // Both endpoints project strictly inside the face and the segment does not cross it: the whole
+    // segment projects inside (convexity) and its distance to the plane is linear, so an endpoint
+    // is the minimiser and no edge can be closer.
+    if (!shape.thin() && r0.barycentric.minCoeff() > 0.0 && r1.barycentric.minCoeff() > 0.0 &&
+        best.sq_distance > 0.0 && !crossed_plane)
+      return best;
   }
   // Segment against the three edges (for a degenerate triangle these are the whole triangle).
   const SegmentSegmentResult eab = closest_segment_segment(p0, p1, a, b);

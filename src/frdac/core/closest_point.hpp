@@ -13,6 +13,8 @@
 ///    and for slivers the error is bounded by min(sliver height, ~1e-16 L^3 / |ab x ac|).
 ///  - no allocation, no exceptions: safe for per-tick use.
 
+#include <Eigen/Geometry>  // cross(): declared by Eigen/Core but defined here (link error otherwise)
+
 #include "frdac/core/types.hpp"
 
 namespace frdac {
