@@ -4,6 +4,7 @@
 /// (specs/simulator.md 5.1): plane by SVD of the centred points, in-plane basis u = direction from
 /// the 1st to the 2nd projected point, 2-D Kasa least-squares circle, centre mapped back to 3-D.
 
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
 

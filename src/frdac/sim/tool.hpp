@@ -48,7 +48,7 @@ struct FiducialConfig {
   double diameter_near = 0.020;   ///< sphere closer to the tip [m]
   double diameter_far = 0.024;    ///< sphere farther from the tip [m]
   double offset_near = 0.030;     ///< tip -> near centre along the shaft [m] [A]
-  double offset_far = 0.070;      ///< tip -> far centre along the shaft [m] [A]
+  double offset_far = 0.080;      ///< tip -> far centre along the shaft [m] [A] (50 mm apart: no mutual occlusion)
 };
 
 /// Spheres {near, far} for a tool pose, in the pose's frame.
