@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "frdac/experiment/report.hpp"
 #include "synthetic_study.hpp"
 
 namespace fs = std::filesystem;
@@ -128,6 +129,26 @@ TEST(Report, MissingSummaryIsAnError) {
   const fs::path log = fs::temp_directory_path() / "frdac_test_report_empty.log";
   EXPECT_NE(run_report(dir, log), 0);
   EXPECT_NE(slurp(log).find("summary.json"), std::string::npos) << slurp(log);
-  fs::remove_all(dir);
   fs::remove(log);
+  // the library bridge reports the failure with a status, not an exception
+  const auto r = frdac::experiment::run_report(dir.string());
+  EXPECT_EQ(r.status, frdac::experiment::ReportStatus::Failed);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.reason.find("report.log"), std::string::npos);
+  const auto none = frdac::experiment::run_report(dir.string(), "/nonexistent/report.py");
+  EXPECT_EQ(none.status, frdac::experiment::ReportStatus::NoScript);
+  fs::remove_all(dir);
+}
+
+TEST(Report, LibraryBridgeProducesTheIndex) {
+  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
+  const fs::path dir = fresh_dir("bridge");
+  ft::SyntheticStudyOptions opt;
+  opt.dynamic_runs = 1;
+  ft::write_synthetic_study(dir.string(), opt);
+  const auto r = frdac::experiment::run_report(dir.string());
+  ASSERT_EQ(r.status, frdac::experiment::ReportStatus::Ok) << r.reason;
+  EXPECT_TRUE(fs::exists(r.index_html));
+  EXPECT_TRUE(fs::exists(dir / "fig9_d_traj_levels.png"));
+  fs::remove_all(dir);
 }
