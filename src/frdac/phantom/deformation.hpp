@@ -5,7 +5,19 @@
 /// with per-region weights w (Sailer et al. 2015), rest normals n^0, and a time profile s(t) in [0, 1].
 /// Vertex correspondence is kept, so the true surface at any time is known exactly.
 /// Works on any mesh: without region labels the weights default to 1 (uniform inflation).
+///
+/// Levels (all [A] reconstructions, documented in docs/phantom.md):
+///  - Slow / Fast / SuperFast: sine (default) at 1.0 / 1.5 / 2.0 Hz with the amplitudes
+///    kAmplitudeSlow/Fast/SuperFast, calibrated so that `measure_deformation_range` (measure.hpp)
+///    gives the paper's 2.43 / 3.64 / 4.80 mm on the default phantom.
+///  - Mixed: slow -> fast -> super fast, each for `mixed_segment_s`, with a continuous phase.
+///  - Inspiration / Expiration: static states (time-independent) for the registration study:
+///    +kAmplitudeRespiratory (inflation) and -kAmplitudeRespiratory (deflation) along the rest
+///    normals with the same Sailer weights.
+///  - Static: no displacement.
+/// Units: metres, seconds; the mesh's frame is kept.
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -19,6 +31,46 @@ enum class Level { Static, Slow, Fast, SuperFast, Mixed, Inspiration, Expiration
 /// Parses "static|slow|fast|super-fast|mixed|inspiration|expiration"; throws std::invalid_argument.
 [[nodiscard]] Level parse_level(const std::string& name);
 [[nodiscard]] std::string level_name(Level level);
+/// Parses "sine|breathing|pump"; throws std::invalid_argument.
+[[nodiscard]] Profile parse_profile(const std::string& name);
+[[nodiscard]] std::string profile_name(Profile profile);
+
+/// Calibrated amplitudes A_level [m] (see measure.hpp, `calibrate_amplitude`). Obtained by
+/// bisection on the default phantom (122,806 triangles, seed 0) with the default MeasureConfig
+/// (anterior view, 10 Hz over 10 s from t = 0) and the sine profile; the test
+/// `Deformation.CalibratedRangesMatchPaper` re-measures them against 2.43 / 3.64 / 4.80 mm.
+/// (calibrate_amplitude output on 2026-12-13: 2.43000 / 3.64003 / 4.80001 mm measured; the
+/// continuous-time peak-to-peak of super fast is 5.29 mm: at 2 Hz a 10 Hz camera never sees the
+/// peak, see specs/simulator.md 2.4.)
+inline constexpr double kAmplitudeSlow = 0.004240820;
+inline constexpr double kAmplitudeFast = 0.006415017;
+inline constexpr double kAmplitudeSuperFast = 0.009410779;
+/// Static inspiration (+) / expiration (-) offset scale [m] [A]: chosen so that the thinnest
+/// heavily-weighted vessel (LCCA, r = 4.15 mm, w = 0.96) keeps a positive radius on expiration.
+inline constexpr double kAmplitudeRespiratory = 0.003;
+/// Paper's deformation magnitudes [m] (Sec. III-E).
+inline constexpr double kPaperRangeSlow = 2.43e-3, kPaperRangeFast = 3.64e-3, kPaperRangeSuperFast = 4.80e-3;
+
+/// The calibrated amplitude [m] of a level (Mixed: that of super fast, its largest; Static: 0).
+[[nodiscard]] double nominal_amplitude(Level level);
+/// The default frequency [Hz] of a level (slow 1.0, fast 1.5, super fast 2.0; 0 for static states).
+[[nodiscard]] double nominal_frequency(Level level);
+
+/// Per-vertex Sailer weights of a mesh: labelled phantom meshes get the weight of their region
+/// and of their arc length along the (nominal) centreline, smoothed over `smoothing` [m] (FWHM);
+/// branches take the weight at their origin. Unlabelled meshes (or UNKNOWN labels) get 1.
+[[nodiscard]] std::vector<double> region_weights(const TriangleMesh& mesh, double smoothing = 0.010,
+                                                std::uint64_t anatomy_seed = 0);
+
+/// Displacement directions n_i^0 of a mesh (unit). Unlabelled meshes: the rest vertex normals
+/// (given, or area-weighted). Labelled phantom meshes: the normalised gradient of the phantom's
+/// SDF rebuilt with a wide smooth-min blend `blend` [m] between the vessels. Away from the branch
+/// origins this is the surface normal; near them it turns smoothly out of the concave valleys, so
+/// that large offsets (super fast peak, ~9 mm at the arch branches) do not fold the surface or
+/// push neighbouring branches into each other. Directions facing against the surface normal fall
+/// back to the normal.
+[[nodiscard]] std::vector<Vec3> displacement_directions(const TriangleMesh& mesh, double blend = 0.040,
+                                                        std::uint64_t anatomy_seed = 0);
 
 struct DeformationConfig {
   Level level = Level::Static;
@@ -27,18 +79,38 @@ struct DeformationConfig {
   double frequency = -1.0;     ///< [Hz]; < 0 = the level's default (slow 1.0, fast 1.5, super fast 2.0)
   double mixed_segment_s = 100.0; ///< [s] duration of each of slow -> fast -> super fast in Mixed
   double phase = 0.0;          ///< [rad]
+  double breathing_n = 2.0;    ///< Breathing profile exponent: s = sin^{2n}(pi f t)
+  double pump_rise = 0.35;     ///< Pump profile: fraction of the period of the half-sine rise
+  double pump_tau = 0.15;      ///< [s] Pump profile: time constant of the exponential fall
+  double weight_smoothing = 0.010; ///< [m] FWHM of the weight smoothing along the centreline
+  /// Labelled phantom meshes: seed of the anatomy the mesh was generated with (its centrelines give
+  /// the weights' arc lengths and the displacement directions, see `displacement_directions`).
+  std::uint64_t anatomy_seed = 0;
+  /// [m] smooth-min blend of the direction field (0 = use the plain rest normals everywhere).
+  double direction_blend = 0.040;
 };
 
 /// A deforming tissue: rest mesh + model. Thread-safe for concurrent `vertices_at` calls.
 class Deformation {
  public:
+  /// Throws std::invalid_argument for an invalid mesh (see validate) or config.
   Deformation(TriangleMesh rest, DeformationConfig config);
+  /// Same with explicit per-vertex weights (size = vertex count).
+  Deformation(TriangleMesh rest, DeformationConfig config, std::vector<double> weights);
   /// Vertex positions at time t [s] (same order as the rest mesh).
   [[nodiscard]] std::vector<Vec3> vertices_at(double t) const;
   /// The mesh at time t (topology and labels of the rest mesh).
   [[nodiscard]] TriangleMesh mesh_at(double t) const;
   /// The level active at time t (differs from config().level only for Mixed).
   [[nodiscard]] Level level_at(double t) const;
+  /// Profile value s(t) in [0, 1] (1 for the static inspiration/expiration states).
+  [[nodiscard]] double profile_at(double t) const;
+  /// Signed displacement scale c(t) = +-A * s(t) [m]: vertex i moves by c * w_i * n_i.
+  [[nodiscard]] double scale_at(double t) const;
+  /// Vertex positions for a given displacement scale c [m] (x_i = x_i0 + c w_i n_i).
+  [[nodiscard]] std::vector<Vec3> vertices_at_scale(double c) const;
+  /// Rest (displacement) normals n_i^0, unit.
+  [[nodiscard]] const std::vector<Vec3>& normals() const { return normals_; }
   [[nodiscard]] const TriangleMesh& rest() const { return rest_; }
   [[nodiscard]] const DeformationConfig& config() const { return config_; }
   /// Per-vertex displacement weight w_i.

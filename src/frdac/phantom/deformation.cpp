@@ -1,0 +1,243 @@
+#include "frdac/phantom/deformation.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "frdac/core/mesh_ops.hpp"
+#include "frdac/phantom/anatomy.hpp"
+
+namespace frdac::phantom {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+bool is_main_region(Region r) { return r == Region::AA || r == Region::ARCH || r == Region::DTA || r == Region::ABD; }
+
+double level_amplitude(Level l) {
+  switch (l) {
+    case Level::Slow: return kAmplitudeSlow;
+    case Level::Fast: return kAmplitudeFast;
+    case Level::SuperFast: return kAmplitudeSuperFast;
+    case Level::Mixed: return kAmplitudeSuperFast;
+    case Level::Inspiration:
+    case Level::Expiration: return kAmplitudeRespiratory;
+    case Level::Static: return 0.0;
+  }
+  return 0.0;
+}
+}  // namespace
+
+Level parse_level(const std::string& name) {
+  if (name == "static") return Level::Static;
+  if (name == "slow") return Level::Slow;
+  if (name == "fast") return Level::Fast;
+  if (name == "super-fast" || name == "superfast" || name == "super_fast") return Level::SuperFast;
+  if (name == "mixed") return Level::Mixed;
+  if (name == "inspiration") return Level::Inspiration;
+  if (name == "expiration") return Level::Expiration;
+  throw std::invalid_argument("unknown deformation level '" + name +
+                              "' (expected static|slow|fast|super-fast|mixed|inspiration|expiration)");
+}
+
+std::string level_name(Level level) {
+  switch (level) {
+    case Level::Static: return "static";
+    case Level::Slow: return "slow";
+    case Level::Fast: return "fast";
+    case Level::SuperFast: return "super-fast";
+    case Level::Mixed: return "mixed";
+    case Level::Inspiration: return "inspiration";
+    case Level::Expiration: return "expiration";
+  }
+  return "unknown";
+}
+
+Profile parse_profile(const std::string& name) {
+  if (name == "sine") return Profile::Sine;
+  if (name == "breathing") return Profile::Breathing;
+  if (name == "pump") return Profile::Pump;
+  throw std::invalid_argument("unknown deformation profile '" + name + "' (expected sine|breathing|pump)");
+}
+
+std::string profile_name(Profile profile) {
+  switch (profile) {
+    case Profile::Sine: return "sine";
+    case Profile::Breathing: return "breathing";
+    case Profile::Pump: return "pump";
+  }
+  return "unknown";
+}
+
+double nominal_amplitude(Level level) { return level_amplitude(level); }
+
+double nominal_frequency(Level level) {
+  switch (level) {
+    case Level::Slow: return 1.0;
+    case Level::Fast: return 1.5;
+    case Level::SuperFast: return 2.0;
+    case Level::Mixed: return 2.0;
+    default: return 0.0;
+  }
+}
+
+namespace {
+bool has_labels(const TriangleMesh& mesh) {
+  if (mesh.labels.size() != mesh.vertices.size()) return false;
+  for (auto l : mesh.labels)
+    if (static_cast<Region>(l) != Region::UNKNOWN) return true;
+  return false;
+}
+}  // namespace
+
+std::vector<Vec3> displacement_directions(const TriangleMesh& mesh, double blend, std::uint64_t anatomy_seed) {
+  std::vector<Vec3> n;
+  if (mesh.vertex_normals.size() == mesh.vertices.size() && all_finite(mesh.vertex_normals)) {
+    n = mesh.vertex_normals;
+    for (auto& v : n) {
+      const double l = v.norm();
+      v = l > 0.0 ? Vec3(v / l) : Vec3::Zero();
+    }
+  } else {
+    n = area_weighted_vertex_normals(mesh);
+  }
+  if (!has_labels(mesh) || !(blend > 0.0)) return n;
+  const Anatomy an = build_anatomy(anatomy_seed);
+  const double k_mm = blend * 1e3;
+  const AortaSdf sdf(an, k_mm, 0.25 * k_mm + 15.0);
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    Vec3 g;
+    sdf.eval(1e3 * mesh.vertices[i], &g);
+    const double l = g.norm();
+    if (l > 1e-9 && g.dot(n[i]) > 0.0) n[i] = g / l;
+  }
+  return n;
+}
+
+std::vector<double> region_weights(const TriangleMesh& mesh, double smoothing, std::uint64_t anatomy_seed) {
+  const std::size_t nv = mesh.vertices.size();
+  std::vector<double> w(nv, 1.0);
+  if (!has_labels(mesh)) return w;
+  const Anatomy an = build_anatomy(anatomy_seed);
+  const Vessel& main = an.vessels.front();
+  const double fwhm_mm = smoothing * 1e3;
+  std::vector<double> main_w(main.points.size());
+  for (std::size_t i = 0; i < main.points.size(); ++i) main_w[i] = main_weight(an, main.arclen[i], fwhm_mm);
+  std::array<double, 11> branch_w{};
+  for (std::size_t b = 1; b < an.vessels.size(); ++b)
+    branch_w[static_cast<std::size_t>(an.vessels[b].region)] = main_weight(an, an.vessels[b].origin_arclen, fwhm_mm);
+  for (std::size_t v = 0; v < nv; ++v) {
+    const auto r = static_cast<Region>(mesh.labels[v]);
+    if (r == Region::UNKNOWN || static_cast<std::size_t>(r) >= branch_w.size()) continue;
+    if (!is_main_region(r)) {
+      w[v] = branch_w[static_cast<std::size_t>(r)];
+      continue;
+    }
+    const Vec3 p = 1e3 * mesh.vertices[v];
+    std::size_t best = 0;
+    double bd = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < main.points.size(); i += 2) {
+      const double d = (main.points[i] - p).squaredNorm();
+      if (d < bd) {
+        bd = d;
+        best = i;
+      }
+    }
+    w[v] = main_w[best];
+  }
+  return w;
+}
+
+Deformation::Deformation(TriangleMesh rest, DeformationConfig config)
+    : Deformation(rest, config, region_weights(rest, config.weight_smoothing, config.anatomy_seed)) {}
+
+Deformation::Deformation(TriangleMesh rest, DeformationConfig config, std::vector<double> weights)
+    : rest_(std::move(rest)), config_(config), weights_(std::move(weights)) {
+  if (const std::string why = validate(rest_); !why.empty()) throw std::invalid_argument("Deformation: " + why);
+  if (weights_.size() != rest_.vertices.size())
+    throw std::invalid_argument(fmt::format("Deformation: {} weights for {} vertices", weights_.size(), rest_.vertices.size()));
+  if (config_.level == Level::Mixed && !(config_.mixed_segment_s > 0.0))
+    throw std::invalid_argument("Deformation: mixed_segment_s must be > 0");
+  if (!(config_.breathing_n >= 1.0) || !(config_.pump_rise > 0.0 && config_.pump_rise < 1.0) || !(config_.pump_tau > 0.0))
+    throw std::invalid_argument("Deformation: invalid profile parameters");
+  normals_ = displacement_directions(rest_, config_.direction_blend, config_.anatomy_seed);
+}
+
+Level Deformation::level_at(double t) const {
+  if (config_.level != Level::Mixed) return config_.level;
+  const double seg = config_.mixed_segment_s;
+  if (t < seg) return Level::Slow;
+  if (t < 2.0 * seg) return Level::Fast;
+  return Level::SuperFast;
+}
+
+double Deformation::profile_at(double t) const {
+  const Level level = config_.level;
+  if (level == Level::Static) return 0.0;
+  if (level == Level::Inspiration || level == Level::Expiration) return 1.0;
+  // Cycles elapsed (continuous across the Mixed switches).
+  double cycles = 0.0;
+  double f = 0.0;
+  if (level == Level::Mixed) {
+    const double seg = config_.mixed_segment_s;
+    const double f1 = nominal_frequency(Level::Slow), f2 = nominal_frequency(Level::Fast), f3 = nominal_frequency(Level::SuperFast);
+    if (t < seg) {
+      cycles = f1 * t;
+      f = f1;
+    } else if (t < 2.0 * seg) {
+      cycles = f1 * seg + f2 * (t - seg);
+      f = f2;
+    } else {
+      cycles = (f1 + f2) * seg + f3 * (t - 2.0 * seg);
+      f = f3;
+    }
+  } else {
+    f = config_.frequency > 0.0 ? config_.frequency : nominal_frequency(level);
+    cycles = f * t;
+  }
+  cycles += config_.phase / (2.0 * kPi);
+  switch (config_.profile) {
+    case Profile::Sine: return 0.5 * (1.0 - std::cos(2.0 * kPi * cycles));
+    case Profile::Breathing: return std::pow(std::sin(kPi * cycles), 2.0 * config_.breathing_n);
+    case Profile::Pump: {
+      const double u = cycles - std::floor(cycles);
+      const double d = config_.pump_rise;
+      if (u < d) return 0.5 * (1.0 - std::cos(kPi * u / d));
+      const double period = 1.0 / f;
+      const double fall = (1.0 - d) * period / config_.pump_tau;
+      const double e_end = std::exp(-fall);
+      return (std::exp(-(u - d) * period / config_.pump_tau) - e_end) / (1.0 - e_end);
+    }
+  }
+  return 0.0;
+}
+
+double Deformation::scale_at(double t) const {
+  const Level l = level_at(t);
+  double a = config_.amplitude >= 0.0 && config_.level != Level::Mixed ? config_.amplitude : level_amplitude(l);
+  if (config_.level == Level::Expiration) a = -a;
+  return a * profile_at(t);
+}
+
+std::vector<Vec3> Deformation::vertices_at_scale(double c) const {
+  std::vector<Vec3> out(rest_.vertices.size());
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = rest_.vertices[i] + (c * weights_[i]) * normals_[i];
+  return out;
+}
+
+std::vector<Vec3> Deformation::vertices_at(double t) const { return vertices_at_scale(scale_at(t)); }
+
+TriangleMesh Deformation::mesh_at(double t) const {
+  TriangleMesh m;
+  m.vertices = vertices_at(t);
+  m.triangles = rest_.triangles;
+  m.labels = rest_.labels;
+  m.vertex_normals = area_weighted_vertex_normals(m);
+  return m;
+}
+
+}  // namespace frdac::phantom
