@@ -37,6 +37,7 @@ struct Options {
   std::size_t max_iterations = 50000;  // reproduction cap (spec section 1)
   std::size_t triangles = 40000;       // phantom resolution for the simulated camera
   double sigma = 0.00035;              // [m] axial depth noise at 500 mm for the camera / surface sample
+  double roi_radius = 0.0;             // [m] crop the frame around the ROI before downsampling (0 = whole frame)
 };
 
 double quantile(std::vector<double> v, double q) {
@@ -131,7 +132,7 @@ std::vector<Vec3> make_cloud(CloudSource& src, double t, std::uint64_t frame, do
       frdac::PointCloud roi_cloud;
       for (const auto& p : f.cloud.points) {
         const Vec3 w = src.scene.T_world_camera * p;
-        if ((w - src.roi).norm() < roi_radius) roi_cloud.points.push_back(w);
+        if (roi_radius <= 0.0 || (w - src.roi).norm() < roi_radius) roi_cloud.points.push_back(w);
       }
       if (roi_cloud.size() >= 1000) pts = frdac::downsample_uniform(roi_cloud, 1000).points;
     }
@@ -143,7 +144,8 @@ std::vector<Vec3> make_cloud(CloudSource& src, double t, std::uint64_t frame, do
     const auto& normals = src.deformation->normals();
     std::vector<Vec3> visible;
     for (std::size_t i = 0; i < verts.size(); ++i)
-      if ((verts[i] - src.roi).norm() < roi_radius && normals[i].dot(eye - verts[i]) > 0.0) visible.push_back(verts[i]);
+      if ((roi_radius <= 0.0 || (verts[i] - src.roi).norm() < roi_radius) && normals[i].dot(eye - verts[i]) > 0.0)
+        visible.push_back(verts[i]);
     std::normal_distribution<double> g(0.0, sigma);
     const auto idx = frdac::uniform_indices(visible.size(), 1000);
     for (auto i : idx) {
@@ -203,24 +205,40 @@ nlohmann::json bench_ryden(const Options& o) {
     rc.max_iterations = o.max_iterations;
     RydenProxy proxy(rc);
     frdac::Rng rng(frdac::derive_seed(o.seed, 2));
-    // HIP path: a circle of radius 20 mm around the ROI, 9 mm outside the surface (inside the 13 mm
-    // forbidden-region stand-off), with a 3 mm in/out wobble; ~2 mm per evaluation.
+    // HIP path: a 20 mm circle around the ROI projected onto the rest surface (nearest vertex
+    // facing the camera), held 8 +- 4 mm off the surface along its normal, i.e. inside the 13 mm
+    // forbidden-region stand-off; ~2 mm per evaluation (the virtual surgeon's stride).
     const Vec3 t1 = src.normal.unitOrthogonal();
     const Vec3 t2 = src.normal.cross(t1);
+    const Vec3 eye = src.scene.T_world_camera.translation();
+    const auto& rest = src.deformation->rest().vertices;
+    const auto& rest_n = src.deformation->normals();
+    auto hip_at = [&](double s) {
+      const double phi = 0.1 * s;
+      const Vec3 c = src.roi + 0.020 * (std::cos(phi) * t1 + std::sin(phi) * t2);
+      std::size_t bi = 0;
+      double bd = 1e300;
+      for (std::size_t i = 0; i < rest.size(); ++i) {
+        const double d2 = (rest[i] - c).squaredNorm();
+        if (d2 < bd && rest_n[i].dot(eye - rest[i]) > 0.0) {
+          bd = d2;
+          bi = i;
+        }
+      }
+      return Vec3(rest[bi] + (0.008 + 0.004 * std::sin(0.37 * s)) * rest_n[bi]);
+    };
     std::vector<double> eval_us, iters;
     std::size_t capped = 0, violations = 0, evals = 0, entrenched = 0;
     double spacing = 0.0, build_us = 0.0;
     for (std::size_t f = 0; f < o.frames; ++f) {
       const double t = 0.1 * static_cast<double>(f);
-      const auto pts = make_cloud(src, t, f, 0.040, o.sigma, rng);
+      const auto pts = make_cloud(src, t, f, o.roi_radius, o.sigma, rng);
       const auto info = proxy.set_cloud(pts);
       build_us += 1e6 * info.build_time_s;
       if (f == 0) spacing = mean_spacing(pts);
       for (std::size_t e = 0; e < o.evals_per_frame; ++e) {
         const double s = static_cast<double>(f * o.evals_per_frame + e);
-        const double phi = 0.1 * s;  // 2 mm of arc per evaluation at 20 mm radius
-        const Vec3 hip = src.roi + 0.020 * (std::cos(phi) * t1 + std::sin(phi) * t2) +
-                         (0.009 + 0.003 * std::sin(0.37 * s)) * src.normal;
+        const Vec3 hip = hip_at(s);
         const auto r = proxy.evaluate(hip);
         eval_us.push_back(1e6 * r.eval_time_s);
         iters.push_back(static_cast<double>(r.iterations));
@@ -251,6 +269,8 @@ nlohmann::json bench_ryden(const Options& o) {
   headline["cloud_source"] = src.name;
   headline["phantom_triangles"] = o.triangles;
   headline["depth_noise_sigma_mm"] = 1e3 * o.sigma;
+  headline["roi_radius_mm"] = 1e3 * o.roi_radius;
+  headline["hip_path"] = "20 mm circle around the ROI, 8 +- 4 mm off the rest surface, ~2 mm per evaluation";
   headline["deformation"] = "fast, amplitude 3 mm along the rest normals, 1.5 Hz, clouds at 10 Hz";
   headline["modes"] = modes;
   return headline;
@@ -265,6 +285,7 @@ void add(frdac::cli::Parents& p) {
   c->add_option("--frames", o->frames, "cloud frames for the proxy benchmark (default 120)");
   c->add_option("--proxy-cap", o->max_iterations, "proxy iteration cap N_max (default 50000)");
   c->add_option("--triangles", o->triangles, "phantom triangles for the simulated camera (default 40000)");
+  c->add_option("--roi-radius", o->roi_radius, "[m] crop the camera frame around the ROI before downsampling (0 = whole frame)");
   c->callback([o] {
     nlohmann::json j;
     j["machine"] = frdac::cli::machine_description();
