@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <time.h>
 #include <vector>
 
 #include "command.hpp"
@@ -39,6 +40,19 @@ struct Options {
   double sigma = 0.00035;              // [m] axial depth noise at 500 mm for the camera / surface sample
   double roi_radius = 0.0;             // [m] crop the frame around the ROI before downsampling (0 = whole frame)
 };
+
+/// CPU time of the calling thread [s] (robust to other processes on a shared machine).
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
 
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
@@ -95,16 +109,19 @@ nlohmann::json bench_dissipative(std::uint64_t seed) {
   // Batched mean (no per-tick timer).
   ctl.reset();
   frdac::Stopwatch sw;
+  const double cpu0 = thread_cpu_s();
   for (const auto& in : inputs) sink += ctl.update(in).force.y();
   const double batch_ns = 1e9 * sw.elapsed_s() / static_cast<double>(kTicks);
+  const double batch_cpu_ns = 1e9 * (thread_cpu_s() - cpu0) / static_cast<double>(kTicks);
   return {{"ticks", kTicks},
           {"active_fraction", static_cast<double>(active) / static_cast<double>(kTicks)},
           {"tick_ns_median", quantile(tick_ns, 0.5)},
           {"tick_ns_p99", quantile(tick_ns, 0.99)},
           {"tick_ns_max", quantile(tick_ns, 1.0)},
           {"tick_ns_mean_batched", batch_ns},
+          {"tick_ns_mean_batched_cpu", batch_cpu_ns},
           {"timer_overhead_ns_median", quantile(empty_ns, 0.5)},
-          {"note", "per-tick times include the timer overhead; tick_ns_mean_batched has none"},
+          {"note", "per-tick wall times include the timer overhead; the batched means have none (cpu = thread CPU time)"},
           {"checksum", sink}};
 }
 
@@ -227,7 +244,7 @@ nlohmann::json bench_ryden(const Options& o) {
       }
       return Vec3(rest[bi] + (0.008 + 0.004 * std::sin(0.37 * s)) * rest_n[bi]);
     };
-    std::vector<double> eval_us, iters;
+    std::vector<double> eval_us, eval_cpu_us, iters;
     std::size_t capped = 0, violations = 0, evals = 0, entrenched = 0;
     double spacing = 0.0, build_us = 0.0;
     for (std::size_t f = 0; f < o.frames; ++f) {
@@ -239,7 +256,9 @@ nlohmann::json bench_ryden(const Options& o) {
       for (std::size_t e = 0; e < o.evals_per_frame; ++e) {
         const double s = static_cast<double>(f * o.evals_per_frame + e);
         const Vec3 hip = hip_at(s);
+        const double c0 = thread_cpu_s();
         const auto r = proxy.evaluate(hip);
+        eval_cpu_us.push_back(1e6 * (thread_cpu_s() - c0));
         eval_us.push_back(1e6 * r.eval_time_s);
         iters.push_back(static_cast<double>(r.iterations));
         capped += r.status == ProxyStatus::capped;
@@ -253,10 +272,16 @@ nlohmann::json bench_ryden(const Options& o) {
                         {"eval_us_p99", quantile(eval_us, 0.99)},
                         {"eval_us_max", quantile(eval_us, 1.0)},
                         {"eval_us_min", quantile(eval_us, 0.0)},
+                        {"eval_us_mean", mean(eval_us)},
+                        {"eval_cpu_us_median", quantile(eval_cpu_us, 0.5)},
+                        {"eval_cpu_us_p99", quantile(eval_cpu_us, 0.99)},
+                        {"eval_cpu_us_max", quantile(eval_cpu_us, 1.0)},
+                        {"eval_cpu_us_mean", mean(eval_cpu_us)},
                         {"iterations_median", quantile(iters, 0.5)},
                         {"iterations_p99", quantile(iters, 0.99)},
                         {"iterations_max", quantile(iters, 1.0)},
                         {"capped", capped},
+                        {"capped_fraction", static_cast<double>(capped) / static_cast<double>(std::max<std::size_t>(evals, 1))},
                         {"violations", violations},
                         {"entrenched_final", entrenched},
                         {"kdtree_build_us_mean", build_us / static_cast<double>(o.frames)},
@@ -310,6 +335,8 @@ void add(frdac::cli::Parents& p) {
                       {"max_force_into_tissue_N", pr.max_force_into_tissue},
                       {"max_damping_power_J", pr.max_damping_power},
                       {"active_tick_fraction", pr.ticks ? static_cast<double>(pr.active_ticks) / static_cast<double>(pr.ticks) : 0.0},
+                      {"engaged_tick_fraction", pr.ticks ? static_cast<double>(pr.engaged_ticks) / static_cast<double>(pr.ticks) : 0.0},
+                      {"max_force_N", pr.max_force},
                       {"all_finite", pr.all_finite},
                       {"passed", pr.max_prefix_energy <= 1e-12 && pr.all_finite},
                       {"seconds", sw.elapsed_s()}};
