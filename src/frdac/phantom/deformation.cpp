@@ -105,7 +105,25 @@ std::vector<Vec3> displacement_directions(const TriangleMesh& mesh, double blend
   } else {
     n = area_weighted_vertex_normals(mesh);
   }
-  if (!has_labels(mesh) || !(blend > 0.0)) return n;
+  if (!has_labels(mesh)) {
+    // Loaded meshes (e.g. a CT segmentation with a staircase texture): average the normals over
+    // the one-ring a few times so that the offsets do not amplify the texture.
+    std::vector<std::vector<int>> nb(n.size());
+    for (const Tri& t : mesh.triangles)
+      for (int k = 0; k < 3; ++k) nb[static_cast<std::size_t>(t[k])].push_back(t[(k + 1) % 3]);
+    std::vector<Vec3> next(n.size());
+    for (int pass = 0; pass < 10; ++pass) {
+      for (std::size_t v = 0; v < n.size(); ++v) {
+        Vec3 s = n[v];
+        for (int u : nb[v]) s += n[static_cast<std::size_t>(u)];
+        const double l = s.norm();
+        next[v] = l > 1e-12 ? Vec3(s / l) : n[v];
+      }
+      n.swap(next);
+    }
+    return n;
+  }
+  if (!(blend > 0.0)) return n;
   const Anatomy an = build_anatomy(anatomy_seed);
   const double k_mm = blend * 1e3;
   const AortaSdf sdf(an, k_mm, 0.25 * k_mm + 15.0);
@@ -148,6 +166,24 @@ std::vector<double> region_weights(const TriangleMesh& mesh, double smoothing, s
       }
     }
     w[v] = main_w[best];
+  }
+  // A few Jacobi passes of neighbour averaging remove the small steps where the region label
+  // changes (branch origin weight vs. the main aorta's weight at nearby arc lengths).
+  std::vector<std::vector<int>> nb(nv);
+  for (const Tri& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) nb[static_cast<std::size_t>(t[k])].push_back(t[(k + 1) % 3]);
+  std::vector<double> next(nv);
+  for (int pass = 0; pass < 20; ++pass) {
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (nb[v].empty()) {
+        next[v] = w[v];
+        continue;
+      }
+      double s = 0.0;
+      for (int u : nb[v]) s += w[static_cast<std::size_t>(u)];
+      next[v] = 0.5 * w[v] + 0.5 * s / static_cast<double>(nb[v].size());
+    }
+    w.swap(next);
   }
   return w;
 }
