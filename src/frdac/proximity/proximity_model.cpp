@@ -34,7 +34,7 @@ ProximityModel::ProximityModel(const TriangleMesh& mesh, const ModelConfig& conf
   auto topo = build_sphere_topology(mesh.vertices, mesh.triangles, config.tree);
   UpdateResult res;
   std::lock_guard<std::mutex> lock(writer_);
-  fill_and_publish(std::move(topo), mesh.vertices, res);
+  fill_and_publish(std::move(topo), &mesh.vertices, res);
 }
 
 std::uint64_t ProximityModel::version() const { return acquire()->version; }
@@ -48,14 +48,14 @@ SnapshotGuard ProximityModel::acquire() const {
   }
 }
 
-void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo, const std::vector<Vec3>& vertices,
+void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo, const std::vector<Vec3>* vertices,
                                       UpdateResult& res) {
   const int back = 1 - current_.load(std::memory_order_seq_cst);
   Slot& slot = slots_[back];
   while (slot.readers.load(std::memory_order_seq_cst) != 0) std::this_thread::yield();
   Snapshot& s = slot.snap;
   s.topology = std::move(topo);
-  s.positions.assign(vertices.begin(), vertices.end());
+  if (vertices) s.positions.assign(vertices->begin(), vertices->end());
   s.mode = config_.mode;
   const RefitStats st = refit_spheres(*s.topology, s.positions.data(), config_.mode, s.spheres, &s.blocks);
   res.max_kappa = st.max_kappa;
@@ -89,13 +89,26 @@ UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices) {
                  std::to_string(vertices.size());
     return res;
   }
-  const long bad = first_non_finite(vertices);
-  if (bad >= 0) {
+  // One pass: copy into the unpublished slot while checking finiteness.
+  const int back = 1 - current_.load(std::memory_order_seq_cst);
+  Slot& slot = slots_[back];
+  while (slot.readers.load(std::memory_order_seq_cst) != 0) std::this_thread::yield();
+  slot.snap.positions.resize(vertices.size());
+  const std::size_t n = 3 * vertices.size();
+  const double* src = n ? vertices.data()->data() : nullptr;
+  double* dst = n ? slot.snap.positions.data()->data() : nullptr;
+  bool finite = true;
+  for (std::size_t i = 0; i < n; ++i) {
+    dst[i] = src[i];
+    finite &= std::isfinite(src[i]);
+  }
+  if (!finite) {
+    const long bad = first_non_finite(vertices);
     res.status = UpdateStatus::NonFiniteVertex;
     res.reason = "vertex " + std::to_string(bad) + " is not finite";
-    return res;
+    return res;  // the slot is not published; the previous snapshot stays current
   }
-  fill_and_publish(cur.topology, vertices, res);
+  fill_and_publish(cur.topology, nullptr, res);
   return res;
 }
 
@@ -105,7 +118,7 @@ UpdateResult ProximityModel::rebuild() {
   const Snapshot& cur = slots_[current_.load()].snap;
   auto topo = build_sphere_topology(cur.positions, cur.topology->triangles, config_.tree);
   UpdateResult res;
-  fill_and_publish(std::move(topo), cur.positions, res);
+  fill_and_publish(std::move(topo), &cur.positions, res);
   return res;
 }
 

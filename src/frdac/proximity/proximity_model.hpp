@@ -113,7 +113,7 @@ class ProximityModel {
     Snapshot snap;
     mutable std::atomic<int> readers{0};
   };
-  void fill_and_publish(std::shared_ptr<const SphereTopology> topo, const std::vector<Vec3>& vertices,
+  void fill_and_publish(std::shared_ptr<const SphereTopology> topo, const std::vector<Vec3>* vertices,
                         UpdateResult& res);
 
   ModelConfig config_;

@@ -12,6 +12,8 @@
 namespace frdac::proximity {
 namespace {
 
+inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk);
+
 struct Builder {
   const std::vector<Vec3>& V;
   const std::vector<Tri>& T;
@@ -77,12 +79,7 @@ struct Builder {
         for (int k = 0; k < 3; ++k) verts.push_back(T[topo.tri_order[i]][k]);
       std::sort(verts.begin(), verts.end());
       verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
-      Vec3 g = Vec3::Zero();
-      for (int v : verts) g += V[v];
-      g /= static_cast<double>(verts.size());
-      double r2 = 0.0;
-      for (int v : verts) r2 = std::max(r2, (V[v] - g).squaredNorm());
-      spheres[idx] = {{g[0], g[1], g[2]}, std::sqrt(r2)};
+      spheres[idx] = leaf_pass(&topo.leaf_lane_verts[24 * static_cast<std::size_t>(node.leaf)], V.data(), nullptr);
       leaf_verts_tmp[node.leaf] = verts;
       return verts;
     }
@@ -183,14 +180,42 @@ bool implicit_sphere(const SphereNode& node, const Vec3* P, double s, double deg
   return true;
 }
 
-Sphere leaf_sphere(const SphereTopology& topo, std::size_t leaf, const Vec3* P) {
-  const int lo = topo.leaf_vert_first[leaf], hi = topo.leaf_vert_first[leaf + 1];
-  Vec3 g = Vec3::Zero();
-  for (int i = lo; i < hi; ++i) g += P[topo.leaf_verts[i]];
-  g /= static_cast<double>(hi - lo);
+namespace {
+// Gathers the leaf's 8 lanes x 3 vertices, computes the exact leaf sphere (box centre, farthest
+// vertex) and optionally the float block relative to the centre. Fixed-size loops (vectorised).
+inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk) {
+  alignas(32) double rows[9][8];
+  for (int lane = 0; lane < 8; ++lane)
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& p = P[ids[3 * lane + k]];
+      rows[3 * k + 0][lane] = p[0];
+      rows[3 * k + 1][lane] = p[1];
+      rows[3 * k + 2][lane] = p[2];
+    }
+  // Centre: mean of the 24 lane vertices (an affine combination, so it follows any similarity
+  // exactly and the leaf kappa stays 1 under rigid motion and uniform scale).
+  double c[3];
+  for (int d = 0; d < 3; ++d) {
+    double sum = 0.0;
+    for (int k = 0; k < 3; ++k)
+      for (int lane = 0; lane < 8; ++lane) sum += rows[3 * k + d][lane];
+    c[d] = sum * (1.0 / 24.0);
+  }
   double r2 = 0.0;
-  for (int i = lo; i < hi; ++i) r2 = std::max(r2, (P[topo.leaf_verts[i]] - g).squaredNorm());
-  return {{g[0], g[1], g[2]}, std::sqrt(r2)};
+  for (int k = 0; k < 3; ++k)
+    for (int lane = 0; lane < 8; ++lane) {
+      const double dx = rows[3 * k][lane] - c[0], dy = rows[3 * k + 1][lane] - c[1], dz = rows[3 * k + 2][lane] - c[2];
+      r2 = std::max(r2, dx * dx + dy * dy + dz * dz);
+    }
+  if (blk)
+    for (int r = 0; r < 9; ++r)
+      for (int lane = 0; lane < 8; ++lane) blk->v[r][lane] = static_cast<float>(rows[r][lane] - c[r % 3]);
+  return {{c[0], c[1], c[2]}, std::sqrt(r2)};
+}
+}  // namespace
+
+Sphere leaf_sphere(const SphereTopology& topo, std::size_t leaf, const Vec3* P) {
+  return leaf_pass(&topo.leaf_lane_verts[24 * leaf], P, nullptr);
 }
 
 std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Vec3>& vertices,
@@ -225,6 +250,14 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
   topo->nodes.reserve(static_cast<std::size_t>(2 * m / std::max(1, config.leaf_size / 2) + 2));
   b.split(0, m, 0);
   topo->leaf_first.push_back(m);
+  topo->leaf_lane_verts.resize(24 * topo->num_leaves());
+  for (std::size_t l = 0; l < topo->num_leaves(); ++l) {
+    const int lo = topo->leaf_first[l], hi = topo->leaf_first[l + 1];
+    for (int lane = 0; lane < 8; ++lane) {
+      const Tri& t = triangles[topo->tri_order[lo + lane < hi ? lo + lane : lo]];
+      for (int k = 0; k < 3; ++k) topo->leaf_lane_verts[24 * l + 3 * lane + k] = t[k];
+    }
+  }
   b.leaf_verts_tmp.resize(topo->num_leaves());
   std::vector<Sphere> spheres(topo->nodes.size());
   b.finish(0, spheres);
@@ -245,24 +278,9 @@ RefitStats refit_spheres(const SphereTopology& topo, const Vec3* P, SphereMode m
   if (blocks) blocks->resize(topo.num_leaves());
   const double s = topo.config.stretch_factor;
   // Leaves (and their float copies).
-  for (std::size_t l = 0; l < topo.num_leaves(); ++l) {
-    const Sphere sp = leaf_sphere(topo, l, P);
-    S[topo.leaf_node[l]] = sp;
-    if (blocks) {
-      TriBlock8& blk = (*blocks)[l];
-      const int lo = topo.leaf_first[l], hi = topo.leaf_first[l + 1];
-      for (int lane = 0; lane < 8; ++lane) {
-        const int i = lo + lane < hi ? lo + lane : lo;
-        const Tri& t = topo.triangles[topo.tri_order[i]];
-        for (int k = 0; k < 3; ++k) {
-          const Vec3& p = P[t[k]];
-          blk.v[3 * k + 0][lane] = static_cast<float>(p[0] - sp.c[0]);
-          blk.v[3 * k + 1][lane] = static_cast<float>(p[1] - sp.c[1]);
-          blk.v[3 * k + 2][lane] = static_cast<float>(p[2] - sp.c[2]);
-        }
-      }
-    }
-  }
+  const std::int32_t* ids = topo.leaf_lane_verts.data();
+  for (std::size_t l = 0; l < topo.num_leaves(); ++l)
+    S[topo.leaf_node[l]] = leaf_pass(ids + 24 * l, P, blocks ? &(*blocks)[l] : nullptr);
   auto centre = [](const Sphere& x) { return Vec3(x.c[0], x.c[1], x.c[2]); };
   auto enclose = [&](const Vec3& c, int i) {
     const Sphere& l = S[i + 1];

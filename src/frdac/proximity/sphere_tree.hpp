@@ -69,6 +69,7 @@ struct SphereTopology {
   std::vector<std::int32_t> tri_order;   ///< leaf-contiguous triangle ids
   std::vector<std::int32_t> leaf_vert_first;  ///< CSR: leaf -> first in `leaf_verts` (size leaves + 1)
   std::vector<std::int32_t> leaf_verts;  ///< distinct vertices of each leaf
+  std::vector<std::int32_t> leaf_lane_verts;  ///< [24 leaf + 3 lane + k]: vertex k of lane `lane` (pads = lane 0)
   std::vector<std::int32_t> unanchored;  ///< internal nodes without anchors, in decreasing index order
   int max_depth = 0;
 
@@ -87,7 +88,7 @@ struct SphereTopology {
 bool implicit_sphere(const SphereNode& node, const Vec3* positions, double stretch_factor,
                      double degenerate_area, Sphere& out);
 
-/// Exact leaf sphere: centroid of the leaf's distinct vertices, radius to the farthest one.
+/// Exact leaf sphere: mean of the leaf's lane vertices (similarity-covariant), radius to the farthest.
 Sphere leaf_sphere(const SphereTopology& topo, std::size_t leaf, const Vec3* positions);
 
 /// Statistics of a refit.
