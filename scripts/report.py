@@ -71,18 +71,15 @@ class Skip(Exception):
 
 
 def load_run_csv(path):
-    """Per-tick CSV -> dict column -> numpy array (float), plus 'state' as a str array."""
+    """Per-tick CSV -> dict column -> numpy array (float). The text column 'state' is not loaded (the
+    figures use the numeric 'violation' flag); ~1.3 s per 200k rows."""
     with open(path, encoding="utf-8") as f:
         header = f.readline().strip().split(",")
     if not header or header == [""]:
         raise ValueError(f"{path}: empty CSV")
     numeric = [i for i, c in enumerate(header) if c != "state"]
     data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=numeric, ndmin=2, dtype=float)
-    cols = {header[i]: data[:, j] for j, i in enumerate(numeric)}
-    if "state" in header:
-        cols["state"] = np.loadtxt(path, delimiter=",", skiprows=1, usecols=[header.index("state")], ndmin=1,
-                                   dtype=str)
-    return cols
+    return {header[i]: data[:, j] for j, i in enumerate(numeric)}
 
 
 def read_ply_vertices(path):
@@ -639,12 +636,74 @@ def extra_timeseries_mixed(study, out):
             "deformation level of the longer run."), notes
 
 
+def fig10_ryden_guidance(study, out):
+    """The Rydén run that struggled most: tip path where the target index stalled longest, with the
+    direction of F_AC on constrained ticks and v_mov (towards the target)."""
+    cands = []
+    for s in study.dynamic_scenarios() or study.scenarios:
+        for k in study.run_numbers(s, "ryden"):
+            j = study.run_json(s, "ryden", k) or {}
+            cands.append((0 if j.get("completed", True) else 1, j.get("run_time_s") or 0.0, s, k))
+    if not cands:
+        raise Skip("no Rydén per-tick CSV under runs/")
+    _, _, s, k = max(cands)
+    c = study.run_csv(s, "ryden", k)
+    ti = c["target_index"].astype(int)
+    if len(ti) < 2:
+        raise Skip(f"runs/{s}/ryden/run{k}.csv has fewer than 2 ticks")
+    # longest stretch with a constant target index = where the tool was held up
+    change = np.flatnonzero(np.diff(ti) != 0)
+    starts = np.concatenate([[0], change + 1])
+    ends = np.concatenate([change + 1, [len(ti)]])
+    i = int(np.argmax(ends - starts))
+    a_, b_ = max(0, starts[i] - 5), min(len(ti), ends[i] + 5)
+    tip = xyz(c, "tip")[a_:b_]
+    tgt = xyz(c, "target")[a_:b_]
+    f = np.stack([c["force_x_n"], c["force_y_n"], c["force_z_n"]], axis=1)[a_:b_]
+    viol = c["violation"][a_:b_] > 0.5
+    fig = plt.figure(figsize=(8, 6.5))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(*(tip * 1e3).T, color="#1f77b4", lw=1.2, label=f"tip, Rydén {s} run {k} (ticks {a_}–{b_ - 1})")
+    ax.scatter(*(np.unique(tgt, axis=0) * 1e3).T, color="#2ca02c", s=14, label="current target(s)")
+    scale = 3.0  # arrow length [mm]
+    idx = np.flatnonzero(viol)
+    idx = idx[np.linspace(0, len(idx) - 1, min(len(idx), 60)).astype(int)] if len(idx) else idx
+    if len(idx):
+        fn = f[idx] / np.maximum(np.linalg.norm(f[idx], axis=1, keepdims=True), 1e-12)
+        p0 = tip[idx] * 1e3
+        ax.quiver(p0[:, 0], p0[:, 1], p0[:, 2], fn[:, 0], fn[:, 1], fn[:, 2], length=scale, color="#d62728",
+                  lw=1.0, label="F_AC direction (constrained ticks)")
+        vm = tgt[idx] - tip[idx]
+        vm /= np.maximum(np.linalg.norm(vm, axis=1, keepdims=True), 1e-12)
+        ax.quiver(p0[:, 0], p0[:, 1], p0[:, 2], vm[:, 0], vm[:, 1], vm[:, 2], length=scale, color="#9467bd",
+                  lw=1.0, label="v_mov (to target)")
+    allp = np.vstack([tip, tgt]) * 1e3
+    ext = np.maximum(allp.max(axis=0) - allp.min(axis=0), 1.0)
+    ax.set_box_aspect(tuple(ext))
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_zlabel("z [mm]")
+    ax.legend(fontsize=7, loc="upper left")
+    dur = c["t_s"][ends[i] - 1] - c["t_s"][starts[i]]
+    ax.set_title(f"Rydén guidance where the target stalled longest ({ends[i] - starts[i]} ticks, {dur:.1f} s)",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    n_c = int(viol.sum())
+    return (f"Fig. 10 analogue: the Rydén run that struggled most ({s} run {k}, chosen by incompleteness, then run "
+            f"time); the stretch where the current target did not advance, with the direction of F_AC (red) on the "
+            f"{n_c} constrained ticks and v_mov towards the target (violet). Arrows pointing away from the target "
+            "show the false guidance the paper describes."), []
+
+
 FIGURES = [
     ("fig5_static_trajectories.png", "Static trajectories (Fig. 5)", fig5_static_trajectories),
     ("fig6_static_boxplots.png", "Static d_phantom and d_traj (Fig. 6)", fig6_static_boxplots),
     ("fig7_mixed_run4_trajectories.png", "Mixed run 4 trajectories (Fig. 7)", fig7_mixed_run4),
     ("fig8_d_phantom_levels.png", "d_phantom per level (Fig. 8)", fig8_d_phantom),
     ("fig9_d_traj_levels.png", "d_traj per level (Fig. 9)", fig9_d_traj),
+    ("fig10_ryden_guidance.png", "Rydén guidance where it stalled (Fig. 10)", fig10_ryden_guidance),
     ("fig11_ac_eval_time.png", "AC evaluation time per run (Fig. 11)", fig11_ac_eval_time),
     ("extra_clearance_true.png", "True-surface clearance (testbed)", extra_clearance),
     ("extra_ac_time_hist.png", "AC evaluation time histogram (testbed)", extra_ac_hist),

@@ -181,6 +181,32 @@ TEST(Metrics, UnfinishedLogIsReportedAsError) {
   EXPECT_EQ(m.violations_true_surface, 0u);  // clearance not measured is not a violation
 }
 
+TEST(Metrics, RunInfoFromConfigAndHapticRateOverride) {
+  auto c = fe::default_study_config();
+  c.scenarios[3].d_safe_ours = 0.015;
+  const auto info = fe::make_run_info(c, c.scenarios[3], fe::Method::Ours, 2);
+  EXPECT_EQ(info.scenario, "dynamic-mixed");
+  EXPECT_EQ(info.run, 2);
+  EXPECT_EQ(info.seed, fe::run_seed(c, c.scenarios[3], 2));
+  EXPECT_DOUBLE_EQ(info.d_safe, 0.015);
+  EXPECT_DOUBLE_EQ(info.epsilon, 0.015);
+  EXPECT_EQ(info.loop_mode, "multi-rate");
+  EXPECT_EQ(info.registration_source, 8000u);
+  const auto ry = fe::make_run_info(c, c.scenarios[0], fe::Method::Ryden, 1);
+  EXPECT_DOUBLE_EQ(ry.d_safe, 0.008);
+  EXPECT_EQ(ry.registration_source, 0u);
+
+  // a log decimated to one record per surgeon step carries the measured loop rate in RunEnd
+  auto log = scripted_run();
+  fe::RunEnd end = log.end();
+  end.haptic_rate_hz = 1000.5;
+  end.haptic_ticks = 300;
+  log.finish(end);
+  const auto m = log.metrics();
+  EXPECT_DOUBLE_EQ(m.haptic_rate_hz, 1000.5);
+  EXPECT_EQ(m.to_json()["haptic_ticks"], 300);
+}
+
 TEST(Metrics, AddDoesNotReallocateWithinReservedCapacity) {
   fe::RunLog log(fe::RunInfo{}, 1000);
   const auto* data_before = log.ticks().data();

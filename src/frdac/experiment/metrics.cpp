@@ -80,6 +80,24 @@ std::string_view termination_name(Termination t) {
   return "error";
 }
 
+RunInfo make_run_info(const StudyConfig& config, const ScenarioConfig& scenario, Method method, int run) {
+  RunInfo info;
+  info.scenario = scenario.name;
+  info.method = method;
+  info.run = run;
+  info.seed = run_seed(config, scenario, run);
+  info.d_safe = effective_d_safe(config, scenario, method);
+  info.n_full = scenario.n_full;
+  info.epsilon = scenario.epsilon;
+  info.clock = config.loop.simulated_time ? "simulated" : "wall";
+  info.loop_mode = config.loop.paper_faithful_single_loop ? "single-loop" : "multi-rate";
+  if (method == Method::Ours) {
+    info.registration_source = static_cast<std::size_t>(config.registration.n_s);
+    info.registration_target = static_cast<std::size_t>(config.registration.n_m);
+  }
+  return info;
+}
+
 double paper_frequency_hz(double mean_registration_s, double mean_ac_eval_s) {
   const double total = (std::isfinite(mean_registration_s) ? mean_registration_s : 0.0) +
                        (std::isfinite(mean_ac_eval_s) ? mean_ac_eval_s : 0.0);
@@ -164,7 +182,9 @@ RunMetrics RunLog::metrics() const {
   }
   m.tick_interval = describe(dt);
   m.frequency_hz = paper_frequency_hz(m.registration.n ? m.registration.mean : 0.0, m.ac_eval.n ? m.ac_eval.mean : 0.0);
-  if (ticks_.size() >= 2) {
+  if (std::isfinite(m.end.haptic_rate_hz) && m.end.haptic_rate_hz > 0.0) {
+    m.haptic_rate_hz = m.end.haptic_rate_hz;
+  } else if (ticks_.size() >= 2) {
     const double span = ticks_.back().t_s - ticks_.front().t_s;
     if (span > 0.0) m.haptic_rate_hz = static_cast<double>(ticks_.size() - 1) / span;
   }
@@ -233,6 +253,7 @@ nlohmann::json RunMetrics::to_json() const {
   j["frequency_hz"] = frequency_hz;
 
   j["haptic_rate_hz"] = haptic_rate_hz;
+  j["haptic_ticks"] = end.haptic_ticks > 0 ? end.haptic_ticks : n_points;
   j["tick_interval_us_sd"] = stat(tick_interval, &Description::sd, us);
   j["tick_interval_us_p99"] = stat(tick_interval, &Description::p99, us);
   j["tick_cost_us_median"] = stat(tick_cost, &Description::median, us);

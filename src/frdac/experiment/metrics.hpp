@@ -100,6 +100,10 @@ struct RunEnd {
   double run_time_s = 0.0;        ///< [s] run clock at the end (paper Tables II–III "run time")
   double wall_time_s = 0.0;       ///< [s] wall time of the whole run
   int targets_reached = 0;        ///< targets reached (<= n_full)
+  /// Measured constraint-loop rate [Hz] when the log is decimated (e.g. one record per surgeon step
+  /// while the haptic loop runs at 1 kHz); NaN = compute from the logged tick stamps.
+  double haptic_rate_hz = kNotMeasured;
+  std::size_t haptic_ticks = 0;   ///< constraint-loop iterations run (0 = the logged ticks)
 };
 
 /// Per-run metrics (SI). Built by RunLog::metrics(); written by to_json in mm / ms.
@@ -125,11 +129,15 @@ struct RunMetrics {
   Description tick_interval;       ///< [s] successive t_s differences (jitter = sd, p99)
   Description tick_cost;           ///< [s] wall time per tick
   double frequency_hz = 0.0;       ///< paper Table I: 1 / (mean registration + mean AC evaluation); 0 if neither
-  double haptic_rate_hz = 0.0;     ///< (n - 1) / (t_last - t_first) on the run clock
+  double haptic_rate_hz = 0.0;     ///< RunEnd::haptic_rate_hz if given, else (n - 1) / (t_last - t_first) on the run clock
   double time_per_point_s = 0.0;   ///< run_time / n_points (paper: ~2.2 s ours, ~2.7 s Rydén on hardware)
 
   [[nodiscard]] nlohmann::json to_json() const;
 };
+
+/// RunInfo for run `run` (1-based) of `scenario` with `method`: name, seed (run_seed), effective
+/// d_safe, n_full, epsilon and loop mode from the config. Timing/size fields are left for the caller.
+[[nodiscard]] RunInfo make_run_info(const StudyConfig& config, const ScenarioConfig& scenario, Method method, int run);
 
 /// 1/(registration + mean AC evaluation) [Hz], the paper's Table I frequency; 0 when both are 0.
 [[nodiscard]] double paper_frequency_hz(double mean_registration_s, double mean_ac_eval_s);
