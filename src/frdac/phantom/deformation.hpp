@@ -39,12 +39,12 @@ enum class Level { Static, Slow, Fast, SuperFast, Mixed, Inspiration, Expiration
 /// bisection on the default phantom (122,806 triangles, seed 0) with the default MeasureConfig
 /// (anterior view, 10 Hz over 10 s from t = 0) and the sine profile; the test
 /// `Deformation.CalibratedRangesMatchPaper` re-measures them against 2.43 / 3.64 / 4.80 mm.
-/// (calibrate_amplitude output on 2026-12-13: 2.43000 / 3.64003 / 4.80001 mm measured; the
+/// (calibrate_amplitude output on 2026-12-13: 2.4299 / 3.6400 / 4.8000 mm measured; the
 /// continuous-time peak-to-peak of super fast is 5.29 mm: at 2 Hz a 10 Hz camera never sees the
 /// peak, see specs/simulator.md 2.4.)
-inline constexpr double kAmplitudeSlow = 0.004240820;
-inline constexpr double kAmplitudeFast = 0.006415017;
-inline constexpr double kAmplitudeSuperFast = 0.009410779;
+inline constexpr double kAmplitudeSlow = 0.004241488;
+inline constexpr double kAmplitudeFast = 0.006414461;
+inline constexpr double kAmplitudeSuperFast = 0.009415320;
 /// Static inspiration (+) / expiration (-) offset scale [m] [A]: chosen so that the thinnest
 /// heavily-weighted vessel (LCCA, r = 4.15 mm, w = 0.96) keeps a positive radius on expiration.
 inline constexpr double kAmplitudeRespiratory = 0.003;
