@@ -98,17 +98,18 @@ AffineRun run_affine_pipeline(const PointCloud& model, const PointCloud& target,
   mf.feature_radius = config.feature_radius;
   reg::FeatureConfig tf = mf;
   tf.points = reg::FeaturePoints::Surface;
-  Stopwatch w;
-  const reg::FeatureSet mfeat = reg::compute_fpfh(model.points, &model.normals, mf);
-  r.model_features_ms = w.elapsed_ms();
-  if (mfeat.size() < 3) {
-    r.reason = "model features: " + mfeat.reason;
-    return r;
-  }
   Stopwatch online;
   if (reuse) {
-    r.pairs = *reuse;
+    r.pairs = *reuse;  // FPFH_old: no features at all on this round
   } else {
+    Stopwatch w;
+    const reg::FeatureSet mfeat = reg::compute_fpfh(model.points, &model.normals, mf);
+    r.model_features_ms = w.elapsed_ms();
+    if (mfeat.size() < 3) {
+      r.reason = "model features: " + mfeat.reason;
+      return r;
+    }
+    online.reset();
     Stopwatch wf;
     const reg::FeatureSet tfeat = reg::compute_fpfh(target.points, &target.normals, tf);
     r.target_features_ms = wf.elapsed_ms();
@@ -174,8 +175,8 @@ BcppConfig phantom_bcpp_config() {
   BcppConfig c;
   c.source_samples = 400;
   c.target_samples = 400;
-  c.bcpd.beta = 0.3;
-  c.bcpd.lambda = 2.0;
+  c.bcpd.beta = 1.0;        // ~ the phantom's RMS radius: smooth field
+  c.bcpd.lambda = 300.0;    // stiff: the respiratory offsets are a few mm
   c.bcpd.gamma = 0.05;       // warm-started from the affine: trust the initial alignment
   c.bcpd.omega = 0.02;
   c.bcpd.nystrom_samples = 150;

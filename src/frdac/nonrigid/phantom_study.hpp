@@ -77,7 +77,8 @@ struct AffinePipelineConfig {
 };
 
 /// Runs our affine pipeline. When `reuse` is given, its pairs (indices into the clouds) are used
-/// instead of matching features (FPFH_old). Model features are recomputed per call (timed apart).
+/// instead of matching features (FPFH_old: no features computed). Otherwise model features are
+/// computed per call (timed apart as the offline cost).
 [[nodiscard]] AffineRun run_affine_pipeline(const PointCloud& model, const PointCloud& target,
                                             const std::vector<std::pair<int, int>>* reuse = nullptr,
                                             const AffinePipelineConfig& config = {});

@@ -1,0 +1,227 @@
+/// `frdac study registration [--out DIR] [--seed S] [--seeds K] [--sizes a,b,...]`
+///
+/// The paper's registration study (Sec. II-A, Fig. 2) on the procedural phantom with 12,000
+/// vertices (23,996 triangles), see nonrigid/phantom_study.hpp:
+///  1. mean vertex error (1/N) sum |P_gt - P_reg| of our affine pipeline and of our non-rigid
+///     method (BCPD++ warm-started from the affine result) on the inspiration and expiration models
+///     at (8,000, 8,000) and (2,000, 2,000), with the time of each (mean over K seeds);
+///  2. FPFH_old (the rest->inspiration correspondences reused for expiration) vs FPFH_new
+///     (re-extracted) over registration sizes 1,000..12,000, K seeds each, Welch t-test per size;
+/// JSON summary on stdout and in DIR/registration_study.json; the figure DIR/fig2_fpfh_reuse.png
+/// is drawn by scripts/plot_registration_study.py (Debian's /usr/bin/python3 + matplotlib).
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "command.hpp"
+#include "frdac/core/timer.hpp"
+#include "frdac/experiment/statistics.hpp"
+#include "frdac/nonrigid/bcpd.hpp"
+#include "frdac/nonrigid/phantom_study.hpp"
+
+namespace {
+
+using namespace frdac;
+using namespace frdac::nonrigid;
+
+struct Options {
+  std::string out = "out/registration_study";
+  std::uint64_t seed = 1;
+  int seeds = 5;
+  int table_seeds = 3;
+  std::vector<std::size_t> sizes{1000, 2000, 4000, 6000, 8000, 10000, 12000};
+  std::size_t triangles = 23996;
+  bool plot = true;
+};
+
+nlohmann::json describe(const std::vector<double>& v) {
+  const auto d = experiment::describe(v);
+  return {{"n", d.n}, {"mean", d.mean}, {"sd", d.sd}, {"min", d.min}, {"max", d.max}, {"median", d.median}};
+}
+
+void run(const Options& o) {
+  Stopwatch total;
+  cli::progress("study registration: phantom (" + std::to_string(o.triangles) + " triangles)");
+  const StudyModels m = make_study_models(o.triangles);
+  const std::size_t V = m.rest.vertices.size();
+  const BcppConfig bc = phantom_bcpp_config();
+  auto gt_of = [&](const std::vector<Vec3>& dv, const Scenario& sc) {
+    std::vector<Vec3> gt(V);
+    for (std::size_t i = 0; i < V; ++i) gt[i] = sc.T_camera_world * dv[i];
+    return gt;
+  };
+
+  // ---- 1. affine vs non-rigid table -----------------------------------------------------------
+  nlohmann::json table = nlohmann::json::array();
+  for (const bool insp : {true, false}) {
+    const std::vector<Vec3>& dv = insp ? m.inspiration : m.expiration;
+    const std::vector<Vec3>& dn = insp ? m.inspiration_normals : m.expiration_normals;
+    for (const std::size_t n : {std::size_t{8000}, std::size_t{2000}}) {
+      std::vector<double> e_aff, e_sim, e_nr, t_aff, t_nr;
+      std::size_t failures = 0;
+      for (int k = 0; k < o.table_seeds; ++k) {
+        const std::uint64_t seed = o.seed + static_cast<std::uint64_t>(k);
+        const Scenario sc = make_scenario(V, n, n, seed);
+        const PointCloud model = make_cloud(m.rest.vertices, m.rest_normals, sc.model_idx, Affine3::Identity());
+        const PointCloud target = make_cloud(dv, dn, sc.target_idx, sc.T_camera_world);
+        const std::vector<Vec3> gt = gt_of(dv, sc);
+        const AffineRun ar = run_affine_pipeline(model, target);
+        if (!ar.ok) {
+          ++failures;
+          cli::progress("  affine failed: " + ar.reason);
+          continue;
+        }
+        e_aff.push_back(mean_vertex_error_mm(transform_points(ar.A, m.rest.vertices), gt));
+        e_sim.push_back(mean_vertex_error_mm(transform_points(ar.S.affine(), m.rest.vertices), gt));
+        t_aff.push_back(ar.online_ms);
+        const BcpdResult r = register_bcpd_pp(model.points, target.points, bc, ar.A);
+        if (!r.ok()) {
+          ++failures;
+          cli::progress("  bcpd++ failed: " + r.reason);
+          continue;
+        }
+        e_nr.push_back(mean_vertex_error_mm(r.field.apply(m.rest.vertices), gt));
+        t_nr.push_back(r.timings.total_ms);
+      }
+      nlohmann::json row;
+      row["level"] = insp ? "inspiration" : "expiration";
+      row["sizes"] = {n, n};
+      row["affine_error_mm"] = describe(e_aff);
+      row["similarity_error_mm"] = describe(e_sim);
+      row["nonrigid_error_mm"] = describe(e_nr);
+      row["affine_online_ms"] = describe(t_aff);
+      row["nonrigid_ms"] = describe(t_nr);
+      row["failures"] = failures;
+      cli::progress("study registration: " + row["level"].get<std::string>() + " (" + std::to_string(n) +
+                    "): affine " + std::to_string(experiment::mean(e_aff)) + " mm, non-rigid " +
+                    std::to_string(experiment::mean(e_nr)) + " mm");
+      table.push_back(row);
+    }
+  }
+  nlohmann::json paper_table = nlohmann::json::array(
+      {{{"level", "expiration"}, {"teaser_8000_mm", 2.52}, {"bcpdpp_2000_mm", 2.55}},
+       {{"level", "inspiration"}, {"teaser_8000_mm", 2.40}, {"bcpdpp_2000_mm", 2.34}}});
+
+  // ---- 2. FPFH_old vs FPFH_new -----------------------------------------------------------------
+  nlohmann::json reuse = nlohmann::json::array();
+  for (const std::size_t n : o.sizes) {
+    std::vector<double> e_old, e_new, t_old, t_new, f_new;
+    std::size_t failures = 0;
+    for (int k = 0; k < o.seeds; ++k) {
+      const std::uint64_t seed = o.seed + 1000 + static_cast<std::uint64_t>(k);
+      const Scenario sc = make_scenario(V, n, n, seed);
+      const PointCloud model = make_cloud(m.rest.vertices, m.rest_normals, sc.model_idx, Affine3::Identity());
+      const PointCloud t_in = make_cloud(m.inspiration, m.inspiration_normals, sc.target_idx, sc.T_camera_world);
+      const PointCloud t_ex = make_cloud(m.expiration, m.expiration_normals, sc.target_idx, sc.T_camera_world);
+      const std::vector<Vec3> gt = gt_of(m.expiration, sc);
+      const AffineRun first = run_affine_pipeline(model, t_in);  // rest -> inspiration: the pairs
+      if (first.pairs.size() < 3) {
+        ++failures;
+        continue;
+      }
+      const AffineRun old_r = run_affine_pipeline(model, t_ex, &first.pairs);
+      const AffineRun new_r = run_affine_pipeline(model, t_ex);
+      if (!old_r.ok || !new_r.ok) {
+        ++failures;
+        cli::progress("  reuse failed at " + std::to_string(n) + ": " + old_r.reason + " | " + new_r.reason);
+        continue;
+      }
+      e_old.push_back(mean_vertex_error_mm(transform_points(old_r.A, m.rest.vertices), gt));
+      e_new.push_back(mean_vertex_error_mm(transform_points(new_r.A, m.rest.vertices), gt));
+      t_old.push_back(old_r.online_ms);
+      t_new.push_back(new_r.online_ms);
+      f_new.push_back(new_r.target_features_ms);
+    }
+    const auto tt = experiment::welch_t_test(e_old, e_new);
+    nlohmann::json row;
+    row["size"] = n;
+    row["fpfh_old_error_mm"] = describe(e_old);
+    row["fpfh_new_error_mm"] = describe(e_new);
+    row["fpfh_old_errors_mm"] = e_old;
+    row["fpfh_new_errors_mm"] = e_new;
+    row["fpfh_old_ms"] = describe(t_old);
+    row["fpfh_new_ms"] = describe(t_new);
+    row["fpfh_new_target_features_ms"] = describe(f_new);
+    row["welch_t"] = tt.t;
+    row["welch_df"] = tt.df;
+    row["welch_p"] = tt.p;
+    row["t_test_status"] = tt.status == experiment::TestStatus::Ok ? "ok" : "not_ok";
+    row["significant_0_05"] = tt.status == experiment::TestStatus::Ok && tt.p < 0.05;
+    row["failures"] = failures;
+    cli::progress("study registration: reuse n=" + std::to_string(n) + ": old " +
+                  std::to_string(experiment::mean(e_old)) + " mm, new " + std::to_string(experiment::mean(e_new)) +
+                  " mm, p = " + std::to_string(tt.p));
+    reuse.push_back(row);
+  }
+
+  nlohmann::json j;
+  j["study"] = "registration";
+  j["machine"] = cli::machine_description() + "; single-threaded";
+  j["config"] = {{"seed", o.seed},
+                 {"seeds", o.seeds},
+                 {"table_seeds", o.table_seeds},
+                 {"phantom_vertices", V},
+                 {"phantom_triangles", m.rest.triangles.size()},
+                 {"nonrigid", {{"method", "BCPD++ warm-started from the affine pipeline"},
+                               {"source_samples", bc.source_samples},
+                               {"target_samples", bc.target_samples},
+                               {"beta", bc.bcpd.beta},
+                               {"lambda", bc.bcpd.lambda},
+                               {"gamma", bc.bcpd.gamma},
+                               {"omega", bc.bcpd.omega}}},
+                 {"affine", "FPFH (normals 0.02 m, features 0.06 m) + mutual matching + TEASER-style robust "
+                            "solve + guarded affine ICP"},
+                 {"error", "(1/N) sum |P_gt - P_reg| over all phantom vertices [mm]"}};
+  j["affine_vs_nonrigid"] = table;
+  j["paper_affine_vs_nonrigid"] = paper_table;
+  j["fpfh_reuse"] = reuse;
+  j["total_s"] = total.elapsed_s();
+
+  std::filesystem::create_directories(o.out);
+  const std::string json_path = (std::filesystem::path(o.out) / "registration_study.json").string();
+  {
+    std::ofstream f(json_path);
+    f << j.dump(2) << "\n";
+    if (!f) {
+      cli::progress("study registration: cannot write " + json_path);
+      throw CLI::RuntimeError(1);
+    }
+  }
+  if (o.plot) {
+    const std::string script = std::string(FRDAC_SOURCE_DIR) + "/scripts/plot_registration_study.py";
+    const std::string png = (std::filesystem::path(o.out) / "fig2_fpfh_reuse.png").string();
+    const std::string cmd = "/usr/bin/python3 '" + script + "' '" + json_path + "' '" + png + "' 1>&2";
+    const int rc = std::system(cmd.c_str());
+    j["figure"] = rc == 0 ? png : std::string("plot failed (exit ") + std::to_string(rc) + ")";
+  }
+  j["json"] = json_path;
+  cli::print_json(j);
+}
+
+void add(cli::Parents& p) {
+  auto* c = p.study.add_subcommand("registration",
+                                   "paper Sec. II-A / Fig. 2: affine vs non-rigid error, FPFH_old vs FPFH_new reuse");
+  auto o = std::make_shared<Options>();
+  c->add_option("--out", o->out, "output directory (registration_study.json, fig2_fpfh_reuse.png)");
+  c->add_option("--seed", o->seed, "first seed");
+  c->add_option("--seeds", o->seeds, "seeds per size in the reuse comparison")->check(CLI::Range(2, 1000));
+  c->add_option("--table-seeds", o->table_seeds, "seeds per cell of the affine/non-rigid table")->check(CLI::Range(1, 1000));
+  c->add_option("--sizes", o->sizes, "registration sizes of the reuse comparison")->delimiter(',');
+  c->add_option("--triangles", o->triangles, "phantom triangle count (23,996 = 12,000 vertices)");
+  c->add_flag("!--no-plot", o->plot, "skip the figure");
+  c->callback([o] {
+    try {
+      run(*o);
+    } catch (const CLI::RuntimeError&) {
+      throw;
+    } catch (const std::exception& e) {
+      cli::progress(std::string("study registration: ") + e.what());
+      throw CLI::RuntimeError(1);
+    }
+  });
+}
+
+}  // namespace
+
+FRDAC_REGISTER_COMMAND(add);
