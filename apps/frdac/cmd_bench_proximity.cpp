@@ -19,6 +19,7 @@ struct Options {
   int frames = 0;        // 0 = default for the size
   int fcl_frames = 4;
   bool no_libraries = false;
+  bool json = true;
 };
 
 void add(frdac::cli::Parents& p) {
@@ -32,7 +33,7 @@ void add(frdac::cli::Parents& p) {
   c->add_option("--frames", o->frames, "camera frames per method (default 60, 30 at >= 300k triangles)");
   c->add_option("--fcl-frames", o->fcl_frames, "frames for FCL (its correct top-down refit is slow)");
   c->add_flag("--no-libraries", o->no_libraries, "skip CGAL, Embree and FCL");
-  c->add_flag("--json", "JSON on stdout (always on; accepted for symmetry with the other benches)");
+  c->add_flag("--json", o->json, "JSON on stdout (always on; accepted for symmetry with the other benches)");
   c->callback([o] {
     using namespace frdac;
     TriangleMesh mesh;

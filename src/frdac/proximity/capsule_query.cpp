@@ -37,6 +37,15 @@ inline double sphere_lb(const SegCtx& s, const double* c, double r) {
   return std::sqrt(dx * dx + dy * dy + dz * dz) - r;
 }
 
+// Distance from the segment to the leaf slab lo <= n.(x - c) <= hi (0 when they overlap).
+inline double slab_lb(const SegCtx& s, const double* c, const LeafSlab& sl) {
+  const double h0 = sl.n[0] * (s.p0[0] - c[0]) + sl.n[1] * (s.p0[1] - c[1]) + sl.n[2] * (s.p0[2] - c[2]);
+  const double h1 = sl.n[0] * (s.p1[0] - c[0]) + sl.n[1] * (s.p1[1] - c[1]) + sl.n[2] * (s.p1[2] - c[2]);
+  if (h0 > sl.hi && h1 > sl.hi) return std::min(h0, h1) - sl.hi;
+  if (h0 < sl.lo && h1 < sl.lo) return sl.lo - std::max(h0, h1);
+  return 0.0;
+}
+
 bool finite3(const Vec3& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
 
 }  // namespace
@@ -129,14 +138,21 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
   };
   std::array<Entry, 256> stack;  // depth of a median-split tree is <= log2(m) + 1 << 128
 
-  auto node_sphere = [&](int j, Sphere& sp) -> bool {
+  // Lower bound of node j: sphere (and slab for leaves); -inf when the node has no valid sphere.
+  auto node_lb = [&](const SegCtx& s, int j) -> double {
     const SphereNode& n = topo->nodes[j];
-    if (!implicit || n.is_leaf() || !n.anchored()) {
-      sp = S.spheres[j];
-      return true;
+    if (n.is_leaf()) {
+      const Sphere& sp = S.spheres[j];
+      return std::max(sphere_lb(s, sp.c, sp.r), slab_lb(s, sp.c, S.slabs[n.leaf]));
     }
-    return implicit_sphere(n, P, stretch, deg_area, sp);
+    if (!implicit || !n.anchored()) {
+      const Sphere& sp = S.spheres[j];
+      return sphere_lb(s, sp.c, sp.r);
+    }
+    Sphere sp;
+    return implicit_sphere(n, P, stretch, deg_area, sp) ? sphere_lb(s, sp.c, sp.r) : -kInf;
   };
+
 
   for (std::size_t k = 0; k < capsules.size(); ++k) {
     const SegCtx s = make_ctx(k);
@@ -144,8 +160,7 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
     if (!(best_axis > 0.0)) continue;
     int top = 0;
     {
-      Sphere sp;
-      const double lb = node_sphere(0, sp) ? sphere_lb(s, sp.c, sp.r) : -kInf;
+      const double lb = node_lb(s, 0);
       if (lb < best_axis) stack[top++] = {0, lb};
     }
     while (top > 0) {
@@ -161,13 +176,18 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
         const double q1[3] = {s.p1[0] - ls.c[0], s.p1[1] - ls.c[1], s.p1[2] - ls.c[2]};
         const float f0[3] = {static_cast<float>(q0[0]), static_cast<float>(q0[1]), static_cast<float>(q0[2])};
         const float f1[3] = {static_cast<float>(q1[0]), static_cast<float>(q1[1]), static_cast<float>(q1[2])};
-        alignas(32) float d2f[8];
-        segment_triangle_sq_float8(f0, f1, S.blocks[leaf], d2f);
         const int lo = topo->leaf_first[leaf];
         const int cnt = topo->leaf_first[leaf + 1] - lo;
         const double mag = std::max(std::sqrt(q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2]),
                                     std::sqrt(q1[0] * q1[0] + q1[1] * q1[1] + q1[2] * q1[2])) + ls.r;
         const double margin = 1e-5 * mag + 1e-12;
+        alignas(32) float d2f[8];
+        {
+          const double thr0 = best_axis + margin;
+          const float cut2 = std::isfinite(thr0) ? static_cast<float>(thr0 * thr0)
+                                                 : std::numeric_limits<float>::infinity();
+          segment_triangle_sq_float8(f0, f1, S.blocks[leaf], d2f, cut2);
+        }
         for (;;) {
           const double thr = best_axis + margin;
           const double thr2 = thr * thr;
@@ -187,9 +207,8 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
         continue;
       }
       const int a = e.node + 1, b = n.right;
-      Sphere sa, sb;
-      const double la = node_sphere(a, sa) ? sphere_lb(s, sa.c, sa.r) : -kInf;
-      const double lb = node_sphere(b, sb) ? sphere_lb(s, sb.c, sb.r) : -kInf;
+      const double la = node_lb(s, a);
+      const double lb = node_lb(s, b);
       if (la <= lb) {
         if (lb < best_axis) stack[top++] = {b, lb};
         if (la < best_axis) stack[top++] = {a, la};

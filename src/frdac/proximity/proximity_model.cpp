@@ -57,7 +57,7 @@ void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo
   s.topology = std::move(topo);
   if (vertices) s.positions.assign(vertices->begin(), vertices->end());
   s.mode = config_.mode;
-  const RefitStats st = refit_spheres(*s.topology, s.positions.data(), config_.mode, s.spheres, &s.blocks);
+  const RefitStats st = refit_spheres(*s.topology, s.positions.data(), config_.mode, s.spheres, &s.blocks, &s.slabs);
   res.max_kappa = st.max_kappa;
   res.degenerate = st.degenerate;
   res.flagged = st.flagged;

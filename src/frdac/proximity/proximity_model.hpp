@@ -60,6 +60,7 @@ struct Snapshot {
   std::vector<Vec3> positions;          ///< current vertices [m]
   std::vector<Sphere> spheres;          ///< per-node spheres of this version (see SphereMode)
   std::vector<TriBlock8> blocks;        ///< leaf-contiguous float copies of the leaf triangles
+  std::vector<LeafSlab> slabs;          ///< per-leaf normal slabs (second lower bound)
   SphereMode mode = SphereMode::Certified;
   std::uint64_t version = 0;
   double max_kappa = 0.0;

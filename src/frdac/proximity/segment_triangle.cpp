@@ -170,6 +170,8 @@ inline F8 gt(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
 inline F8 le(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
 inline F8 vand(F8 a, F8 b) { return {_mm256_and_ps(a.v, b.v)}; }
 inline F8 div(F8 a, F8 b) { return {_mm256_div_ps(a.v, b.v)}; }
+inline F8 uu_safe0(float uu) { return {_mm256_set1_ps(uu > 1e-30f ? uu : 1e-30f)}; }
+inline F8 inf0() { return {_mm256_set1_ps(std::numeric_limits<float>::infinity())}; }
 
 struct V3 {
   F8 x, y, z;
@@ -195,7 +197,8 @@ inline F8 point_edge2(const V3& w, const V3& v, F8 ee_safe) {
 }
 }  // namespace
 
-void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8]) {
+void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8],
+                                float cutoff2) {
   const V3 A{{_mm256_load_ps(blk.v[0])}, {_mm256_load_ps(blk.v[1])}, {_mm256_load_ps(blk.v[2])}};
   const V3 B{{_mm256_load_ps(blk.v[3])}, {_mm256_load_ps(blk.v[4])}, {_mm256_load_ps(blk.v[5])}};
   const V3 C{{_mm256_load_ps(blk.v[6])}, {_mm256_load_ps(blk.v[7])}, {_mm256_load_ps(blk.v[8])}};
@@ -207,6 +210,25 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
   const F8 uu = splat(uu_s);
   const F8 uu_safe = vmax(uu, tiny);
 
+  // Early out on the triangles' bounding spheres (centroid, farthest vertex).
+  if (cutoff2 < std::numeric_limits<float>::infinity()) {
+    const F8 third = splat(1.f / 3.f);
+    const V3 G{(A.x + B.x + C.x) * third, (A.y + B.y + C.y) * third, (A.z + B.z + C.z) * third};
+    const V3 ga = A - G, gb = B - G, gc = C - G;
+    const F8 rt = {_mm256_sqrt_ps(vmax(dot(ga, ga), vmax(dot(gb, gb), dot(gc, gc))).v)};
+    const V3 w = G - P0;
+    const F8 t = clamp01v(div(dot(w, U), uu_safe0(uu_s)));
+    const F8 dx = fnmadd(t, U.x, w.x), dy = fnmadd(t, U.y, w.y), dz = fnmadd(t, U.z, w.z);
+    const F8 dc = {_mm256_sqrt_ps(dot({dx, dy, dz}, {dx, dy, dz}).v)};
+    const F8 lb = dc - rt * splat(1.0001f);
+    const F8 lb2 = vmax(lb, splat(0.f)) * vmax(lb, splat(0.f));
+    // all lanes: lb >= 0 and lb^2 >= cutoff2 (NaN compares false, so NaN lanes do not skip)
+    const F8 far = vand(ge(lb, splat(0.f)), ge(lb2, splat(cutoff2)));
+    if (_mm256_movemask_ps(far.v) == 0xFF) {
+      _mm256_storeu_ps(out, inf0().v);
+      return;
+    }
+  }
   const V3 e0 = B - A, e1 = C - A, e2 = C - B;
   const V3 n = cross(e0, e1);
   const F8 nn = dot(n, n);
@@ -236,16 +258,25 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
     const F8 cross_in = vand(straddle, vand(ge(gx0, tol), vand(ge(gx1, tol), ge(gx2, tol))));
     best = sel(cross_in, splat(0.f), best);
   }
-  // Segment against each edge: clamped two-parameter solution (s = 0 when nearly parallel).
+  // Segment against each edge: clamped two-parameter solution. Within ~6 deg of parallel the float
+  // solution is ill-conditioned, so the term is replaced by a safe lower bound there:
+  // dist(S, edge) >= dist(S, midpoint) - |edge| / 2.
   auto segedge = [&](const V3& w, const V3& v) {
     const F8 e = dot(v, v), b = dot(U, v), c = dot(U, w), f = dot(v, w);
     const F8 e_safe = vmax(e, tiny);
     const F8 denom = fnmadd(b, b, uu * e);
-    const F8 ok = gt(denom, splat(1e-3f) * uu * e);
+    const F8 ok = gt(denom, splat(1e-2f) * uu * e);
     const F8 s0 = sel(ok, clamp01v(div(fnmadd(c, e, b * f), vmax(denom, tiny))), splat(0.f));
     const F8 t = clamp01v(div(fmadd(b, s0, f), e_safe));
     const F8 s = clamp01v(div(fnmadd(splat(1.f), c, b * t), uu_safe));
-    return residual2(w, s, U, t, v);
+    const F8 d2 = residual2(w, s, U, t, v);
+    // midpoint M relative to P0 is -(w + v / 2)
+    const F8 half = splat(0.5f);
+    const V3 m{splat(0.f) - fmadd(half, v.x, w.x), splat(0.f) - fmadd(half, v.y, w.y),
+               splat(0.f) - fmadd(half, v.z, w.z)};
+    const F8 dm = {_mm256_sqrt_ps(point_edge2(m, U, uu_safe).v)};
+    const F8 lbp = vmax(dm - half * F8{_mm256_sqrt_ps(e.v)}, splat(0.f));
+    return sel(ok, d2, vmin(d2, lbp * lbp));
   };
   best = vmin(best, segedge(w0, e0));
   best = vmin(best, segedge(w0, e1));
@@ -265,7 +296,7 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
   _mm256_storeu_ps(out, best.v);
 }
 #else
-void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8]) {
+void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8], float) {
   const Vec3 q0(p0[0], p0[1], p0[2]), q1(p1[0], p1[1], p1[2]);
   for (int l = 0; l < 8; ++l) {
     const Vec3 a(blk.v[0][l], blk.v[1][l], blk.v[2][l]);

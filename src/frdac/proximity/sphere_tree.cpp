@@ -12,7 +12,7 @@
 namespace frdac::proximity {
 namespace {
 
-inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk);
+inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, LeafSlab* slab = nullptr);
 
 struct Builder {
   const std::vector<Vec3>& V;
@@ -183,7 +183,7 @@ bool implicit_sphere(const SphereNode& node, const Vec3* P, double s, double deg
 namespace {
 // Gathers the leaf's 8 lanes x 3 vertices, computes the exact leaf sphere (box centre, farthest
 // vertex) and optionally the float block relative to the centre. Fixed-size loops (vectorised).
-inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk) {
+inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, LeafSlab* slab) {
   alignas(32) double rows[9][8];
   for (int lane = 0; lane < 8; ++lane)
     for (int k = 0; k < 3; ++k) {
@@ -207,10 +207,37 @@ inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk) 
       const double dx = rows[3 * k][lane] - c[0], dy = rows[3 * k + 1][lane] - c[1], dz = rows[3 * k + 2][lane] - c[2];
       r2 = std::max(r2, dx * dx + dy * dy + dz * dz);
     }
+  const double radius = std::sqrt(r2);
+  if (slab) {
+    double nx = 0, ny = 0, nz = 0;
+    for (int lane = 0; lane < 8; ++lane) {
+      const double ux = rows[3][lane] - rows[0][lane], uy = rows[4][lane] - rows[1][lane], uz = rows[5][lane] - rows[2][lane];
+      const double vx = rows[6][lane] - rows[0][lane], vy = rows[7][lane] - rows[1][lane], vz = rows[8][lane] - rows[2][lane];
+      nx += uy * vz - uz * vy;
+      ny += uz * vx - ux * vz;
+      nz += ux * vy - uy * vx;
+    }
+    const double nn = std::sqrt(nx * nx + ny * ny + nz * nz);
+    if (nn > 0.0) {
+      nx /= nn; ny /= nn; nz /= nn;
+    } else {
+      nx = ny = nz = 0.0;
+    }
+    double lo = 0.0, hi = 0.0;
+    for (int k = 0; k < 3; ++k)
+      for (int lane = 0; lane < 8; ++lane) {
+        const double h = nx * (rows[3 * k][lane] - c[0]) + ny * (rows[3 * k + 1][lane] - c[1]) +
+                         nz * (rows[3 * k + 2][lane] - c[2]);
+        lo = std::min(lo, h);
+        hi = std::max(hi, h);
+      }
+    const double pad = 1e-12 * radius;  // rounding of the dot products
+    *slab = {{nx, ny, nz}, lo - pad, hi + pad};
+  }
   if (blk)
     for (int r = 0; r < 9; ++r)
       for (int lane = 0; lane < 8; ++lane) blk->v[r][lane] = static_cast<float>(rows[r][lane] - c[r % 3]);
-  return {{c[0], c[1], c[2]}, std::sqrt(r2)};
+  return {{c[0], c[1], c[2]}, radius};
 }
 }  // namespace
 
@@ -223,6 +250,8 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
                                                            const SphereTreeConfig& config) {
   if (config.leaf_size < 1 || config.leaf_size > 8)
     throw std::invalid_argument("build_sphere_topology: leaf_size must be in 1..8");
+  if (config.certify_depth < 1 || config.certify_depth > 5)
+    throw std::invalid_argument("build_sphere_topology: certify_depth must be in 1..5");
   if (!(config.stretch_factor >= 1.0))
     throw std::invalid_argument("build_sphere_topology: stretch_factor must be >= 1");
   const auto nv = static_cast<int>(vertices.size());
@@ -268,24 +297,55 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
   }
   for (int i = static_cast<int>(topo->nodes.size()) - 1; i >= 0; --i)
     if (!topo->nodes[i].is_leaf() && !topo->nodes[i].anchored()) topo->unanchored.push_back(i);
+  // rho_C: the certified rule at the build pose, so that kappa^C = 1 there.
+  for (auto& n : topo->nodes) n.rho_C = 1.0;
+  refit_spheres(*topo, vertices.data(), SphereMode::Certified, spheres);
+  for (std::size_t i = 0; i < topo->nodes.size(); ++i) {
+    SphereNode& n = topo->nodes[i];
+    if (n.is_leaf() || !n.anchored()) continue;
+    Sphere imp;
+    if (implicit_sphere(n, vertices.data(), config.stretch_factor, 0.0, imp))
+      n.rho_C = spheres[i].r / (imp.r / (config.stretch_factor * n.rho_I));  // r^C / L0
+  }
   return topo;
 }
 
 RefitStats refit_spheres(const SphereTopology& topo, const Vec3* P, SphereMode mode, std::vector<Sphere>& S,
-                         std::vector<TriBlock8>* blocks) {
+                         std::vector<TriBlock8>* blocks, std::vector<LeafSlab>* slabs) {
   RefitStats st;
   S.resize(topo.nodes.size());
   if (blocks) blocks->resize(topo.num_leaves());
+  if (slabs) slabs->resize(topo.num_leaves());
   const double s = topo.config.stretch_factor;
   // Leaves (and their float copies).
   const std::int32_t* ids = topo.leaf_lane_verts.data();
   for (std::size_t l = 0; l < topo.num_leaves(); ++l)
-    S[topo.leaf_node[l]] = leaf_pass(ids + 24 * l, P, blocks ? &(*blocks)[l] : nullptr);
+    S[topo.leaf_node[l]] = leaf_pass(ids + 24 * l, P, blocks ? &(*blocks)[l] : nullptr, slabs ? &(*slabs)[l] : nullptr);
   auto centre = [](const Sphere& x) { return Vec3(x.c[0], x.c[1], x.c[2]); };
+  // Certified radius about c: max over the descendants `certify_depth` levels down (or leaves).
+  // Every descendant sphere already contains its subtree, so the result contains node i's.
+  const int kdepth = std::max(1, topo.config.certify_depth);
   auto enclose = [&](const Vec3& c, int i) {
-    const Sphere& l = S[i + 1];
-    const Sphere& r = S[topo.nodes[i].right];
-    return std::max((c - centre(l)).norm() + l.r, (c - centre(r)).norm() + r.r);
+    int stack[64];
+    int depth[64];
+    int top = 0;
+    double r = 0.0;
+    stack[top] = i + 1; depth[top++] = 1;
+    stack[top] = topo.nodes[i].right; depth[top++] = 1;
+    while (top > 0) {
+      --top;
+      const int j = stack[top], d = depth[top];
+      const SphereNode& n = topo.nodes[j];
+      if (d >= kdepth || n.is_leaf()) {
+        const Sphere& sj = S[j];
+        const double dx = c[0] - sj.c[0], dy = c[1] - sj.c[1], dz = c[2] - sj.c[2];
+        r = std::max(r, std::sqrt(dx * dx + dy * dy + dz * dz) + sj.r);
+      } else {
+        stack[top] = j + 1; depth[top++] = d + 1;
+        stack[top] = n.right; depth[top++] = d + 1;
+      }
+    }
+    return r;
   };
   if (mode == SphereMode::Implicit) {
     // Unanchored nodes get the plain-refit sphere of their children's (possibly implicit) spheres.

@@ -37,6 +37,7 @@ struct SphereTreeConfig {
   int leaf_size = 8;            ///< B, triangles per leaf, 1..8 (8 = one SIMD block)
   double min_anchor_area = 0.1; ///< build guard: |m| >= this * L^2, else the node is unanchored
   double degenerate_area = 1e-3;///< run-time guard: |m| < this * L^2 marks the node degenerate
+  int certify_depth = 3;        ///< mode C radius: max over descendants this many levels down (1 = children)
 };
 
 /// Static (per-topology) node record, 64 bytes.
@@ -56,6 +57,14 @@ struct SphereNode {
 struct Sphere {
   double c[3];
   double r;
+};
+
+/// Leaf slab: every vertex v of the leaf satisfies lo <= n . (v - c) <= hi, with c the leaf sphere
+/// centre and n the unit mean normal of the leaf (n = 0 when undefined). The segment's distance to
+/// the slab is a second, exact lower bound that is much tighter than the sphere for flat patches.
+struct LeafSlab {
+  double n[3];
+  double lo, hi;
 };
 
 /// The static hierarchy of one mesh topology.
@@ -101,9 +110,10 @@ struct RefitStats {
 /// Recomputes per-frame spheres into `spheres` (size = nodes) for the given mode:
 ///  - Certified/Refit: every node (one reverse sweep); returns kappa and monitor counts;
 ///  - Implicit: leaves and unanchored internal nodes only (the rest is evaluated in the query).
-/// When `blocks` is non-null (size = leaves), the leaf-contiguous float copies of the leaf triangles
-/// (relative to the leaf centre) are refreshed in the same pass.
+/// When `blocks` / `slabs` are non-null (size = leaves), the leaf-contiguous float copies of the
+/// leaf triangles (relative to the leaf centre) and the leaf slabs are refreshed in the same pass.
 RefitStats refit_spheres(const SphereTopology& topo, const Vec3* positions, SphereMode mode,
-                         std::vector<Sphere>& spheres, std::vector<TriBlock8>* blocks = nullptr);
+                         std::vector<Sphere>& spheres, std::vector<TriBlock8>* blocks = nullptr,
+                         std::vector<LeafSlab>* slabs = nullptr);
 
 }  // namespace frdac::proximity
