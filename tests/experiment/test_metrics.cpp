@@ -369,3 +369,23 @@ TEST(StudySummary, ShapeAndTests) {
   EXPECT_EQ(df["t_test_d_traj"]["status"], "too_few_samples");
   std::filesystem::remove_all(dir);
 }
+
+TEST(StudySummary, ResultDoesNotDependOnTheOrderRunsAreAdded) {
+  std::vector<fe::RunLog> logs;
+  for (int run = 1; run <= 3; ++run) {
+    for (auto m : {fe::Method::Ours, fe::Method::Ryden}) {
+      logs.push_back(scripted_run(m, run, (m == fe::Method::Ours ? 0.0 : 0.003) + 0.001 * run));
+    }
+  }
+  fe::StudySummary forward, backward;
+  for (const auto& l : logs) forward.add(l);
+  for (auto it = logs.rbegin(); it != logs.rend(); ++it) backward.add(*it);
+  EXPECT_EQ(forward.to_json().dump(), backward.to_json().dump());
+  // one run per method of a scenario: the per-tick test uses that run, whichever run number it has
+  fe::StudySummary single;
+  single.add(scripted_run(fe::Method::Ours, 3));
+  single.add(scripted_run(fe::Method::Ryden, 2, 0.004));
+  const auto j = single.to_json();
+  EXPECT_EQ(j["scenarios"]["static"]["t_test_d_traj"]["basis"], "per_tick_samples_first_run");
+  EXPECT_EQ(j["scenarios"]["static"]["t_test_d_traj"]["n_ours"], 3);
+}

@@ -334,12 +334,24 @@ void StudySummary::add(const RunMetrics& metrics, std::span<const double> d_traj
                        std::span<const double> d_phantom_samples) {
   Entry e;
   e.metrics = metrics;
-  const bool first = std::none_of(runs_.begin(), runs_.end(), [&](const Entry& r) {
-    return r.metrics.info.scenario == metrics.info.scenario && r.metrics.info.method == metrics.info.method;
-  });
-  if (first) {  // keep per-tick samples only for the first run of each scenario/method (bounded memory)
+  // Keep per-tick samples only for the lowest-numbered run of each scenario/method (bounded memory,
+  // and the same result whatever order the runs are added in).
+  Entry* holder = nullptr;
+  for (auto& r : runs_) {
+    if (r.metrics.info.scenario == metrics.info.scenario && r.metrics.info.method == metrics.info.method &&
+        r.holds_samples) {
+      holder = &r;
+    }
+  }
+  if (holder == nullptr || metrics.info.run < holder->metrics.info.run) {
+    if (holder != nullptr) {
+      holder->d_traj_ticks = {};
+      holder->d_phantom_ticks = {};
+      holder->holds_samples = false;
+    }
     e.d_traj_ticks.assign(d_traj_samples.begin(), d_traj_samples.end());
     e.d_phantom_ticks.assign(d_phantom_samples.begin(), d_phantom_samples.end());
+    e.holds_samples = true;
   }
   if (std::find(order_.begin(), order_.end(), metrics.info.scenario) == order_.end()) {
     order_.push_back(metrics.info.scenario);
@@ -477,9 +489,10 @@ nlohmann::json StudySummary::to_json() const {
     const bool per_run_basis = pm[0].d_traj.size() >= 2 && pm[1].d_traj.size() >= 2;
     auto first_ticks = [&](int mi, bool traj) -> std::span<const double> {
       if (pm[mi].runs.empty()) return {};
-      // the entry that holds the samples is the first one added for this scenario/method
+      // the entry that holds the samples: the lowest-numbered run of this scenario/method
       for (const auto& e : runs_) {
-        if (e.metrics.info.scenario == name && e.metrics.info.method == (mi == 0 ? Method::Ours : Method::Ryden)) {
+        if (e.holds_samples && e.metrics.info.scenario == name &&
+            e.metrics.info.method == (mi == 0 ? Method::Ours : Method::Ryden)) {
           return traj ? std::span<const double>(e.d_traj_ticks) : std::span<const double>(e.d_phantom_ticks);
         }
       }

@@ -202,14 +202,16 @@ void write_reference_csv(const std::string& study_dir, std::string_view scenario
 /// Aggregates runs per scenario and method and writes DIR/summary.json:
 /// {"scenarios": {NAME: {"ours": {...}, "ryden": {...}, "p_value_d_traj": p, ...}}, ...}.
 /// Welch t-test on d_traj per scenario: over per-run means when both methods have >= 2 runs, else
-/// over the per-tick samples of run 1 (the paper's static test "across a single trial").
+/// over the per-tick samples of the lowest-numbered run (the paper's static test "across a single
+/// trial"). The result does not depend on the order runs are added in, so a runner can add each run
+/// as soon as it finishes and free its RunLog.
 class StudySummary {
  public:
   /// `scenario_order`: names in the order to report (others are appended in order of arrival).
   explicit StudySummary(std::vector<std::string> scenario_order = {});
 
-  /// Adds a finished run (computes its metrics; keeps per-tick d_traj / d_phantom samples of run 1
-  /// of each scenario and method for the single-trial test). Not thread-safe.
+  /// Adds a finished run (computes its metrics; keeps per-tick d_traj / d_phantom samples of the
+  /// lowest-numbered run of each scenario and method for the single-trial test). Not thread-safe.
   void add(const RunLog& log);
   /// Adds precomputed metrics with the per-tick samples (empty spans allowed).
   void add(const RunMetrics& metrics, std::span<const double> d_traj_samples = {},
@@ -225,8 +227,9 @@ class StudySummary {
  private:
   struct Entry {
     RunMetrics metrics;
-    std::vector<double> d_traj_ticks;     // only for the first run of a scenario/method
+    std::vector<double> d_traj_ticks;     // only for the lowest-numbered run of a scenario/method
     std::vector<double> d_phantom_ticks;
+    bool holds_samples = false;
   };
   std::vector<std::string> order_;
   std::vector<Entry> runs_;
