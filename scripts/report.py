@@ -373,7 +373,7 @@ def fig6_static_boxplots(study, out):
                 ds = (sc.get(m) or {}).get("d_safe_mm")
                 if ds:
                     ax.axhline(ds, color=COLOR[m], ls="--", lw=1, label=f"d_safe {SHORT_LABEL[m]} {ds:g} mm")
-            ax.legend(fontsize=7, loc="lower right")
+            ax.legend(fontsize=7, loc="best")
         t = sc.get(key) or {}
         p = t.get("p")
         if len(present) == 2 and t.get("status") in ("ok", "zero_variance"):
