@@ -79,6 +79,9 @@ void add(frdac::cli::Parents& p) {
     j["raw_regions"] = regions;
     j["regions_covered"] = t.regions;
     j["fit_rms_mm"] = t.circle.rms * 1e3;
+    j["min_signed_distance_mm"] = sd.min_signed * 1e3;
+    j["points_inside_tissue"] = sd.inside;
+    j["attempts"] = t.attempts;
     j["frame"] = "model (= world at rest), metres in the CSV";
     if (!o->out.empty()) j["out"] = o->out;
     frdac::cli::print_json(j);

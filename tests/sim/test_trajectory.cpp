@@ -6,6 +6,8 @@
 
 #include "frdac/sim/circle_fit.hpp"
 #include "frdac/sim/primitives.hpp"
+#include "frdac/sim/psm.hpp"
+#include "frdac/sim/scene.hpp"
 #include "frdac/sim/trajectory.hpp"
 #ifdef FRDAC_SIM_HAVE_PHANTOM
 #include "frdac/phantom/phantom.hpp"
@@ -126,6 +128,15 @@ TEST(ReferenceTrajectory, OffsetAwayFromTheTissueOnAPlane) {
   const auto bad = make_reference_trajectory(mesh, c);
   EXPECT_EQ(bad.status, ReferenceTrajectory::Status::TooFewRegions);
   EXPECT_FALSE(bad.reason.empty());
+  // A clearance the plane cannot give (d_n 10 mm < 15 mm) after every attempt.
+  c = TrajectoryConfig{};
+  c.ring_centre = Vec3::Zero();
+  c.ring_radius = 0.03;
+  c.min_clearance = 0.015;
+  c.max_attempts = 3;
+  const auto close = make_reference_trajectory(mesh, c);
+  EXPECT_EQ(close.status, ReferenceTrajectory::Status::TooCloseToTissue);
+  EXPECT_EQ(close.attempts, 3);
   // Nothing faces the viewer.
   c = TrajectoryConfig{};
   c.view_direction = -Vec3::UnitY();
@@ -138,6 +149,11 @@ TEST(SurfaceDistance, MatchesAnalyticSphere) {
   EXPECT_NEAR(d.per_point[0], 0.03, 2e-4);   // facets are inscribed: slightly farther
   EXPECT_NEAR(d.per_point[1], 0.01, 2e-4);
   EXPECT_DOUBLE_EQ(d.min, std::min(d.per_point[0], d.per_point[1]));
+  EXPECT_EQ(d.inside, 0u);
+  const auto in = surface_distance({Vec3(0, 0, 0.01), Vec3(0.0, 0.015, 0.0)}, s);
+  EXPECT_EQ(in.inside, 2u);
+  EXPECT_NEAR(in.signed_per_point[0], -0.01, 2e-4);
+  EXPECT_NEAR(in.min_signed, -0.01, 2e-4);
 }
 
 TEST(ReferenceTrajectory, Ref1AndRef2OnThePhantom) {
@@ -152,8 +168,15 @@ TEST(ReferenceTrajectory, Ref1AndRef2OnThePhantom) {
     EXPECT_GE(t.regions, 3u);
     EXPECT_GT(t.circle.normal.dot(-Vec3::UnitY()), 0.5);   // towards the camera/robot side
     const auto sd = surface_distance(t.points_model, mesh);
-    EXPECT_GT(sd.min, 0.0);
+    EXPECT_EQ(sd.inside, 0u);                       // never inside the tissue
+    EXPECT_GE(sd.min_signed, cfg.min_clearance);    // and clear of it
     EXPECT_GT(sd.mean, 0.5 * cfg.offset);
+    EXPECT_LT(sd.mean, 3.0 * cfg.offset);
+    // Every target is reachable by the PSM placed for this reference.
+    const auto scene = SceneConfig::for_reference(ref);
+    const PsmKinematics kin;
+    for (const auto& p : t.points_model)
+      EXPECT_EQ(kin.inverse(scene.T_world_psmbase.inverse() * p).status, PsmKinematics::Status::Ok);
   }
 #else
   GTEST_SKIP() << "phantom library (generate_phantom) not available in this build";

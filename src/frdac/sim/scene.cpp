@@ -20,12 +20,20 @@ Rigid3 look_at_camera(const Vec3& eye, const Vec3& target, const Vec3& right) {
   return T;
 }
 
-SceneConfig SceneConfig::default_scene() {
+SceneConfig SceneConfig::default_scene() { return around(Vec3(kArchRoi[0], kArchRoi[1], kArchRoi[2])); }
+
+SceneConfig SceneConfig::for_reference(int ref) {
+  if (ref == 1) return around(Vec3(kAbdomenRoi[0], kAbdomenRoi[1], kAbdomenRoi[2]));
+  if (ref == 2) return around(Vec3(kArchRoi[0], kArchRoi[1], kArchRoi[2]));
+  throw std::invalid_argument("SceneConfig::for_reference: ref must be 1 or 2");
+}
+
+SceneConfig SceneConfig::around(const Vec3& roi) {
   SceneConfig s;
-  // Region of interest: anterior wall over the aortic arch / ascending aorta (trajectory area).
-  s.roi_world = Vec3(0.005, -0.015, 0.060);
-  // Camera: 0.55 m anterior of the ROI wall, looking +y, aimed at the phantom's mid-length.
-  const Vec3 eye(0.005, s.roi_world.y() - 0.550, -0.090);
+  s.roi_world = roi;
+  // Camera (fixed for every ROI): 0.55 m anterior of the arch wall, looking +y, aimed at the
+  // phantom's mid-length so the whole phantom is in view.
+  const Vec3 eye(0.005, kArchRoi[1] - 0.550, -0.090);
   s.T_world_camera = look_at_camera(eye, eye + Vec3::UnitY(), Vec3::UnitZ());
   // PSM: RCM 0.13 m from the ROI, anterior, tilted to patient-left and cranial.
   const Vec3 dir = Vec3(0.40, -0.80, 0.45).normalized();   // ROI -> RCM

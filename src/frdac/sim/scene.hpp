@@ -26,8 +26,16 @@ struct SceneConfig {
   Vec3 roi_world = Vec3::Zero();                ///< region of interest on the anterior wall [m]
   Vec3 home_tip_world = Vec3::Zero();           ///< PSM home tip position [m]
 
-  /// The default scene described above.
+  /// The default scene described above (PSM around the arch ROI, where Ref2 / the dynamic runs are).
   [[nodiscard]] static SceneConfig default_scene();
+  /// Same camera; the RCM placed 0.13 m from `roi_world` (anterior, tilted to patient-left and cranial).
+  [[nodiscard]] static SceneConfig around(const Vec3& roi_world);
+  /// Scene for a reference trajectory: 1 -> abdominal ROI (Ref1, static), 2 -> arch ROI (Ref2, dynamic).
+  /// Throws std::invalid_argument for another value.
+  [[nodiscard]] static SceneConfig for_reference(int ref);
+
+  static constexpr double kArchRoi[3] = {0.005, -0.015, 0.060};     ///< anterior wall over AA / arch [m]
+  static constexpr double kAbdomenRoi[3] = {0.002, 0.026, -0.205};  ///< anterior wall at the celiac / SMA [m]
 
   /// Ground-truth hand-eye transform: camera -> PSM base.
   [[nodiscard]] Rigid3 T_psmbase_camera() const { return T_world_psmbase.inverse() * T_world_camera; }

@@ -22,7 +22,7 @@
 namespace frdac::sim {
 
 struct TrajectoryConfig {
-  Vec3 ring_centre = Vec3(0.005, 0.0, 0.060);  ///< ideal ring centre (model frame) [m]; depth along the view is ignored
+  Vec3 ring_centre = Vec3(0.005, 0.0, 0.045);  ///< ideal ring centre (model frame) [m]; depth along the view is ignored
   Vec3 view_direction = Vec3::UnitY();         ///< from the viewer towards the tissue (camera looks +y)
   Vec3 ring_reference = Vec3::UnitZ();         ///< in-plane direction of ring angle 0
   double ring_radius = 0.035;                  ///< [m]
@@ -33,16 +33,21 @@ struct TrajectoryConfig {
   int n_full = 72;                             ///< sampled points
   bool repeat_first = false;                   ///< linspace(0, 2 pi, n) sampling (last = first)
   int min_regions = 3;                         ///< distinct region labels required among the picks
+  double min_clearance = 0.002;                ///< [m] every point must be outside the tissue by at least this
+  int max_attempts = 24;                       ///< re-picks (new jitter, ring radius +-10 %, +-20 %, ...) before giving up
   std::uint64_t seed = 1;
 
-  /// Ref1 (static experiments): d_n = 10 mm, over AA / arch / arch branches / proximal DTA.
+  /// Ref1 (static experiments): d_n = 10 mm, 30 mm ring over the visceral segment (abdominal aorta,
+  /// celiac, SMA, renals), whose anterior faces are nearly coplanar. (Rings over the arch need
+  /// d_n > ~15 mm to clear the arch, which bulges towards the viewer between AA and DTA.)
   [[nodiscard]] static TrajectoryConfig ref1();
-  /// Ref2 (dynamic experiments): d_n = 20 mm, larger ring reaching further down the DTA.
+  /// Ref2 (dynamic experiments): d_n = 20 mm, 45 mm ring over AA / arch / BCA / LCCA / LSA / DTA,
+  /// where the respiratory weights are largest.
   [[nodiscard]] static TrajectoryConfig ref2();
 };
 
 struct ReferenceTrajectory {
-  enum class Status { Ok, BadConfig, NoCandidates, TooFewRegions, FitFailed };
+  enum class Status { Ok, BadConfig, NoCandidates, TooFewRegions, FitFailed, TooCloseToTissue };
   Status status = Status::BadConfig;
   std::string reason;
   std::vector<Vec3> points_model;              ///< N_full points [m]
@@ -52,18 +57,28 @@ struct ReferenceTrajectory {
   std::vector<Vec3> raw_points;                ///< their positions [m]
   std::vector<std::uint8_t> raw_labels;        ///< their region labels (255 if the mesh has none)
   std::size_t regions = 0;                     ///< distinct labels among the picks
+  int attempts = 0;                            ///< picks tried until the clearance held (1 = first)
+  double ring_radius = 0.0;                    ///< ideal ring radius of the accepted attempt [m]
+  double min_signed_distance = 0.0;            ///< [m] min signed distance of the points to the tissue (> 0 outside)
   [[nodiscard]] bool ok() const { return status == Status::Ok; }
 };
 [[nodiscard]] const char* to_string(ReferenceTrajectory::Status s);
 
 /// Builds a reference trajectory on `mesh_model` (uses its vertex normals, or area-weighted ones
-/// if absent, and its labels).
+/// if absent, and its labels). Like a person checking the result in a viewer, it rejects a circle
+/// that enters the tissue or comes closer than `min_clearance` and re-picks deterministically
+/// (attempt a uses seed derive_seed(seed, a) and the ring radius scaled by 1, 0.9, 1.1, 0.8, 1.2, ...).
 [[nodiscard]] ReferenceTrajectory make_reference_trajectory(const TriangleMesh& mesh_model, const TrajectoryConfig& config);
 
-/// Unsigned distances from points to a mesh surface (exact, brute force with box culling).
+/// Distances from points to a mesh surface (exact closest points, brute force with box culling).
+/// The sign is that of (p - q) . n(q), n interpolated from the vertex normals at the closest point q:
+/// positive outside an outward-oriented mesh (reliable for smooth meshes, points not on the surface).
 struct SurfaceDistance {
-  double min = 0.0, mean = 0.0, max = 0.0;     ///< [m]
-  std::vector<double> per_point;               ///< [m]
+  double min = 0.0, mean = 0.0, max = 0.0;     ///< unsigned [m]
+  double min_signed = 0.0;                     ///< [m] (< 0: some point is inside)
+  std::size_t inside = 0;                      ///< points with negative signed distance
+  std::vector<double> per_point;               ///< unsigned [m]
+  std::vector<double> signed_per_point;        ///< [m]
 };
 [[nodiscard]] SurfaceDistance surface_distance(const std::vector<Vec3>& points, const TriangleMesh& mesh);
 
