@@ -22,7 +22,7 @@ struct Options {
 };
 
 [[noreturn]] void fail(const std::string& why) {
-  frdac::cli::progress("deformation: " + why);
+  frdac::cli::progress(why.rfind("deformation: ", 0) == 0 ? why : "deformation: " + why);
   throw CLI::RuntimeError(1);
 }
 

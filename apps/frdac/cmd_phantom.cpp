@@ -25,7 +25,7 @@ struct Options {
 };
 
 [[noreturn]] void fail(const std::string& why) {
-  frdac::cli::progress("phantom: " + why);
+  frdac::cli::progress(why.rfind("phantom: ", 0) == 0 ? why : "phantom: " + why);
   throw CLI::RuntimeError(1);
 }
 
