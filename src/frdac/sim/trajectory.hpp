@@ -38,7 +38,7 @@ struct TrajectoryConfig {
   std::uint64_t seed = 1;
 
   /// Ref1 (static experiments): d_n = 10 mm, 30 mm ring over the visceral segment (abdominal aorta,
-  /// celiac, SMA, renals), whose anterior faces are nearly coplanar. (Rings over the arch need
+  /// renals, distal DTA), whose anterior faces are nearly coplanar. (Rings over the arch need
   /// d_n > ~15 mm to clear the arch, which bulges towards the viewer between AA and DTA.)
   [[nodiscard]] static TrajectoryConfig ref1();
   /// Ref2 (dynamic experiments): d_n = 20 mm, 45 mm ring over AA / arch / BCA / LCCA / LSA / DTA,
