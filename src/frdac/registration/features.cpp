@@ -146,6 +146,14 @@ FeatureSet compute_fpfh(const std::vector<Vec3>& points, const std::vector<Vec3>
   std::vector<char> qn_ok(nq, 0);
   for (std::size_t q = 0; q < nq; ++q) {
     const Vec3& p = query_point(q);
+    if (reference_normals && cfg.normals_from_reference) {
+      const Vec3& r = (*reference_normals)[static_cast<std::size_t>(query_input_index(q))];
+      if (r.allFinite() && r.norm() > 0.5) {
+        qn[q] = r.normalized();
+        qn_ok[q] = 1;
+      }
+      continue;
+    }
     Vec3 sum = Vec3::Zero();
     Mat3 sxx = Mat3::Zero();
     int k = 0;
@@ -159,7 +167,7 @@ FeatureSet compute_fpfh(const std::vector<Vec3>& points, const std::vector<Vec3>
     const Vec3 mean = sum / k;
     const Mat3 cov = sxx / k - mean * mean.transpose();
     Eigen::SelfAdjointEigenSolver<Mat3> es;
-    es.computeDirect(cov);
+    es.compute(cov);
     Vec3 n = es.eigenvectors().col(0);
     if (!n.allFinite() || n.norm() < 0.5) continue;
     n.normalize();
@@ -342,7 +350,9 @@ MatchResult FeatureMatcher::match(const FeatureSet& camera, const MatchConfig& c
   for (std::size_t j = 0; j < nc; ++j) {
     std::uint32_t idx[2] = {0, 0};
     float d[2] = {0.f, std::numeric_limits<float>::infinity()};
-    impl_->tree->knnSearch(camera.row(j), k, idx, d);
+    nanoflann::KNNResultSet<float, std::uint32_t> rs(k);
+    rs.init(idx, d);
+    impl_->tree->findNeighbors(rs, camera.row(j), nanoflann::SearchParams(32, cfg.kd_eps));
     fwd[j] = {idx[0], d[0], k > 1 ? d[1] : std::numeric_limits<float>::infinity()};
   }
   std::vector<char> keep(nc, 1);
@@ -360,7 +370,10 @@ MatchResult FeatureMatcher::match(const FeatureSet& camera, const MatchConfig& c
     for (std::size_t u = 0; u < uniq.size(); ++u) {
       std::uint32_t idx = 0;
       float d = 0.f;
-      ctree.knnSearch(impl_->data.data() + static_cast<std::size_t>(uniq[u]) * kFpfhDim, 1, &idx, &d);
+      nanoflann::KNNResultSet<float, std::uint32_t> rs(1);
+      rs.init(&idx, &d);
+      ctree.findNeighbors(rs, impl_->data.data() + static_cast<std::size_t>(uniq[u]) * kFpfhDim,
+                          nanoflann::SearchParams(32, cfg.kd_eps));
       best_cam[u] = idx;
     }
     for (std::size_t j = 0; j < nc; ++j) {

@@ -43,13 +43,15 @@ enum class FeaturePoints { Surface, All };
 struct FeatureConfig {
   double normal_radius = 0.02;    ///< [m] PCA neighbourhood for normals
   double feature_radius = 0.06;   ///< [m] SPFH/FPFH neighbourhood
-  double surface_spacing = 0.004; ///< [m] grid spacing of the search surface; 0 = all points
+  double surface_spacing = 0.006; ///< [m] grid spacing of the search surface; 0 = all points
   bool same_side_neighbours = true; ///< use only neighbours whose normal faces the same side (n_p.n_q > 0):
                                     ///< a cheap self-occlusion model so model and partial camera
                                     ///< neighbourhoods agree on thin tubes
   FeaturePoints points = FeaturePoints::Surface;
   Vec3 viewpoint = Vec3::Zero();  ///< [m] normals face this point when no reference normals are given
   std::size_t min_neighbours = 5; ///< points with fewer surface neighbours get no feature
+  bool normals_from_reference = false; ///< use the reference normals as they are (no PCA); else PCA
+                                       ///< normals oriented by them (same estimator on both clouds)
 
   /// The paper's literal radii (normal 0.06 m, feature 0.02 m), Sec. III-F.
   [[nodiscard]] static FeatureConfig paper_literal() {
@@ -100,6 +102,8 @@ struct MatchConfig {
   std::size_t max_correspondences = 300; ///< cap (most distinctive first); 0 = no cap. The measured
                                          ///< anchor (spec) puts TEASER++ over budget above a few hundred
   std::uint64_t seed = 1;          ///< for the tuple test
+  float kd_eps = 0.0f;             ///< approximate 33-D search: neighbours within (1 + eps) of the true
+                                   ///< nearest distance (0 = exact)
 };
 
 struct MatchResult {

@@ -44,7 +44,52 @@ RegistrationTracker::RegistrationTracker(const PointCloud& model, TrackerConfig 
   }
   model_pts_ = model.points;
   Stopwatch sw;
-  model_feat_ = compute_fpfh(model_pts_, model.has_normals() ? &model.normals : nullptr, cfg_.model_features);
+  if (cfg_.model_views <= 0) {
+    model_feat_ = compute_fpfh(model_pts_, model.has_normals() ? &model.normals : nullptr, cfg_.model_features);
+  } else {
+    // Normals first (for the culling): the mesh normals, or one PCA pass on the whole model.
+    std::vector<Vec3> nrm;
+    if (model.has_normals()) {
+      nrm = model.normals;
+    } else {
+      FeatureConfig nc = cfg_.model_features;
+      const FeatureSet tmp = compute_fpfh(model_pts_, nullptr, nc);
+      nrm.assign(model_pts_.size(), Vec3::Zero());
+      for (std::size_t k = 0; k < tmp.size(); ++k) nrm[static_cast<std::size_t>(tmp.indices[k])] = tmp.normals[k];
+    }
+    std::vector<Vec3> dirs;
+    for (int x = -1; x <= 1; ++x)
+      for (int y = -1; y <= 1; ++y)
+        for (int z = -1; z <= 1; ++z)
+          if (x || y || z) dirs.push_back(Vec3(x, y, z).normalized());
+    dirs.resize(std::min<std::size_t>(dirs.size(), static_cast<std::size_t>(cfg_.model_views)));
+    FeatureConfig vc = cfg_.model_features;
+    vc.points = cfg_.camera_features.points;  // keypoints like the camera side
+    vc.surface_spacing = cfg_.camera_features.surface_spacing;
+    std::vector<Vec3> sub, subn;
+    std::vector<int> map;
+    for (const Vec3& d : dirs) {
+      sub.clear();
+      subn.clear();
+      map.clear();
+      for (std::size_t i = 0; i < model_pts_.size(); ++i)
+        if (nrm[i].dot(-d) > cfg_.view_cos) {
+          sub.push_back(model_pts_[i]);
+          subn.push_back(nrm[i]);
+          map.push_back(static_cast<int>(i));
+        }
+      if (sub.size() < 10) continue;
+      const FeatureSet f = compute_fpfh(sub, &subn, vc);
+      for (std::size_t k = 0; k < f.size(); ++k) {
+        model_feat_.indices.push_back(map[static_cast<std::size_t>(f.indices[k])]);
+        model_feat_.normals.push_back(f.normals[k]);
+      }
+      model_feat_.data.insert(model_feat_.data.end(), f.data.begin(), f.data.end());
+      model_feat_.normals_ms += f.normals_ms;
+      model_feat_.fpfh_ms += f.fpfh_ms;
+    }
+    if (model_feat_.indices.empty()) model_feat_.reason = "no view produced features";
+  }
   model_features_ms_ = sw.elapsed_ms();
   if (model_feat_.size() == 0) {
     model_reason_ = "no model features: " + model_feat_.reason;

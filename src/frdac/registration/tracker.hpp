@@ -47,6 +47,11 @@ struct TrackerConfig {
   IcpConfig first_icp{};            ///< dense refinement after the global solve
   IcpConfig frame_icp{};            ///< warm-started refinement per frame (fewer iterations)
   std::size_t icp_model_points = 1500; ///< model points used by the dense ICP (uniform subset)
+  int model_views = 26;             ///< > 0: model features per virtual view (view directions on the
+                                    ///< cube's faces, edges and corners; back-face culled at
+                                    ///< `view_cos`), so model neighbourhoods look like a partial camera
+                                    ///< view; 0: one feature set on the whole model
+  double view_cos = 0.2;            ///< a model point is seen from view d when n . (-d) > view_cos
   std::size_t max_camera_points = 8000; ///< larger clouds are downsampled (index stride) first
   std::size_t min_camera_points = 50;   ///< fewer -> InvalidInput
   double reuse_gate = 0.006;        ///< [m] nearest-neighbour gate mapping reused pairs onto a new frame

@@ -1,0 +1,349 @@
+/// `frdac bench registration --json [--seed S] [--noise-scale K] [--level L]`
+///
+/// AC-generation benchmark at the paper's registration size (8,000, 8,000): the procedural phantom
+/// (model: 8,000 points sampled on the rest mesh), the simulated depth camera (partial view, noise,
+/// dropouts) on the deforming phantom, camera clouds uniformly downsampled to 8,000 points, and a
+/// breathing sequence at 10 Hz. Our tracker (first round: features + matching + robust solve +
+/// affine refinement; later frames: reused correspondences) against Open3D 0.16 RANSAC (with
+/// scaling) and FGR on the same clouds, features and correspondences, all single-threaded, in the
+/// same process. Errors: the paper's (1/N) sum |P_gt - P_reg| over all model mesh vertices, against
+/// the true deformed mesh mapped into the camera frame; the oracle is the best (LS) affine from the
+/// ground-truth vertex correspondences.
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numeric>
+#include <random>
+
+#include "command.hpp"
+#include "frdac/core/downsample.hpp"
+#include "frdac/core/mesh_ops.hpp"
+#include "frdac/core/rng.hpp"
+#include "frdac/core/timer.hpp"
+#include "frdac/phantom/deformation.hpp"
+#include "frdac/phantom/phantom.hpp"
+#include "frdac/registration/affine.hpp"
+#include "frdac/registration/open3d_anchors.hpp"
+#include "frdac/registration/tracker.hpp"
+#include "frdac/sim/depth_camera.hpp"
+#include "frdac/sim/scene.hpp"
+
+namespace {
+
+using namespace frdac;
+namespace reg = frdac::registration;
+
+struct Options {
+  std::uint64_t seed = 1;
+  double noise_scale = 1.0;
+  std::string level = "fast";
+  int frames = 20;
+  std::size_t model_points = 8000;
+  std::size_t camera_points = 8000;
+  std::size_t triangles = 122806;
+  bool paper_literal_radii = false;
+  bool similarity_only = false;
+  bool open3d = true;
+  bool json = false;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+double mean(const std::vector<double>& v) {
+  if (v.empty()) return std::nan("");
+  return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+}
+double maxv(const std::vector<double>& v) { return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end()); }
+
+/// Area-weighted random surface samples of a mesh with interpolated vertex normals (seeded).
+PointCloud sample_mesh(const TriangleMesh& m, std::size_t n, std::uint64_t seed) {
+  std::vector<double> cum(m.triangles.size());
+  double a = 0;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+    const auto& t = m.triangles[f];
+    a += 0.5 * (m.vertices[static_cast<std::size_t>(t[1])] - m.vertices[static_cast<std::size_t>(t[0])])
+                   .cross(m.vertices[static_cast<std::size_t>(t[2])] - m.vertices[static_cast<std::size_t>(t[0])])
+                   .norm();
+    cum[f] = a;
+  }
+  const std::vector<Vec3> vn = m.vertex_normals.size() == m.vertices.size() ? m.vertex_normals : area_weighted_vertex_normals(m);
+  Rng rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  PointCloud pc;
+  pc.points.reserve(n);
+  pc.normals.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double r = U(rng) * a;
+    const std::size_t f = static_cast<std::size_t>(std::lower_bound(cum.begin(), cum.end(), r) - cum.begin());
+    const auto& t = m.triangles[std::min(f, cum.size() - 1)];
+    double u = U(rng), v = U(rng);
+    if (u + v > 1) u = 1 - u, v = 1 - v;
+    const auto i0 = static_cast<std::size_t>(t[0]), i1 = static_cast<std::size_t>(t[1]), i2 = static_cast<std::size_t>(t[2]);
+    pc.points.push_back((1 - u - v) * m.vertices[i0] + u * m.vertices[i1] + v * m.vertices[i2]);
+    pc.normals.push_back(((1 - u - v) * vn[i0] + u * vn[i1] + v * vn[i2]).normalized());
+  }
+  return pc;
+}
+
+double vertex_error_mm(const Affine3& A, const std::vector<Vec3>& rest, const std::vector<Vec3>& gt) {
+  double s = 0;
+  for (std::size_t i = 0; i < rest.size(); ++i) s += (A * rest[i] - gt[i]).norm();
+  return 1e3 * s / static_cast<double>(rest.size());
+}
+
+Affine3 affine_of(const Mat4& M) {
+  Affine3 A = Affine3::Identity();
+  A.matrix() = M;
+  return A;
+}
+
+struct MethodStats {
+  std::vector<double> frame_ms, frame_err;
+  std::size_t failures = 0;
+};
+
+nlohmann::json summary(const MethodStats& s) {
+  nlohmann::json j;
+  j["frame_solve_ms"] = median(s.frame_ms);
+  j["frame_solve_ms_max"] = maxv(s.frame_ms);
+  j["frame_error_mm_mean"] = mean(s.frame_err);
+  j["frame_error_mm_max"] = maxv(s.frame_err);
+  j["frame_failures"] = s.failures;
+  return j;
+}
+
+void run(const Options& o) {
+  const phantom::Level level = phantom::parse_level(o.level);
+  cli::progress("bench registration: phantom (" + std::to_string(o.triangles) + " triangles)");
+  phantom::PhantomConfig pcfg;
+  pcfg.triangles = o.triangles;
+  const TriangleMesh mesh = phantom::generate_phantom(pcfg);
+  phantom::DeformationConfig dcfg;
+  dcfg.level = level;
+  dcfg.profile = phantom::Profile::Sine;
+  const phantom::Deformation def(mesh, dcfg);
+  const std::vector<Vec3>& rest = mesh.vertices;
+
+  // Model cloud (model frame = phantom frame W at rest).
+  const PointCloud model = sample_mesh(mesh, o.model_points, derive_seed(o.seed, 1));
+
+  // Camera pose: the default scene's camera, perturbed by a seeded small motion about the ROI.
+  const sim::SceneConfig scene = sim::SceneConfig::default_scene();
+  Rng rng(derive_seed(o.seed, 2));
+  std::normal_distribution<double> G(0.0, 1.0);
+  const Vec3 axis = Vec3(G(rng), G(rng), G(rng)).normalized();
+  const double ang = 0.10 * G(rng);  // ~6 deg
+  Rigid3 T_world_camera = scene.T_world_camera;
+  {
+    Rigid3 d = Rigid3::Identity();
+    d.linear() = Eigen::AngleAxisd(ang, axis).toRotationMatrix();
+    d.translation() = scene.roi_world - d.linear() * scene.roi_world + 0.01 * Vec3(G(rng), G(rng), G(rng));
+    T_world_camera = d * T_world_camera;
+  }
+  const Rigid3 T_camera_world = T_world_camera.inverse();
+  sim::CameraConfig ccfg;
+  ccfg.seed = derive_seed(o.seed, 3);
+  ccfg.scale_noise(o.noise_scale);
+  sim::DepthCamera camera(ccfg, T_world_camera);
+  const std::string why = camera.set_tissue(mesh);
+  if (!why.empty()) {
+    cli::progress("bench registration: camera rejected the phantom: " + why);
+    throw CLI::RuntimeError(1);
+  }
+
+  // Tracker (model features computed here: offline cost).
+  reg::TrackerConfig tcfg;
+  if (o.paper_literal_radii) {
+    const auto lit = reg::FeatureConfig::paper_literal();
+    tcfg.model_features.normal_radius = tcfg.camera_features.normal_radius = lit.normal_radius;
+    tcfg.model_features.feature_radius = tcfg.camera_features.feature_radius = lit.feature_radius;
+  }
+  tcfg.refine_affine = !o.similarity_only;
+  cli::progress("bench registration: model features");
+  reg::RegistrationTracker tracker(model, tcfg);
+  if (!tracker.model_reason().empty()) {
+    cli::progress("bench registration: model unusable: " + tracker.model_reason());
+    throw CLI::RuntimeError(1);
+  }
+  reg::anchors::set_open3d_threads(1);
+  const bool o3d = o.open3d && reg::anchors::open3d_available();
+
+  nlohmann::json jf, jr, jg;
+  MethodStats sf, sr, sg, s_sim;
+  std::vector<double> oracle_err, camera_sizes, max_disp;
+  std::size_t reextractions = 0, tracked = 0;
+  std::vector<std::string> statuses;
+  const double period = 0.1;
+  reg::anchors::RansacParams rp;
+  rp.max_correspondence_distance = 2.0 * tcfg.solver.noise_bound;
+  std::vector<Vec3> gt(rest.size());
+  sim::CameraFrame frame;
+  for (int k = 0; k < o.frames; ++k) {
+    const double t = period * k;
+    const std::vector<Vec3> v_world = def.vertices_at(t);
+    camera.update_tissue(v_world);
+    camera.capture(t, static_cast<std::uint64_t>(k), frame);
+    const PointCloud cloud = downsample_uniform(frame.cloud, o.camera_points);
+    camera_sizes.push_back(static_cast<double>(frame.cloud.size()));
+    for (std::size_t i = 0; i < rest.size(); ++i) gt[i] = T_camera_world * v_world[i];
+    Affine3 oracle;
+    const bool have_oracle = reg::fit_affine_ls(rest, gt, oracle);
+    const double e_oracle = have_oracle ? vertex_error_mm(oracle, rest, gt) : std::nan("");
+    oracle_err.push_back(e_oracle);
+    double disp = 0.0;
+    for (std::size_t i = 0; i < rest.size(); ++i) disp = std::max(disp, (v_world[i] - rest[i]).norm());
+    max_disp.push_back(1e3 * disp);
+
+    const reg::TrackingResult r = tracker.update(cloud);
+    statuses.emplace_back(reg::to_string(r.status));
+    const double err = vertex_error_mm(r.T_camera_model, rest, gt);
+    const double err_sim = vertex_error_mm(r.S_camera_model.affine(), rest, gt);
+    if (k == 0) {
+      jf["fpfh_ms"] = r.timings.features_ms;
+      jf["model_fpfh_ms_offline"] = tracker.model_features_ms();
+      jf["match_ms"] = r.timings.match_ms;
+      jf["first_solve_ms"] = r.frame_ms - r.timings.features_ms - r.timings.match_ms;
+      jf["first_round_ms"] = r.frame_ms;
+      jf["first_solver_stages_ms"] = {{"scale", r.timings.scale_ms},       {"graph", r.timings.graph_ms},
+                                      {"clique", r.timings.clique_ms},     {"rotation", r.timings.rotation_ms},
+                                      {"translation", r.timings.translation_ms}, {"polish", r.timings.polish_ms},
+                                      {"affine_icp", r.timings.affine_ms}};
+      jf["first_correspondences"] = r.correspondences;
+      jf["first_inliers"] = r.inliers;
+      jf["camera_features"] = tracker.last_camera_features().size();
+      jf["first_frame_error_mm"] = err;
+      jf["first_frame_similarity_error_mm"] = err_sim;
+      jf["first_status"] = reg::to_string(r.status);
+      jf["first_reason"] = r.reason;
+      jf["affine_applied_first"] = r.affine_applied;
+      if (o3d) {
+        const auto& mf = tracker.model_features();
+        const auto& cf = tracker.last_camera_features();
+        const auto a = reg::anchors::ransac_features(model.points, mf, cloud.points, cf, rp);
+        jr["first_solve_ms"] = a.ms;
+        jr["first_frame_error_mm"] = a.ok ? vertex_error_mm(affine_of(a.T_target_source), rest, gt) : std::nan("");
+        jr["first_ok"] = a.ok;
+        const auto b = reg::anchors::fgr_features(model.points, mf, cloud.points, cf);
+        jg["first_solve_ms"] = b.ms;
+        jg["first_frame_error_mm"] = b.ok ? vertex_error_mm(affine_of(b.T_target_source), rest, gt) : std::nan("");
+        jg["first_ok"] = b.ok;
+      }
+    } else {
+      sf.frame_ms.push_back(r.frame_ms);
+      sf.frame_err.push_back(err);
+      s_sim.frame_err.push_back(err_sim);
+      if (r.status == reg::TrackStatus::Failed) ++sf.failures;
+      if (r.status == reg::TrackStatus::ReExtracted) ++reextractions;
+      if (r.status == reg::TrackStatus::Tracked) ++tracked;
+      if (o3d && tracker.last_pairs().size() >= 3) {
+        const auto& pairs = tracker.last_pairs();
+        const auto a = reg::anchors::ransac_correspondences(model.points, tracker.last_camera_points(), pairs, rp);
+        sr.frame_ms.push_back(a.ms);
+        if (a.ok) sr.frame_err.push_back(vertex_error_mm(affine_of(a.T_target_source), rest, gt));
+        else ++sr.failures;
+        const auto b = reg::anchors::fgr_correspondences(model.points, tracker.last_camera_points(), pairs);
+        sg.frame_ms.push_back(b.ms);
+        if (b.ok) sg.frame_err.push_back(vertex_error_mm(affine_of(b.T_target_source), rest, gt));
+        else ++sg.failures;
+      }
+    }
+    cli::progress("frame " + std::to_string(k) + ": " + reg::to_string(r.status) + " " + std::to_string(r.frame_ms) +
+                  " ms, err " + std::to_string(err) + " mm (sim " + std::to_string(err_sim) + "), oracle " +
+                  std::to_string(e_oracle) + " mm, max disp " + std::to_string(max_disp.back()) + " mm" + (r.reason.empty() ? "" : " | " + r.reason));
+  }
+  const double oracle_mean = mean(oracle_err);
+  // Sequence error: mean over every frame (frame 0 included) of the per-frame vertex error.
+  auto seq_err = [&](double first, const std::vector<double>& rest_frames) {
+    std::vector<double> all{first};
+    all.insert(all.end(), rest_frames.begin(), rest_frames.end());
+    return mean(all);
+  };
+  nlohmann::json f = summary(sf);
+  f.update(jf);
+  f["mean_vertex_error_mm"] = seq_err(jf["first_frame_error_mm"].get<double>(), sf.frame_err);
+  f["similarity_only_error_mm"] = seq_err(jf["first_frame_similarity_error_mm"].get<double>(), s_sim.frame_err);
+  f["oracle_affine_error_mm"] = oracle_mean;
+  f["error_over_oracle"] = f["mean_vertex_error_mm"].get<double>() / oracle_mean;
+  f["tracked_frames"] = tracked;
+  f["reextracted_frames"] = reextractions;
+  f["frame_statuses"] = statuses;
+  f["solver"] = "frdac TEASER-style (scale TLS vote, exact max clique, GNC-TLS, TLS translation, LS polish) + "
+                "guarded affine ICP; frames: reused first-round inlier model indices re-associated by gated NN";
+  nlohmann::json methods;
+  methods["frdac"] = f;
+  if (o3d) {
+    nlohmann::json r = summary(sr);
+    r.update(jr);
+    r["mean_vertex_error_mm"] = jr["first_ok"].get<bool>() ? seq_err(jr["first_frame_error_mm"].get<double>(), sr.frame_err)
+                                                           : std::nan("");
+    r["oracle_affine_error_mm"] = oracle_mean;
+    r["inputs"] = "first round: our FPFH features (RegistrationRANSACBasedOnFeatureMatching, mutual filter, "
+                  "with_scaling=true); frames: our reused correspondences (RegistrationRANSACBasedOnCorrespondence)";
+    methods["open3d_ransac"] = r;
+    nlohmann::json g = summary(sg);
+    g.update(jg);
+    g["mean_vertex_error_mm"] = jg["first_ok"].get<bool>() ? seq_err(jg["first_frame_error_mm"].get<double>(), sg.frame_err)
+                                                           : std::nan("");
+    g["oracle_affine_error_mm"] = oracle_mean;
+    g["inputs"] = "first round: our FPFH features (FastGlobalRegistrationBasedOnFeatureMatching, default options, rigid); "
+                  "frames: our reused correspondences (FastGlobalRegistrationBasedOnCorrespondence)";
+    methods["open3d_fgr"] = g;
+  }
+  nlohmann::json j;
+  j["machine"] = cli::machine_description() + "; single-threaded (Open3D OMP threads = 1)";
+  j["bench"] = "registration";
+  j["config"] = {{"seed", o.seed},
+                 {"noise_scale", o.noise_scale},
+                 {"level", phantom::level_name(level)},
+                 {"frames", o.frames},
+                 {"frame_period_s", period},
+                 {"model_points", model.size()},
+                 {"camera_points", o.camera_points},
+                 {"camera_cloud_points_mean", mean(camera_sizes)},
+                 {"phantom_vertices", rest.size()},
+                 {"max_vertex_displacement_mm", maxv(max_disp)},
+                 {"camera_source", "frdac::sim::DepthCamera (Embree ray casting, noise, dropouts)"},
+                 {"normal_radius_m", tcfg.camera_features.normal_radius},
+                 {"feature_radius_m", tcfg.camera_features.feature_radius},
+                 {"feature_surface_spacing_m", tcfg.camera_features.surface_spacing},
+                 {"noise_bound_m", tcfg.solver.noise_bound},
+                 {"max_correspondences", tcfg.match.max_correspondences},
+                 {"affine_refinement", tcfg.refine_affine}};
+  j["methods"] = methods;
+  cli::print_json(j);
+}
+
+void add(cli::Parents& p) {
+  auto* c = p.bench.add_subcommand("registration",
+                                   "FPFH + TEASER-style registration with correspondence reuse vs Open3D RANSAC/FGR");
+  auto o = std::make_shared<Options>();
+  c->add_flag("--json", o->json, "print one JSON object (always on; accepted for uniformity)");
+  c->add_option("--seed", o->seed, "seed of the camera pose, noise and model sampling");
+  c->add_option("--noise-scale", o->noise_scale, "multiplies every camera noise term (0 = exact geometry)");
+  c->add_option("--level", o->level, "deformation level: static|slow|fast|super-fast|inspiration|expiration");
+  c->add_option("--frames", o->frames, "frames of the breathing sequence at 10 Hz (first = global round)")->check(CLI::Range(2, 10000));
+  c->add_option("--model-points", o->model_points, "N_s");
+  c->add_option("--camera-points", o->camera_points, "N_m");
+  c->add_option("--triangles", o->triangles, "phantom triangle count");
+  c->add_flag("--paper-literal-radii", o->paper_literal_radii, "normals 0.06 m / features 0.02 m (paper's labels)");
+  c->add_flag("--similarity-only", o->similarity_only, "paper-faithful: no 12-dof affine refinement");
+  c->add_flag("!--no-open3d", o->open3d, "skip the Open3D anchors");
+  c->callback([o] {
+    try {
+      run(*o);
+    } catch (const CLI::RuntimeError&) {
+      throw;
+    } catch (const std::exception& e) {
+      cli::progress(std::string("bench registration: ") + e.what());
+      throw CLI::RuntimeError(1);
+    }
+  });
+}
+
+}  // namespace
+
+FRDAC_REGISTER_COMMAND(add);
