@@ -279,7 +279,9 @@ def decimate(a, n_max):
 
 
 def plot_3d(ax, phantom, ref, paths, ref_color="k", phantom_color="#d62728"):
-    """Phantom vertices (scatter), closed reference, and tip paths; all in mm, equal aspect."""
+    """Phantom vertices (scatter), closed reference, and tip paths; all in mm, equal aspect.
+    Returns notes (e.g. a phantom that does not overlap the paths: probably not in frame R)."""
+    notes = []
     pts = [p for _, p, _ in paths if len(p)]
     if ref is not None:
         pts.append(ref)
@@ -295,6 +297,9 @@ def plot_3d(ax, phantom, ref, paths, ref_color="k", phantom_color="#d62728"):
             ax.scatter(ph[:, 0] * 1e3, ph[:, 1] * 1e3, ph[:, 2] * 1e3, s=1.0, c=phantom_color, alpha=0.25,
                        depthshade=False, label="phantom (rest)")
             lo, hi = np.minimum(lo, ph.min(axis=0)), np.maximum(hi, ph.max(axis=0))
+        else:
+            notes.append("phantom.ply has no vertex within 30 mm of the paths, so it was not drawn: it must be "
+                         "in the PSM base frame R, in metres, like the per-tick CSVs")
     if ref is not None:
         r = np.vstack([ref, ref[:1]]) * 1e3
         ax.plot(r[:, 0], r[:, 1], r[:, 2], color=ref_color, lw=1.6, label="reference")
@@ -310,6 +315,7 @@ def plot_3d(ax, phantom, ref, paths, ref_color="k", phantom_color="#d62728"):
     ax.set_zlabel("z [mm]")
     ax.view_init(elev=28, azim=-62)
     ax.legend(loc="upper left", fontsize=8)
+    return notes
 
 
 # ------------------------------------------------------------------------------------------------
@@ -337,7 +343,7 @@ def fig5_static_trajectories(study, out):
         notes.append("phantom.ply missing: phantom not drawn")
     fig = plt.figure(figsize=(8, 6.5))
     ax = fig.add_subplot(projection="3d")
-    plot_3d(ax, phantom, ref, paths)
+    notes += plot_3d(ax, phantom, ref, paths)
     ax.set_title("Static tracking of Ref1 (frame R)")
     fig.tight_layout()
     fig.savefig(out, dpi=130)
@@ -418,7 +424,7 @@ def fig7_mixed_run4(study, out):
         notes.append("phantom.ply missing: phantom not drawn")
     fig = plt.figure(figsize=(8, 6.5))
     ax = fig.add_subplot(projection="3d")
-    plot_3d(ax, phantom, ref, paths, ref_color="#2ca02c", phantom_color="#999999")
+    notes += plot_3d(ax, phantom, ref, paths, ref_color="#2ca02c", phantom_color="#999999")
     ax.set_title("Dynamic tracking, mixed level, run 4 (frame R)")
     fig.tight_layout()
     fig.savefig(out, dpi=130)

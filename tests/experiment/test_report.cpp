@@ -109,6 +109,23 @@ TEST(Report, MissingOptionalInputsAreSkippedWithANote) {
   fs::remove_all(dir);
 }
 
+TEST(Report, PhantomInAnotherFrameIsFlagged) {
+  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
+  const fs::path dir = fresh_dir("frame");
+  ft::SyntheticStudyOptions opt;
+  opt.dynamic_runs = 1;
+  ft::write_synthetic_study(dir.string(), opt);
+  {  // a phantom 2 m away from the trajectories (e.g. written in the world frame instead of R)
+    std::ofstream ply(dir / "phantom.ply");
+    ply << "ply\nformat ascii 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\n"
+           "element face 1\nproperty list uchar int vertex_indices\nend_header\n2 2 2\n2.01 2 2\n2 2.01 2\n3 0 1 2\n";
+  }
+  const fs::path log = dir / "report.log";
+  ASSERT_EQ(run_report(dir, log), 0) << slurp(log);
+  EXPECT_NE(slurp(dir / "index.html").find("must be in the PSM base frame R"), std::string::npos);
+  fs::remove_all(dir);
+}
+
 TEST(Report, SummaryOnlyDirectoryStillGivesAnIndex) {
   if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
   const fs::path dir = fresh_dir("summary_only");
