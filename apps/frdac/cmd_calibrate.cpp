@@ -63,23 +63,32 @@ void add(frdac::cli::Parents& p) {
     j["noise_scale"] = o->noise_scale;
     j["seed"] = o->seed;
     j["refine"] = o->refine;
-    j["rotation_error_deg"] = rep.error.rotation * 180.0 / std::numbers::pi;
-    j["translation_error_mm"] = rep.error.translation * 1e3;
-    j["camera_origin_error_mm"] = rep.error.camera_origin * 1e3;
-    j["tre_roi_mm"] = rep.tre_roi * 1e3;
-    j["rms_residual_mm"] = rep.estimate.rms_residual * 1e3;
-    j["max_residual_mm"] = rep.estimate.max_residual * 1e3;
+    if (rep.estimate.ok()) {
+      j["rotation_error_deg"] = rep.error.rotation * 180.0 / std::numbers::pi;
+      j["translation_error_mm"] = rep.error.translation * 1e3;
+      j["camera_origin_error_mm"] = rep.error.camera_origin * 1e3;
+      j["tre_roi_mm"] = rep.tre_roi * 1e3;
+      j["rms_residual_mm"] = rep.estimate.rms_residual * 1e3;
+      j["max_residual_mm"] = rep.estimate.max_residual * 1e3;
+    } else {
+      for (const char* k : {"rotation_error_deg", "translation_error_mm", "camera_origin_error_mm", "tre_roi_mm",
+                            "rms_residual_mm", "max_residual_mm"})
+        j[k] = nullptr;
+    }
     j["mean_centre_error_mm"] = rep.mean_centre_error * 1e3;
     j["mean_tip_error_camera_mm"] = rep.mean_tip_error_camera * 1e3;
     j["gauss_newton_iterations"] = rep.estimate.iterations;
-    const frdac::Rigid3& T = rep.estimate.T_psmbase_camera;
-    nlohmann::json m = nlohmann::json::array();
-    for (int r = 0; r < 4; ++r) {
-      nlohmann::json row = nlohmann::json::array();
-      for (int k = 0; k < 4; ++k) row.push_back(T.matrix()(r, k));
-      m.push_back(row);
-    }
-    j["T_psmbase_camera"] = m;
+    auto matrix = [](const frdac::Rigid3& T) {
+      nlohmann::json m = nlohmann::json::array();
+      for (int r = 0; r < 4; ++r) {
+        nlohmann::json row = nlohmann::json::array();
+        for (int k = 0; k < 4; ++k) row.push_back(T.matrix()(r, k));
+        m.push_back(row);
+      }
+      return m;
+    };
+    if (rep.estimate.ok()) j["T_psmbase_camera"] = matrix(rep.estimate.T_psmbase_camera);
+    j["T_psmbase_camera_true"] = matrix(rep.T_psmbase_camera_true);
     nlohmann::json rej = nlohmann::json::array();
     for (const auto& pose : rep.poses)
       if (!pose.used) rej.push_back(pose.rejection);
