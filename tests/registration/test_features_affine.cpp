@@ -59,16 +59,21 @@ TEST(Fpfh, InvariantUnderRigidMotion) {
   }
   // The grid subsample depends on the frame, so compare on every point (no subsample).
   cfg.surface_spacing = 0.0;
-  cfg.feature_radius = 0.03;
-  cfg.normal_radius = 0.01;
+  cfg.feature_radius = 0.04;
+  cfg.normals_from_reference = true;  // isolate the FPFH from PCA round-off
   const FeatureSet f0 = compute_fpfh(pc.points, &pc.normals, cfg);
   const FeatureSet f1 = compute_fpfh(pts, &nrm, cfg);
   ASSERT_EQ(f0.size(), f1.size());
   double maxdiff = 0;
+  std::size_t differing = 0;
   for (std::size_t k = 0; k < f0.size(); ++k) {
     ASSERT_EQ(f0.indices[k], f1.indices[k]);
-    for (int b = 0; b < kFpfhDim; ++b) maxdiff = std::max(maxdiff, static_cast<double>(std::abs(f0.row(k)[b] - f1.row(k)[b])));
+    double d = 0;
+    for (int b = 0; b < kFpfhDim; ++b) d = std::max(d, static_cast<double>(std::abs(f0.row(k)[b] - f1.row(k)[b])));
+    maxdiff = std::max(maxdiff, d);
+    differing += d > 1e-3;
   }
+  EXPECT_EQ(differing, 0u);
   // Float storage of histograms summing to 200 per block; rare bin flips at exact boundaries.
   EXPECT_LT(maxdiff, 1e-2);
   // Each block of the feature sums to ~200 (own SPFH 100 + normalised neighbourhood 100).
