@@ -4,6 +4,9 @@
 #include "frdac/proximity/sphere_tree.hpp"
 
 #include <Eigen/LU>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#endif
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -183,6 +186,88 @@ bool implicit_sphere(const SphereNode& node, const Vec3* P, double s, double deg
 namespace {
 // Gathers the leaf's 8 lanes x 3 vertices, computes the exact leaf sphere (box centre, farthest
 // vertex) and optionally the float block relative to the centre. Fixed-size loops (vectorised).
+#if defined(__AVX2__) && defined(__FMA__)
+inline double hsum(__m256d v) {
+  const __m128d a = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
+  return _mm_cvtsd_f64(_mm_add_sd(a, _mm_unpackhi_pd(a, a)));
+}
+inline double hmax(__m256d v) {
+  const __m128d a = _mm_max_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
+  return _mm_cvtsd_f64(_mm_max_sd(a, _mm_unpackhi_pd(a, a)));
+}
+inline double hmin(__m256d v) {
+  const __m128d a = _mm_min_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
+  return _mm_cvtsd_f64(_mm_min_sd(a, _mm_unpackhi_pd(a, a)));
+}
+// AVX2 version of the leaf pass: 18 gathers, everything else 4-wide double.
+inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, LeafSlab* slab) {
+  const double* base = P->data();
+  __m256d X[3][2], Y[3][2], Z[3][2];
+  for (int k = 0; k < 3; ++k)
+    for (int h = 0; h < 2; ++h) {
+      const int o = 12 * h + k;
+      const __m128i id = _mm_mullo_epi32(_mm_set_epi32(ids[o + 9], ids[o + 6], ids[o + 3], ids[o]), _mm_set1_epi32(3));
+      const __m256d all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+      X[k][h] = _mm256_mask_i32gather_pd(_mm256_setzero_pd(), base, id, all, 8);
+      Y[k][h] = _mm256_mask_i32gather_pd(_mm256_setzero_pd(), base + 1, id, all, 8);
+      Z[k][h] = _mm256_mask_i32gather_pd(_mm256_setzero_pd(), base + 2, id, all, 8);
+    }
+  __m256d sx = _mm256_setzero_pd(), sy = sx, sz = sx;
+  for (int k = 0; k < 3; ++k)
+    for (int h = 0; h < 2; ++h) {
+      sx = _mm256_add_pd(sx, X[k][h]);
+      sy = _mm256_add_pd(sy, Y[k][h]);
+      sz = _mm256_add_pd(sz, Z[k][h]);
+    }
+  const double c[3] = {hsum(sx) * (1.0 / 24.0), hsum(sy) * (1.0 / 24.0), hsum(sz) * (1.0 / 24.0)};
+  const __m256d cx = _mm256_set1_pd(c[0]), cy = _mm256_set1_pd(c[1]), cz = _mm256_set1_pd(c[2]);
+  __m256d r2 = _mm256_setzero_pd();
+  for (int k = 0; k < 3; ++k)
+    for (int h = 0; h < 2; ++h) {
+      X[k][h] = _mm256_sub_pd(X[k][h], cx);  // from here on relative to the centre
+      Y[k][h] = _mm256_sub_pd(Y[k][h], cy);
+      Z[k][h] = _mm256_sub_pd(Z[k][h], cz);
+      const __m256d d2 = _mm256_fmadd_pd(X[k][h], X[k][h], _mm256_fmadd_pd(Y[k][h], Y[k][h], _mm256_mul_pd(Z[k][h], Z[k][h])));
+      r2 = _mm256_max_pd(r2, d2);
+    }
+  const double radius = std::sqrt(hmax(r2));
+  if (slab) {
+    __m256d nx = _mm256_setzero_pd(), ny = nx, nz = nx;
+    for (int h = 0; h < 2; ++h) {
+      const __m256d ux = _mm256_sub_pd(X[1][h], X[0][h]), uy = _mm256_sub_pd(Y[1][h], Y[0][h]), uz = _mm256_sub_pd(Z[1][h], Z[0][h]);
+      const __m256d vx = _mm256_sub_pd(X[2][h], X[0][h]), vy = _mm256_sub_pd(Y[2][h], Y[0][h]), vz = _mm256_sub_pd(Z[2][h], Z[0][h]);
+      nx = _mm256_add_pd(nx, _mm256_fmsub_pd(uy, vz, _mm256_mul_pd(uz, vy)));
+      ny = _mm256_add_pd(ny, _mm256_fmsub_pd(uz, vx, _mm256_mul_pd(ux, vz)));
+      nz = _mm256_add_pd(nz, _mm256_fmsub_pd(ux, vy, _mm256_mul_pd(uy, vx)));
+    }
+    double n[3] = {hsum(nx), hsum(ny), hsum(nz)};
+    const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (nn > 0.0) {
+      n[0] /= nn; n[1] /= nn; n[2] /= nn;
+    } else {
+      n[0] = n[1] = n[2] = 0.0;
+    }
+    const __m256d bx = _mm256_set1_pd(n[0]), by = _mm256_set1_pd(n[1]), bz = _mm256_set1_pd(n[2]);
+    __m256d lo = _mm256_setzero_pd(), hi = lo;
+    for (int k = 0; k < 3; ++k)
+      for (int h = 0; h < 2; ++h) {
+        const __m256d d = _mm256_fmadd_pd(bx, X[k][h], _mm256_fmadd_pd(by, Y[k][h], _mm256_mul_pd(bz, Z[k][h])));
+        lo = _mm256_min_pd(lo, d);
+        hi = _mm256_max_pd(hi, d);
+      }
+    const double pad = 1e-12 * radius;
+    *slab = {{n[0], n[1], n[2]}, hmin(lo) - pad, hmax(hi) + pad};
+  }
+  if (blk) {
+    for (int k = 0; k < 3; ++k) {
+      _mm256_store_ps(blk->v[3 * k + 0], _mm256_set_m128(_mm256_cvtpd_ps(X[k][1]), _mm256_cvtpd_ps(X[k][0])));
+      _mm256_store_ps(blk->v[3 * k + 1], _mm256_set_m128(_mm256_cvtpd_ps(Y[k][1]), _mm256_cvtpd_ps(Y[k][0])));
+      _mm256_store_ps(blk->v[3 * k + 2], _mm256_set_m128(_mm256_cvtpd_ps(Z[k][1]), _mm256_cvtpd_ps(Z[k][0])));
+    }
+  }
+  return {{c[0], c[1], c[2]}, radius};
+}
+#else
 inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, LeafSlab* slab) {
   alignas(32) double rows[9][8];
   for (int lane = 0; lane < 8; ++lane)
@@ -239,6 +324,7 @@ inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, 
       for (int lane = 0; lane < 8; ++lane) blk->v[r][lane] = static_cast<float>(rows[r][lane] - c[r % 3]);
   return {{c[0], c[1], c[2]}, radius};
 }
+#endif
 }  // namespace
 
 Sphere leaf_sphere(const SphereTopology& topo, std::size_t leaf, const Vec3* P) {
