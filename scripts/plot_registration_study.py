@@ -49,7 +49,7 @@ def main(argv):
     n = rows[0]["fpfh_old_error_mm"]["n"]
     ax.set_title(f"Expiration registered with reused vs new FPFH correspondences ({n} seeds, Welch t-test)",
                  fontsize=8)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.45), ncol=2)
     fig.tight_layout()
     fig.savefig(argv[2])
     print("wrote " + argv[2], file=sys.stderr)

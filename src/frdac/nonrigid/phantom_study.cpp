@@ -176,7 +176,8 @@ BcppConfig phantom_bcpp_config() {
   c.source_samples = 400;
   c.target_samples = 400;
   c.bcpd.beta = 1.0;        // ~ the phantom's RMS radius: smooth field
-  c.bcpd.lambda = 300.0;    // stiff: the respiratory offsets are a few mm
+  c.bcpd.lambda = 1000.0;   // stiff: the respiratory offsets are a few mm
+  c.bcpd.estimate_similarity = false;  // the affine warm start carries the global part
   c.bcpd.gamma = 0.05;       // warm-started from the affine: trust the initial alignment
   c.bcpd.omega = 0.02;
   c.bcpd.nystrom_samples = 150;
