@@ -106,6 +106,18 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOpti
                pr.barycentric[2] * normals[tri[2]];
       n = n.norm() > 0 ? Vec3(n.normalized()) : an;
       const double gap = 0.015 + 0.015 * std::sin(2 * pi * t / 1.5);
+      // Side: probe 30 mm beyond the tip on both sides; outside a vessel the distance keeps growing,
+      // inside it is capped by the lumen. Keeps the tool outside for meshes whose orientation is
+      // inward or inconsistent (e.g. an open CT surface); outward closed meshes are unchanged.
+      {
+        const double probe = gap + o.radius + 0.030;
+        const Vec3 out = pr.p_tissue + probe * n, in = pr.p_tissue - probe * n;
+        CapsuleQuery side;
+        const double d_out = side.query(rest_model, Capsule{out, out, 0.0}, QueryOptions{}).d_axis;
+        side.reset();
+        const double d_in = side.query(rest_model, Capsule{in, in, 0.0}, QueryOptions{}).d_axis;
+        if (d_in > d_out) n = -n;
+      }
       const Vec3 tip = pr.p_tissue + (gap + o.radius) * n;
       const Vec3 tangent = (-std::sin(omega * t) * e1 + std::cos(omega * t) * e2);
       const Vec3 axis_dir = Eigen::AngleAxisd(tilt_max * std::sin(2 * pi * t / 2.3), tangent.normalized()) * n;
