@@ -3,8 +3,7 @@ frdac_add_library(proximity
   SOURCES segment_triangle.cpp sphere_tree.cpp proximity_model.cpp capsule_query.cpp synthetic_meshes.cpp
   PUBLIC_DEPS frdac::core Threads::Threads)
 
-# The benchmark anchors (CGAL, Embree, FCL) go into the CLI only, through FRDAC_STAGE_TARGETS.
-if(FRDAC_WITH_ANCHORS)
-  add_subdirectory(anchors)
-  set(FRDAC_STAGE_TARGETS ${FRDAC_STAGE_TARGETS} frdac::proximity_anchors PARENT_SCOPE)
-endif()
+# The benchmark harness and its anchors (CGAL, Embree, FCL when FRDAC_WITH_ANCHORS) go into the
+# CLI only, through FRDAC_STAGE_TARGETS.
+add_subdirectory(anchors)
+set(FRDAC_STAGE_TARGETS ${FRDAC_STAGE_TARGETS} frdac::proximity_anchors PARENT_SCOPE)

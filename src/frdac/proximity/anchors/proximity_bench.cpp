@@ -256,11 +256,19 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOpti
   { auto m = make_dibs(SphereMode::Certified); run(*m, frames_total, false, true); }
   { auto m = make_dibs(SphereMode::Implicit); run(*m, frames_total, false, true); }
   { auto m = make_affine_map(); run(*m, frames_total, false, false); }
-  if (o.run_libraries) {
+#ifndef FRDAC_PROXIMITY_WITH_LIBRARIES
+  if (o.run_libraries) progress("bench proximity: built without FRDAC_WITH_ANCHORS: CGAL, Embree, FCL skipped");
+  const bool libs = false;
+#else
+  const bool libs = o.run_libraries;
+#endif
+  if (libs) {
+#ifdef FRDAC_PROXIMITY_WITH_LIBRARIES
     { auto m = make_cgal_aabb(); run(*m, frames_total, false, true); }
     { auto m = make_embree(4); run(*m, frames_total, false, true); }
     { auto m = make_fcl_obbrss(false); run(*m, std::min(o.fcl_frames, frames_total), false, true); }
     { auto m = make_fcl_obbrss(true); run(*m, std::min(o.fcl_frames, frames_total), false, false); }
+#endif
   }
 
   // Ratios against ours (mode C).
