@@ -13,7 +13,7 @@
 seed: 1                # base seed; each run's seed is derived from (seed, scenario name, run number),
                        # identical for both methods so they see the same phantom/noise realisation
 runs_per_level: 4      # runs per method of every scenario with `runs: 0` [paper: 4 per level]
-timeout_s: 600         # [s] simulated-time cap of one run [A; two Rydén runs lasted 9 min 59 s]
+timeout_s: 180         # [s] simulated-time cap of one run [A; the paper's hardware runs took 4-10 min, the simulated arm is ~10x faster]
 noise_scale: 1         # multiplies every camera and robot noise SD (0 = noise-free) [A]
 methods: [ours, ryden] # ours = mesh FRDAC (registration + DIBS); ryden = Rydén's point-cloud proxy
 
@@ -88,11 +88,13 @@ registration:             # ours only [paper III-D2, III-F]
   fpfh_search_radius_m: 0.02    # [m] FPFH feature search radius
   fpfh_normal_radius_m: 0.06    # [m] FPFH normal-estimation radius
   fpfh_first_round_only: true   # extract features once, reuse the correspondences [paper II-A]
+  affine_refinement: false      # 12-dof affine after the similarity (beyond the paper); off = TEASER++-style similarity, steadier on a one-sided view [R]
 
 ours:                     # mesh FRDAC with DIBS proximity queries
   dibs_stretch_factor: 1.2  # DIBS sphere stretch so deformation needs no tree rebuild [paper]
   ctg_radius_m: 0.005       # [m] radius of the cylindrical constrained tool geometry (CTG) [paper]
   ctg_length_m: 0.01        # [m] CTG length along the shaft from the tip [A; not given]
+  engage_margin_m: 0.005    # [m] dynamic scenarios: the constraint engages at d_safe + margin (15 mm: the "d_safe = 15 mm" the paper quotes for its dynamic runs) so the true clearance stays >= d_safe [R]
   d_safe_m: 0.01            # [m] violation when d_min <= d_safe [paper]
 
 ryden:                    # Rydén & Chizeck point-cloud proxy baseline
@@ -122,8 +124,8 @@ surgeon:                  # the "virtual surgeon" of Algorithm 1
   reset_violation_each_iteration: true  # Algorithm 1 never resets the flag; true resets it every iteration [A]
 
 camera:                   # depth camera (Acusense-like) [A unless stated]
-  width_px: 1280          # [px] image width
-  height_px: 800          # [px] image height
+  width_px: 640           # [px] render width (sensor 1280; 640 keeps a frame ~15 ms on one core)
+  height_px: 400          # [px] render height (sensor 800)
   hfov_deg: 65            # [deg] horizontal field of view (≈0.5 mm/px at 0.5 m, the paper's resolution)
   standoff_m: 0.55        # [m] camera to phantom surface [paper: 0.5–0.6 m]
   latency_s: 0.06         # [s] capture-to-delivery latency

@@ -49,8 +49,10 @@ int main(int argc, char** argv) {
   for (auto& r : frdac::cli::registry()) r(parents);
   try {
     app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // a command's runtime failure (it printed the reason)
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    return app.exit(e) == 0 ? 0 : 2;  // bad arguments (or --help / --version, which exit 0)
   } catch (const std::exception& e) {
     std::cerr << "frdac: error: " << e.what() << std::endl;
     return 1;

@@ -58,7 +58,7 @@ TEST(StudyConfig, DefaultsAreThePapersParameters) {
   EXPECT_NEAR(c.controller.max_motion_angle, 110.0 * kDeg, 1e-15);
   EXPECT_DOUBLE_EQ(c.surgeon.stride_max, 0.002);
   EXPECT_EQ(c.runs_per_level, 4);
-  EXPECT_DOUBLE_EQ(c.timeout, 600.0);
+  EXPECT_DOUBLE_EQ(c.timeout, 180.0);
   EXPECT_DOUBLE_EQ(c.loop.haptic_rate_hz, 1000.0);
   EXPECT_DOUBLE_EQ(c.loop.camera_rate_hz, 10.0);
   EXPECT_FALSE(c.loop.paper_faithful_single_loop);

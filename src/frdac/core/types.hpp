@@ -10,6 +10,7 @@
 ///  - Nothing here validates on construction; use `validate()` at the boundary where data enters.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <limits>
 #include <string>

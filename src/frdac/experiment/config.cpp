@@ -293,11 +293,13 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
     s.read("fpfh_search_radius_m", c.registration.fpfh_search_radius);
     s.read("fpfh_normal_radius_m", c.registration.fpfh_normal_radius);
     s.read("fpfh_first_round_only", c.registration.fpfh_first_round_only);
+    s.read("affine_refinement", c.registration.affine_refinement);
   });
   section(r, "ours", [&](MapReader& s) {
     s.read("dibs_stretch_factor", c.ours.dibs_stretch_factor);
     s.read("ctg_radius_m", c.ours.ctg_radius);
     s.read("ctg_length_m", c.ours.ctg_length);
+    s.read("engage_margin_m", c.ours.engage_margin);
     s.read("d_safe_m", c.ours.d_safe);
   });
   section(r, "ryden", [&](MapReader& s) {
@@ -553,6 +555,7 @@ std::string validate(const StudyConfig& c) {
             "must be >= 1");
   k.positive("ours.ctg_radius_m", c.ours.ctg_radius);
   k.non_negative("ours.ctg_length_m", c.ours.ctg_length);
+  k.non_negative("ours.engage_margin_m", c.ours.engage_margin);
   k.positive("ours.d_safe_m", c.ours.d_safe);
   k.positive("ryden.r1_m", c.ryden.r1);
   k.require(c.ryden.r2 > c.ryden.r1, "ryden.r2_m", fmt_double(c.ryden.r2), "must be > ryden.r1_m");
@@ -645,10 +648,12 @@ std::string to_yaml(const StudyConfig& c) {
   w.num(1, "fpfh_search_radius_m", c.registration.fpfh_search_radius, "[m]");
   w.num(1, "fpfh_normal_radius_m", c.registration.fpfh_normal_radius, "[m]");
   w.flag(1, "fpfh_first_round_only", c.registration.fpfh_first_round_only, "reuse correspondences");
+  w.flag(1, "affine_refinement", c.registration.affine_refinement, "12-dof affine after the similarity (beyond the paper)");
   w.line(0, "ours", "", "");
   w.num(1, "dibs_stretch_factor", c.ours.dibs_stretch_factor, "");
   w.num(1, "ctg_radius_m", c.ours.ctg_radius, "[m]");
   w.num(1, "ctg_length_m", c.ours.ctg_length, "[m]");
+  w.num(1, "engage_margin_m", c.ours.engage_margin, "[m] engage at d_safe + margin (true clearance >= d_safe)");
   w.num(1, "d_safe_m", c.ours.d_safe, "[m]");
   w.line(0, "ryden", "", "");
   w.num(1, "r1_m", c.ryden.r1, "[m]");
@@ -757,9 +762,10 @@ bool operator==(const StudyConfig& a, const StudyConfig& b) {
          lv_eq(a.deformation.super_fast, b.deformation.super_fast) &&
          a.deformation.mixed_segment_s == b.deformation.mixed_segment_s && r1.n_m == r2.n_m && r1.n_s == r2.n_s &&
          r1.fpfh_search_radius == r2.fpfh_search_radius && r1.fpfh_normal_radius == r2.fpfh_normal_radius &&
-         r1.fpfh_first_round_only == r2.fpfh_first_round_only &&
+         r1.fpfh_first_round_only == r2.fpfh_first_round_only && r1.affine_refinement == r2.affine_refinement &&
          a.ours.dibs_stretch_factor == b.ours.dibs_stretch_factor && a.ours.ctg_radius == b.ours.ctg_radius &&
-         a.ours.ctg_length == b.ours.ctg_length && a.ours.d_safe == b.ours.d_safe && a.ryden.r1 == b.ryden.r1 &&
+         a.ours.ctg_length == b.ours.ctg_length && a.ours.d_safe == b.ours.d_safe &&
+         a.ours.engage_margin == b.ours.engage_margin && a.ryden.r1 == b.ryden.r1 &&
          a.ryden.r2 == b.ryden.r2 && a.ryden.r3 == b.ryden.r3 && a.ryden.rf == b.ryden.rf &&
          angle_eq(a.ryden.theta, b.ryden.theta) && a.ryden.stiffness == b.ryden.stiffness &&
          a.ryden.d_safe == b.ryden.d_safe && a.ryden.cloud_points == b.ryden.cloud_points &&

@@ -57,6 +57,8 @@ struct RegistrationConfig {
   double fpfh_search_radius = 0.02;   ///< [m] FPFH feature search radius [paper]
   double fpfh_normal_radius = 0.06;   ///< [m] FPFH normal-estimation radius [paper]
   bool fpfh_first_round_only = true;  ///< features extracted once, correspondences reused [paper II-A]
+  bool affine_refinement = false;     ///< 12-dof affine after the similarity (beyond the paper; off: the paper's
+                                      ///< TEASER++ similarity, steadier frame to frame on a one-sided view) [R]
 };
 
 /// Mesh FRDAC ("ours", paper Sec. II, III-F).
@@ -65,6 +67,8 @@ struct OursConfig {
   double ctg_radius = 0.005;         ///< [m] radius of the cylindrical constrained tool geometry [paper]
   double ctg_length = 0.010;         ///< [m] CTG cylinder length along the shaft from the tip [A]
   double d_safe = 0.010;             ///< [m] safety distance; violation when d_min <= d_safe [paper]
+  double engage_margin = 0.005;      ///< [m] the constraint engages at d_safe + margin, so the true clearance
+                                     ///< stays >= d_safe under registration/calibration/tracking error [R]
 };
 
 /// Rydén & Chizeck proxy baseline (paper Sec. III-F, Table I).
@@ -100,8 +104,8 @@ struct SurgeonConfig {
 
 /// Depth camera (paper Sec. III-B; the rest [A], specs/simulator.md 3).
 struct CameraConfig {
-  int width = 1280;                ///< [px] [A]
-  int height = 800;                ///< [px] [A]
+  int width = 640;                 ///< [px] render resolution (the sensor is 1280 x 800; 640 x 400 keeps a frame ~15 ms) [A]
+  int height = 400;                ///< [px] [A]
   double hfov = 1.1344640137963142;  ///< [rad] horizontal field of view 65° [A]
   double standoff = 0.55;          ///< [m] camera to phantom surface, paper: 0.5–0.6 m
   double latency = 0.060;          ///< [s] capture-to-delivery latency [A]
@@ -175,7 +179,7 @@ struct ScenarioConfig {
 struct StudyConfig {
   std::uint64_t seed = 1;     ///< base seed; per-run seeds are derived (run_seed) unless listed
   int runs_per_level = 4;     ///< runs per method of each scenario whose `runs` is 0 [paper]
-  double timeout = 600.0;     ///< [s] simulated run timeout (a run ends when all targets are reached) [A]
+  double timeout = 180.0;     ///< [s] simulated run timeout (a run ends when all targets are reached); the simulated arm is ~10x faster than the paper's hardware runs (4-10 min) [A]
   double noise_scale = 1.0;   ///< [-] multiplies every sensor/robot noise SD [A]
   std::vector<Method> methods{Method::Ours, Method::Ryden};
   std::vector<ScenarioConfig> scenarios;  ///< in run order; default: the four paper scenarios

@@ -41,6 +41,7 @@ std::string PipelineConfig::validate() const {
   if (!(tick_period > 0.0) || !std::isfinite(tick_period)) return "tick_period must be > 0";
   if (!(surgeon_speed > 0.0) || !std::isfinite(surgeon_speed)) return "surgeon_speed must be > 0";
   if (!(query_margin >= 0.0)) return "query_margin must be >= 0";
+  if (!(max_command_lead > 0.0) || !std::isfinite(max_command_lead)) return "max_command_lead must be > 0";
   if (ryden_cloud_points < 1) return "ryden_cloud_points must be >= 1";
   if (!(plausibility.min_singular > 0.0 && plausibility.min_singular < plausibility.max_singular))
     return "plausibility band must satisfy 0 < min_singular < max_singular";
@@ -123,6 +124,7 @@ void FrdacPipeline::reset(double t0) {
   query_.reset();
   supervisor_.reset(t0);
   have_prev_tip_ = false;
+  have_command_ = false;
   last_outward_.setZero();
   // A model published before the reset stays valid: tell the supervisor about it again.
   seen_event_ = 0;
@@ -378,7 +380,20 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
     if (!(current_ && inputs_finite)) out.step_kind = control::StepKind::invalid;
   }
   if (!finite(out.dx)) out.dx.setZero();
-  if (finite(in.setpoint)) out.command = in.setpoint + out.dx;
+  // The command integrates the steps. Adding dx to the *reported* setpoint instead would lose all
+  // but one step per command latency (the setpoint only moves once a command has arrived), i.e.
+  // the arm would crawl at stride / latency. The lead over the setpoint is bounded, and the command
+  // snaps back to the setpoint whenever the robot must not move.
+  if (finite(in.setpoint)) {
+    if (!have_command_ || dec.state == SafetyState::Stopped || !finite(command_)) {
+      command_ = in.setpoint;
+      have_command_ = true;
+    }
+    command_ += out.dx;
+    const Vec3 lead = command_ - in.setpoint;
+    if (lead.norm() > config_.max_command_lead) command_ = in.setpoint + lead * (config_.max_command_lead / lead.norm());
+    out.command = command_;
+  }
   out.tick_cost_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return out;
 }

@@ -13,7 +13,7 @@
 ///   haptic half  (`tick`, haptic thread, 1 kHz):
 ///     newest ModelState -> target bookkeeping (VirtualSurgeon) -> AC evaluation
 ///     (ours: DIBS capsule query; Rydén: proxy) -> dissipative controller -> SafetySupervisor
-///     -> virtual-surgeon step -> servo_cp goal = setpoint_cp + dx.
+///     -> virtual-surgeon step -> servo_cp goal = previous goal + dx (lead over setpoint_cp bounded).
 ///
 /// Frames: the pipeline sees only the camera frame C and the PSM base frame R (origin at the RCM),
 /// plus the *estimated* `T_psmbase_camera` from hand-eye calibration. Units SI.
@@ -73,6 +73,7 @@ struct PipelineConfig {
   control::VirtualSurgeonConfig surgeon;  ///< epsilon; `stride_max` is overwritten from surgeon_speed
   double surgeon_speed = 0.020;       ///< [m/s] virtual surgeon's longest step per second (stride per tick = speed * period) [R]
   double tick_period = 1e-3;          ///< [s] haptic period
+  double max_command_lead = 0.003;    ///< [m] the commanded position may lead the robot's setpoint by at most this
   SupervisorConfig supervisor;
 
   /// Empty when usable, otherwise a one-line reason.
@@ -113,7 +114,7 @@ struct TickInput {
 
 /// Haptic tick output (frame R).
 struct TickOutput {
-  Vec3 command = Vec3::Zero();        ///< servo_cp goal = setpoint + dx [m]
+  Vec3 command = Vec3::Zero();        ///< servo_cp goal [m]: the integrated desired tip (previous command + dx)
   Vec3 dx = Vec3::Zero();             ///< commanded increment [m]
   Vec3 force = Vec3::Zero();          ///< F_AC [N]
   bool violation = false;             ///< Algorithm 1's flag (ours d_min <= d_safe; Rydén HIP != proxy)
@@ -191,6 +192,8 @@ class FrdacPipeline {
   bool have_prev_tip_ = false;
   Vec3 prev_tip_ = Vec3::Zero();
   Vec3 last_outward_ = Vec3::Zero();
+  bool have_command_ = false;
+  Vec3 command_ = Vec3::Zero();  // the virtual surgeon's integrated desired tip (see tick)
 };
 
 }  // namespace frdac::pipeline

@@ -1,10 +1,12 @@
 #include "frdac/study/runner.hpp"
+#include "frdac/study/detail.hpp"
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <deque>
 #include <filesystem>
+#include <cstdlib>
 #include <fstream>
 #include <fmt/format.h>
 #include <mutex>
@@ -27,7 +29,7 @@
 
 namespace frdac::study {
 
-namespace {
+namespace detail {
 
 using experiment::Method;
 
@@ -63,6 +65,9 @@ sim::TrajectoryConfig trajectory_config(const experiment::ScenarioConfig& s) {
   sim::TrajectoryConfig t = (s.reference == "ref2") ? sim::TrajectoryConfig::ref2() : sim::TrajectoryConfig::ref1();
   t.offset = s.d_n;
   t.n_full = s.n_full;
+  // Keep every reference point at least 30 % of the offset outside the tissue, so that a tool held
+  // outside the engagement distance can still come within epsilon of every target [R].
+  t.min_clearance = std::max(t.min_clearance, 0.3 * s.d_n);
   return t;
 }
 
@@ -89,6 +94,7 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
     f->feature_radius = r_large;
   }
   p.registration.auto_reextract = true;
+  p.registration.refine_affine = c.registration.affine_refinement;
   p.dibs.tree.stretch_factor = c.ours.dibs_stretch_factor;
   p.ctg_radius = c.ours.ctg_radius;
   p.ctg_length = c.ours.ctg_length;
@@ -98,7 +104,14 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.controller.transition = c.controller.transition;
   p.controller.phi_min = c.controller.min_motion_angle;
   p.controller.phi_max = c.controller.max_motion_angle;
-  p.controller.d_safe = experiment::effective_d_safe(c, s, m);
+  // The constraint engages `engage_margin` before d_safe so that the *true* clearance stays above
+  // d_safe despite registration, calibration and robot-tracking errors and the tissue's own motion
+  // (a passive controller cannot push a still tool away from approaching tissue). With the default
+  // 5 mm the engagement distance of ours is 15 mm: the "d_safe = 15 mm" of the paper's dynamic
+  // results (Sec. IV-B), while 10 mm remains the safety distance the metrics check.
+  // The margin applies to the deforming scenarios (the static trials are paper-faithful: engage at d_safe).
+  const bool deforming = s.deformation != "static";
+  p.controller.d_safe = experiment::effective_d_safe(c, s, m) + (m == Method::Ours && deforming ? c.ours.engage_margin : 0.0);
   p.ryden.r1 = c.ryden.r1;
   p.ryden.r2 = c.ryden.r2;
   p.ryden.r3 = c.ryden.r3;
@@ -144,6 +157,12 @@ phantom::DeformationConfig deformation_config(const experiment::StudyConfig& c, 
   }
   return d;
 }
+
+}  // namespace detail
+
+namespace {
+using experiment::Method;
+using namespace detail;
 
 experiment::TickState tick_state(const pipeline::TickOutput& o) {
   switch (o.safety) {
@@ -195,24 +214,29 @@ StudyAssets prepare_assets(const experiment::StudyConfig& config, const Progress
   // Registration model cloud: N_s vertices spread uniformly over the surface (farthest point).
   const PointCloud all = vertices_as_cloud(a.phantom);
   a.model_cloud = downsample_farthest(all, static_cast<std::size_t>(config.registration.n_s));
-  a.scene = sim::SceneConfig::default_scene();
-  a.ref1 = sim::make_reference_trajectory(a.phantom, sim::TrajectoryConfig::ref1());
-  a.ref2 = sim::make_reference_trajectory(a.phantom, sim::TrajectoryConfig::ref2());
-  // Hand-eye calibration, once per study, at the study's noise level.
-  if (progress) progress(fmt::format("hand-eye calibration: {} poses", config.calibration.pairs));
-  sw.reset();
-  sim::CalibrationConfig cal;
-  cal.pairs = config.calibration.pairs;
-  cal.seed = derive_seed(config.seed, 0xCA1);
-  a.calibration = sim::simulate_hand_eye_calibration(a.scene, camera_config(config, derive_seed(config.seed, 0xCA2)),
-                                                     psm_config(config, derive_seed(config.seed, 0xCA3)), cal);
-  a.calibration_ms = sw.elapsed_ms();
-  if (!a.calibration.estimate.ok())
-    throw std::runtime_error("hand-eye calibration failed: " + a.calibration.estimate.reason);
-  if (progress)
-    progress(fmt::format("hand-eye calibration: rotation error {:.3f} deg, translation error {:.3f} mm, FRE {:.3f} mm",
-                         a.calibration.error.rotation * 180.0 / M_PI, a.calibration.error.translation * 1e3,
-                         a.calibration.estimate.rms_residual * 1e3));
+  int k = 0;
+  for (auto* setup : {&a.ref1, &a.ref2}) {
+    ++k;
+    setup->scene = sim::SceneConfig::for_reference(k);
+    setup->reference = sim::make_reference_trajectory(a.phantom, k == 1 ? sim::TrajectoryConfig::ref1()
+                                                                        : sim::TrajectoryConfig::ref2());
+    // Hand-eye calibration of this placement, once per study, at the study's noise level.
+    if (progress) progress(fmt::format("hand-eye calibration (ref{} placement): {} poses", k, config.calibration.pairs));
+    sw.reset();
+    sim::CalibrationConfig cal;
+    cal.pairs = config.calibration.pairs;
+    cal.seed = derive_seed(config.seed, 0xCA1 + 16 * k);
+    setup->calibration = sim::simulate_hand_eye_calibration(
+        setup->scene, camera_config(config, derive_seed(config.seed, 0xCA2 + 16 * k)),
+        psm_config(config, derive_seed(config.seed, 0xCA3 + 16 * k)), cal);
+    a.calibration_ms += sw.elapsed_ms();
+    if (!setup->calibration.estimate.ok())
+      throw std::runtime_error("hand-eye calibration failed: " + setup->calibration.estimate.reason);
+    if (progress)
+      progress(fmt::format("hand-eye calibration (ref{}): rotation error {:.3f} deg, translation error {:.3f} mm, FRE {:.3f} mm",
+                           k, setup->calibration.error.rotation * 180.0 / M_PI, setup->calibration.error.translation * 1e3,
+                           setup->calibration.estimate.rms_residual * 1e3));
+  }
   return a;
 }
 
@@ -254,7 +278,8 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   };
 
   // ---- The world (truths).
-  const sim::SceneConfig& scene = assets.scene;
+  const StudyAssets::Setup& setup = assets.setup(sc.reference);
+  const sim::SceneConfig& scene = setup.scene;
   const Rigid3 T_psmbase_world = scene.T_world_psmbase.inverse();
   std::unique_ptr<phantom::Deformation> deform;
   try {
@@ -289,10 +314,11 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   inputs.mesh_model = assets.phantom;  // the pre-scanned model: the phantom at rest, model frame = W
   inputs.cloud_model = assets.model_cloud;
   inputs.reference_model = ref.points_model;
-  inputs.T_psmbase_camera = assets.calibration.estimate.T_psmbase_camera;
+  inputs.T_psmbase_camera = setup.calibration.estimate.T_psmbase_camera;
   std::unique_ptr<pipeline::FrdacPipeline> pipe;
   try {
-    pipe = std::make_unique<pipeline::FrdacPipeline>(pipeline_config(config, sc, spec.method), std::move(inputs));
+    const auto pc = pipeline_config(config, sc, spec.method);
+    pipe = std::make_unique<pipeline::FrdacPipeline>(pc, std::move(inputs));
   } catch (const std::exception& e) {
     return fail(std::string("pipeline: ") + e.what());
   }
@@ -302,7 +328,8 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   proximity::ProximityModel truth(assets.phantom);
   proximity::CapsuleQuery truth_query;
   double truth_scale = 0.0;
-  const double truth_tolerance = 5e-5;  // [m] largest error of a logged clearance away from d_safe
+  const double truth_tolerance = 2.5e-4;  // [m] largest error of a logged clearance away from d_safe
+  std::vector<Vec3> truth_vertices;
 
   struct Pending {
     sim::CameraFrame frame;
@@ -330,7 +357,9 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
       camera->update_tissue(deform->vertices_at(tk));
       camera->set_tool(sim::ToolPose{scene.rcm_world(), scene.T_world_psmbase * psm.true_tip()});
       Pending p;
+      Stopwatch sw_cam;
       camera->capture(tk, static_cast<std::uint64_t>(next_frame), p.frame);
+      outcome.camera_ms += sw_cam.elapsed_ms();
       p.delivery = schedule.delivery_time(next_frame);
       ++outcome.frames_captured;
       if (!inside(tk, options.faults.camera_blackout_from, options.faults.camera_blackout_to))
@@ -346,7 +375,15 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
       if (inside(tk, options.faults.nan_cloud_from, options.faults.nan_cloud_to))
         for (auto& p : cloud.points) p = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
       const auto rep = pipe->on_camera_frame(cloud, t);
-      if (rep.ok) ++outcome.frames_registered; else ++outcome.frames_failed;
+      outcome.registration_ms += rep.total_ms;
+      if (rep.ok) {
+        ++outcome.frames_registered;
+      } else {
+        ++outcome.frames_failed;
+        if (outcome.frame_failures.size() < 50)
+          outcome.frame_failures.push_back(fmt::format("{:.3f}: {}: {} [tracker: {}]", t, pipeline::to_string(rep.cause),
+                                                       rep.reason, registration::to_string(rep.registration.status)));
+      }
       last_delivery = t;
       last_frame_ms = rep.total_ms;
       pending.pop_front();
@@ -361,6 +398,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
       in.setpoint = psm.setpoint_cp();
       in.rcm = Vec3::Zero();
       const auto out = pipe->tick(in);
+      outcome.tick_ms += out.tick_cost_s * 1e3;
       if (out.safety != pipeline::SafetyState::Stopped && out.command.allFinite()) psm.servo_cp(out.command);
 
       // Truth: the true tool capsule against the true surface at t.
@@ -371,16 +409,26 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
       const Vec3 back = rcm_W - tip_W;
       ctg.p1 = tip_W + back * (std::min(config.ours.ctg_length, back.norm()) / std::max(back.norm(), 1e-12));
       ctg.radius = config.ours.ctg_radius;
+      Stopwatch sw_truth;
       const double c_now = deform->scale_at(t);
       auto res = truth_query.query(truth, ctg);
-      double drift = std::abs(c_now - truth_scale) * w_max;
-      if (drift > truth_tolerance || res.d_min - drift < info.d_safe + 0.002) {
-        if (drift > 0.0) {
-          truth.update(deform->vertices_at_scale(c_now));
-          truth_scale = c_now;
-          res = truth_query.query(truth, ctg);
-        }
+      const double drift = std::abs(c_now - truth_scale) * w_max;
+      // Every vertex of the truth is within `drift` of the model queried, so the true clearance is
+      // in [d - drift, d + drift]: refresh when that interval is wider than the tolerance or
+      // straddles d_safe (the violation count is exact).
+      const bool ambiguous = res.d_min - drift < info.d_safe && res.d_min + drift >= info.d_safe;
+      if (drift > 0.0 && (drift > truth_tolerance || ambiguous)) {
+        truth_vertices.resize(assets.phantom.vertices.size());
+        const auto& w = deform->weights();
+        const auto& n = deform->normals();
+        const auto& x0 = deform->rest().vertices;
+        for (std::size_t i = 0; i < x0.size(); ++i) truth_vertices[i] = x0[i] + (c_now * w[i]) * n[i];
+        truth.update(truth_vertices);
+        truth_scale = c_now;
+        res = truth_query.query(truth, ctg);
+        ++outcome.truth_refreshes;
       }
+      outcome.truth_ms += sw_truth.elapsed_ms();
       experiment::TickRecord rec;
       rec.t_s = t;
       rec.wall_s = wall.elapsed_s();
@@ -449,7 +497,7 @@ nlohmann::json run_study(const experiment::StudyConfig& config, const std::strin
     const auto ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(sc));
     if (ref.ok()) {
       std::vector<Vec3> ref_R;
-      const Rigid3 T_psmbase_world = assets.scene.T_world_psmbase.inverse();
+      const Rigid3 T_psmbase_world = assets.setup(sc.reference).scene.T_world_psmbase.inverse();
       for (const auto& p : ref.points_model) ref_R.push_back(T_psmbase_world * p);
       experiment::write_reference_csv(out_dir, sc.name, ref_R);
     }
@@ -503,9 +551,11 @@ nlohmann::json run_study(const experiment::StudyConfig& config, const std::strin
   summary.write(out_dir);
   nlohmann::json j = summary.to_json();
   nlohmann::json extra;
-  extra["calibration"] = {{"rotation_error_deg", assets.calibration.error.rotation * 180.0 / M_PI},
-                          {"translation_error_mm", assets.calibration.error.translation * 1e3},
-                          {"rms_residual_mm", assets.calibration.estimate.rms_residual * 1e3}};
+  for (const auto* setup : {&assets.ref1, &assets.ref2})
+    extra["calibration"][setup == &assets.ref1 ? "ref1" : "ref2"] = {
+        {"rotation_error_deg", setup->calibration.error.rotation * 180.0 / M_PI},
+        {"translation_error_mm", setup->calibration.error.translation * 1e3},
+        {"rms_residual_mm", setup->calibration.estimate.rms_residual * 1e3}};
   extra["phantom"] = {{"triangles", assets.phantom.num_triangles()}, {"vertices", assets.phantom.num_vertices()},
                       {"generation_ms", assets.phantom_ms}};
   extra["safety_events"] = safety;

@@ -36,9 +36,15 @@ using Progress = std::function<void(const std::string&)>;
 struct StudyAssets {
   TriangleMesh phantom;                  ///< rest phantom, world frame W (= model frame), labels + normals
   PointCloud model_cloud;                ///< registration model cloud: N_s phantom vertices with normals
-  sim::SceneConfig scene;                ///< truths: T_world_camera, T_world_psmbase
-  sim::ReferenceTrajectory ref1, ref2;   ///< model frame
-  sim::CalibrationReport calibration;    ///< hand-eye: the estimate the pipeline uses
+  /// Per reference trajectory (1, 2): the scene (the PSM is placed near its reference, the camera is
+  /// the same), the trajectory (model frame) and the hand-eye calibration of that placement.
+  struct Setup {
+    sim::SceneConfig scene;              ///< truths: T_world_camera, T_world_psmbase
+    sim::ReferenceTrajectory reference;  ///< model frame
+    sim::CalibrationReport calibration;  ///< hand-eye: the estimate the pipeline uses
+  };
+  Setup ref1, ref2;
+  [[nodiscard]] const Setup& setup(const std::string& reference) const { return reference == "ref2" ? ref2 : ref1; }
   double phantom_ms = 0.0, calibration_ms = 0.0;
 };
 
@@ -74,7 +80,11 @@ struct RunOutcome {
   std::unique_ptr<experiment::RunLog> log;
   std::vector<std::string> safety_events;  ///< "t cause from->to: detail"
   std::size_t frames_captured = 0, frames_registered = 0, frames_failed = 0;
+  std::vector<std::string> frame_failures;  ///< "t: cause: reason" of the first failed frames (at most 50)
   double fpfh_ms = 0.0;
+  // Wall-time breakdown of the run [ms] (the simulator's own costs included).
+  double camera_ms = 0.0, registration_ms = 0.0, tick_ms = 0.0, truth_ms = 0.0;
+  std::size_t truth_refreshes = 0;
 };
 
 /// Runs one scenario/method/run in deterministic simulated time. Never throws for data problems

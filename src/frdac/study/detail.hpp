@@ -1,0 +1,24 @@
+#pragma once
+/// @file detail.hpp
+/// Internal: how a StudyConfig maps onto the configs of the simulator and the pipeline (shared by
+/// the simulated-time runner and the wall-clock multi-rate mode).
+
+#include "frdac/experiment/config.hpp"
+#include "frdac/phantom/deformation.hpp"
+#include "frdac/pipeline/pipeline.hpp"
+#include "frdac/sim/depth_camera.hpp"
+#include "frdac/sim/psm.hpp"
+#include "frdac/sim/trajectory.hpp"
+
+namespace frdac::study::detail {
+
+[[nodiscard]] sim::CameraConfig camera_config(const experiment::StudyConfig& c, std::uint64_t seed);
+[[nodiscard]] sim::PsmConfig psm_config(const experiment::StudyConfig& c, std::uint64_t seed);
+[[nodiscard]] sim::TrajectoryConfig trajectory_config(const experiment::ScenarioConfig& s);
+[[nodiscard]] pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c,
+                                                       const experiment::ScenarioConfig& s, experiment::Method m);
+[[nodiscard]] phantom::DeformationConfig deformation_config(const experiment::StudyConfig& c,
+                                                            const experiment::ScenarioConfig& s,
+                                                            const TriangleMesh& rest);
+
+}  // namespace frdac::study::detail

@@ -1,0 +1,209 @@
+#include "frdac/study/realtime.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <pthread.h>
+#include <sched.h>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "frdac/core/rng.hpp"
+#include "frdac/study/detail.hpp"
+
+namespace frdac::study {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(std::floor(q * static_cast<double>(v.size() - 1) + 0.5)));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+void pin_to_core(std::thread& th, int core) {
+  const int n = static_cast<int>(std::thread::hardware_concurrency());
+  if (n < 2) return;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(core % n, &set);
+  pthread_setaffinity_np(th.native_handle(), sizeof(set), &set);
+}
+
+/// Single-writer seqlock for the true tool pose (haptic thread writes, camera thread reads).
+class ToolSeqlock {
+ public:
+  void write(const Vec3& tip) {
+    seq_.fetch_add(1, std::memory_order_acq_rel);
+    for (int i = 0; i < 3; ++i) v_[i].store(tip[i], std::memory_order_relaxed);
+    seq_.fetch_add(1, std::memory_order_release);
+  }
+  Vec3 read() const {
+    for (;;) {
+      const auto s0 = seq_.load(std::memory_order_acquire);
+      if (s0 & 1u) continue;
+      Vec3 r(v_[0].load(std::memory_order_relaxed), v_[1].load(std::memory_order_relaxed),
+             v_[2].load(std::memory_order_relaxed));
+      std::atomic_thread_fence(std::memory_order_acquire);
+      if (seq_.load(std::memory_order_relaxed) == s0) return r;
+    }
+  }
+
+ private:
+  std::atomic<std::uint64_t> seq_{0};
+  std::atomic<double> v_[3]{};
+};
+
+}  // namespace
+
+RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAssets& assets,
+                            const RealtimeOptions& opt) {
+  const auto* sc = experiment::find_scenario(config, opt.scenario);
+  if (!sc) throw std::runtime_error("run_realtime: unknown scenario " + opt.scenario);
+  const std::uint64_t seed = experiment::run_seed(config, *sc, 1);
+  const StudyAssets::Setup& setup = assets.setup(sc->reference);
+  const sim::SceneConfig& scene = setup.scene;
+  const Rigid3 T_psmbase_world = scene.T_world_psmbase.inverse();
+
+  phantom::Deformation deform(assets.phantom, detail::deformation_config(config, *sc, assets.phantom));
+  const auto ref = sim::make_reference_trajectory(assets.phantom, detail::trajectory_config(*sc));
+  if (!ref.ok()) throw std::runtime_error("run_realtime: reference trajectory: " + ref.reason);
+  sim::DepthCamera camera(detail::camera_config(config, derive_seed(seed, 1)), scene.T_world_camera);
+  if (auto r = camera.set_tissue(assets.phantom); !r.empty()) throw std::runtime_error("run_realtime: " + r);
+  sim::SimulatedPsm psm(detail::psm_config(config, derive_seed(seed, 2)), T_psmbase_world * scene.home_tip_world);
+
+  auto pcfg = detail::pipeline_config(config, *sc, opt.method);
+  pcfg.tick_period = 1.0 / opt.haptic_rate_hz;
+  pipeline::PipelineInputs inputs;
+  inputs.mesh_model = assets.phantom;
+  inputs.cloud_model = assets.model_cloud;
+  inputs.reference_model = ref.points_model;
+  inputs.T_psmbase_camera = setup.calibration.estimate.T_psmbase_camera;
+  pipeline::FrdacPipeline pipe(pcfg, std::move(inputs));
+
+  const double period = 1.0 / opt.haptic_rate_hz;
+  const double cam_period = 1.0 / config.loop.camera_rate_hz;
+  const double latency = config.camera.latency;
+  const std::size_t max_ticks = static_cast<std::size_t>(opt.duration_s * opt.haptic_rate_hz) + 8;
+
+  ToolSeqlock tool;
+  tool.write(psm.true_tip());
+  std::atomic<bool> stop{false};
+  std::atomic<double> last_delivery_s{-1.0};
+
+  std::vector<double> starts, costs, acs, latencies;
+  starts.reserve(max_ticks);
+  costs.reserve(max_ticks);
+  acs.reserve(max_ticks);
+  latencies.reserve(1024);
+  std::size_t missed = 0, reached = 0;
+  std::vector<double> render_ms, reg_ms, upd_ms;
+  std::size_t frames = 0, failed = 0;
+
+  pipe.reset(0.0);
+  const auto t0 = Clock::now() + std::chrono::milliseconds(20);
+  auto secs = [&](Clock::time_point tp) { return std::chrono::duration<double>(tp - t0).count(); };
+
+  std::thread haptic([&] {
+    for (std::size_t k = 0; k < max_ticks && !stop.load(std::memory_order_relaxed); ++k) {
+      const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(static_cast<double>(k) * period));
+      std::this_thread::sleep_until(deadline);
+      const auto start = Clock::now();
+      const double t = secs(start);
+      if (t > opt.duration_s) break;
+      if (t - static_cast<double>(k) * period > period) ++missed;
+      psm.tick();
+      pipeline::TickInput in;
+      in.t = t;
+      in.tip = psm.measured_cp();
+      in.setpoint = psm.setpoint_cp();
+      const auto out = pipe.tick(in);
+      if (out.safety != pipeline::SafetyState::Stopped) psm.servo_cp(out.command);
+      tool.write(psm.true_tip());
+      const auto end = Clock::now();
+      starts.push_back(t);
+      costs.push_back(std::chrono::duration<double>(end - start).count());
+      if (out.have_model) acs.push_back(out.ac_eval_s);
+      if (out.new_model) {
+        const double d = last_delivery_s.load();
+        if (d >= 0) latencies.push_back(secs(end) - d);
+      }
+      reached = out.target_index + (out.finished ? 1 : 0);
+      if (out.finished) {
+        pipe.reset(t);  // keep going: a second lap, so the measurement lasts the whole duration
+      }
+    }
+    stop.store(true);
+  });
+
+  std::thread cam([&] {
+    sim::CameraFrame frame;
+    for (std::int64_t k = 0; !stop.load(std::memory_order_relaxed); ++k) {
+      const double tk = static_cast<double>(k) * cam_period;
+      if (tk > opt.duration_s) break;
+      std::this_thread::sleep_until(t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(tk)));
+      camera.update_tissue(deform.vertices_at(tk));
+      camera.set_tool(sim::ToolPose{scene.rcm_world(), scene.T_world_psmbase * tool.read()});
+      camera.capture(tk, static_cast<std::uint64_t>(k), frame);
+      render_ms.push_back(frame.render_ms);
+      std::this_thread::sleep_until(t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(tk + latency)));
+      if (stop.load()) break;
+      const double td = secs(Clock::now());
+      last_delivery_s.store(td);
+      const auto rep = pipe.on_camera_frame(frame.cloud, td);
+      ++frames;
+      if (!rep.ok) ++failed;
+      reg_ms.push_back(rep.registration_ms);
+      upd_ms.push_back(rep.model_update_ms);
+    }
+  });
+  if (opt.pin_threads) {
+    pin_to_core(haptic, 0);
+    pin_to_core(cam, 1);
+  }
+  haptic.join();
+  stop.store(true);
+  cam.join();
+
+  RealtimeReport r;
+  r.ticks = starts.size();
+  r.duration_s = starts.empty() ? 0.0 : starts.back() - starts.front();
+  r.rate_hz = r.duration_s > 0 ? static_cast<double>(r.ticks - 1) / r.duration_s : 0.0;
+  std::vector<double> periods;
+  for (std::size_t i = 1; i < starts.size(); ++i) periods.push_back((starts[i] - starts[i - 1]) * 1e6);
+  r.period_us_median = percentile(periods, 0.5);
+  r.period_us_p99 = percentile(periods, 0.99);
+  r.period_us_max = periods.empty() ? 0.0 : *std::max_element(periods.begin(), periods.end());
+  double m = 0, s2 = 0;
+  for (double p : periods) m += p;
+  m /= std::max<std::size_t>(1, periods.size());
+  for (double p : periods) s2 += (p - m) * (p - m);
+  r.jitter_us_sd = periods.size() > 1 ? std::sqrt(s2 / static_cast<double>(periods.size() - 1)) : 0.0;
+  for (auto& c : costs) c *= 1e6;
+  for (auto& a : acs) a *= 1e6;
+  r.tick_cost_us_median = percentile(costs, 0.5);
+  r.tick_cost_us_p99 = percentile(costs, 0.99);
+  r.tick_cost_us_max = costs.empty() ? 0.0 : *std::max_element(costs.begin(), costs.end());
+  r.ac_eval_us_median = percentile(acs, 0.5);
+  r.ac_eval_us_p99 = percentile(acs, 0.99);
+  r.missed_deadlines = missed;
+  r.frames = frames;
+  r.frames_failed = failed;
+  r.render_ms_median = percentile(render_ms, 0.5);
+  r.registration_ms_median = percentile(reg_ms, 0.5);
+  r.model_update_ms_median = percentile(upd_ms, 0.5);
+  for (auto& l : latencies) l *= 1e3;
+  r.latency_ms_median = percentile(latencies, 0.5);
+  r.latency_ms_p99 = percentile(latencies, 0.99);
+  r.targets_reached = reached;
+  r.note = "haptic thread pinned to core 0 (PSM sim + pipeline tick), camera thread pinned to core 1 "
+           "(Embree render + registration + DIBS refit); latency = frame delivery -> first tick using its model";
+  return r;
+}
+
+}  // namespace frdac::study

@@ -1,0 +1,163 @@
+// Integration tests of the in-silico study: a short run of each method, and fault injection that
+// exercises every supervisor reaction through the whole pipeline (camera -> registration -> DIBS ->
+// controller -> PSM).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "frdac/experiment/config.hpp"
+#include "frdac/study/runner.hpp"
+
+using namespace frdac;
+
+namespace {
+
+experiment::StudyConfig small_config() {
+  auto c = experiment::default_study_config();
+  c.camera.width = 640;          // the experiment resolution
+  c.camera.height = 400;
+  c.timeout = 90.0;
+  return c;
+}
+
+class StudyTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    config_ = std::make_unique<experiment::StudyConfig>(small_config());
+    assets_ = std::make_unique<study::StudyAssets>(study::prepare_assets(*config_));
+  }
+  static void TearDownTestSuite() {
+    assets_.reset();
+    config_.reset();
+  }
+  static study::RunOutcome run(const std::string& scenario, experiment::Method m, const study::RunOptions& o = {}) {
+    const auto* sc = experiment::find_scenario(*config_, scenario);
+    EXPECT_NE(sc, nullptr);
+    study::RunSpec spec{sc, m, 1, experiment::run_seed(*config_, *sc, 1)};
+    return study::run_one(*config_, *assets_, spec, o);
+  }
+  static std::string events(const study::RunOutcome& o) {
+    std::string s;
+    for (std::size_t i = 0; i < o.safety_events.size() && i < 12; ++i) s += o.safety_events[i] + "\n";
+    for (std::size_t i = 0; i < o.frame_failures.size() && i < 12; ++i) s += "frame " + o.frame_failures[i] + "\n";
+    return s;
+  }
+  static bool has_event(const study::RunOutcome& o, const std::string& cause) {
+    for (const auto& e : o.safety_events)
+      if (e.find(cause) != std::string::npos) return true;
+    return false;
+  }
+  static inline std::unique_ptr<experiment::StudyConfig> config_;
+  static inline std::unique_ptr<study::StudyAssets> assets_;
+};
+
+}  // namespace
+
+TEST_F(StudyTest, CalibrationIsAccurate) {
+  for (const auto* s : {&assets_->ref1, &assets_->ref2}) {
+    EXPECT_TRUE(s->calibration.estimate.ok());
+    EXPECT_LT(s->calibration.error.rotation * 180.0 / M_PI, 0.5);
+    EXPECT_LT(s->calibration.error.translation, 0.001);
+    EXPECT_TRUE(s->reference.ok()) << s->reference.reason;
+  }
+}
+
+TEST_F(StudyTest, OursDynamicFastCompletesAndKeepsTheTrueSurfaceClear) {
+  const auto o = run("dynamic-fast", experiment::Method::Ours);
+  const auto m = o.log->metrics();
+  if (const char* dump = std::getenv("FRDAC_TEST_DUMP_CSV")) o.log->write_csv(dump);
+  EXPECT_EQ(m.end.termination, experiment::Termination::Completed) << m.end.reason << "\n" << events(o);
+  EXPECT_EQ(m.end.targets_reached, 72);
+  EXPECT_GT(m.n_points, 1000u);
+  EXPECT_GT(o.frames_registered, 10u);
+  EXPECT_EQ(o.frames_failed, 0u);
+  EXPECT_GT(m.clearance_true.min, 0.0) << "the tool touched the true surface";
+  EXPECT_EQ(m.violations_true_surface, 0u) << "min true clearance " << m.clearance_true.min;
+  std::cerr << "run: " << m.end.run_time_s << " s simulated, " << m.end.wall_time_s << " s wall; camera " << o.camera_ms
+            << " ms, registration " << o.registration_ms << " ms, ticks " << o.tick_ms << " ms, truth " << o.truth_ms
+            << " ms (" << o.truth_refreshes << " refreshes); ticks " << m.n_points << " constrained "
+            << m.constrained_ticks << " holding " << m.holding_ticks << " stopped " << m.stopped_ticks << "; frames "
+            << o.frames_registered << " ok / " << o.frames_failed << " failed; d_phantom " << m.d_phantom.mean
+            << " clearance min " << m.clearance_true.min << "\n" << events(o);
+  EXPECT_TRUE(std::isfinite(m.d_traj.mean));
+  for (const auto& t : o.log->ticks()) ASSERT_TRUE(t.force_R.allFinite());
+}
+
+TEST_F(StudyTest, RydenRunsAndReportsFiniteMetrics) {
+  study::RunOptions opt;
+  opt.max_sim_time = 40.0;
+  const auto o = run("dynamic-fast", experiment::Method::Ryden, opt);
+  const auto m = o.log->metrics();
+  EXPECT_NE(m.end.termination, experiment::Termination::Error) << m.end.reason;
+  EXPECT_GT(m.n_points, 1000u);
+  EXPECT_TRUE(std::isfinite(m.d_phantom.mean));
+  for (const auto& t : o.log->ticks()) ASSERT_TRUE(t.force_R.allFinite());
+}
+
+TEST_F(StudyTest, CameraBlackoutHoldsThenStopsThenResumes) {
+  study::RunOptions opt;
+  opt.faults.camera_blackout_from = 2.0;
+  opt.faults.camera_blackout_to = 4.5;
+  opt.max_sim_time = 12.0;
+  const auto o = run("dynamic-slow", experiment::Method::Ours, opt);
+  EXPECT_TRUE(has_event(o, "stale_camera nominal->holding"));
+  EXPECT_TRUE(has_event(o, "stale_camera holding->stopped"));
+  EXPECT_TRUE(has_event(o, "stopped->nominal"));
+  // While stopped the robot is not commanded: the tip stays (within the servo lag) where it was.
+  const auto& ticks = o.log->ticks();
+  bool stopped_seen = false;
+  for (const auto& t : ticks) stopped_seen |= t.state == experiment::TickState::Stopped;
+  EXPECT_TRUE(stopped_seen);
+}
+
+TEST_F(StudyTest, GarbageRegistrationIsRejectedAndTheLastGoodModelHeld) {
+  study::RunOptions opt;
+  opt.faults.registration_garbage_from = 2.0;
+  opt.faults.registration_garbage_to = 2.5;
+  opt.max_sim_time = 6.0;
+  const auto o = run("dynamic-slow", experiment::Method::Ours, opt);
+  EXPECT_GT(o.frames_failed, 0u);
+  EXPECT_TRUE(has_event(o, "registration_") ) << "expected a registration failure/implausible event";
+  EXPECT_TRUE(has_event(o, "->holding"));
+  const auto m = o.log->metrics();
+  EXPECT_GT(m.clearance_true.min, 0.0);
+}
+
+TEST_F(StudyTest, NonFiniteTipGivesZeroForceAndIsLogged) {
+  study::RunOptions opt;
+  opt.faults.nan_tip_from = 3.0;
+  opt.faults.nan_tip_to = 3.05;
+  opt.max_sim_time = 5.0;
+  const auto o = run("dynamic-slow", experiment::Method::Ours, opt);
+  EXPECT_TRUE(has_event(o, "non_finite_input"));
+  for (const auto& t : o.log->ticks()) {
+    ASSERT_TRUE(t.force_R.allFinite());
+    if (t.t_s >= 3.0 && t.t_s < 3.05) {
+      EXPECT_EQ(t.force_R.norm(), 0.0);
+    }
+  }
+}
+
+TEST_F(StudyTest, NonFiniteCloudIsRejected) {
+  study::RunOptions opt;
+  opt.faults.nan_cloud_from = 2.0;
+  opt.faults.nan_cloud_to = 2.3;
+  opt.max_sim_time = 5.0;
+  const auto o = run("dynamic-slow", experiment::Method::Ours, opt);
+  EXPECT_GT(o.frames_failed, 0u);
+  EXPECT_TRUE(has_event(o, "non_finite_input nominal->holding"));
+}
+
+TEST_F(StudyTest, MissingCameraStopsTheRobot) {
+  study::RunOptions opt;
+  opt.faults.camera_blackout_from = 0.0;
+  opt.faults.camera_blackout_to = 100.0;
+  opt.max_sim_time = 8.0;
+  const auto o = run("static", experiment::Method::Ours, opt);
+  EXPECT_TRUE(has_event(o, "missing_camera"));
+  EXPECT_EQ(o.log->metrics().end.termination, experiment::Termination::Stopped);
+}
