@@ -14,7 +14,7 @@ namespace frdac::study::detail {
 
 [[nodiscard]] sim::CameraConfig camera_config(const experiment::StudyConfig& c, std::uint64_t seed);
 [[nodiscard]] sim::PsmConfig psm_config(const experiment::StudyConfig& c, std::uint64_t seed);
-[[nodiscard]] sim::TrajectoryConfig trajectory_config(const experiment::ScenarioConfig& s);
+[[nodiscard]] sim::TrajectoryConfig trajectory_config(const experiment::StudyConfig& c, const experiment::ScenarioConfig& s);
 [[nodiscard]] pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c,
                                                        const experiment::ScenarioConfig& s, experiment::Method m);
 [[nodiscard]] phantom::DeformationConfig deformation_config(const experiment::StudyConfig& c,

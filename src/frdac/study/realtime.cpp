@@ -71,7 +71,7 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   const Rigid3 T_psmbase_world = scene.T_world_psmbase.inverse();
 
   phantom::Deformation deform(assets.phantom, detail::deformation_config(config, *sc, assets.phantom));
-  const auto ref = sim::make_reference_trajectory(assets.phantom, detail::trajectory_config(*sc));
+  const auto ref = sim::make_reference_trajectory(assets.phantom, detail::trajectory_config(config, *sc));
   if (!ref.ok()) throw std::runtime_error("run_realtime: reference trajectory: " + ref.reason);
   sim::DepthCamera camera(detail::camera_config(config, derive_seed(seed, 1)), scene.T_world_camera);
   if (auto r = camera.set_tissue(assets.phantom); !r.empty()) throw std::runtime_error("run_realtime: " + r);

@@ -61,12 +61,15 @@ sim::PsmConfig psm_config(const experiment::StudyConfig& c, std::uint64_t seed) 
   return pc;
 }
 
-sim::TrajectoryConfig trajectory_config(const experiment::ScenarioConfig& s) {
+sim::TrajectoryConfig trajectory_config(const experiment::StudyConfig& c, const experiment::ScenarioConfig& s) {
   sim::TrajectoryConfig t = (s.reference == "ref2") ? sim::TrajectoryConfig::ref2() : sim::TrajectoryConfig::ref1();
   t.offset = s.d_n;
   t.n_full = s.n_full;
   // Keep every reference point at least 30 % of the offset outside the tissue, so that a tool held
-  // outside the engagement distance can still come within epsilon of every target [R].
+  // outside the engagement distance can still come within epsilon of (nearly) every target [R]. A
+  // stricter rule (every target reachable from the engagement distance) leaves no valid circle on
+  // this phantom; the static scenario can therefore stall on targets too close to the tissue.
+  (void)c;
   t.min_clearance = std::max(t.min_clearance, 0.3 * s.d_n);
   return t;
 }
@@ -288,7 +291,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
     return fail(std::string("deformation: ") + e.what());
   }
   const double w_max = *std::max_element(deform->weights().begin(), deform->weights().end());
-  const sim::ReferenceTrajectory ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(sc));
+  const sim::ReferenceTrajectory ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(config, sc));
   if (!ref.ok()) return fail(std::string("reference trajectory: ") + ref.reason);
 
   sim::CameraConfig cam_cfg = camera_config(config, derive_seed(spec.seed, 1));
@@ -494,7 +497,7 @@ nlohmann::json run_study(const experiment::StudyConfig& config, const std::strin
   std::vector<std::string> order;
   for (const auto& sc : config.scenarios) {
     order.push_back(sc.name);
-    const auto ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(sc));
+    const auto ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(config, sc));
     if (ref.ok()) {
       std::vector<Vec3> ref_R;
       const Rigid3 T_psmbase_world = assets.setup(sc.reference).scene.T_world_psmbase.inverse();
