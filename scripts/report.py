@@ -206,7 +206,13 @@ class Study:
         a = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
         return a[:, 1:4] if a.size else None
 
-    def phantom(self):
+    def phantom(self, scenario=None):
+        """The rest phantom in frame R: DIR/runs/<scenario>/phantom.ply when the scenario has its own
+        PSM placement (written by the runner), else DIR/phantom.ply."""
+        if scenario is not None:
+            p = os.path.join(self.root, "runs", scenario, "phantom.ply")
+            if os.path.exists(p):
+                return read_ply_vertices(p)
         if self._phantom is None:
             p = os.path.join(self.root, "phantom.ply")
             self._phantom = read_ply_vertices(p) if os.path.exists(p) else False
@@ -338,7 +344,7 @@ def fig5_static_trajectories(study, out):
         notes.append("runs/static/reference.csv missing: reference drawn from the logged targets")
         c = study.run_csv("static", METHODS[0] if study.run_numbers("static", "ours") else "ryden", 1)
         ref = np.unique(xyz(c, "target"), axis=0) if len(c["t_s"]) else None
-    phantom = study.phantom()
+    phantom = study.phantom("static")
     if phantom is None:
         notes.append("phantom.ply missing: phantom not drawn")
     fig = plt.figure(figsize=(8, 6.5))
@@ -419,7 +425,7 @@ def fig7_mixed_run4(study, out):
         notes.append("runs/dynamic-mixed/reference.csv missing: moving targets drawn instead")
         m0 = next(m for m in METHODS if ks[m])
         ref = np.unique(xyz(study.run_csv(s, m0, ks[m0][-1]), "target"), axis=0)
-    phantom = study.phantom()
+    phantom = study.phantom(s)
     if phantom is None:
         notes.append("phantom.ply missing: phantom not drawn")
     fig = plt.figure(figsize=(8, 6.5))

@@ -490,7 +490,16 @@ nlohmann::json run_study(const experiment::StudyConfig& config, const std::strin
   fs::create_directories(out_dir);
   experiment::save_yaml(config, (fs::path(out_dir) / "config.yaml").string());
   const StudyAssets assets = prepare_assets(config, progress);
-  write_mesh((fs::path(out_dir) / "phantom.ply").string(), assets.phantom);
+  // The report draws the phantom next to tips and references logged in frame R, whose placement
+  // depends on the reference: DIR/phantom.ply in the dynamic (Ref2) placement, and one per scenario.
+  auto phantom_in_R = [&](const std::string& reference) {
+    TriangleMesh m = assets.phantom;
+    const Rigid3 T_psmbase_world = assets.setup(reference).scene.T_world_psmbase.inverse();
+    for (auto& v : m.vertices) v = T_psmbase_world * v;
+    for (auto& n : m.vertex_normals) n = T_psmbase_world.linear() * n;
+    return m;
+  };
+  write_mesh((fs::path(out_dir) / "phantom.ply").string(), phantom_in_R("ref2"));
 
   // The work list, in the config's order; both methods of a run share its seed.
   std::vector<RunSpec> specs;
@@ -503,6 +512,7 @@ nlohmann::json run_study(const experiment::StudyConfig& config, const std::strin
       const Rigid3 T_psmbase_world = assets.setup(sc.reference).scene.T_world_psmbase.inverse();
       for (const auto& p : ref.points_model) ref_R.push_back(T_psmbase_world * p);
       experiment::write_reference_csv(out_dir, sc.name, ref_R);
+      write_mesh((fs::path(out_dir) / "runs" / sc.name / "phantom.ply").string(), phantom_in_R(sc.reference));
     }
     const int runs = experiment::effective_runs(config, sc);
     for (int r = 1; r <= runs; ++r)
