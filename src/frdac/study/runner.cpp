@@ -111,8 +111,9 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   // d_safe despite registration, calibration and robot-tracking errors and the tissue's own motion
   // (a passive controller cannot push a still tool away from approaching tissue). The paper's
   // dynamic results quote "d_safe = 15 mm" (Sec. IV-B), i.e. a 5 mm margin; measured here, 5 mm
-  // left 82-735 ticks per fast/slow run below 10 mm on the true surface, 6.5 mm one run with 163,
-  // 8 mm (the default) none. 10 mm remains the safety distance the metrics check.
+  // left 82-735 ticks per fast/slow run below 10 mm on the true surface, 6.5 mm (the default) one
+  // fast run with 163 (min 9.76 mm), 8 mm none but 3 of 4 slow runs stalled on targets too close to
+  // the tissue. 10 mm remains the safety distance the metrics check.
   // The margin applies to the deforming scenarios (the static trials are paper-faithful: engage at d_safe).
   const bool deforming = s.deformation != "static";
   p.controller.d_safe = experiment::effective_d_safe(c, s, m) + (m == Method::Ours && deforming ? c.ours.engage_margin : 0.0);
