@@ -141,11 +141,7 @@ TEST(Query, D5D6Phantom) {
   phantom::PhantomConfig pc;
   pc.triangles = 12000;
   TriangleMesh m;
-  try {
-    m = phantom::generate_phantom(pc);
-  } catch (const std::exception& e) {
-    GTEST_SKIP() << "phantom generation failed: " << e.what();
-  }
+  ASSERT_NO_THROW(m = phantom::generate_phantom(pc)) << "the phantom stage must generate a 12,000-triangle mesh";
   run_mesh(m, 10000, 5);
 #else
   GTEST_SKIP() << "frdac::phantom not built";
