@@ -172,3 +172,109 @@ TEST(Query, MultiSegmentSharesBest) {
     EXPECT_EQ(r.segment, b0.d_min <= b1.d_min ? 0 : 1);
   }
 }
+
+// update_pose: a posed snapshot (mesh = s R base + t) answers exactly like a model refitted on the
+// transformed vertices, and like the independent reference; the pose survives a rebuild and is
+// reset by update(); invalid poses are rejected with the previous snapshot kept.
+namespace {
+Similarity3 random_similarity(std::mt19937_64& r, double D) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  Similarity3 T;
+  T.s = 1.0 + 0.2 * u(r);
+  T.R = Eigen::AngleAxisd(3.0 * u(r), rand_unit(r)).toRotationMatrix();
+  T.t = Vec3(u(r), u(r), u(r)) * D;
+  return T;
+}
+std::vector<Vec3> moved_by(const Similarity3& T, const std::vector<Vec3>& V) {
+  std::vector<Vec3> out;
+  for (const Vec3& v : V) out.push_back(T * v);
+  return out;
+}
+}  // namespace
+
+TEST(Query, PosedSnapshotEqualsRefitOnTransformedMesh) {
+  const TriangleMesh mesh = procedural_aorta(12000, 48);
+  const double D = diameter(mesh.vertices);
+  std::mt19937_64 rng(17);
+  ProximityModel posed(mesh);
+  for (int frame = 0; frame < 5; ++frame) {
+    const Similarity3 T = random_similarity(rng, D);
+    const auto up = posed.update_pose(T);
+    ASSERT_EQ(up.status, UpdateStatus::Ok) << up.reason;
+    TriangleMesh moved = mesh;
+    moved.vertices = moved_by(T, mesh.vertices);
+    ProximityModel refit(moved);
+    Reference ref(moved.vertices, moved.triangles);
+    const double Dm = D * T.s, tol = 1e-9 * Dm;
+    CapsuleQuery qa, qb;
+    for (int i = 0; i < 2000; ++i) {
+      const Capsule c = random_capsule(rng, moved, Dm);
+      const ProximityResult a = qa.query(posed, c);
+      const ProximityResult b = qb.query(refit, c);
+      ASSERT_EQ(a.status, b.status);
+      ASSERT_NEAR(a.d_axis, ref.axis_distance(c), tol) << "frame " << frame << " i " << i;
+      ASSERT_NEAR(a.d_axis, b.d_axis, tol);
+      check_witness(a, c, moved.vertices, moved.triangles, tol);
+      if (i % 50 == 0) {  // cut-off in the current frame's units
+        QueryOptions cut;
+        cut.max_clearance = a.d_min * 0.5 - 1e-6;
+        const ProximityResult r3 = qa.query(posed, c, cut);
+        if (a.d_min >= cut.max_clearance) {
+          EXPECT_EQ(r3.status, QueryStatus::NoneInRange);
+        } else {
+          EXPECT_NEAR(r3.d_axis, a.d_axis, tol);
+        }
+      }
+    }
+  }
+}
+
+TEST(Query, PoseLifecycleAndValidation) {
+  const TriangleMesh mesh = procedural_aorta(4000, 32);
+  const double D = diameter(mesh.vertices);
+  std::mt19937_64 rng(5);
+  ProximityModel model(mesh);
+  const Capsule c{mesh.vertices[10] + Vec3(0, 0, 0.3 * D), mesh.vertices[10] + Vec3(0.1 * D, 0, 0.3 * D), 0.01 * D};
+  CapsuleQuery q;
+  const Similarity3 T = random_similarity(rng, D);
+  ASSERT_EQ(model.update_pose(T).status, UpdateStatus::Ok);
+  const double want = brute_force_query(moved_by(T, mesh.vertices), mesh.triangles, {&c, 1}).d_axis;
+  EXPECT_NEAR(q.query(model, c).d_axis, want, 1e-9 * D);
+  // Invalid poses: rejected, previous snapshot (and its answer) kept.
+  const std::uint64_t v = model.version();
+  Similarity3 bad = T;
+  bad.s = 0.0;
+  EXPECT_EQ(model.update_pose(bad).status, UpdateStatus::InvalidPose);
+  bad = T;
+  bad.R(0, 0) += 0.01;
+  EXPECT_EQ(model.update_pose(bad).status, UpdateStatus::InvalidPose);
+  bad = T;
+  bad.R = -T.R;  // det -1: a reflection
+  EXPECT_EQ(model.update_pose(bad).status, UpdateStatus::InvalidPose);
+  bad = T;
+  bad.t[1] = std::nan("");
+  EXPECT_EQ(model.update_pose(bad).status, UpdateStatus::InvalidPose);
+  EXPECT_EQ(model.version(), v);
+  EXPECT_NEAR(q.query(model, c).d_axis, want, 1e-9 * D);
+  // A rebuild keeps the pose.
+  ASSERT_EQ(model.rebuild().status, UpdateStatus::Ok);
+  EXPECT_NEAR(q.query(model, c).d_axis, want, 1e-9 * D);
+  // update() replaces the base and resets the pose; a later pose applies to the new base (this also
+  // exercises the second buffer catching up with a new base geometry).
+  std::vector<Vec3> V2 = deform(mesh.vertices, rng, D, 0.01);
+  ASSERT_EQ(model.update(V2).status, UpdateStatus::Ok);
+  EXPECT_NEAR(q.query(model, c).d_axis, brute_force_query(V2, mesh.triangles, {&c, 1}).d_axis, 1e-9 * D);
+  for (int k = 0; k < 3; ++k) {
+    const Similarity3 T2 = random_similarity(rng, D);
+    ASSERT_EQ(model.update_pose(T2).status, UpdateStatus::Ok);
+    EXPECT_NEAR(q.query(model, c).d_axis, brute_force_query(moved_by(T2, V2), mesh.triangles, {&c, 1}).d_axis,
+                1e-9 * D) << k;
+  }
+  // A rejected update() poisons neither buffer.
+  std::vector<Vec3> nan = V2;
+  nan[3][0] = std::nan("");
+  EXPECT_EQ(model.update(nan).status, UpdateStatus::NonFiniteVertex);
+  const Similarity3 T3 = random_similarity(rng, D);
+  ASSERT_EQ(model.update_pose(T3).status, UpdateStatus::Ok);
+  EXPECT_NEAR(q.query(model, c).d_axis, brute_force_query(moved_by(T3, V2), mesh.triangles, {&c, 1}).d_axis, 1e-9 * D);
+}

@@ -225,8 +225,26 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
       const auto& V = inputs_.mesh_model.vertices;
       const Mat3 L = T_psmbase_model.linear();
       const Vec3 t = T_psmbase_model.translation();
-      for (std::size_t i = 0; i < V.size(); ++i) scratch_vertices_[i] = L * V[i] + t;
-      const auto up = dibs_->update(scratch_vertices_);
+      // A similarity registration moves the AC mesh rigidly and scales it: DIBS follows it by pose
+      // (O(1), exact); anything else (affine refinement) needs the certified refit.
+      const double det = L.determinant();
+      const double scale = det > 0.0 ? std::cbrt(det) : 0.0;
+      const bool similarity =
+          config_.dibs_pose_update && scale > 0.0 &&
+          (L.transpose() * L - scale * scale * Mat3::Identity()).cwiseAbs().maxCoeff() <= 1e-9 * scale * scale;
+      proximity::UpdateResult up;
+      if (similarity) {
+        if (!dibs_base_is_model_) {  // the base was overwritten by an affine frame: restore it once
+          up = dibs_->update(V);
+          dibs_base_is_model_ = up.status == proximity::UpdateStatus::Ok;
+        }
+        if (up.status == proximity::UpdateStatus::Ok) up = dibs_->update_pose({scale, L / scale, t});
+        rep.dibs_posed = true;
+      } else {
+        for (std::size_t i = 0; i < V.size(); ++i) scratch_vertices_[i] = L * V[i] + t;
+        up = dibs_->update(scratch_vertices_);
+        dibs_base_is_model_ = false;
+      }
       if (up.status != proximity::UpdateStatus::Ok) {
         rep.cause = FaultCause::RegistrationImplausible;
         rep.reason = "DIBS update rejected the model: " + up.reason;

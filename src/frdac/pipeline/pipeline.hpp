@@ -7,7 +7,9 @@
 ///   camera half  (`on_camera_frame`, camera thread, ~10 Hz):
 ///     cloud_C -> uniform downsample to N_m -> RegistrationTracker (FPFH once, reuse, affine)
 ///     -> plausibility check -> T_psmbase_model = T_psmbase_camera * T_camera_model
-///     -> ours: model mesh to R, DIBS certified refit (ProximityModel::update, double-buffered)
+///     -> ours: DIBS follows T_psmbase_model: by pose while it is a similarity (O(1), exact:
+///        ProximityModel::update_pose), else the model mesh to R and the certified refit
+///        (ProximityModel::update); both double-buffered
 ///     -> reference trajectory to R; Rydén: cloud to R, downsampled to 1,000 points
 ///     -> publish one immutable ModelState (atomic shared_ptr swap).
 ///   haptic half  (`tick`, haptic thread, 1 kHz):
@@ -65,6 +67,7 @@ struct PipelineConfig {
   double ctg_length = 0.030;          ///< [m] CTG length from the tip back along the shaft (not in the paper) [R]
   double query_margin = 0.020;        ///< [m] cut-off = d_safe + margin (beyond it no force can arise)
   bool rebuild_on_stretch = true;     ///< rebuild the sphere tree when the refit recommends it
+  bool dibs_pose_update = true;       ///< similarity registrations move DIBS by pose (O(1), exact) instead of a refit
   // AC evaluation (Rydén)
   control::RydenConfig ryden = control::RydenConfig::realtime();
   std::size_t ryden_cloud_points = 1000;  ///< [paper Table I]
@@ -100,6 +103,7 @@ struct FrameReport {
   double model_update_ms = 0.0;       ///< mesh transform + DIBS refit (+ rebuild) [ms]
   double total_ms = 0.0;              ///< whole call [ms]
   bool rebuilt = false;               ///< the sphere tree was rebuilt
+  bool dibs_posed = false;            ///< DIBS followed the registration by pose (no refit)
   std::uint64_t version = 0;          ///< ModelState version published (0 when not)
   Affine3 T_psmbase_model = Affine3::Identity();
 };
@@ -180,6 +184,7 @@ class FrdacPipeline {
   Vec3 last_centroid_R_ = Vec3::Zero();
   Vec3 model_centroid_ = Vec3::Zero();
   std::vector<Vec3> scratch_vertices_;
+  bool dibs_base_is_model_ = true;    ///< DIBS base positions are the model-frame mesh (pose updates valid)
 
   // haptic side (touched only by tick/reset)
   proximity::CapsuleQuery query_;

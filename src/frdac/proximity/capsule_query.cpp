@@ -108,16 +108,22 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
     return false;
   };
 
+  // A posed snapshot (mesh = pose(base)): the traversal runs in the base frame on the capsule
+  // mapped by pose^-1 (distances scale by 1/s); results are mapped back below.
+  const bool posed = S.posed;
+  const Similarity3 to_base = posed ? S.pose.inverse() : Similarity3::identity();
+  if (posed) best_clear = options.max_clearance * to_base.s;
+
   SegCtx ctx[1];
   auto make_ctx = [&](std::size_t k) {
     const Capsule& c = capsules[k];
     SegCtx s;
-    s.p0 = c.p0;
-    s.p1 = c.p1;
-    s.u = c.p1 - c.p0;
+    s.p0 = posed ? Vec3(to_base * c.p0) : c.p0;
+    s.p1 = posed ? Vec3(to_base * c.p1) : c.p1;
+    s.u = s.p1 - s.p0;
     s.uu = s.u.squaredNorm();
     s.inv_uu = s.uu > 0.0 ? 1.0 / s.uu : 0.0;
-    s.radius = c.radius;
+    s.radius = posed ? c.radius * to_base.s : c.radius;
     s.index = static_cast<int>(k);
     return s;
   };
@@ -229,8 +235,8 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
   res.triangle = rec.tri;
   res.segment = rec.seg;
   res.segment_param = rec.st.s;
-  res.p_axis = rec.st.on_segment;
-  res.p_tissue = rec.st.on_triangle;
+  res.p_axis = posed ? Vec3(S.pose * rec.st.on_segment) : rec.st.on_segment;
+  res.p_tissue = posed ? Vec3(S.pose * rec.st.on_triangle) : rec.st.on_triangle;
   res.barycentric = rec.st.barycentric;
   res.d_axis = (res.p_tissue - res.p_axis).norm();
   res.d_min = res.d_axis - cap.radius;
@@ -242,6 +248,7 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
     res.flags |= kIntersect | kFallbackNormal;
     const Tri& t = T[rec.tri];
     Vec3 nrm = (P[t[1]] - P[t[0]]).cross(P[t[2]] - P[t[0]]);
+    if (posed) nrm = S.pose.R * nrm;  // to the current frame (a rotation keeps the orientation)
     const double nn = nrm.norm();
     if (have_direction_) {
       res.direction = last_direction_;

@@ -14,6 +14,7 @@ std::string to_string(UpdateStatus s) {
     case UpdateStatus::Ok: return "ok";
     case UpdateStatus::WrongVertexCount: return "wrong vertex count";
     case UpdateStatus::NonFiniteVertex: return "non-finite vertex";
+    case UpdateStatus::InvalidPose: return "invalid pose";
   }
   return "unknown";
 }
@@ -49,11 +50,12 @@ SnapshotGuard ProximityModel::acquire() const {
 }
 
 void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo, const std::vector<Vec3>* vertices,
-                                      UpdateResult& res) {
+                                      UpdateResult& res, const Similarity3& pose) {
   const int back = 1 - current_.load(std::memory_order_seq_cst);
   Slot& slot = slots_[back];
   while (slot.readers.load(std::memory_order_seq_cst) != 0) std::this_thread::yield();
   Snapshot& s = slot.snap;
+  s.geometry_id = 0;
   s.topology = std::move(topo);
   if (vertices) s.positions.assign(vertices->begin(), vertices->end());
   s.mode = config_.mode;
@@ -72,6 +74,9 @@ void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo
                             (res.max_kappa > config_.tree.stretch_factor || res.degenerate > 0 ||
                              (config_.mode == SphereMode::Implicit && res.flagged > 0));
   s.max_kappa = res.max_kappa;
+  s.pose = pose;
+  s.posed = !(pose.s == 1.0 && pose.R == Mat3::Identity() && pose.t == Vec3::Zero());
+  s.geometry_id = next_geometry_++;
   s.version = next_version_++;
   res.version = s.version;
   res.status = UpdateStatus::Ok;
@@ -93,6 +98,7 @@ UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices) {
   const int back = 1 - current_.load(std::memory_order_seq_cst);
   Slot& slot = slots_[back];
   while (slot.readers.load(std::memory_order_seq_cst) != 0) std::this_thread::yield();
+  slot.snap.geometry_id = 0;  // its base geometry is being overwritten (even if rejected below)
   slot.snap.positions.resize(vertices.size());
   const std::size_t n = 3 * vertices.size();
   const double* src = n ? vertices.data()->data() : nullptr;
@@ -112,13 +118,52 @@ UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices) {
   return res;
 }
 
+UpdateResult ProximityModel::update_pose(const Similarity3& T) {
+  std::lock_guard<std::mutex> lock(writer_);
+  UpdateResult res;
+  const int cur_i = current_.load(std::memory_order_seq_cst);
+  const Snapshot& cur = slots_[cur_i].snap;
+  res.version = cur.version;
+  res.max_kappa = cur.max_kappa;
+  const bool finite = std::isfinite(T.s) && T.R.allFinite() && T.t.allFinite();
+  const double ortho = finite ? (T.R.transpose() * T.R - Mat3::Identity()).cwiseAbs().maxCoeff() : 0.0;
+  if (!finite || !(T.s > 0.0) || ortho > 1e-6 || T.R.determinant() <= 0.0) {
+    res.status = UpdateStatus::InvalidPose;
+    res.reason = !finite ? "non-finite pose"
+                 : !(T.s > 0.0) ? "scale must be > 0"
+                                : "R is not a rotation (orthonormality error or det <= 0)";
+    return res;
+  }
+  const int back = 1 - cur_i;
+  Slot& slot = slots_[back];
+  while (slot.readers.load(std::memory_order_seq_cst) != 0) std::this_thread::yield();
+  Snapshot& s = slot.snap;
+  if (s.geometry_id != cur.geometry_id) {  // once per base geometry: the other buffer catches up
+    s.topology = cur.topology;
+    s.positions = cur.positions;
+    s.spheres = cur.spheres;
+    s.blocks = cur.blocks;
+    s.slabs = cur.slabs;
+    s.mode = cur.mode;
+    s.max_kappa = cur.max_kappa;
+    s.geometry_id = cur.geometry_id;
+  }
+  s.pose = T;
+  s.posed = !(T.s == 1.0 && T.R == Mat3::Identity() && T.t == Vec3::Zero());
+  s.version = next_version_++;
+  res.version = s.version;
+  res.status = UpdateStatus::Ok;
+  current_.store(back, std::memory_order_seq_cst);
+  return res;
+}
+
 UpdateResult ProximityModel::rebuild() {
   std::lock_guard<std::mutex> lock(writer_);
   // The published slot cannot change while we hold the writer lock.
   const Snapshot& cur = slots_[current_.load()].snap;
   auto topo = build_sphere_topology(cur.positions, cur.topology->triangles, config_.tree);
   UpdateResult res;
-  fill_and_publish(std::move(topo), &cur.positions, res);
+  fill_and_publish(std::move(topo), &cur.positions, res, cur.pose);
   return res;
 }
 

@@ -7,7 +7,8 @@
 ///  - any number of query threads call `acquire()` (through `CapsuleQuery`); readers take no lock,
 ///    they pin the current slot with an atomic counter and retry only if a swap happened between
 ///    reading the slot index and pinning it;
-///  - one writer at a time calls `update()` / `rebuild()` (they serialise on a writer mutex);
+///  - one writer at a time calls `update()` / `update_pose()` / `rebuild()` (they serialise on a
+///    writer mutex);
 ///    the writer fills the slot that is not published, waits until no reader still pins it, and
 ///    publishes it with one atomic store. A query therefore always sees one consistent mesh
 ///    (positions, spheres, leaf copies and topology of the same version).
@@ -15,6 +16,15 @@
 /// Validation at the boundary: `update()` rejects a wrong vertex count or any non-finite
 /// coordinate with a status and keeps the previous snapshot. Degenerate triangles are accepted (the
 /// kernels handle them). Units: metres.
+///
+/// Two ways to follow the tissue:
+///  - `update(vertices)`: any deformation; the mode's refit runs (mode C: O(m), see BENCHMARKS.md);
+///  - `update_pose(T)`: the mesh is a similarity image x -> s R x + t of the *base* positions (those of
+///    the last `update()`, the build or a `rebuild()`). This is DIBS's deformation invariance used
+///    literally: spheres, slabs and the leaf copies are unchanged, the query maps the capsule into the
+///    base frame (segment by T^-1, radius by 1/s), and maps distances (times s) and witnesses back.
+///    Exact to rounding, O(1) per update (the first pose after a refit copies the base geometry into
+///    the second buffer once). This is what the pipeline uses while the registration is a similarity.
 
 #include <atomic>
 #include <cstdint>
@@ -23,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "frdac/core/transforms.hpp"
 #include "frdac/core/types.hpp"
 #include "frdac/proximity/segment_triangle.hpp"
 #include "frdac/proximity/sphere_tree.hpp"
@@ -39,6 +50,7 @@ enum class UpdateStatus : std::uint8_t {
   Ok,
   WrongVertexCount,   ///< vertex count differs from the topology's; previous snapshot kept
   NonFiniteVertex,    ///< NaN/inf coordinate; previous snapshot kept
+  InvalidPose,        ///< update_pose: non-finite, scale <= 0, or R not a rotation; previous kept
 };
 
 [[nodiscard]] std::string to_string(UpdateStatus s);
@@ -57,13 +69,16 @@ struct UpdateResult {
 /// One immutable model version. Obtained through `ProximityModel::acquire()`.
 struct Snapshot {
   std::shared_ptr<const SphereTopology> topology;
-  std::vector<Vec3> positions;          ///< current vertices [m]
+  std::vector<Vec3> positions;          ///< base vertices [m]; the current mesh is `pose` applied to them
   std::vector<Sphere> spheres;          ///< per-node spheres of this version (see SphereMode)
   std::vector<TriBlock8> blocks;        ///< leaf-contiguous float copies of the leaf triangles
   std::vector<LeafSlab> slabs;          ///< per-leaf normal slabs (second lower bound)
   SphereMode mode = SphereMode::Certified;
   std::uint64_t version = 0;
   double max_kappa = 0.0;
+  Similarity3 pose;                     ///< current mesh = pose(base); identity after update()/rebuild()
+  bool posed = false;                   ///< pose differs from the identity (queries map through it)
+  std::uint64_t geometry_id = 0;        ///< which base geometry the slot holds (private bookkeeping)
 };
 
 class ProximityModel;
@@ -99,8 +114,14 @@ class ProximityModel {
   /// then an atomic swap. On invalid input returns the status and keeps the previous snapshot.
   UpdateResult update(const std::vector<Vec3>& vertices);
 
-  /// Rebuilds the topology from the current positions (spec 1.4 step 3) and publishes it. Safe to
-  /// call from a background thread while queries run; after it every kappa is 1.
+  /// Publishes "current mesh = T_current_base * base" (see the file comment). `T.R` must be a
+  /// rotation (orthonormal to 1e-6, det +1) and `T.s` > 0 and finite; otherwise InvalidPose and the
+  /// previous snapshot stays. The pose replaces the previous pose (it is not composed with it).
+  UpdateResult update_pose(const Similarity3& T_current_base);
+
+  /// Rebuilds the topology from the current base positions (spec 1.4 step 3) and publishes it with
+  /// the current pose. Safe to call from a background thread while queries run; after it every
+  /// kappa is 1.
   UpdateResult rebuild();
 
   /// Pins and returns the current snapshot (lock-free).
@@ -115,13 +136,14 @@ class ProximityModel {
     mutable std::atomic<int> readers{0};
   };
   void fill_and_publish(std::shared_ptr<const SphereTopology> topo, const std::vector<Vec3>* vertices,
-                        UpdateResult& res);
+                        UpdateResult& res, const Similarity3& pose = Similarity3::identity());
 
   ModelConfig config_;
   Slot slots_[2];
   std::atomic<int> current_{0};
   std::mutex writer_;
   std::uint64_t next_version_ = 1;
+  std::uint64_t next_geometry_ = 1;
 };
 
 }  // namespace frdac::proximity

@@ -202,7 +202,7 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   r.latency_ms_p99 = percentile(latencies, 0.99);
   r.targets_reached = reached;
   r.note = "haptic thread pinned to core 0 (PSM sim + pipeline tick), camera thread pinned to core 1 "
-           "(Embree render + registration + DIBS refit); latency = frame delivery -> first tick using its model";
+           "(Embree render + registration + DIBS pose update or refit); latency = frame delivery -> first tick using its model";
   return r;
 }
 
