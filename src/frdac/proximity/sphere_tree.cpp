@@ -383,6 +383,28 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
   }
   for (int i = static_cast<int>(topo->nodes.size()) - 1; i >= 0; --i)
     if (!topo->nodes[i].is_leaf() && !topo->nodes[i].anchored()) topo->unanchored.push_back(i);
+  // Certification lists: descendants `certify_depth` levels down (or leaves), as refit's rule.
+  topo->cert_first.assign(1, 0);
+  for (std::size_t i = 0; i < topo->nodes.size(); ++i) {
+    const SphereNode& n = topo->nodes[i];
+    if (!n.is_leaf()) {
+      const std::size_t first = topo->cert_ids.size();
+      std::vector<std::pair<int, int>> stack = {{static_cast<int>(i) + 1, 1}, {n.right, 1}};
+      while (!stack.empty()) {
+        const auto [j, d] = stack.back();
+        stack.pop_back();
+        const SphereNode& nj = topo->nodes[j];
+        if (d >= config.certify_depth || nj.is_leaf()) {
+          topo->cert_ids.push_back(j);
+        } else {
+          stack.push_back({j + 1, d + 1});
+          stack.push_back({nj.right, d + 1});
+        }
+      }
+      while ((topo->cert_ids.size() - first) % 4 != 0) topo->cert_ids.push_back(topo->cert_ids[first]);
+    }
+    topo->cert_first.push_back(static_cast<std::int32_t>(topo->cert_ids.size()));
+  }
   // rho_C: the certified rule at the build pose, so that kappa^C = 1 there.
   for (auto& n : topo->nodes) n.rho_C = 1.0;
   refit_spheres(*topo, vertices.data(), SphereMode::Certified, spheres);
@@ -410,28 +432,35 @@ RefitStats refit_spheres(const SphereTopology& topo, const Vec3* P, SphereMode m
   auto centre = [](const Sphere& x) { return Vec3(x.c[0], x.c[1], x.c[2]); };
   // Certified radius about c: max over the descendants `certify_depth` levels down (or leaves).
   // Every descendant sphere already contains its subtree, so the result contains node i's.
-  const int kdepth = std::max(1, topo.config.certify_depth);
+  // Sphere is 4 doubles (cx, cy, cz, r): four descendants are loaded and transposed at once.
+  static_assert(sizeof(Sphere) == 4 * sizeof(double));
   auto enclose = [&](const Vec3& c, int i) {
-    int stack[64];
-    int depth[64];
-    int top = 0;
+    const std::int32_t* desc = topo.cert_ids.data() + topo.cert_first[i];
+    const int count = topo.cert_first[i + 1] - topo.cert_first[i];
+#if defined(__AVX2__) && defined(__FMA__)
+    const __m256d qx = _mm256_set1_pd(c[0]), qy = _mm256_set1_pd(c[1]), qz = _mm256_set1_pd(c[2]);
+    __m256d best = _mm256_setzero_pd();
+    for (int k = 0; k < count; k += 4) {
+      const __m256d s0 = _mm256_loadu_pd(S[desc[k]].c), s1 = _mm256_loadu_pd(S[desc[k + 1]].c);
+      const __m256d s2 = _mm256_loadu_pd(S[desc[k + 2]].c), s3 = _mm256_loadu_pd(S[desc[k + 3]].c);
+      const __m256d t0 = _mm256_unpacklo_pd(s0, s1), t1 = _mm256_unpackhi_pd(s0, s1);
+      const __m256d t2 = _mm256_unpacklo_pd(s2, s3), t3 = _mm256_unpackhi_pd(s2, s3);
+      const __m256d x = _mm256_permute2f128_pd(t0, t2, 0x20), y = _mm256_permute2f128_pd(t1, t3, 0x20);
+      const __m256d z = _mm256_permute2f128_pd(t0, t2, 0x31), r = _mm256_permute2f128_pd(t1, t3, 0x31);
+      const __m256d dx = _mm256_sub_pd(qx, x), dy = _mm256_sub_pd(qy, y), dz = _mm256_sub_pd(qz, z);
+      const __m256d d2 = _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dz, dz)));
+      best = _mm256_max_pd(best, _mm256_add_pd(_mm256_sqrt_pd(d2), r));
+    }
+    return hmax(best);
+#else
     double r = 0.0;
-    stack[top] = i + 1; depth[top++] = 1;
-    stack[top] = topo.nodes[i].right; depth[top++] = 1;
-    while (top > 0) {
-      --top;
-      const int j = stack[top], d = depth[top];
-      const SphereNode& n = topo.nodes[j];
-      if (d >= kdepth || n.is_leaf()) {
-        const Sphere& sj = S[j];
-        const double dx = c[0] - sj.c[0], dy = c[1] - sj.c[1], dz = c[2] - sj.c[2];
-        r = std::max(r, std::sqrt(dx * dx + dy * dy + dz * dz) + sj.r);
-      } else {
-        stack[top] = j + 1; depth[top++] = d + 1;
-        stack[top] = n.right; depth[top++] = d + 1;
-      }
+    for (int k = 0; k < count; ++k) {
+      const Sphere& sj = S[desc[k]];
+      const double dx = c[0] - sj.c[0], dy = c[1] - sj.c[1], dz = c[2] - sj.c[2];
+      r = std::max(r, std::sqrt(dx * dx + dy * dy + dz * dz) + sj.r);
     }
     return r;
+#endif
   };
   if (mode == SphereMode::Implicit) {
     // Unanchored nodes get the plain-refit sphere of their children's (possibly implicit) spheres.

@@ -80,6 +80,10 @@ struct SphereTopology {
   std::vector<std::int32_t> leaf_verts;  ///< distinct vertices of each leaf
   std::vector<std::int32_t> leaf_lane_verts;  ///< [24 leaf + 3 lane + k]: vertex k of lane `lane` (pads = lane 0)
   std::vector<std::int32_t> unanchored;  ///< internal nodes without anchors, in decreasing index order
+  /// CSR, per node: the descendants the mode-C radius takes the max over (`certify_depth` levels
+  /// down, or leaves), padded to a multiple of 4 with repeats (empty for leaves).
+  std::vector<std::int32_t> cert_first;  ///< size nodes + 1
+  std::vector<std::int32_t> cert_ids;
   int max_depth = 0;
 
   [[nodiscard]] std::size_t num_leaves() const { return leaf_node.size(); }
