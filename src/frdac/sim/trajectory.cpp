@@ -30,15 +30,17 @@ TrajectoryConfig TrajectoryConfig::ref1() {
   c.ring_centre = Vec3(0.002, 0.0, -0.205);
   c.ring_radius = 0.030;
   c.offset = 0.010;
+  c.min_clearance = 0.003;
   c.seed = 1;
   return c;
 }
 
 TrajectoryConfig TrajectoryConfig::ref2() {
   TrajectoryConfig c;
-  c.ring_centre = Vec3(0.005, 0.0, 0.045);
-  c.ring_radius = 0.045;
+  c.ring_centre = Vec3(0.035, 0.0, 0.065);
+  c.ring_radius = 0.030;
   c.offset = 0.020;
+  c.min_clearance = 0.015;
   c.seed = 2;
   return c;
 }

@@ -41,8 +41,13 @@ struct TrajectoryConfig {
   /// renals, distal DTA), whose anterior faces are nearly coplanar. (Rings over the arch need
   /// d_n > ~15 mm to clear the arch, which bulges towards the viewer between AA and DTA.)
   [[nodiscard]] static TrajectoryConfig ref1();
-  /// Ref2 (dynamic experiments): d_n = 20 mm, 45 mm ring over AA / arch / BCA / LCCA / LSA / DTA,
-  /// where the respiratory weights are largest.
+  /// Ref2 (dynamic experiments): d_n = 20 mm, 30 mm ring over the arch and its branches, where the
+  /// respiratory weights are largest (mean weight of the picks 0.91), placed so that every point is
+  /// >= 15 mm (0.75 d_n; measured 18.2 mm) outside the tissue at rest: the tool held at the
+  /// engagement distance can then come within epsilon (15 mm) of every target. (The earlier 45 mm ring
+  /// over AA / arch / DTA fitted a plane oblique to the arch, so some points came within 3-6 mm of
+  /// the tissue and those targets were unreachable from the engagement distance; a scan of ring
+  /// centres and radii chose this one, see docs/experiment.md.)
   [[nodiscard]] static TrajectoryConfig ref2();
 };
 

@@ -65,12 +65,13 @@ sim::TrajectoryConfig trajectory_config(const experiment::StudyConfig& c, const 
   sim::TrajectoryConfig t = (s.reference == "ref2") ? sim::TrajectoryConfig::ref2() : sim::TrajectoryConfig::ref1();
   t.offset = s.d_n;
   t.n_full = s.n_full;
-  // Keep every reference point at least 30 % of the offset outside the tissue, so that a tool held
-  // outside the engagement distance can still come within epsilon of (nearly) every target [R]. A
-  // stricter rule (every target reachable from the engagement distance) leaves no valid circle on
-  // this phantom; the static scenario can therefore stall on targets too close to the tissue.
+  // The reference's own clearance rule scales with the offset: Ref2 keeps every point >= 0.75 d_n
+  // outside the tissue (every target reachable from the engagement distance); Ref1 (10 mm over the
+  // abdominal aorta) >= 0.3 d_n: no ring there clears 0.75 d_n, so the static scenario can stall on
+  // targets too close to the tissue [R].
   (void)c;
-  t.min_clearance = std::max(t.min_clearance, 0.3 * s.d_n);
+  const sim::TrajectoryConfig base = t;
+  t.min_clearance = base.min_clearance * (s.d_n / base.offset);
   return t;
 }
 
@@ -111,9 +112,11 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   // d_safe despite registration, calibration and robot-tracking errors and the tissue's own motion
   // (a passive controller cannot push a still tool away from approaching tissue). The paper's
   // dynamic results quote "d_safe = 15 mm" (Sec. IV-B), i.e. a 5 mm margin; measured here, 5 mm
-  // left 82-735 ticks per fast/slow run below 10 mm on the true surface, 6.5 mm (the default) one
-  // fast run with 163 (min 9.76 mm), 8 mm none but 3 of 4 slow runs stalled on targets too close to
-  // the tissue. 10 mm remains the safety distance the metrics check.
+  // left ticks below 10 mm on the true surface in fast/slow runs, 6.5 mm one fast run with 58 ticks
+  // (min 9.75 mm), 8 mm (the default) none in all 12 dynamic runs, every run complete (the similarity
+  // registration cannot follow the vessel's radial pulsation: the model's clearance exceeded the true
+  // one by up to 6.7 mm at peak inflation while the tissue approached). 10 mm remains the safety
+  // distance the metrics check.
   // The margin applies to the deforming scenarios (the static trials are paper-faithful: engage at d_safe).
   const bool deforming = s.deformation != "static";
   p.controller.d_safe = experiment::effective_d_safe(c, s, m) + (m == Method::Ours && deforming ? c.ours.engage_margin : 0.0);
