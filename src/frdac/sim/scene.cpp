@@ -23,7 +23,7 @@ Rigid3 look_at_camera(const Vec3& eye, const Vec3& target, const Vec3& right) {
 SceneConfig SceneConfig::default_scene() { return around(Vec3(kArchRoi[0], kArchRoi[1], kArchRoi[2])); }
 
 SceneConfig SceneConfig::for_reference(int ref) {
-  if (ref == 1) return around(Vec3(kAbdomenRoi[0], kAbdomenRoi[1], kAbdomenRoi[2]));
+  if (ref == 1) return around(Vec3(kAscendingRoi[0], kAscendingRoi[1], kAscendingRoi[2]));
   if (ref == 2) return around(Vec3(kArchRoi[0], kArchRoi[1], kArchRoi[2]));
   throw std::invalid_argument("SceneConfig::for_reference: ref must be 1 or 2");
 }

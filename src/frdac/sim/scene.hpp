@@ -30,12 +30,12 @@ struct SceneConfig {
   [[nodiscard]] static SceneConfig default_scene();
   /// Same camera; the RCM placed 0.13 m from `roi_world` (anterior, tilted to patient-left and cranial).
   [[nodiscard]] static SceneConfig around(const Vec3& roi_world);
-  /// Scene for a reference trajectory: 1 -> abdominal ROI (Ref1, static), 2 -> arch ROI (Ref2, dynamic).
+  /// Scene for a reference trajectory: 1 -> ascending-aorta ROI (Ref1, static), 2 -> arch ROI (Ref2, dynamic).
   /// Throws std::invalid_argument for another value.
   [[nodiscard]] static SceneConfig for_reference(int ref);
 
   static constexpr double kArchRoi[3] = {0.005, -0.015, 0.060};     ///< anterior wall over AA / arch [m]
-  static constexpr double kAbdomenRoi[3] = {0.002, 0.026, -0.205};  ///< anterior wall at the celiac / SMA [m]
+  static constexpr double kAscendingRoi[3] = {-0.015, 0.001, 0.049}; ///< anterior wall of the AA below the arch (Ref1) [m]
 
   /// Ground-truth hand-eye transform: camera -> PSM base.
   [[nodiscard]] Rigid3 T_psmbase_camera() const { return T_world_psmbase.inverse() * T_world_camera; }

@@ -27,10 +27,10 @@ const char* to_string(ReferenceTrajectory::Status s) {
 
 TrajectoryConfig TrajectoryConfig::ref1() {
   TrajectoryConfig c;
-  c.ring_centre = Vec3(0.002, 0.0, -0.205);
-  c.ring_radius = 0.030;
+  c.ring_centre = Vec3(-0.030, 0.0, 0.050);
+  c.ring_radius = 0.020;
   c.offset = 0.010;
-  c.min_clearance = 0.003;
+  c.min_clearance = 0.0075;
   c.seed = 1;
   return c;
 }

@@ -37,9 +37,12 @@ struct TrajectoryConfig {
   int max_attempts = 24;                       ///< re-picks (new jitter, ring radius +-10 %, +-20 %, ...) before giving up
   std::uint64_t seed = 1;
 
-  /// Ref1 (static experiments): d_n = 10 mm, 30 mm ring over the visceral segment (abdominal aorta,
-  /// renals, distal DTA), whose anterior faces are nearly coplanar. (Rings over the arch need
-  /// d_n > ~15 mm to clear the arch, which bulges towards the viewer between AA and DTA.)
+  /// Ref1 (static experiments): d_n = 10 mm, 20 mm ring over the ascending aorta and the arch
+  /// (fitted radius 15 mm), placed so that every point is >= 7.5 mm (0.75 d_n; measured 8.7 mm,
+  /// mean 11.1 mm) outside the tissue: a tool held at d_safe can come within epsilon (8 mm) of every
+  /// target. (The earlier 30 mm ring over the abdominal aorta came within 3 mm of the tissue, and
+  /// the static runs of ours stalled there; a scan of ring centres and radii found no ring over the
+  /// abdominal segment that clears 0.75 d_n.)
   [[nodiscard]] static TrajectoryConfig ref1();
   /// Ref2 (dynamic experiments): d_n = 20 mm, 30 mm ring over the arch and its branches, where the
   /// respiratory weights are largest (mean weight of the picks 0.91), placed so that every point is

@@ -65,10 +65,8 @@ sim::TrajectoryConfig trajectory_config(const experiment::StudyConfig& c, const 
   sim::TrajectoryConfig t = (s.reference == "ref2") ? sim::TrajectoryConfig::ref2() : sim::TrajectoryConfig::ref1();
   t.offset = s.d_n;
   t.n_full = s.n_full;
-  // The reference's own clearance rule scales with the offset: Ref2 keeps every point >= 0.75 d_n
-  // outside the tissue (every target reachable from the engagement distance); Ref1 (10 mm over the
-  // abdominal aorta) >= 0.3 d_n: no ring there clears 0.75 d_n, so the static scenario can stall on
-  // targets too close to the tissue [R].
+  // The reference's own clearance rule scales with the offset: Ref1 and Ref2 keep every point
+  // >= 0.75 d_n outside the tissue, so every target is reachable from the engagement distance [R].
   (void)c;
   const sim::TrajectoryConfig base = t;
   t.min_clearance = base.min_clearance * (s.d_n / base.offset);
