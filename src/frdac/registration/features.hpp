@@ -102,7 +102,7 @@ struct MatchConfig {
   std::size_t max_correspondences = 300; ///< cap (most distinctive first); 0 = no cap. The measured
                                          ///< anchor (spec) puts TEASER++ over budget above a few hundred
   std::uint64_t seed = 1;          ///< for the tuple test
-  float kd_eps = 0.0f;             ///< approximate 33-D search: neighbours within (1 + eps) of the true
+  float kd_eps = 1.0f;             ///< approximate 33-D search: neighbours within (1 + eps) of the true
                                    ///< nearest distance (0 = exact)
 };
 

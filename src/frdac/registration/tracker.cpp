@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/SVD>
+
 #include "frdac/core/timer.hpp"
 
 namespace frdac::registration {
@@ -133,7 +135,7 @@ double RegistrationTracker::coverage(const std::vector<Vec3>& cam, const Affine3
   return static_cast<double>(hit) / static_cast<double>(n);
 }
 
-bool RegistrationTracker::refine_and_verify(const std::vector<Vec3>& cam, const Similarity3& S, const Affine3& init,
+bool RegistrationTracker::refine_and_verify(const std::vector<Vec3>& cam, Similarity3& S, const Affine3& init,
                                             const IcpConfig& icp_cfg, TrackingResult& r, Affine3& A_out) {
   Stopwatch sw;
   A_out = S.affine();
@@ -149,6 +151,32 @@ bool RegistrationTracker::refine_and_verify(const std::vector<Vec3>& cam, const 
         r.affine_applied = true;
       } else {
         r.affine_reason = why;
+      }
+    } else {
+      r.affine_reason = icp.reason;
+    }
+  } else if (cfg_.refine_similarity) {
+    IcpConfig c = icp_cfg;
+    c.affine = false;
+    const IcpResult icp = affine_icp(model_pts_, model_nrm_, icp_idx_, cam, cam_grid_, init, S, c, &icp_scratch_);
+    r.icp_rms = icp.rms;
+    if (icp.ok) {
+      // The similarity ICP returns s R exactly (up to rounding): recover (s, R) by the polar part.
+      const Mat3 L = icp.A.linear();
+      const double det = L.determinant();
+      const double s = det > 0.0 ? std::cbrt(det) : 0.0;
+      const bool in_prior = !cfg_.solver.estimate_scale ||
+                            (s >= cfg_.solver.scale_min && s <= cfg_.solver.scale_max);
+      if (s > 0.0 && in_prior && icp.A.matrix().allFinite()) {
+        Eigen::JacobiSVD<Mat3> svd(L / s, Eigen::ComputeFullU | Eigen::ComputeFullV);
+        Similarity3 Sn;
+        Sn.s = cfg_.solver.estimate_scale ? s : 1.0;
+        Sn.R = svd.matrixU() * svd.matrixV().transpose();
+        Sn.t = icp.A.translation();
+        S = Sn;
+        A_out = S.affine();
+      } else {
+        r.affine_reason = "similarity ICP: scale outside the prior";
       }
     } else {
       r.affine_reason = icp.reason;
@@ -197,12 +225,13 @@ bool RegistrationTracker::global_round(const std::vector<Vec3>& cam, TrackingRes
   }
   r.inliers = sr.inliers.size();
   Affine3 A;
-  if (!refine_and_verify(cam, sr.T_target_source, sr.T_target_source.affine(), cfg_.first_icp, r, A)) return false;
+  Similarity3 S_ref = sr.T_target_source;
+  if (!refine_and_verify(cam, S_ref, sr.T_target_source.affine(), cfg_.first_icp, r, A)) return false;
   // Commit.
   reuse_model_.clear();
   for (int k : sr.inliers) reuse_model_.push_back(m.correspondences[static_cast<std::size_t>(k)].source);
   reuse_ref_count_ = reuse_model_.size();
-  S_camera_model_ = sr.T_target_source;
+  S_camera_model_ = S_ref;
   T_camera_model_ = A;
   r.S_camera_model = S_camera_model_;
   r.inlier_ratio = 1.0;
@@ -251,7 +280,7 @@ bool RegistrationTracker::track_round(const std::vector<Vec3>& cam, TrackingResu
                std::to_string(reuse_ref_count_) + " still consistent";
     return false;
   }
-  const Similarity3 S = dS * S_camera_model_;
+  Similarity3 S = dS * S_camera_model_;
   if (cfg_.solver.estimate_scale && (S.s < cfg_.solver.scale_min || S.s > cfg_.solver.scale_max)) {
     r.detail = RegistrationStatus::ScaleOutOfPrior;
     r.reason = "tracked scale outside the prior";

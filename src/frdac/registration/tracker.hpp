@@ -44,6 +44,12 @@ struct TrackerConfig {
   RobustSolverConfig solver{};
   AffineConfig affine_guard{};
   bool refine_affine = true;        ///< false = paper-faithful similarity only
+  /// With refine_affine = false: refine the similarity by dense similarity ICP (rigid + scale,
+  /// point-to-point, same associations as the affine ICP) after every solve. Without it, the tracked
+  /// similarity re-solved from the ~30-80 reused pairs slides along the vessel from frame to frame
+  /// (measured: 1.5 -> 9.5 mm over 16 frames of the fast level); with it, it is re-anchored on
+  /// the whole visible surface each frame.
+  bool refine_similarity = true;
   IcpConfig first_icp{};            ///< dense refinement after the global solve
   IcpConfig frame_icp{};            ///< warm-started refinement per frame (fewer iterations)
   std::size_t icp_model_points = 1500; ///< model points used by the dense ICP (uniform subset)
@@ -133,7 +139,7 @@ class RegistrationTracker {
  private:
   bool global_round(const std::vector<Vec3>& cam, TrackingResult& r);
   bool track_round(const std::vector<Vec3>& cam, TrackingResult& r);
-  bool refine_and_verify(const std::vector<Vec3>& cam, const Similarity3& S, const Affine3& init,
+  bool refine_and_verify(const std::vector<Vec3>& cam, Similarity3& S, const Affine3& init,
                          const IcpConfig& icp, TrackingResult& r, Affine3& A_out);
   double coverage(const std::vector<Vec3>& cam, const Affine3& A);
 
