@@ -24,6 +24,7 @@
 #include "frdac/phantom/phantom.hpp"
 #include "frdac/registration/affine.hpp"
 #include "frdac/registration/open3d_anchors.hpp"
+#include "frdac/registration/spatial_grid.hpp"
 #include "frdac/registration/tracker.hpp"
 #include "frdac/sim/depth_camera.hpp"
 #include "frdac/sim/scene.hpp"
@@ -174,7 +175,9 @@ void run(const Options& o) {
 
   nlohmann::json jf, jr, jg;
   MethodStats sf, sr, sg, s_sim;
-  std::vector<double> oracle_err, camera_sizes, max_disp;
+  std::vector<double> oracle_err, oracle_vis_err, camera_sizes, max_disp;
+  reg::SpatialGrid vis_grid;
+  std::vector<Vec3> vis_rest, vis_gt;
   std::size_t reextractions = 0, tracked = 0;
   std::vector<std::string> statuses;
   const double period = 0.1;
@@ -194,6 +197,20 @@ void run(const Options& o) {
     const bool have_oracle = reg::fit_affine_ls(rest, gt, oracle);
     const double e_oracle = have_oracle ? vertex_error_mm(oracle, rest, gt) : std::nan("");
     oracle_err.push_back(e_oracle);
+    // Visible-side oracle: the best affine from ground-truth pairs of the vertices the camera saw
+    // (within 1.5 mm of a cloud point), evaluated on every vertex: the floor for an affine fitted to
+    // a one-sided view.
+    vis_grid.build(frame.cloud.points, 0.0015);
+    vis_rest.clear();
+    vis_gt.clear();
+    for (std::size_t i = 0; i < rest.size(); ++i)
+      if (vis_grid.nearest(gt[i], 0.0015) >= 0) {
+        vis_rest.push_back(rest[i]);
+        vis_gt.push_back(gt[i]);
+      }
+    Affine3 oracle_vis;
+    oracle_vis_err.push_back(reg::fit_affine_ls(vis_rest, vis_gt, oracle_vis) ? vertex_error_mm(oracle_vis, rest, gt)
+                                                                                : std::nan(""));
     double disp = 0.0;
     for (std::size_t i = 0; i < rest.size(); ++i) disp = std::max(disp, (v_world[i] - rest[i]).norm());
     max_disp.push_back(1e3 * disp);
@@ -267,6 +284,8 @@ void run(const Options& o) {
   f["mean_vertex_error_mm"] = seq_err(jf["first_frame_error_mm"].get<double>(), sf.frame_err);
   f["similarity_only_error_mm"] = seq_err(jf["first_frame_similarity_error_mm"].get<double>(), s_sim.frame_err);
   f["oracle_affine_error_mm"] = oracle_mean;
+  f["oracle_visible_affine_error_mm"] = mean(oracle_vis_err);
+  f["error_over_visible_oracle"] = f["mean_vertex_error_mm"].get<double>() / mean(oracle_vis_err);
   f["error_over_oracle"] = f["mean_vertex_error_mm"].get<double>() / oracle_mean;
   f["tracked_frames"] = tracked;
   f["reextracted_frames"] = reextractions;
