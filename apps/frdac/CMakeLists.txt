@@ -5,3 +5,11 @@ target_link_libraries(frdac PRIVATE frdac::options CLI11::CLI11 nlohmann_json::n
   ${FRDAC_STAGE_TARGETS} ${FRDAC_CLI_EXTRA_LIBS})
 target_compile_definitions(frdac PRIVATE FRDAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 install(TARGETS frdac RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+if(FRDAC_BUILD_TESTS)
+  # CLI-level checks of the outputs the issues name (files, tables), on small inputs.
+  add_test(NAME Cli.StudyRegistrationWritesJsonTableAndFigure
+           COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/test_study_registration
+                   -P ${PROJECT_SOURCE_DIR}/tests/cli/study_registration.cmake)
+  set_tests_properties(Cli.StudyRegistrationWritesJsonTableAndFigure PROPERTIES TIMEOUT 300)
+endif()

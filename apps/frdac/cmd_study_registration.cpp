@@ -9,6 +9,8 @@
 ///     (re-extracted) over registration sizes 1,000..12,000, K seeds each, Welch t-test per size;
 /// JSON summary on stdout and in DIR/registration_study.json; the figure DIR/fig2_fpfh_reuse.png
 /// is drawn by scripts/plot_registration_study.py (Debian's /usr/bin/python3 + matplotlib).
+#include <fmt/format.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -188,6 +190,31 @@ void run(const Options& o) {
       throw CLI::RuntimeError(1);
     }
   }
+  // The paper's Sec. II-A table (affine vs non-rigid), ours beside the paper's, as Markdown.
+  const std::string table_path = (std::filesystem::path(o.out) / "table_affine_vs_nonrigid.md").string();
+  {
+    std::ofstream f(table_path);
+    auto cell = [](const nlohmann::json& d) {
+      return d.value("n", 0) > 0 ? fmt::format("{:.2f} ± {:.2f}", d["mean"].get<double>(), d["sd"].get<double>())
+                                 : std::string("n/a");
+    };
+    f << "# Affine vs non-rigid registration error (mean vertex error over all phantom vertices, mm)\n\n"
+      << "Seeds per row: " << o.table_seeds << " (mean ± SD). Paper (Sec. II-A): TEASER++ at 8,000 points "
+      << "2.52 / 2.40 mm, BCPD++ at 2,000 points 2.55 / 2.34 mm (expiration / inspiration).\n\n"
+      << "| level | points (model, camera) | similarity | affine (ours) | non-rigid (BCPD++) | affine ms | non-rigid ms | failures |\n"
+      << "|---|---|---|---|---|---|---|---|\n";
+    for (const auto& row : table)
+      f << "| " << row["level"].get<std::string>() << " | " << row["sizes"][0].get<std::size_t>() << ", "
+        << row["sizes"][1].get<std::size_t>() << " | " << cell(row["similarity_error_mm"]) << " | "
+        << cell(row["affine_error_mm"]) << " | " << cell(row["nonrigid_error_mm"]) << " | "
+        << cell(row["affine_online_ms"]) << " | " << cell(row["nonrigid_ms"]) << " | "
+        << row["failures"].get<std::size_t>() << " |\n";
+    if (!f) {
+      cli::progress("study registration: cannot write " + table_path);
+      throw CLI::RuntimeError(1);
+    }
+  }
+  j["table"] = table_path;
   if (o.plot) {
     const std::string script = std::string(FRDAC_SOURCE_DIR) + "/scripts/plot_registration_study.py";
     const std::string png = (std::filesystem::path(o.out) / "fig2_fpfh_reuse.png").string();
@@ -203,7 +230,7 @@ void add(cli::Parents& p) {
   auto* c = p.study.add_subcommand("registration",
                                    "paper Sec. II-A / Fig. 2: affine vs non-rigid error, FPFH_old vs FPFH_new reuse");
   auto o = std::make_shared<Options>();
-  c->add_option("--out", o->out, "output directory (registration_study.json, fig2_fpfh_reuse.png)");
+  c->add_option("--out", o->out, "output directory (registration_study.json, table_affine_vs_nonrigid.md, fig2_fpfh_reuse.png)");
   c->add_option("--seed", o->seed, "first seed");
   c->add_option("--seeds", o->seeds, "seeds per size in the reuse comparison")->check(CLI::Range(2, 1000));
   c->add_option("--table-seeds", o->table_seeds, "seeds per cell of the affine/non-rigid table")->check(CLI::Range(1, 1000));

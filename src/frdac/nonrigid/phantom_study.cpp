@@ -173,8 +173,10 @@ AffineRun run_affine_pipeline(const PointCloud& model, const PointCloud& target,
 
 BcppConfig phantom_bcpp_config() {
   BcppConfig c;
-  c.source_samples = 400;
-  c.target_samples = 400;
+  // 800 samples (was 400): below our affine error on both levels and seeds 1-2, 42 ms thread CPU at
+  // (2,000, 2,000) (session 2, docs/BENCHMARKS.md); 400 lost to the affine on inspiration.
+  c.source_samples = 800;
+  c.target_samples = 800;
   c.bcpd.beta = 1.0;        // ~ the phantom's RMS radius: smooth field
   c.bcpd.lambda = 1000.0;   // stiff: the respiratory offsets are a few mm
   c.bcpd.estimate_similarity = false;  // the affine warm start carries the global part
@@ -182,8 +184,9 @@ BcppConfig phantom_bcpp_config() {
   c.bcpd.omega = 0.02;
   c.bcpd.nystrom_samples = 150;
   c.bcpd.rank = 70;
-  c.bcpd.max_iterations = 60;
-  c.bcpd.tolerance = 2e-4;
+  c.bcpd.kdtree_switch = 1.0;  // truncated P from the start (warm start: sigma is small already)
+  c.bcpd.max_iterations = 30;
+  c.bcpd.tolerance = 5e-4;
   return c;
 }
 
