@@ -6,7 +6,10 @@ project(frdac VERSION 0.1.0 LANGUAGES CXX
 # Options. The build type comes from the presets (CMakePresets.json), never from here.
 option(FRDAC_BUILD_TESTS      "Build the GoogleTest suites"                    ON)
 option(FRDAC_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks"    ON)
-option(FRDAC_BUILD_ROS        "Build the ROS 1 adapter (needs Debian's ROS 1)" OFF)
+# ROS 1 adapter: AUTO builds it when Debian's ROS 1 is found, ON requires it, OFF skips it. The core
+# never needs ROS.
+set(FRDAC_BUILD_ROS AUTO CACHE STRING "Build the ROS 1 adapter (AUTO, ON, OFF; needs Debian's ROS 1)")
+set_property(CACHE FRDAC_BUILD_ROS PROPERTY STRINGS AUTO ON OFF)
 option(FRDAC_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (CI)"       OFF)
 option(FRDAC_WITH_ANCHORS     "Build comparison anchors (CGAL, FCL, Open3D registration)" ON)
 
@@ -97,15 +100,16 @@ foreach(stage IN LISTS FRDAC_STAGES)
   endif()
 endforeach()
 add_subdirectory(apps/frdac)              # the `frdac` command-line tool
+# The ROS 1 adapter (frdac::ros, the nodes, crtk_msgs); before tests/ so tests/ros sees its targets.
+if(FRDAC_BUILD_ROS STREQUAL "AUTO" OR FRDAC_BUILD_ROS)
+  add_subdirectory(src/frdac/ros)
+endif()
 
 if(FRDAC_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(FRDAC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
-endif()
-if(FRDAC_BUILD_ROS)
-  add_subdirectory(ros)
 endif()
 
 # ---------------------------------------------------------------------------

@@ -154,6 +154,12 @@ class FrdacPipeline {
   /// Starts a new run: target 0, controller and proxy released, supervisor reset at t0.
   void reset(double t0);
 
+  /// The next tick restarts the integrated servo_cp goal from the robot's setpoint instead of
+  /// continuing the previous one (the target, the controller and the supervisor are kept). Call it
+  /// from the haptic thread when the robot was not commanded for a while (disabled, stale data,
+  /// restarted), so the first command after the pause is not up to `max_command_lead` away.
+  void resync_command() noexcept { have_command_ = false; }
+
   [[nodiscard]] const PipelineConfig& config() const { return config_; }
   [[nodiscard]] const SafetySupervisor& supervisor() const { return supervisor_; }
   [[nodiscard]] const control::DissipativeController& controller() const { return controller_; }

@@ -1,0 +1,330 @@
+// frdac_node: the ROS 1 adapter over frdac::pipeline::FrdacPipeline (docs/ros.md).
+//
+//   camera thread (roscpp spinner): PointCloud2 -> parse_point_cloud2 -> on_camera_frame
+//                                   -> registered-mesh marker every `mesh_marker_every` frames
+//   haptic thread (rate_hz, own callback queue): CRTK measured_cp / setpoint_cp / operating_state
+//                                   -> CommandGate -> tick -> servo_cp (+ wrench, status, markers)
+//
+// The node only converts messages, owns parameters and publishers, and calls one pipeline object.
+// It commands motion only while the gate is open (ENABLED + homed, fresh robot and camera data)
+// and the supervisor has not stopped; otherwise it holds (no servo_cp: the arm keeps its setpoint)
+// and publishes a zero wrench.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <ros/callback_queue.h>
+#include <ros/ros.h>
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/WrenchStamped.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <std_msgs/String.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <crtk_msgs/OperatingState.h>
+
+#include "frdac/ros/cloud.hpp"
+#include "frdac/ros/convert.hpp"
+#include "frdac/ros/gate.hpp"
+#include "frdac/ros/markers.hpp"
+#include "frdac/ros/engine.hpp"
+
+namespace {
+
+using frdac::Vec3;
+namespace fr = frdac::ros1;
+
+template <class T>
+T param(const ros::NodeHandle& nh, const std::string& name, const T& fallback) {
+  T v;
+  return nh.getParam(name, v) ? v : fallback;
+}
+
+std::optional<double> optional_param(const ros::NodeHandle& nh, const std::string& name) {
+  double v;
+  if (nh.getParam(name, v)) return v;
+  return std::nullopt;
+}
+
+class FrdacNode {
+ public:
+  FrdacNode() : pnh_("~") {}
+
+  bool init() {
+    fr::NodeSetupSpec spec;
+    spec.study_config = param<std::string>(pnh_, "study_config", "");
+    spec.scenario = param<std::string>(pnh_, "scenario", spec.scenario);
+    spec.method = param<std::string>(pnh_, "method", spec.method);
+    spec.model_mesh = param<std::string>(pnh_, "model_mesh", spec.model_mesh);
+    spec.model_units = param<std::string>(pnh_, "model_units", spec.model_units);
+    spec.reference = param<std::string>(pnh_, "reference", spec.reference);
+    spec.haptic_rate_hz = param<double>(pnh_, "rate_hz", spec.haptic_rate_hz);
+    spec.d_safe_m = optional_param(pnh_, "d_safe_m");
+    spec.epsilon_m = optional_param(pnh_, "epsilon_m");
+    spec.surgeon_speed_mps = optional_param(pnh_, "surgeon_speed_mps");
+    const std::string arm = param<std::string>(pnh_, "arm_ns", "/PSM1");
+    cloud_topic_ = param<std::string>(pnh_, "cloud_topic", "/camera/depth/points");
+    robot_frame_ = param<std::string>(pnh_, "robot_frame", "PSM1_base");
+    camera_frame_ = param<std::string>(pnh_, "camera_frame", "camera_depth_optical_frame");
+    fr::GateConfig gc;
+    gc.robot_timeout_s = param<double>(pnh_, "robot_timeout_s", gc.robot_timeout_s);
+    gc.camera_timeout_s = param<double>(pnh_, "camera_timeout_s", gc.camera_timeout_s);
+    gc.require_homed = param<bool>(pnh_, "require_homed", gc.require_homed);
+    if (auto r = gc.validate(); !r.empty()) {
+      ROS_FATAL("frdac_node: %s", r.c_str());
+      return false;
+    }
+    gate_ = fr::CommandGate(gc);
+    wrench_every_ = every(param<double>(pnh_, "wrench_rate_hz", 100.0), spec.haptic_rate_hz);
+    status_every_ = every(param<double>(pnh_, "status_rate_hz", 10.0), spec.haptic_rate_hz);
+    markers_every_ = every(param<double>(pnh_, "markers_rate_hz", 20.0), spec.haptic_rate_hz);
+    mesh_every_ = std::max(1, param<int>(pnh_, "mesh_marker_every", 10));
+    const int mesh_tris = std::max(100, param<int>(pnh_, "mesh_marker_triangles", 6000));
+    std::vector<double> rcm = param<std::vector<double>>(pnh_, "rcm", {0.0, 0.0, 0.0});
+    if (rcm.size() != 3 || !Vec3(rcm[0], rcm[1], rcm[2]).allFinite()) {
+      ROS_FATAL("frdac_node: ~rcm must be 3 finite numbers [m] in %s", robot_frame_.c_str());
+      return false;
+    }
+    rcm_ = Vec3(rcm[0], rcm[1], rcm[2]);
+    period_ = 1.0 / spec.haptic_rate_hz;
+
+    try {
+      ROS_INFO("frdac_node: loading the model (%s), scenario %s, method %s", spec.model_mesh.c_str(),
+               spec.scenario.c_str(), spec.method.c_str());
+      pipe_ = std::make_unique<fr::Constraint>(spec);
+    } catch (const std::exception& e) {
+      ROS_FATAL("frdac_node: %s", e.what());
+      return false;
+    }
+    frdac::Rigid3 T_psmbase_camera = frdac::Rigid3::Identity();
+    // T_psmbase_camera: a parameter, else tf (robot_frame <- camera_frame).
+    std::vector<double> T_list;
+    if (pnh_.getParam("T_psmbase_camera", T_list)) {
+      std::string err;
+      auto T = fr::rigid_from_list(T_list, &err);
+      if (!T) {
+        ROS_FATAL("frdac_node: ~T_psmbase_camera: %s", err.c_str());
+        return false;
+      }
+      T_psmbase_camera = *T;
+      ROS_INFO("frdac_node: T_psmbase_camera from the parameter");
+    } else {
+      const double timeout = param<double>(pnh_, "tf_timeout_s", 30.0);
+      tf2_ros::Buffer buffer;
+      tf2_ros::TransformListener listener(buffer);
+      ROS_INFO("frdac_node: waiting up to %.0f s for tf %s <- %s", timeout, robot_frame_.c_str(), camera_frame_.c_str());
+      try {
+        const auto tf = buffer.lookupTransform(robot_frame_, camera_frame_, ros::Time(0), ros::Duration(timeout));
+        auto T = fr::to_rigid(tf.transform);
+        if (!T) throw std::runtime_error("non-finite transform");
+        T_psmbase_camera = *T;
+      } catch (const std::exception& e) {
+        ROS_FATAL("frdac_node: no transform %s <- %s: %s (set ~T_psmbase_camera or publish it on tf)",
+                  robot_frame_.c_str(), camera_frame_.c_str(), e.what());
+        return false;
+      }
+      ROS_INFO("frdac_node: T_psmbase_camera from tf");
+    }
+    marker_cfg_.frame_id = robot_frame_;
+    marker_cfg_.ctg_radius = pipe_->ctg_radius();
+    marker_cfg_.ctg_length = pipe_->ctg_length();
+    marker_cfg_.force_scale = param<double>(pnh_, "force_arrow_m_per_n", marker_cfg_.force_scale);
+    display_mesh_ = fr::decimate_for_display(pipe_->model_mesh(), static_cast<std::size_t>(mesh_tris));
+    try {
+      pipe_->start(T_psmbase_camera);
+    } catch (const std::exception& e) {
+      ROS_FATAL("frdac_node: %s", e.what());
+      return false;
+    }
+    ROS_INFO("frdac_node: pipeline ready (model features %.0f ms, display mesh %zu triangles, d_engage %.1f mm)",
+             pipe_->model_features_ms(), display_mesh_.num_triangles(), pipe_->engage_distance() * 1e3);
+
+    servo_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(arm + "/servo_cp", 1);
+    wrench_pub_ = nh_.advertise<geometry_msgs::WrenchStamped>(param<std::string>(pnh_, "wrench_topic", "/frdac/wrench"), 10);
+    status_pub_ = nh_.advertise<std_msgs::String>(param<std::string>(pnh_, "status_topic", "/frdac/status"), 10);
+    markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(param<std::string>(pnh_, "markers_topic", "/frdac/markers"), 4);
+
+    robot_nh_.setCallbackQueue(&robot_queue_);
+    const auto hints = ros::TransportHints().tcpNoDelay();
+    sub_measured_ = robot_nh_.subscribe(arm + "/measured_cp", 4, &FrdacNode::on_measured, this, hints);
+    sub_setpoint_ = robot_nh_.subscribe(arm + "/setpoint_cp", 4, &FrdacNode::on_setpoint, this, hints);
+    sub_state_ = robot_nh_.subscribe(arm + "/operating_state", 4, &FrdacNode::on_state, this, hints);
+    sub_cloud_ = nh_.subscribe(cloud_topic_, 1, &FrdacNode::on_cloud, this);
+    return true;
+  }
+
+  void run() {
+    t0_ = ros::Time::now();
+    pipe_->reset(0.0);
+    ros::AsyncSpinner camera_spinner(1);  // the camera thread (global queue: the cloud only)
+    camera_spinner.start();
+    haptic_loop();
+    camera_spinner.stop();
+    wrench_pub_.publish(fr::wrench(Vec3::Zero(), robot_frame_, ros::Time::now()));
+  }
+
+ private:
+  static int every(double rate_hz, double haptic_hz) {
+    return rate_hz > 0 ? std::max(1, static_cast<int>(std::lround(haptic_hz / rate_hz))) : 0;
+  }
+  double now_s() const { return (ros::Time::now() - t0_).toSec(); }
+
+  // ---- robot callbacks: run in the haptic thread (robot_queue_.callAvailable()).
+  void on_measured(const geometry_msgs::PoseStamped::ConstPtr& m) {
+    if (auto p = fr::valid_position(*m)) {
+      tip_ = *p;
+      gate_.on_measured(now_s());
+    } else {
+      ROS_WARN_THROTTLE(2.0, "frdac_node: measured_cp ignored (zero stamp or non-finite)");
+    }
+  }
+  void on_setpoint(const geometry_msgs::PoseStamped::ConstPtr& m) {
+    if (auto p = fr::valid_position(*m)) {
+      setpoint_ = *p;
+      setpoint_msg_ = *m;
+      gate_.on_setpoint(now_s());
+      if (m->header.frame_id != robot_frame_ && !m->header.frame_id.empty())
+        ROS_WARN_THROTTLE(10.0, "frdac_node: setpoint_cp is in frame '%s', ~robot_frame is '%s'",
+                          m->header.frame_id.c_str(), robot_frame_.c_str());
+    } else {
+      ROS_WARN_THROTTLE(2.0, "frdac_node: setpoint_cp ignored (zero stamp or non-finite)");
+    }
+  }
+  void on_state(const crtk_msgs::OperatingState::ConstPtr& m) {
+    if (m->state != gate_.state() || m->is_homed != gate_.homed())
+      ROS_INFO("frdac_node: arm operating_state %s, homed %d", m->state.c_str(), static_cast<int>(m->is_homed));
+    gate_.on_operating_state(m->state, m->is_homed, now_s());
+  }
+
+  // ---- camera callback: the camera thread.
+  void on_cloud(const sensor_msgs::PointCloud2::ConstPtr& m) {
+    if (!camera_frame_.empty() && m->header.frame_id != camera_frame_) {
+      ++clouds_rejected_;
+      ROS_ERROR_THROTTLE(2.0, "frdac_node: cloud dropped: frame '%s', expected '%s' (T_psmbase_camera is for that frame)",
+                         m->header.frame_id.c_str(), camera_frame_.c_str());
+      return;
+    }
+    if (m->header.stamp.isZero()) {
+      ++clouds_rejected_;
+      ROS_ERROR_THROTTLE(2.0, "frdac_node: cloud dropped: zero stamp (invalid data)");
+      return;
+    }
+    const auto r = fr::parse_point_cloud2(*m, cloud_);
+    if (!r.ok()) {
+      ++clouds_rejected_;
+      ROS_ERROR_THROTTLE(2.0, "frdac_node: cloud dropped: %s: %s", fr::to_string(r.status), r.reason.c_str());
+      return;
+    }
+    const double t = now_s();
+    last_cloud_s_.store(t);
+    const auto rep = pipe_->on_cloud(cloud_.points, (m->header.stamp - t0_).toSec(), t);
+    if (rep.ok) {
+      ++frames_ok_;
+    } else {
+      ++frames_failed_;
+      ROS_WARN_THROTTLE(2.0, "frdac_node: frame not used: %s: %s", rep.cause.c_str(), rep.reason.c_str());
+    }
+    if (rep.ok && (frames_ok_ % static_cast<std::size_t>(mesh_every_) == 1 || mesh_every_ == 1)) {
+      visualization_msgs::MarkerArray arr;
+      arr.markers.push_back(fr::mesh_marker(display_mesh_, rep.T_psmbase_model, marker_cfg_));
+      markers_pub_.publish(arr);
+    }
+  }
+
+  // ---- the haptic loop.
+  void haptic_loop() {
+    using Clock = std::chrono::steady_clock;
+    const auto dt = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_));
+    auto deadline = Clock::now();
+    bool was_commanding = false;
+    std::uint64_t k = 0;
+    fr::TickOut out;
+    while (ros::ok()) {
+      deadline += dt;
+      const auto now_c = Clock::now();
+      if (now_c > deadline + 50 * dt) deadline = now_c;  // far behind (suspended): do not burst
+      std::this_thread::sleep_until(deadline);
+      robot_queue_.callAvailable();
+      const double t = now_s();
+      if (const double tc = last_cloud_s_.load(); tc > -1e300) gate_.on_camera(tc);
+      const auto dec = gate_.decide(t);
+      bool commanding = false;
+      if (dec.allow) {
+        if (!was_commanding) {
+          pipe_->resync_command();
+          ROS_INFO("frdac_node: commanding (gate open)");
+        }
+        fr::TickIn in;
+        in.t = t;
+        in.tip = tip_;
+        in.setpoint = setpoint_;
+        in.rcm = rcm_;
+        out = pipe_->tick(in);
+        commanding = !out.stopped && out.command.allFinite();
+        if (commanding) {
+          servo_pub_.publish(fr::servo_goal(out.command, setpoint_msg_, ros::Time::now()));
+          ++servo_sent_;
+        }
+        if (out.finished && !finished_logged_) {
+          finished_logged_ = true;
+          ROS_INFO("frdac_node: reference trajectory completed (%zu targets)", out.target_index + 1);
+        }
+      } else if (was_commanding || k % 1000 == 0) {
+        ROS_WARN_THROTTLE(2.0, "frdac_node: holding: %s", fr::to_string(dec.reason));
+      }
+      if (!commanding) out.force.setZero();
+      if (was_commanding && !commanding) wrench_pub_.publish(fr::wrench(Vec3::Zero(), robot_frame_, ros::Time::now()));
+      was_commanding = commanding;
+      if (wrench_every_ && k % static_cast<std::uint64_t>(wrench_every_) == 0)
+        wrench_pub_.publish(fr::wrench(out.force, robot_frame_, ros::Time::now()));
+      if (status_every_ && k % static_cast<std::uint64_t>(status_every_) == 0) {
+        std_msgs::String s;
+        s.data = fr::status_line(out, fr::to_string(dec.reason), commanding, frames_ok_.load(), frames_failed_.load(),
+                                 clouds_rejected_.load()) +
+                 " servo_sent=" + std::to_string(servo_sent_);
+        status_pub_.publish(s);
+      }
+      if (markers_every_ && dec.allow && k % static_cast<std::uint64_t>(markers_every_) == 0)
+        markers_pub_.publish(fr::tool_markers(out, tip_, rcm_, marker_cfg_));
+      ++k;
+    }
+  }
+
+  ros::NodeHandle nh_, pnh_, robot_nh_;
+  ros::CallbackQueue robot_queue_;
+  ros::Subscriber sub_measured_, sub_setpoint_, sub_state_, sub_cloud_;
+  ros::Publisher servo_pub_, wrench_pub_, status_pub_, markers_pub_;
+  std::unique_ptr<fr::Constraint> pipe_;
+  fr::CommandGate gate_;
+  fr::MarkerConfig marker_cfg_;
+  frdac::TriangleMesh display_mesh_;
+  std::string cloud_topic_, robot_frame_, camera_frame_;
+  Vec3 rcm_ = Vec3::Zero(), tip_ = Vec3::Zero(), setpoint_ = Vec3::Zero();
+  geometry_msgs::PoseStamped setpoint_msg_;
+  ros::Time t0_;
+  double period_ = 1e-3;
+  int wrench_every_ = 10, status_every_ = 100, markers_every_ = 50, mesh_every_ = 10;
+  // camera thread
+  frdac::PointCloud cloud_;
+  std::atomic<double> last_cloud_s_{-1e308};
+  std::atomic<std::size_t> frames_ok_{0}, frames_failed_{0}, clouds_rejected_{0};
+  // haptic thread
+  std::uint64_t servo_sent_ = 0;
+  bool finished_logged_ = false;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "frdac_node");
+  FrdacNode node;
+  if (!node.init()) return 1;
+  node.run();
+  return 0;
+}

@@ -1,0 +1,205 @@
+// sim_camera: the simulated depth camera and the simulated world's ground truth (docs/ros.md).
+//
+// At start-up it builds the study's world for the chosen scenario and run (procedural phantom,
+// respiratory deformation, the camera, the hand-eye calibration of the PSM placement) exactly as
+// frdac::study does, and publishes the calibration *estimate* T_psmbase_camera on /tf_static
+// (robot_frame <- camera_frame), as a real set-up publishes its hand-eye result.
+// Then, on the wall clock (t = 0 when the world is ready):
+//  - camera frame k is exposed at t_k = k / rate (the tissue deformed at t_k, the tool drawn at the
+//    newest true tip, so it occludes the tissue), rendered, and published at t_k + latency (+ the
+//    seeded jitter) as an unorganized PointCloud2 in the camera optical frame, stamped t_k;
+//  - every true tip from mock_psm gives the true clearance of the tool capsule (CTG) to the true
+//    deformed surface (frdac::study's measure), published on ~clearance_topic and summarised in
+//    ~summary_file (JSON) at exit.
+// Fault injection: frames exposed in [~blackout_from_s, ~blackout_to_s) are not published.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include <ros/callback_queue.h>
+#include <ros/ros.h>
+#include <geometry_msgs/PointStamped.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <std_msgs/Float64.h>
+#include <tf2_ros/static_transform_broadcaster.h>
+
+#include <nlohmann/json.hpp>
+
+#include "frdac/ros/cloud.hpp"
+#include "frdac/ros/convert.hpp"
+#include "frdac/ros/engine.hpp"
+
+namespace {
+
+using frdac::Vec3;
+namespace fr = frdac::ros1;
+
+template <class T>
+T param(const ros::NodeHandle& nh, const std::string& name, const T& fallback) {
+  T v;
+  return nh.getParam(name, v) ? v : fallback;
+}
+
+class SimCamera {
+ public:
+  SimCamera() : pnh_("~") {}
+
+  bool init() {
+    camera_frame_ = param<std::string>(pnh_, "camera_frame", "camera_depth_optical_frame");
+    robot_frame_ = param<std::string>(pnh_, "robot_frame", "PSM1_base");
+    blackout_from_ = param<double>(pnh_, "blackout_from_s", -1.0);
+    blackout_to_ = param<double>(pnh_, "blackout_to_s", -1.0);
+    summary_file_ = param<std::string>(pnh_, "summary_file", "");
+    const std::string scenario = param<std::string>(pnh_, "scenario", "dynamic-fast");
+    run_ = param<int>(pnh_, "run", 1);
+    try {
+      ROS_INFO("sim_camera: building the world (phantom, calibration) for %s run %d", scenario.c_str(), run_);
+      scene_ = std::make_unique<fr::SimScene>(param<std::string>(pnh_, "study_config", ""), scenario, run_);
+    } catch (const std::exception& e) {
+      ROS_FATAL("sim_camera: %s", e.what());
+      return false;
+    }
+    tip_R_ = scene_->home_tip_psmbase();
+    cloud_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(param<std::string>(pnh_, "cloud_topic", "/camera/depth/points"), 2);
+    clearance_pub_ = nh_.advertise<std_msgs::Float64>(param<std::string>(pnh_, "clearance_topic", "/sim/true_clearance"), 16);
+    truth_nh_.setCallbackQueue(&truth_queue_);
+    true_sub_ = truth_nh_.subscribe(param<std::string>(pnh_, "true_cp_topic", "/sim/PSM1/true_cp"), 16,
+                                    &SimCamera::on_true_tip, this, ros::TransportHints().tcpNoDelay());
+    // The hand-eye estimate, as a real set-up would publish it (parent R, child C: maps C into R).
+    geometry_msgs::TransformStamped tf;
+    tf.header.stamp = ros::Time::now();
+    tf.header.frame_id = robot_frame_;
+    tf.child_frame_id = camera_frame_;
+    const frdac::Rigid3 T = scene_->T_psmbase_camera_estimate();
+    const auto pose = fr::to_pose(T);
+    tf.transform.translation.x = pose.position.x;
+    tf.transform.translation.y = pose.position.y;
+    tf.transform.translation.z = pose.position.z;
+    tf.transform.rotation = pose.orientation;
+    tf_broadcaster_.sendTransform(tf);
+    ROS_INFO("sim_camera: world ready; hand-eye estimate on tf (%s <- %s): rotation error %.3f deg, %.3f mm at the RCM",
+             robot_frame_.c_str(), camera_frame_.c_str(), scene_->calibration_rotation_error_deg(),
+             scene_->calibration_translation_error_mm());
+    return true;
+  }
+
+  void run() {
+    t0_ = ros::Time::now();
+    ready_.store(true);
+    ros::AsyncSpinner truth_spinner(1, &truth_queue_);
+    truth_spinner.start();
+    frdac::PointCloud cloud;
+    sensor_msgs::PointCloud2 msg;
+    for (std::int64_t k = 0; ros::ok(); ++k) {
+      const double tk = scene_->capture_time(k);
+      if (!sleep_until_world(tk)) break;
+      Vec3 tip_R;
+      {
+        std::lock_guard lk(tip_mu_);
+        tip_R = tip_R_;
+      }
+      scene_->render(k, tip_R, cloud.points);
+      ++captured_;
+      if (blackout_from_ >= 0 && tk >= blackout_from_ && tk < blackout_to_) {
+        ++blacked_out_;
+        if (blacked_out_ == 1) ROS_WARN("sim_camera: camera blackout from %.2f s to %.2f s", blackout_from_, blackout_to_);
+        continue;
+      }
+      fr::to_point_cloud2(cloud, msg);
+      msg.header.frame_id = camera_frame_;
+      msg.header.stamp = t0_ + ros::Duration(tk);
+      if (!sleep_until_world(scene_->delivery_time(k))) break;
+      cloud_pub_.publish(msg);
+      ++published_;
+    }
+    truth_spinner.stop();
+    write_summary();
+  }
+
+ private:
+  bool sleep_until_world(double t) {
+    while (ros::ok()) {
+      const double rest = t - (ros::Time::now() - t0_).toSec();
+      if (rest <= 0) return true;
+      std::this_thread::sleep_for(std::chrono::duration<double>(std::min(rest, 0.05)));
+    }
+    return false;
+  }
+
+  void on_true_tip(const geometry_msgs::PointStamped::ConstPtr& m) {
+    const Vec3 tip_R(m->point.x, m->point.y, m->point.z);
+    if (!tip_R.allFinite() || m->header.stamp.isZero()) return;
+    {
+      std::lock_guard lk(tip_mu_);
+      tip_R_ = tip_R;
+    }
+    if (!ready_.load()) return;
+    const double t = (m->header.stamp - t0_).toSec();
+    if (t < 0) return;
+    const double c = scene_->true_clearance(t, tip_R);
+    if (!std::isfinite(c)) return;
+    ++evaluations_;
+    min_clearance_ = std::min(min_clearance_, c);
+    if (c < scene_->d_safe()) ++below_d_safe_;
+    std_msgs::Float64 out;
+    out.data = c;
+    clearance_pub_.publish(out);
+  }
+
+  void write_summary() {
+    const double t_end = (ros::Time::now() - t0_).toSec();
+    ROS_INFO("sim_camera: %zu frames published (%zu blacked out); true clearance: %zu evaluations, min %.2f mm, %zu below d_safe %.1f mm",
+             published_, blacked_out_, evaluations_, min_clearance_ * 1e3, below_d_safe_, scene_->d_safe() * 1e3);
+    if (summary_file_.empty()) return;
+    nlohmann::json j;
+    j["scenario"] = scene_->scenario();
+    j["run"] = run_;
+    j["seed"] = scene_->seed();
+    j["world_time_s"] = t_end;
+    j["frames_captured"] = captured_;
+    j["frames_published"] = published_;
+    j["frames_blacked_out"] = blacked_out_;
+    j["truth_evaluations"] = evaluations_;
+    j["truth_refreshes"] = scene_->truth_refreshes();
+    j["min_true_clearance_m"] = evaluations_ ? min_clearance_ : -1.0;
+    j["ticks_below_d_safe"] = below_d_safe_;
+    j["d_safe_m"] = scene_->d_safe();
+    j["calibration_rotation_error_deg"] = scene_->calibration_rotation_error_deg();
+    j["calibration_translation_error_mm"] = scene_->calibration_translation_error_mm();
+    std::ofstream(summary_file_) << j.dump(2) << "\n";
+  }
+
+  ros::NodeHandle nh_, pnh_, truth_nh_;
+  ros::CallbackQueue truth_queue_;
+  ros::Publisher cloud_pub_, clearance_pub_;
+  ros::Subscriber true_sub_;
+  tf2_ros::StaticTransformBroadcaster tf_broadcaster_;
+  std::unique_ptr<fr::SimScene> scene_;
+  int run_ = 1;
+  std::string camera_frame_, robot_frame_, summary_file_;
+  double blackout_from_ = -1.0, blackout_to_ = -1.0;
+  ros::Time t0_;
+  std::atomic<bool> ready_{false};
+  std::mutex tip_mu_;
+  Vec3 tip_R_ = Vec3::Zero();
+  std::size_t captured_ = 0, published_ = 0, blacked_out_ = 0;
+  // truth thread
+  std::size_t evaluations_ = 0, below_d_safe_ = 0;
+  double min_clearance_ = std::numeric_limits<double>::infinity();
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "sim_camera");
+  SimCamera node;
+  if (!node.init()) return 1;
+  node.run();
+  return 0;
+}

@@ -1,0 +1,18 @@
+# Tests of the ROS adapter (only when the ROS stage is built).
+if(NOT TARGET frdac_ros)
+  return()
+endif()
+# Logic without a roscore: cloud parsing, gate, conversions, marker contents.
+frdac_add_test(test_ros_adapter SOURCES test_ros_adapter.cpp DEPS frdac::ros frdac::proximity)
+set_target_properties(test_ros_adapter PROPERTIES CXX_STANDARD 17)  # ROS message headers (see src/frdac/ros/engine.hpp)
+
+# Closed-loop runs over ROS (mock_psm + sim_camera + frdac_node + rosbag), each on its own roscore
+# port so that they may run in parallel; each cleans up every process it started (scripts/ros-sim).
+foreach(mode_port closed_loop:11571 faults:11572)
+  string(REPLACE ":" ";" mp ${mode_port})
+  list(GET mp 0 mode)
+  list(GET mp 1 port)
+  add_test(NAME ros_${mode} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_ros_test.sh ${mode} ${port} ${CMAKE_BINARY_DIR})
+  set_tests_properties(ros_${mode} PROPERTIES TIMEOUT 300 LABELS ros)
+endforeach()
+add_dependencies(test_ros_adapter frdac_ros_nodes)

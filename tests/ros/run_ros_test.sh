@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# One closed-loop ROS test (ctest wraps it): scripts/ros-sim on a private roscore port, then
+# check_run.py on the bag. closed_loop also runs the same scenario in-process (frdac experiment) and
+# compares the safety metric.
+#   run_ros_test.sh closed_loop|faults PORT BUILD_DIR
+set -euo pipefail
+mode="$1" port="$2" build="$3"
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+out="$build/tests/ros/$mode"
+rm -rf "$out"
+mkdir -p "$out"
+t0=$(date +%s)
+case "$mode" in
+  closed_loop)
+    bash "$root/scripts/ros-sim" --port "$port" --duration 45 --out "$out" --bag "$out/run.bag" --build-dir "$build"
+    t1=$(date +%s)
+    "$build/apps/frdac/frdac" experiment --scenario dynamic-fast --method ours --runs 1 --jobs 1 --no-report \
+      --out "$out/inprocess" > "$out/inprocess.json" 2> "$out/inprocess.log"
+    t2=$(date +%s)
+    echo "ros test: ros-sim $((t1 - t0)) s, in-process run $((t2 - t1)) s" >&2
+    /usr/bin/python3 "$here/check_run.py" closed_loop --bag "$out/run.bag" --summary "$out/sim_summary.json" \
+      --inprocess "$out/inprocess/summary.json" | tee "$out/check.json"
+    ;;
+  faults)
+    bash "$root/scripts/ros-sim" --port "$port" --duration 40 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
+      --camera-blackout 12:14.5 --restart-psm 25:1
+    /usr/bin/python3 "$here/check_run.py" faults --bag "$out/run.bag" --summary "$out/sim_summary.json" | tee "$out/check.json"
+    ;;
+  *) echo "unknown mode $mode" >&2; exit 2 ;;
+esac
+echo "ros test $mode: $(( $(date +%s) - t0 )) s" >&2
