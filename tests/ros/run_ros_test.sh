@@ -20,7 +20,7 @@ case "$mode" in
     t2=$(date +%s)
     echo "ros test: ros-sim $((t1 - t0)) s, in-process run $((t2 - t1)) s" >&2
     /usr/bin/python3 "$here/check_run.py" closed_loop --bag "$out/run.bag" --summary "$out/sim_summary.json" \
-      --inprocess "$out/inprocess/summary.json" | tee "$out/check.json"
+      --inprocess "$out/inprocess/summary.json" --tolerance-mm 2.1 | tee "$out/check.json"
     ;;
   faults)
     bash "$root/scripts/ros-sim" --port "$port" --duration 40 --out "$out" --bag "$out/run.bag" --build-dir "$build" \

@@ -145,8 +145,10 @@ class FrdacNode {
     ROS_INFO("frdac_node: pipeline ready (model features %.0f ms, display mesh %zu triangles, d_engage %.1f mm)",
              pipe_->model_features_ms(), display_mesh_.num_triangles(), pipe_->engage_distance() * 1e3);
 
-    servo_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(arm + "/servo_cp", 1);
-    wrench_pub_ = nh_.advertise<geometry_msgs::WrenchStamped>(param<std::string>(pnh_, "wrench_topic", "/frdac/wrench"), 10);
+    // Transport queues deep enough that a 1 kHz stream is not thinned by a briefly slow subscriber
+    // (the arm itself keeps only the newest goal).
+    servo_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(arm + "/servo_cp", 100);
+    wrench_pub_ = nh_.advertise<geometry_msgs::WrenchStamped>(param<std::string>(pnh_, "wrench_topic", "/frdac/wrench"), 100);
     status_pub_ = nh_.advertise<std_msgs::String>(param<std::string>(pnh_, "status_topic", "/frdac/status"), 10);
     markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(param<std::string>(pnh_, "markers_topic", "/frdac/markers"), 4);
 

@@ -57,9 +57,9 @@ class MockPsm {
     enabled_ = homed_ = param<bool>(pnh_, "start_enabled", true);
 
     state_pub_ = nh_.advertise<crtk_msgs::OperatingState>(arm + "/operating_state", 1, /*latch=*/true);
-    measured_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(arm + "/measured_cp", 4);
-    setpoint_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(arm + "/setpoint_cp", 4);
-    true_pub_ = nh_.advertise<geometry_msgs::PointStamped>(param<std::string>(pnh_, "true_cp_topic", "/sim/PSM1/true_cp"), 4);
+    measured_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(arm + "/measured_cp", 100);
+    setpoint_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(arm + "/setpoint_cp", 100);
+    true_pub_ = nh_.advertise<geometry_msgs::PointStamped>(param<std::string>(pnh_, "true_cp_topic", "/sim/PSM1/true_cp"), 100);
     nh_.setCallbackQueue(&queue_);
     const auto hints = ros::TransportHints().tcpNoDelay();
     servo_sub_ = nh_.subscribe(arm + "/servo_cp", 4, &MockPsm::on_servo, this, hints);

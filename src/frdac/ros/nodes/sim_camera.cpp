@@ -67,9 +67,9 @@ class SimCamera {
     }
     tip_R_ = scene_->home_tip_psmbase();
     cloud_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(param<std::string>(pnh_, "cloud_topic", "/camera/depth/points"), 2);
-    clearance_pub_ = nh_.advertise<std_msgs::Float64>(param<std::string>(pnh_, "clearance_topic", "/sim/true_clearance"), 16);
+    clearance_pub_ = nh_.advertise<std_msgs::Float64>(param<std::string>(pnh_, "clearance_topic", "/sim/true_clearance"), 1000);
     truth_nh_.setCallbackQueue(&truth_queue_);
-    true_sub_ = truth_nh_.subscribe(param<std::string>(pnh_, "true_cp_topic", "/sim/PSM1/true_cp"), 16,
+    true_sub_ = truth_nh_.subscribe(param<std::string>(pnh_, "true_cp_topic", "/sim/PSM1/true_cp"), 1000,
                                     &SimCamera::on_true_tip, this, ros::TransportHints().tcpNoDelay());
     // The hand-eye estimate, as a real set-up would publish it (parent R, child C: maps C into R).
     geometry_msgs::TransformStamped tf;

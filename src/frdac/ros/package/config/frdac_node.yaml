@@ -15,8 +15,8 @@ rate_hz: 1000                 # haptic tick rate: servo_cp is streamed at this r
 
 # --- The robot (CRTK) ---
 arm_ns: /PSM1                 # measured_cp, setpoint_cp, operating_state in; servo_cp out
-robot_frame: PSM1_base        # frame R of the CRTK poses (use the arm's local/* topics or match T_psmbase_camera to it)
-rcm: [0.0, 0.0, 0.0]          # remote centre of motion in robot_frame [m] (the origin for a PSM base frame)
+robot_frame: PSM1_base        # frame R: the frame of measured_cp / setpoint_cp / servo_cp (T_psmbase_camera maps the camera into it)
+rcm: [0.0, 0.0, 0.0]          # remote centre of motion in robot_frame [m] (the origin when R is the PSM's own base frame)
 robot_timeout_s: 0.1          # measured_cp / setpoint_cp older than this -> hold (no servo_cp, zero wrench)
 require_homed: true           # CRTK ready-for-motion: ENABLED and homed
 

@@ -1,8 +1,11 @@
 <!-- frdac_node against a real dVRK PSM and a depth camera (docs/ros.md).
      roslaunch frdac_ros frdac_dvrk.launch arm:=PSM1 cloud:=/camera/depth/color/points
-     Needs: the dVRK console with the CRTK ROS bridge (PSM poses in the PSM base frame: use the arm's
-     local/* topics with SUJs), the camera driver, and the hand-eye result T_psmbase_camera, either in
-     the parameter file or on tf (hand_eye:="x y z qx qy qz qw" starts a static publisher for it).
+     Needs: the dVRK console with the CRTK ROS bridge, the camera driver, and the hand-eye result
+     T_psmbase_camera. Frame R is the frame of the arm's measured_cp / setpoint_cp / servo_cp (the arm's
+     base frame as configured on the dVRK; with SUJs that is not PSM1_base): calibrate the camera to that
+     frame, name it in robot_frame, and set ~rcm to the RCM in it. The hand-eye result goes either in
+     the parameter file, as hand_eye:="[x, y, z, qx, qy, qz, qw]" (metres, unit quaternion), or on tf
+     (robot_frame <- camera_frame, e.g. from your calibration tool's static transform publisher).
      frdac_node streams servo_cp only while the arm is ENABLED and homed; enable and home it first. -->
 <launch>
   <arg name="arm" default="PSM1"/>
@@ -16,9 +19,6 @@
   <arg name="hand_eye" default=""/>
   <arg name="rviz" default="false"/>
 
-  <node if="$(eval hand_eye != '')" pkg="tf2_ros" type="static_transform_publisher" name="frdac_hand_eye"
-        args="$(arg hand_eye) $(arg robot_frame) $(arg camera_frame)"/>
-
   <node pkg="frdac_ros" type="frdac_node" name="frdac_node" output="screen" required="true">
     <rosparam command="load" file="$(arg params)"/>
     <param name="arm_ns" value="/$(arg arm)"/>
@@ -28,6 +28,7 @@
     <param name="model_mesh" value="$(arg model_mesh)"/>
     <param name="model_units" value="$(arg model_units)"/>
     <param name="reference" value="$(arg reference)"/>
+    <rosparam if="$(eval hand_eye != '')" param="T_psmbase_camera" subst_value="true">$(arg hand_eye)</rosparam>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find frdac_ros)/rviz/frdac.rviz"/>
