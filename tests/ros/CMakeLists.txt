@@ -16,3 +16,6 @@ foreach(mode_port closed_loop:11571 faults:11572)
   set_tests_properties(ros_${mode} PROPERTIES TIMEOUT 300 LABELS ros)
 endforeach()
 add_dependencies(test_ros_adapter frdac_ros_nodes)
+# Package files without a roscore: RViz config, launch files (roslaunch --nodes/--dump-params), crtk_msgs MD5s.
+add_test(NAME ros_package_files COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_package.py ${CMAKE_BINARY_DIR})
+set_tests_properties(ros_package_files PROPERTIES TIMEOUT 60 LABELS ros)

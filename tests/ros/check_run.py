@@ -279,10 +279,17 @@ def main():
     ap.add_argument("--bag", required=True)
     ap.add_argument("--summary", required=True)
     ap.add_argument("--inprocess")
+    ap.add_argument("--stats", help="frdac_node's exit statistics (JSON), reported")
     ap.add_argument("--tolerance-mm", type=float, default=1.5)
     args = ap.parse_args()
     with open(args.summary) as f:
         summary = json.load(f)
+    if args.stats:
+        try:
+            with open(args.stats) as f:
+                FIG["frdac_node_stats"] = json.load(f)
+        except OSError as e:
+            check(False, f"frdac_node wrote its statistics at exit ({e})")
     topics, status, markers = load(args.bag)
     (closed_loop if args.mode == "closed_loop" else faults)(args, topics, status, markers, summary)
     FIG["failed"] = FAILS

@@ -19,13 +19,13 @@ case "$mode" in
       --out "$out/inprocess" > "$out/inprocess.json" 2> "$out/inprocess.log"
     t2=$(date +%s)
     echo "ros test: ros-sim $((t1 - t0)) s, in-process run $((t2 - t1)) s" >&2
-    /usr/bin/python3 "$here/check_run.py" closed_loop --bag "$out/run.bag" --summary "$out/sim_summary.json" \
+    /usr/bin/python3 "$here/check_run.py" closed_loop --bag "$out/run.bag" --summary "$out/sim_summary.json" --stats "$out/frdac_node_stats.json" \
       --inprocess "$out/inprocess/summary.json" --tolerance-mm 2.1 | tee "$out/check.json"
     ;;
   faults)
     bash "$root/scripts/ros-sim" --port "$port" --duration 40 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
       --camera-blackout 12:14.5 --restart-psm 25:1
-    /usr/bin/python3 "$here/check_run.py" faults --bag "$out/run.bag" --summary "$out/sim_summary.json" | tee "$out/check.json"
+    /usr/bin/python3 "$here/check_run.py" faults --bag "$out/run.bag" --summary "$out/sim_summary.json" --stats "$out/frdac_node_stats.json" | tee "$out/check.json"
     ;;
   *) echo "unknown mode $mode" >&2; exit 2 ;;
 esac

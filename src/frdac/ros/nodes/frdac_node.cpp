@@ -9,9 +9,12 @@
 // It commands motion only while the gate is open (ENABLED + homed, fresh robot and camera data)
 // and the supervisor has not stopped; otherwise it holds (no servo_cp: the arm keeps its setpoint)
 // and publishes a zero wrench.
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <thread>
@@ -166,9 +169,12 @@ class FrdacNode {
     pipe_->reset(0.0);
     ros::AsyncSpinner camera_spinner(1);  // the camera thread (global queue: the cloud only)
     camera_spinner.start();
+    const auto start = std::chrono::steady_clock::now();
     haptic_loop();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     camera_spinner.stop();
     wrench_pub_.publish(fr::wrench(Vec3::Zero(), robot_frame_, ros::Time::now()));
+    write_stats(wall);
   }
 
  private:
@@ -240,11 +246,33 @@ class FrdacNode {
   }
 
   // ---- the haptic loop.
+  /// Fixed-bin histogram of per-tick costs (1 us bins up to 5 ms): no allocation on the tick path.
+  struct CostHistogram {
+    static constexpr std::size_t kBins = 5000;
+    std::array<std::uint64_t, kBins + 1> bins{};
+    std::uint64_t n = 0;
+    double max_us = 0.0;
+    void add(double us) {
+      ++n;
+      max_us = std::max(max_us, us);
+      bins[std::min<std::size_t>(kBins, static_cast<std::size_t>(std::max(0.0, us)))]++;
+    }
+    double quantile(double q) const {
+      if (n == 0) return 0.0;
+      const auto want = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(n)));
+      std::uint64_t c = 0;
+      for (std::size_t i = 0; i <= kBins; ++i)
+        if ((c += bins[i]) >= want) return static_cast<double>(i) + 0.5;
+      return max_us;
+    }
+  };
+
   void haptic_loop() {
     using Clock = std::chrono::steady_clock;
     const auto dt = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_));
     auto deadline = Clock::now();
-    bool was_commanding = false;
+    bool gate_was_open = false, was_commanding = false;
+    std::string last_safety = "nominal";
     std::uint64_t k = 0;
     fr::TickOut out;
     while (ros::ok()) {
@@ -252,15 +280,16 @@ class FrdacNode {
       const auto now_c = Clock::now();
       if (now_c > deadline + 50 * dt) deadline = now_c;  // far behind (suspended): do not burst
       std::this_thread::sleep_until(deadline);
+      const auto wake = Clock::now();
       robot_queue_.callAvailable();
       const double t = now_s();
       if (const double tc = last_cloud_s_.load(); tc > -1e300) gate_.on_camera(tc);
       const auto dec = gate_.decide(t);
       bool commanding = false;
       if (dec.allow) {
-        if (!was_commanding) {
-          pipe_->resync_command();
-          ROS_INFO("frdac_node: commanding (gate open)");
+        if (!gate_was_open) {
+          pipe_->resync_command();  // the first goal after a pause starts at the setpoint
+          ROS_INFO("frdac_node: gate open (arm ENABLED and homed, fresh data): commanding");
         }
         fr::TickIn in;
         in.t = t;
@@ -268,18 +297,26 @@ class FrdacNode {
         in.setpoint = setpoint_;
         in.rcm = rcm_;
         out = pipe_->tick(in);
+        pipeline_cost_.add(out.tick_cost_s * 1e6);
         commanding = !out.stopped && out.command.allFinite();
         if (commanding) {
           servo_pub_.publish(fr::servo_goal(out.command, setpoint_msg_, ros::Time::now()));
           ++servo_sent_;
         }
+        if (out.safety != last_safety) {
+          ROS_INFO("frdac_node: supervisor %s -> %s", last_safety.c_str(), out.safety.c_str());
+          last_safety = out.safety;
+        }
         if (out.finished && !finished_logged_) {
           finished_logged_ = true;
           ROS_INFO("frdac_node: reference trajectory completed (%zu targets)", out.target_index + 1);
         }
-      } else if (was_commanding || k % 1000 == 0) {
-        ROS_WARN_THROTTLE(2.0, "frdac_node: holding: %s", fr::to_string(dec.reason));
+      } else if (gate_was_open) {
+        ROS_WARN("frdac_node: holding (no servo_cp, zero wrench): %s", fr::to_string(dec.reason));
+      } else {
+        ROS_WARN_THROTTLE(5.0, "frdac_node: holding: %s", fr::to_string(dec.reason));
       }
+      gate_was_open = dec.allow;
       if (!commanding) out.force.setZero();
       if (was_commanding && !commanding) wrench_pub_.publish(fr::wrench(Vec3::Zero(), robot_frame_, ros::Time::now()));
       was_commanding = commanding;
@@ -294,8 +331,32 @@ class FrdacNode {
       }
       if (markers_every_ && dec.allow && k % static_cast<std::uint64_t>(markers_every_) == 0)
         markers_pub_.publish(fr::tool_markers(out, tip_, rcm_, marker_cfg_));
+      loop_cost_.add(std::chrono::duration<double, std::micro>(Clock::now() - wake).count());
       ++k;
     }
+    ticks_ = k;
+  }
+
+  void write_stats(double wall_s) {
+    const double rate = wall_s > 0 ? static_cast<double>(servo_sent_) / wall_s : 0.0;
+    ROS_INFO("frdac_node: %llu loop iterations, %llu servo_cp; pipeline tick median %.1f us, p99 %.1f us; "
+             "loop work (callbacks + tick + publish) median %.1f us, p99 %.1f us, max %.0f us",
+             static_cast<unsigned long long>(ticks_), static_cast<unsigned long long>(servo_sent_),
+             pipeline_cost_.quantile(0.5), pipeline_cost_.quantile(0.99), loop_cost_.quantile(0.5),
+             loop_cost_.quantile(0.99), loop_cost_.max_us);
+    const std::string path = param<std::string>(pnh_, "stats_file", "");
+    if (path.empty()) return;
+    std::ofstream f(path);
+    f << "{\n  \"loop_iterations\": " << ticks_ << ",\n  \"servo_cp_sent\": " << servo_sent_
+      << ",\n  \"wall_s\": " << wall_s << ",\n  \"servo_cp_sent_per_s\": " << rate
+      << ",\n  \"pipeline_tick_us_median\": " << pipeline_cost_.quantile(0.5)
+      << ",\n  \"pipeline_tick_us_p99\": " << pipeline_cost_.quantile(0.99)
+      << ",\n  \"pipeline_tick_us_max\": " << pipeline_cost_.max_us
+      << ",\n  \"loop_work_us_median\": " << loop_cost_.quantile(0.5)
+      << ",\n  \"loop_work_us_p99\": " << loop_cost_.quantile(0.99)
+      << ",\n  \"loop_work_us_max\": " << loop_cost_.max_us
+      << ",\n  \"frames_ok\": " << frames_ok_.load() << ",\n  \"frames_failed\": " << frames_failed_.load()
+      << ",\n  \"clouds_rejected\": " << clouds_rejected_.load() << "\n}\n";
   }
 
   ros::NodeHandle nh_, pnh_, robot_nh_;
@@ -317,8 +378,9 @@ class FrdacNode {
   std::atomic<double> last_cloud_s_{-1e308};
   std::atomic<std::size_t> frames_ok_{0}, frames_failed_{0}, clouds_rejected_{0};
   // haptic thread
-  std::uint64_t servo_sent_ = 0;
+  std::uint64_t servo_sent_ = 0, ticks_ = 0;
   bool finished_logged_ = false;
+  CostHistogram pipeline_cost_, loop_cost_;
 };
 
 }  // namespace
