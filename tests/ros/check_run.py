@@ -73,7 +73,7 @@ def load(bag_path):
             elif topic == "/sim/true_clearance":
                 topics.setdefault(topic, []).append((t.to_sec(), msg.data))
             elif topic == "/PSM1/operating_state":
-                topics.setdefault(topic, []).append((t.to_sec(), msg.state, msg.is_homed))
+                topics.setdefault(topic, []).append((stamp(msg), msg.state, msg.is_homed))
     return topics, status, markers
 
 
@@ -255,14 +255,17 @@ def faults(args, topics, status, markers, summary):
     FIG["measured_gaps_s"] = [(round(a, 3), round(b, 3)) for a, b in mg]
     if check(len(mg) == 1, "exactly one gap in measured_cp (the PSM restart)"):
         a, b = mg[0]
-        during = [t for t in servo if a + 0.15 < t < b]
-        check(not during, "no servo_cp while the arm was gone (stale robot data)")
-        inside = [r for r in w if a + 0.15 < r[0] < b]
-        check(inside and all(r[1] == 0 and r[2] == 0 and r[3] == 0 for r in inside), "the wrench is zero while the arm is gone")
-        after = [t for t in servo if t > b]
-        check(after and after[0] - b < 2.0, "servo_cp resumed within 2 s of the new arm's first measured_cp")
         states = topics.get("/PSM1/operating_state", [])
-        check(sum(1 for s in states if s[1] == "ENABLED") >= 2, "the new arm announced ENABLED again")
+        enabled = [s[0] for s in states if s[1] == "ENABLED" and s[2]]
+        if check(len(enabled) >= 2 and enabled[-1] > a, "the new arm announced ENABLED and homed (latched operating_state)"):
+            t_new = enabled[-1]  # the new arm's state event, stamped before it publishes any pose
+            FIG["psm_restart_s"] = {"last_old_measured": a, "new_arm_state": t_new, "first_new_measured_in_bag": b}
+            during = [t for t in servo if a + 0.15 < t < t_new]
+            check(not during, "no servo_cp from 0.15 s after the arm disappeared until the new arm's operating_state")
+            inside = [r for r in w if a + 0.15 < r[0] < t_new]
+            check(inside and all(r[1] == 0 and r[2] == 0 and r[3] == 0 for r in inside), "the wrench is zero while the arm is gone")
+            after = [t for t in servo if t > t_new]
+            check(after and after[0] - t_new < 2.0, "servo_cp resumed within 2 s of the new arm's operating_state")
         tgt_before = max((int(s["target"]) for t, s in status if t < a), default=0)
         tgt_after = max((int(s["target"]) for t, s in status if t > b), default=0)
         FIG["target_before_restart"] = tgt_before

@@ -282,6 +282,13 @@ class FrdacNode {
       std::this_thread::sleep_until(deadline);
       const auto wake = Clock::now();
       robot_queue_.callAvailable();
+      // The arm's process is gone (no publisher left): forget its state, so that only a new
+      // operating_state event (ENABLED, homed) from its successor re-opens the gate.
+      if (k % 100 == 0 && (sub_state_.getNumPublishers() == 0 || sub_measured_.getNumPublishers() == 0) &&
+          !gate_.state().empty()) {
+        ROS_WARN("frdac_node: the arm's publishers disappeared: waiting for a new operating_state");
+        gate_.forget_robot();
+      }
       const double t = now_s();
       if (const double tc = last_cloud_s_.load(); tc > -1e300) gate_.on_camera(tc);
       const auto dec = gate_.decide(t);
