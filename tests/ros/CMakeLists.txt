@@ -5,6 +5,8 @@ endif()
 # Logic without a roscore: cloud parsing, gate, conversions, marker contents.
 frdac_add_test(test_ros_adapter SOURCES test_ros_adapter.cpp DEPS frdac::ros frdac::proximity)
 set_target_properties(test_ros_adapter PROPERTIES CXX_STANDARD 17)  # ROS message headers (see src/frdac/ros/engine.hpp)
+# The engine behind the nodes (C++20, no ROS): start-up errors, holds, the mock arm's semantics.
+frdac_add_test(test_ros_core SOURCES test_ros_core.cpp DEPS frdac::ros_core frdac::proximity)
 
 # Closed-loop runs over ROS (mock_psm + sim_camera + frdac_node + rosbag), each on its own roscore
 # port so that they may run in parallel; each cleans up every process it started (scripts/ros-sim).

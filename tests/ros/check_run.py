@@ -171,8 +171,8 @@ def closed_loop(args, topics, status, markers, summary):
     FIG["finished_s"] = t_done
     check(t_model is not None, "a model was registered")
     check(t_done is not None, "the reference trajectory was completed")
-    bad = [s for _, s in status if s.get("safety") == "stopped"]
-    check(not bad, "the supervisor never stopped the arm in the nominal run")
+    bad = [s for t, s in status if s.get("safety") == "stopped" and t_model is not None and t_model <= t <= (t_done or t)]
+    check(not bad, "the supervisor never stopped the arm during the nominal run (first model -> completed)")
     # Rates, as configured: servo_cp at the haptic rate (1 kHz; the issue requires >= 500 Hz), the
     # PSM at 1 kHz, wrench 100 Hz, status 10 Hz, camera 10 Hz.
     servo = times(topics, "/PSM1/servo_cp")

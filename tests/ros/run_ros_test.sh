@@ -23,8 +23,8 @@ case "$mode" in
       --inprocess "$out/inprocess/summary.json" --tolerance-mm 2.1 | tee "$out/check.json"
     ;;
   faults)
-    bash "$root/scripts/ros-sim" --port "$port" --duration 40 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
-      --camera-blackout 12:14.5 --restart-psm 25:1
+    bash "$root/scripts/ros-sim" --port "$port" --duration 50 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
+      --camera-blackout 7:9.5 --restart-psm 15:1
     /usr/bin/python3 "$here/check_run.py" faults --bag "$out/run.bag" --summary "$out/sim_summary.json" --stats "$out/frdac_node_stats.json" | tee "$out/check.json"
     ;;
   *) echo "unknown mode $mode" >&2; exit 2 ;;

@@ -1,9 +1,6 @@
 #include "frdac/ros/convert.hpp"
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
-#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -113,36 +110,6 @@ std::string status_line(const TickOut& out, const char* gate_reason, bool comman
       commanding ? 1 : 0, gate_reason, out.safety, out.model_version, out.target_index,
       out.finished ? 1 : 0, out.violation ? 1 : 0, d, out.force.norm(), frames_ok, frames_failed, clouds_rejected,
       out.tick_cost_s * 1e6);
-}
-
-std::vector<Vec3> read_reference_csv(const std::string& path, double scale) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("reference trajectory: cannot open " + path);
-  std::vector<Vec3> pts;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
-    for (char& c : line)
-      if (c == ',' || c == ';' || c == '\t') c = ' ';
-    std::istringstream ss(line);
-    std::vector<double> v;
-    double x;
-    while (ss >> x) v.push_back(x);
-    const bool numeric = ss.eof();
-    if (!numeric || (v.size() != 3 && v.size() != 4)) {
-      if (pts.empty() && n == 1 && !numeric) continue;  // a header line
-      throw std::runtime_error(fmt::format("reference trajectory {}: line {} is not 'x,y,z' or 'index,x,y,z'", path, n));
-    }
-    const std::size_t o = v.size() - 3;
-    const Vec3 p = Vec3(v[o], v[o + 1], v[o + 2]) * scale;
-    if (!p.allFinite()) throw std::runtime_error(fmt::format("reference trajectory {}: line {} is not finite", path, n));
-    pts.push_back(p);
-  }
-  if (pts.size() < 2) throw std::runtime_error("reference trajectory " + path + ": fewer than 2 points");
-  return pts;
 }
 
 }  // namespace frdac::ros1

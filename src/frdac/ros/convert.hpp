@@ -38,10 +38,5 @@ namespace frdac::ros1 {
 [[nodiscard]] std::string status_line(const TickOut& out, const char* gate_reason, bool commanding,
                                       std::size_t frames_ok, std::size_t frames_failed, std::size_t clouds_rejected);
 
-/// Reads a reference trajectory: one point per line, "x,y,z" or "index,x,y,z" (the study's
-/// reference.csv; commas, semicolons, tabs or spaces), metres
-/// times `scale`; lines starting with '#' and a non-numeric header line are skipped. Throws
-/// std::runtime_error naming the file and line on a malformed line or fewer than 2 points.
-[[nodiscard]] std::vector<Vec3> read_reference_csv(const std::string& path, double scale = 1.0);
 
 }  // namespace frdac::ros1

@@ -72,6 +72,12 @@ struct FrameOut {
   double total_ms = 0.0;
 };
 
+/// Reads a reference trajectory: one point per line, "x,y,z" or "index,x,y,z" (the study's
+/// reference.csv; commas, semicolons, tabs or spaces), metres
+/// times `scale`; lines starting with '#' and a non-numeric header line are skipped. Throws
+/// std::runtime_error naming the file and line on a malformed line or fewer than 2 points.
+[[nodiscard]] std::vector<Vec3> read_reference_csv(const std::string& path, double scale = 1.0);
+
 /// A lighter copy of `mesh` for display: vertex clustering on a uniform grid, coarsened until at
 /// most `max_triangles` remain (degenerate triangles dropped). `mesh` itself when already small.
 [[nodiscard]] TriangleMesh decimate_for_display(const TriangleMesh& mesh, std::size_t max_triangles);

@@ -1,6 +1,8 @@
 #include "frdac/ros/setup.hpp"
 
 #include <algorithm>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -11,7 +13,6 @@
 #include "frdac/core/rng.hpp"
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/phantom.hpp"
-#include "frdac/ros/convert.hpp"
 #include "frdac/sim/trajectory.hpp"
 #include "frdac/study/detail.hpp"
 
@@ -130,6 +131,36 @@ double TruthMonitor::clearance(double t, const Vec3& tip_W, const Vec3& rcm_W) {
     ++refreshes_;
   }
   return res.status == proximity::QueryStatus::Ok ? res.d_min : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::vector<Vec3> read_reference_csv(const std::string& path, double scale) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("reference trajectory: cannot open " + path);
+  std::vector<Vec3> pts;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    for (char& c : line)
+      if (c == ',' || c == ';' || c == '\t') c = ' ';
+    std::istringstream ss(line);
+    std::vector<double> v;
+    double x;
+    while (ss >> x) v.push_back(x);
+    const bool numeric = ss.eof();
+    if (!numeric || (v.size() != 3 && v.size() != 4)) {
+      if (pts.empty() && n == 1 && !numeric) continue;  // a header line
+      throw std::runtime_error(fmt::format("reference trajectory {}: line {} is not 'x,y,z' or 'index,x,y,z'", path, n));
+    }
+    const std::size_t o = v.size() - 3;
+    const Vec3 p = Vec3(v[o], v[o + 1], v[o + 2]) * scale;
+    if (!p.allFinite()) throw std::runtime_error(fmt::format("reference trajectory {}: line {} is not finite", path, n));
+    pts.push_back(p);
+  }
+  if (pts.size() < 2) throw std::runtime_error("reference trajectory " + path + ": fewer than 2 points");
+  return pts;
 }
 
 }  // namespace frdac::ros1

@@ -282,10 +282,11 @@ class FrdacNode {
       std::this_thread::sleep_until(deadline);
       const auto wake = Clock::now();
       robot_queue_.callAvailable();
-      // The arm's process is gone (no publisher left): forget its state, so that only a new
-      // operating_state event (ENABLED, homed) from its successor re-opens the gate.
-      if (k % 100 == 0 && (sub_state_.getNumPublishers() == 0 || sub_measured_.getNumPublishers() == 0) &&
-          !gate_.state().empty()) {
+      // The arm's process is gone (its operating_state publisher left): forget its state, so that
+      // only a new operating_state event (ENABLED, homed) from its successor re-opens the gate. (Only
+      // this publisher: a successor's latched state arrives through its link, so once it is counted
+      // here it cannot be forgotten again, whatever order its other topics connect in.)
+      if (k % 100 == 0 && sub_state_.getNumPublishers() == 0 && !gate_.state().empty()) {
         ROS_WARN("frdac_node: the arm's publishers disappeared: waiting for a new operating_state");
         gate_.forget_robot();
       }

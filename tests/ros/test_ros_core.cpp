@@ -1,0 +1,102 @@
+// Start-up and safe defaults of the nodes' engine (C++20 side, no ROS): clear errors for bad
+// parameters and files, a hold before the pipeline is started, and the mock arm's servo semantics.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "frdac/core/io.hpp"
+#include "frdac/proximity/synthetic_meshes.hpp"
+#include "frdac/ros/engine.hpp"
+
+using namespace frdac;
+using namespace frdac::ros1;
+
+namespace {
+
+std::string expect_error(const NodeSetupSpec& spec) {
+  try {
+    Constraint c(spec);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no error";
+  return {};
+}
+
+struct Files {
+  std::filesystem::path dir = std::filesystem::temp_directory_path() / "frdac_ros_core_test";
+  std::string mesh, reference;
+  Files() {
+    std::filesystem::create_directories(dir);
+    mesh = (dir / "sphere.ply").string();
+    reference = (dir / "ref.csv").string();
+    write_mesh(mesh, proximity::icosphere(3, 0.05));
+    std::ofstream(reference) << "0,0,0.08\n0.01,0,0.08\n0.02,0,0.08\n";
+  }
+};
+
+}  // namespace
+
+TEST(RosCore, BadParametersAndFilesGiveClearErrors) {
+  const Files f;
+  // One field wrong at a time (strings are move-assigned: GCC 12 warns falsely on some literal assignments).
+  auto with = [&](auto change) {
+    NodeSetupSpec spec;
+    spec.model_mesh = f.mesh;
+    spec.reference = f.reference;
+    change(spec);
+    return expect_error(spec);
+  };
+  EXPECT_NE(with([](NodeSetupSpec& s) { s.scenario = std::string("nope"); }).find("scenario 'nope'"), std::string::npos);
+  EXPECT_NE(with([](NodeSetupSpec& s) { s.method = std::string("magic"); }).find("method 'magic'"), std::string::npos);
+  EXPECT_NE(with([&](NodeSetupSpec& s) { s.model_mesh = (f.dir / "missing.ply").string(); }).find("missing.ply"), std::string::npos);
+  EXPECT_NE(with([&](NodeSetupSpec& s) { s.reference = (f.dir / "missing.csv").string(); }).find("missing.csv"), std::string::npos);
+  EXPECT_NE(with([](NodeSetupSpec& s) { s.model_units = std::string("furlong"); }).find("model_units"), std::string::npos);
+  EXPECT_NE(with([](NodeSetupSpec& s) { s.haptic_rate_hz = 5.0; }).find("rate_hz"), std::string::npos);
+}
+
+TEST(RosCore, HoldsUntilStartedAndWithoutAModel) {
+  const Files f;
+  NodeSetupSpec spec;
+  spec.model_mesh = f.mesh;
+  spec.reference = f.reference;
+  Constraint c(spec);
+  EXPECT_EQ(c.model_mesh().num_triangles(), 1280u);
+  TickIn in;
+  in.tip = in.setpoint = Vec3(0.0, 0.0, 0.1);
+  in.rcm = Vec3(0.0, 0.0, 0.2);
+  auto out = c.tick(in);  // not started: hold
+  EXPECT_TRUE(out.stopped);
+  EXPECT_TRUE((out.command - in.setpoint).isZero());
+  EXPECT_TRUE(out.force.isZero());
+  EXPECT_FALSE(c.on_cloud({Vec3(0, 0, 0.5)}, 0.0, 0.0).ok);
+  c.start(Rigid3::Identity());
+  c.reset(0.0);
+  for (int k = 0; k < 1500; ++k) {  // no camera frame at all: never a move, stopped after 1 s
+    in.t = 0.001 * k;
+    out = c.tick(in);
+    ASSERT_TRUE((out.command - in.setpoint).norm() < 1e-12) << k;
+    ASSERT_TRUE(out.force.isZero());
+  }
+  EXPECT_TRUE(out.stopped);
+  EXPECT_EQ(out.safety, "stopped");
+  const auto bad = c.on_cloud({Vec3(std::nan(""), 0, 0)}, 1.5, 1.5);  // garbage: a status, not a crash
+  EXPECT_FALSE(bad.ok);
+  EXPECT_FALSE(bad.cause.empty());
+}
+
+TEST(RosCore, SimArmServoReplacesTheGoalAndMeasuredFollows) {
+  SimArm arm("", "dynamic-fast", 1);
+  const Vec3 home = arm.home();
+  EXPECT_LT((arm.setpoint_cp() - home).norm(), 1e-12);
+  const Vec3 a = home + Vec3(0.004, 0.0, 0.0), b = home + Vec3(0.0, 0.004, 0.0);
+  EXPECT_TRUE(arm.servo_cp(a));
+  EXPECT_TRUE(arm.servo_cp(b));  // replaces a (queue of depth one once arrived)
+  EXPECT_FALSE(arm.servo_cp(Vec3(std::nan(""), 0, 0)));
+  for (int k = 0; k < 1000; ++k) arm.tick();  // 1 s at 1 kHz
+  EXPECT_LT((arm.setpoint_cp() - b).norm(), 1e-9) << "the setpoint reached the newest goal";
+  EXPECT_LT((arm.true_tip() - b).norm(), 1e-4) << "the true tip followed with the lag";
+  EXPECT_LT((arm.measured_cp() - arm.true_tip()).norm(), 0.01) << "measured = true tip + bias + jitter";
+}
