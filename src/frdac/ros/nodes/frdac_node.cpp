@@ -13,6 +13,7 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -394,6 +395,7 @@ class FrdacNode {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // line-buffered log lines even when redirected to a file
   ros::init(argc, argv, "frdac_node");
   FrdacNode node;
   if (!node.init()) return 1;

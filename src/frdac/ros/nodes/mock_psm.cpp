@@ -8,6 +8,7 @@
 // setpoint_cp at ~rate_hz; and, for the simulation only, the true tip on ~true_cp_topic.
 // Subscribes: servo_cp, state_command (enable, disable, home, unhome, pause, resume).
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <string>
 #include <thread>
@@ -168,6 +169,7 @@ class MockPsm {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // line-buffered log lines even when redirected to a file
   ros::init(argc, argv, "mock_psm");
   MockPsm node;
   if (!node.init()) return 1;

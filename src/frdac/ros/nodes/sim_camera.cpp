@@ -14,6 +14,7 @@
 // Fault injection: frames exposed in [~blackout_from_s, ~blackout_to_s) are not published.
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -197,6 +198,7 @@ class SimCamera {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // line-buffered log lines even when redirected to a file
   ros::init(argc, argv, "sim_camera");
   SimCamera node;
   if (!node.init()) return 1;
