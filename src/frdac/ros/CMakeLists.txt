@@ -20,8 +20,15 @@ macro(_frdac_restore_shared_libs)
   endif()
 endmacro()
 
+# catkin runs Debian's Python modules (catkin_pkg, genmsg): a pyenv/venv python3 first on PATH
+# breaks it (specs/ecosystem.md 1.6), so default to Debian's interpreter when none was given.
+if(NOT DEFINED PYTHON_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python for catkin (Debian's, for ROS 1)")
+endif()
 find_package(roscpp QUIET)
-find_package(catkin QUIET)
+if(roscpp_FOUND)
+  find_package(catkin QUIET)
+endif()
 _frdac_restore_shared_libs()
 if(NOT roscpp_FOUND OR NOT catkin_FOUND)
   if(FRDAC_BUILD_ROS STREQUAL "AUTO")
