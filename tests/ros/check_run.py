@@ -81,7 +81,7 @@ def times(topics, name):
     return [r[0] for r in topics.get(name, [])]
 
 
-def check_common(topics, status, markers, summary):
+def check_common(topics, status, markers, summary, injected=False):
     for name in ("/PSM1/servo_cp", "/PSM1/measured_cp", "/PSM1/setpoint_cp", "/PSM1/operating_state",
                  "/frdac/wrench", "/frdac/status", "/frdac/markers", "/camera/depth/points", "/sim/true_clearance"):
         check(FIG["bag_topics"].get(name, 0) > 0, f"the bag records {name}")
@@ -92,8 +92,10 @@ def check_common(topics, status, markers, summary):
     FIG["max_wrench_n"] = fmax
     check(fmax > 0.0, "a constraint force was published (the constraint engaged)")
     clouds = topics.get("/camera/depth/points", [])
-    check(all(r[2] == "camera_depth_optical_frame" for r in clouds), "clouds are in the camera optical frame")
-    check(all(r[1] > 1000 for r in clouds), "every cloud has > 1000 points")
+    if injected:  # the faults run adds six malformed clouds (100 points each) of its own
+        clouds = [r for r in clouds if r[1] > 100]
+    check(all(r[2] == "camera_depth_optical_frame" for r in clouds), "the simulated camera's clouds are in the camera optical frame")
+    check(all(r[1] > 1000 for r in clouds), "every simulated cloud has > 1000 points")
     check(summary["truth_evaluations"] > 1000, "the true clearance was evaluated > 1000 times")
     check_markers(topics, markers)
 
@@ -229,9 +231,9 @@ def closed_loop(args, topics, status, markers, summary):
 
 
 def faults(args, topics, status, markers, summary):
-    check_common(topics, status, markers, summary)
+    check_common(topics, status, markers, summary, injected=bool(args.node_log))
     servo = times(topics, "/PSM1/servo_cp")
-    clouds = times(topics, "/camera/depth/points")
+    clouds = [r[0] for r in topics.get("/camera/depth/points", []) if r[1] > 100]  # the simulated camera's
     meas = times(topics, "/PSM1/measured_cp")
     w = topics.get("/frdac/wrench", [])
     # 1. The camera blackout: a gap in the cloud stamps; the node first holds (constraint on the last
@@ -276,6 +278,15 @@ def faults(args, topics, status, markers, summary):
     clear = [c for _, c in topics.get("/sim/true_clearance", [])]
     FIG["min_true_clearance_mm"] = min(clear) * 1e3 if clear else None
     check(clear and min(clear) > 0.0, "the tool never touched the true surface")
+    # 3. Malformed clouds: each dropped with a logged reason, counted, the node alive and commanding after.
+    if args.node_log:
+        rejected = max((int(s.get("clouds_rejected", 0)) for _, s in status), default=0)
+        FIG["clouds_rejected"] = rejected
+        check(rejected >= 5, f"the malformed clouds were rejected and counted ({rejected} of 6)")
+        log = open(args.node_log, errors="replace").read()
+        for kind in ("missing_field", "bad_datatype", "bad_layout", "too_few_points", "wrong_frame"):
+            check(f"cloud dropped: {kind}" in log, f"frdac_node logged 'cloud dropped: {kind}'")
+        check("frdac_node" in log and "Segmentation" not in log and "terminate called" not in log, "frdac_node did not crash")
 
 
 def main():
@@ -285,6 +296,7 @@ def main():
     ap.add_argument("--summary", required=True)
     ap.add_argument("--inprocess")
     ap.add_argument("--stats", help="frdac_node's exit statistics (JSON), reported")
+    ap.add_argument("--node-log", help="frdac_node's log (faults: the malformed clouds' errors)")
     ap.add_argument("--tolerance-mm", type=float, default=1.5)
     args = ap.parse_args()
     with open(args.summary) as f:

@@ -24,8 +24,9 @@ case "$mode" in
     ;;
   faults)
     bash "$root/scripts/ros-sim" --port "$port" --duration 50 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
-      --camera-blackout 7:9.5 --restart-psm 15:1
-    /usr/bin/python3 "$here/check_run.py" faults --bag "$out/run.bag" --summary "$out/sim_summary.json" --stats "$out/frdac_node_stats.json" | tee "$out/check.json"
+      --camera-blackout 7:9.5 --restart-psm 15:1 --bad-clouds 11
+    /usr/bin/python3 "$here/check_run.py" faults --bag "$out/run.bag" --summary "$out/sim_summary.json" --stats "$out/frdac_node_stats.json" \
+      --node-log "$out/frdac_node.log" | tee "$out/check.json"
     ;;
   *) echo "unknown mode $mode" >&2; exit 2 ;;
 esac

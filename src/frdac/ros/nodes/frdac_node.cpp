@@ -212,22 +212,31 @@ class FrdacNode {
   }
 
   // ---- camera callback: the camera thread.
+  /// A rejected cloud: counted, and logged once per reason kind per 2 s (a stream of bad clouds does
+  /// not flood the log, a new kind of problem is always reported).
+  void reject_cloud(const std::string& kind, const std::string& detail) {
+    ++clouds_rejected_;
+    const double t = now_s();
+    if (kind != last_reject_kind_ || t - last_reject_log_s_ > 2.0) {
+      ROS_ERROR("frdac_node: cloud dropped: %s: %s", kind.c_str(), detail.c_str());
+      last_reject_kind_ = kind;
+      last_reject_log_s_ = t;
+    }
+  }
+
   void on_cloud(const sensor_msgs::PointCloud2::ConstPtr& m) {
     if (!camera_frame_.empty() && m->header.frame_id != camera_frame_) {
-      ++clouds_rejected_;
-      ROS_ERROR_THROTTLE(2.0, "frdac_node: cloud dropped: frame '%s', expected '%s' (T_psmbase_camera is for that frame)",
-                         m->header.frame_id.c_str(), camera_frame_.c_str());
+      reject_cloud("wrong_frame", "frame '" + m->header.frame_id + "', expected '" + camera_frame_ +
+                                      "' (T_psmbase_camera is for that frame)");
       return;
     }
     if (m->header.stamp.isZero()) {
-      ++clouds_rejected_;
-      ROS_ERROR_THROTTLE(2.0, "frdac_node: cloud dropped: zero stamp (invalid data)");
+      reject_cloud("zero_stamp", "a zero stamp means invalid data");
       return;
     }
     const auto r = fr::parse_point_cloud2(*m, cloud_);
     if (!r.ok()) {
-      ++clouds_rejected_;
-      ROS_ERROR_THROTTLE(2.0, "frdac_node: cloud dropped: %s: %s", fr::to_string(r.status), r.reason.c_str());
+      reject_cloud(fr::to_string(r.status), r.reason);
       return;
     }
     const double t = now_s();
@@ -384,6 +393,8 @@ class FrdacNode {
   int wrench_every_ = 10, status_every_ = 100, markers_every_ = 50, mesh_every_ = 10;
   // camera thread
   frdac::PointCloud cloud_;
+  std::string last_reject_kind_;
+  double last_reject_log_s_ = -1e9;
   std::atomic<double> last_cloud_s_{-1e308};
   std::atomic<std::size_t> frames_ok_{0}, frames_failed_{0}, clouds_rejected_{0};
   // haptic thread
