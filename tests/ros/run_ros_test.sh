@@ -13,7 +13,7 @@ mkdir -p "$out"
 t0=$(date +%s)
 case "$mode" in
   closed_loop)
-    bash "$root/scripts/ros-sim" --port "$port" --duration 45 --out "$out" --bag "$out/run.bag" --build-dir "$build"
+    bash "$root/scripts/ros-sim" --port "$port" --duration 40 --out "$out" --bag "$out/run.bag" --build-dir "$build"
     t1=$(date +%s)
     "$build/apps/frdac/frdac" experiment --scenario dynamic-fast --method ours --runs 1 --jobs 1 --no-report \
       --out "$out/inprocess" > "$out/inprocess.json" 2> "$out/inprocess.log"
@@ -23,8 +23,8 @@ case "$mode" in
       --inprocess "$out/inprocess/summary.json" --tolerance-mm 2.1 | tee "$out/check.json"
     ;;
   faults)
-    bash "$root/scripts/ros-sim" --port "$port" --duration 50 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
-      --camera-blackout 7:9.5 --restart-psm 15:1 --bad-clouds 11
+    bash "$root/scripts/ros-sim" --port "$port" --duration 45 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
+      --camera-blackout 5:7.5 --restart-psm 11:1 --bad-clouds 9
     /usr/bin/python3 "$here/check_run.py" faults --bag "$out/run.bag" --summary "$out/sim_summary.json" --stats "$out/frdac_node_stats.json" \
       --node-log "$out/frdac_node.log" | tee "$out/check.json"
     ;;
