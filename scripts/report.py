@@ -471,13 +471,18 @@ def _levels_boxplot(study, out, column, test_key, ylabel, title, d_safe_lines):
         t = study.scen(s).get(test_key) or {}
         if t.get("status") in ("ok", "zero_variance") and all(len(data[(s, m)]) for m in METHODS):
             bracket(ax, 3 * li + 1, 3 * li + 2, top + 0.04 * span, sig_label(t.get("p")), 0.03 * span)
-    ax.set_ylim(top=top + 0.2 * span)
+    lines = {}
     if d_safe_lines:
         for m in METHODS:
             ds = [(study.scen(s).get(m) or {}).get("d_safe_mm") for s in levels]
             ds = [d for d in ds if d]
             if ds:
-                ax.axhline(ds[0], color=COLOR[m], ls="--", lw=1)
+                lines[m] = ds[0]
+    # keep the d_safe lines in view (the legend names them)
+    low = min([bottom] + [d - 0.05 * span for d in lines.values()])
+    ax.set_ylim(bottom=low, top=top + 0.2 * span)
+    for m, d in lines.items():
+        ax.axhline(d, color=COLOR[m], ls="--", lw=1)
     ax.set_xticks([3 * li + 1.5 for li in range(len(levels))], [LEVEL_LABEL.get(s, s) for s in levels])
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
