@@ -12,7 +12,7 @@
 #include "frdac/ros/setup.hpp"
 #include "frdac/sim/depth_camera.hpp"
 #include "frdac/sim/psm.hpp"
-#include "frdac/study/detail.hpp"
+#include "frdac/study/config_mapping.hpp"
 #include "frdac/study/runner.hpp"
 
 namespace frdac::ros1 {
@@ -180,8 +180,8 @@ SimScene::SimScene(const std::string& study_config, const std::string& scenario,
   m.assets = std::make_unique<study::StudyAssets>(study::prepare_assets(m.world.study));
   m.setup = &m.assets->setup(sc.reference);
   m.deform = std::make_shared<phantom::Deformation>(m.assets->phantom,
-                                                    study::detail::deformation_config(m.world.study, sc, m.assets->phantom));
-  m.camera = std::make_unique<sim::DepthCamera>(study::detail::camera_config(m.world.study, derive_seed(m.world.seed, 1)),
+                                                    study::mapping::deformation_config(m.world.study, sc, m.assets->phantom));
+  m.camera = std::make_unique<sim::DepthCamera>(study::mapping::camera_config(m.world.study, derive_seed(m.world.seed, 1)),
                                                 m.world.scene.T_world_camera);
   if (auto r = m.camera->set_tissue(m.assets->phantom); !r.empty()) throw std::runtime_error("camera: " + r);
   m.schedule.period = 1.0 / m.world.study.loop.camera_rate_hz;

@@ -14,7 +14,7 @@
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/phantom.hpp"
 #include "frdac/sim/trajectory.hpp"
-#include "frdac/study/detail.hpp"
+#include "frdac/study/config_mapping.hpp"
 
 namespace frdac::ros1 {
 
@@ -49,7 +49,7 @@ NodeSetup make_node_setup(const NodeSetupSpec& spec) {
   if (!(spec.haptic_rate_hz >= 100.0 && spec.haptic_rate_hz <= 10000.0))
     throw std::runtime_error(fmt::format("rate_hz {} outside [100, 10000]", spec.haptic_rate_hz));
   s.study.loop.haptic_rate_hz = spec.haptic_rate_hz;
-  s.pipeline = study::detail::pipeline_config(s.study, sc, *method);
+  s.pipeline = study::mapping::pipeline_config(s.study, sc, *method);
   s.d_safe_m = experiment::effective_d_safe(s.study, sc, *method);
   if (spec.d_safe_m) s.pipeline.controller.d_safe = *spec.d_safe_m;
   if (spec.epsilon_m) s.pipeline.surgeon.epsilon = *spec.epsilon_m;
@@ -81,7 +81,7 @@ NodeSetup make_node_setup(const NodeSetupSpec& spec) {
   s.inputs.cloud_model = downsample_farthest(vertices_as_cloud(s.inputs.mesh_model), static_cast<std::size_t>(s.study.registration.n_s));
 
   if (spec.reference == "scenario") {
-    const auto ref = sim::make_reference_trajectory(s.inputs.mesh_model, study::detail::trajectory_config(s.study, sc));
+    const auto ref = sim::make_reference_trajectory(s.inputs.mesh_model, study::mapping::trajectory_config(s.study, sc));
     if (!ref.ok()) throw std::runtime_error("reference 'scenario': " + ref.reason);
     s.inputs.reference_model = ref.points_model;
   } else {
@@ -99,7 +99,7 @@ SimWorld make_sim_world(const std::string& study_config, const std::string& scen
   w.run = run;
   w.seed = experiment::run_seed(w.study, sc, run);
   w.scene = sim::SceneConfig::for_reference(sc.reference == "ref2" ? 2 : 1);
-  w.psm = study::detail::psm_config(w.study, derive_seed(w.seed, 2));
+  w.psm = study::mapping::psm_config(w.study, derive_seed(w.seed, 2));
   w.home_tip_psmbase = w.scene.T_world_psmbase.inverse() * w.scene.home_tip_world;
   w.d_safe_m = experiment::effective_d_safe(w.study, sc, experiment::Method::Ours);
   return w;

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "frdac/core/rng.hpp"
-#include "frdac/study/detail.hpp"
+#include "frdac/study/config_mapping.hpp"
 
 namespace frdac::study {
 
@@ -70,14 +70,14 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   const sim::SceneConfig& scene = setup.scene;
   const Rigid3 T_psmbase_world = scene.T_world_psmbase.inverse();
 
-  phantom::Deformation deform(assets.phantom, detail::deformation_config(config, *sc, assets.phantom));
-  const auto ref = sim::make_reference_trajectory(assets.phantom, detail::trajectory_config(config, *sc));
+  phantom::Deformation deform(assets.phantom, mapping::deformation_config(config, *sc, assets.phantom));
+  const auto ref = sim::make_reference_trajectory(assets.phantom, mapping::trajectory_config(config, *sc));
   if (!ref.ok()) throw std::runtime_error("run_realtime: reference trajectory: " + ref.reason);
-  sim::DepthCamera camera(detail::camera_config(config, derive_seed(seed, 1)), scene.T_world_camera);
+  sim::DepthCamera camera(mapping::camera_config(config, derive_seed(seed, 1)), scene.T_world_camera);
   if (auto r = camera.set_tissue(assets.phantom); !r.empty()) throw std::runtime_error("run_realtime: " + r);
-  sim::SimulatedPsm psm(detail::psm_config(config, derive_seed(seed, 2)), T_psmbase_world * scene.home_tip_world);
+  sim::SimulatedPsm psm(mapping::psm_config(config, derive_seed(seed, 2)), T_psmbase_world * scene.home_tip_world);
 
-  auto pcfg = detail::pipeline_config(config, *sc, opt.method);
+  auto pcfg = mapping::pipeline_config(config, *sc, opt.method);
   pcfg.tick_period = 1.0 / opt.haptic_rate_hz;
   pipeline::PipelineInputs inputs;
   inputs.mesh_model = assets.phantom;

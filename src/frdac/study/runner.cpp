@@ -1,5 +1,5 @@
 #include "frdac/study/runner.hpp"
-#include "frdac/study/detail.hpp"
+#include "frdac/study/config_mapping.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -29,7 +29,7 @@
 
 namespace frdac::study {
 
-namespace detail {
+namespace mapping {
 
 using experiment::Method;
 
@@ -164,11 +164,11 @@ phantom::DeformationConfig deformation_config(const experiment::StudyConfig& c, 
   return d;
 }
 
-}  // namespace detail
+}  // namespace mapping
 
 namespace {
 using experiment::Method;
-using namespace detail;
+using namespace mapping;
 
 experiment::TickState tick_state(const pipeline::TickOutput& o) {
   switch (o.safety) {

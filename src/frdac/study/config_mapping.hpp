@@ -1,7 +1,8 @@
 #pragma once
-/// @file detail.hpp
-/// Internal: how a StudyConfig maps onto the configs of the simulator and the pipeline (shared by
-/// the simulated-time runner and the wall-clock multi-rate mode).
+/// @file config_mapping.hpp
+/// How a StudyConfig maps onto the configs of the simulator and the pipeline: the one place that
+/// decides it, shared by the simulated-time runner, the wall-clock multi-rate mode and the ROS
+/// nodes (so a ROS run uses exactly the study's parameters).
 
 #include "frdac/experiment/config.hpp"
 #include "frdac/phantom/deformation.hpp"
@@ -10,7 +11,7 @@
 #include "frdac/sim/psm.hpp"
 #include "frdac/sim/trajectory.hpp"
 
-namespace frdac::study::detail {
+namespace frdac::study::mapping {
 
 [[nodiscard]] sim::CameraConfig camera_config(const experiment::StudyConfig& c, std::uint64_t seed);
 [[nodiscard]] sim::PsmConfig psm_config(const experiment::StudyConfig& c, std::uint64_t seed);
@@ -21,4 +22,4 @@ namespace frdac::study::detail {
                                                             const experiment::ScenarioConfig& s,
                                                             const TriangleMesh& rest);
 
-}  // namespace frdac::study::detail
+}  // namespace frdac::study::mapping
