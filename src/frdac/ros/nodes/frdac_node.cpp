@@ -38,17 +38,14 @@
 #include "frdac/ros/gate.hpp"
 #include "frdac/ros/markers.hpp"
 #include "frdac/ros/engine.hpp"
+#include "frdac/ros/nodes/node_params.hpp"
 
 namespace {
 
 using frdac::Vec3;
 namespace fr = frdac::ros1;
 
-template <class T>
-T param(const ros::NodeHandle& nh, const std::string& name, const T& fallback) {
-  T v;
-  return nh.getParam(name, v) ? v : fallback;
-}
+using fr::param;
 
 std::optional<double> optional_param(const ros::NodeHandle& nh, const std::string& name) {
   double v;

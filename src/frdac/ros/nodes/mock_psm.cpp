@@ -23,17 +23,14 @@
 
 #include "frdac/ros/convert.hpp"
 #include "frdac/ros/engine.hpp"
+#include "frdac/ros/nodes/node_params.hpp"
 
 namespace {
 
 using frdac::Vec3;
 namespace fr = frdac::ros1;
 
-template <class T>
-T param(const ros::NodeHandle& nh, const std::string& name, const T& fallback) {
-  T v;
-  return nh.getParam(name, v) ? v : fallback;
-}
+using fr::param;
 
 class MockPsm {
  public:
