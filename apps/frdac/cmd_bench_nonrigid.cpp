@@ -126,16 +126,7 @@ void add(cli::Parents& p) {
   c->add_option("--seed", o->seed, "seed of the vertex subsets and the rigid motion");
   c->add_option("--repeats", o->repeats, "timed BCPD++ runs per case (median)")->check(CLI::Range(1, 100));
   c->add_option("--triangles", o->triangles, "phantom triangle count (even)");
-  c->callback([o] {
-    try {
-      run(*o);
-    } catch (const CLI::RuntimeError&) {
-      throw;
-    } catch (const std::exception& e) {
-      cli::progress(std::string("bench nonrigid: ") + e.what());
-      throw CLI::RuntimeError(1);
-    }
-  });
+  c->callback([o] { run(*o); });  // main() reports any exception and exits 1
 }
 
 }  // namespace

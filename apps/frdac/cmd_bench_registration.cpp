@@ -351,16 +351,7 @@ void add(cli::Parents& p) {
   c->add_flag("--paper-literal-radii", o->paper_literal_radii, "normals 0.06 m / features 0.02 m (paper's labels)");
   c->add_flag("--similarity-only", o->similarity_only, "paper-faithful: no 12-dof affine refinement");
   c->add_flag("!--no-open3d", o->open3d, "skip the Open3D anchors");
-  c->callback([o] {
-    try {
-      run(*o);
-    } catch (const CLI::RuntimeError&) {
-      throw;
-    } catch (const std::exception& e) {
-      cli::progress(std::string("bench registration: ") + e.what());
-      throw CLI::RuntimeError(1);
-    }
-  });
+  c->callback([o] { run(*o); });  // main() reports any exception and exits 1
 }
 
 }  // namespace

@@ -237,16 +237,7 @@ void add(cli::Parents& p) {
   c->add_option("--sizes", o->sizes, "registration sizes of the reuse comparison")->delimiter(',');
   c->add_option("--triangles", o->triangles, "phantom triangle count (23,996 = 12,000 vertices)");
   c->add_flag("!--no-plot", o->plot, "skip the figure");
-  c->callback([o] {
-    try {
-      run(*o);
-    } catch (const CLI::RuntimeError&) {
-      throw;
-    } catch (const std::exception& e) {
-      cli::progress(std::string("study registration: ") + e.what());
-      throw CLI::RuntimeError(1);
-    }
-  });
+  c->callback([o] { run(*o); });  // main() reports any exception and exits 1
 }
 
 }  // namespace
