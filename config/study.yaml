@@ -104,7 +104,8 @@ ryden:                    # Rydén & Chizeck point-cloud proxy baseline
   rf_m: 0.008             # [m] forbidden-region sphere radius r_f [paper]
   theta_deg: 1            # [deg] proxy angle theta [paper]
   stiffness_n_per_m: 600  # [N/m] stiffness K [paper]
-  d_safe_m: 0.008         # [m] safety distance [paper]
+  d_safe_m: 0.008         # [m] safety distance [paper]; the threshold the metrics count violations against
+                          # (the proxy itself keeps the tool rf_m from every cloud point)
   cloud_points: 1000      # tissue cloud downsampled to this many points [paper Table I]
 
 controller:               # dissipative AC controller + hybrid force-position controller, both methods
@@ -148,5 +149,8 @@ loop:
   haptic_rate_hz: 1000    # [Hz] constraint loop (query + controller + command), multi-rate mode
   camera_rate_hz: 10      # [Hz] depth capture rate [paper]
   world_dt_s: 0.001       # [s] world (phantom, robot) time step
-  paper_faithful_single_loop: false  # true: one sequential loop, registration every iteration (paper's 43.48 Hz)
-  simulated_time: true    # true: deterministic simulated clock; false: real-time wall clock
+  paper_faithful_single_loop: false  # true: Algorithm 1 as the paper ran it: one sequential loop per method, each
+                                     # iteration registers the newest cloud, evaluates, enforces and commands one
+                                     # stride (stride_max), lasting the period below in simulated time
+  single_loop_period_ours_s: 0.023   # [s] ours per iteration: registration 16 ms + AC evaluation 7 ms [paper Table I]
+  single_loop_period_ryden_s: 0.028  # [s] Rydén per iteration: AC evaluation 28 ms [paper Table I]

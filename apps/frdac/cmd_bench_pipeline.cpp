@@ -28,7 +28,7 @@ void add(frdac::cli::Parents& p) {
   c->add_option("--scenario", o->scenario, "static | dynamic-slow | dynamic-fast | dynamic-mixed");
   c->add_option("--method", o->method, "ours | ryden")->check(CLI::IsMember({"ours", "ryden"}));
   c->add_option("--triangles", o->triangles, "Phantom triangles (even)")->check(CLI::PositiveNumber);
-  c->add_flag("--json", o->json, "JSON output (the default)");
+  c->add_flag("--json", o->json, "JSON output (always; accepted for uniformity with the other bench commands)");
   c->callback([o] {
     using namespace frdac;
     auto cfg = experiment::default_study_config();

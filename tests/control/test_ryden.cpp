@@ -77,7 +77,6 @@ TEST(Ryden, DefaultsAreThePapersValues) {
   EXPECT_DOUBLE_EQ(c.rf, 0.008);
   EXPECT_NEAR(c.theta, 1.0 * kDeg, 1e-15);
   EXPECT_DOUBLE_EQ(c.stiffness, 600.0);
-  EXPECT_DOUBLE_EQ(c.d_safe, 0.008);
   EXPECT_NEAR(c.standoff(), 0.013, 1e-15);
   EXPECT_EQ(RydenConfig::realtime().max_iterations, 200u);
   RydenConfig bad;

@@ -62,6 +62,8 @@ TEST(StudyConfig, DefaultsAreThePapersParameters) {
   EXPECT_DOUBLE_EQ(c.loop.haptic_rate_hz, 1000.0);
   EXPECT_DOUBLE_EQ(c.loop.camera_rate_hz, 10.0);
   EXPECT_FALSE(c.loop.paper_faithful_single_loop);
+  EXPECT_DOUBLE_EQ(c.loop.single_loop_period_ours, 0.023);   // Table I: 16 + 7 ms
+  EXPECT_DOUBLE_EQ(c.loop.single_loop_period_ryden, 0.028);  // Table I: 28 ms
   EXPECT_EQ(c.phantom.triangles, 122806);
   ASSERT_EQ(c.scenarios.size(), 4u);
   EXPECT_EQ(c.scenarios[0].name, "static");
@@ -114,6 +116,7 @@ TEST(StudyConfig, SaveLoadRoundTripIsExact) {
   c.surgeon.constrained_step = fe::ConstrainedStep::ComplianceClipped;
   c.camera.hfov = 0.987654321;
   c.loop.paper_faithful_single_loop = true;
+  c.loop.single_loop_period_ryden = 0.0315;
   c.phantom.source = "/data/my \"aorta\".ply";
   c.phantom.unit = "mm";
   c.scenarios.resize(2);
@@ -161,6 +164,10 @@ TEST(StudyConfig, BadValuesNameKeyAndValue) {
       {"methods: [ours, rydn]\n", "key 'methods[1]': value 'rydn' is not a method"},
       {"methods: [ours, ours]\n", "key 'methods': value 'ours' is listed twice"},
       {"loop:\n  paper_faithful_single_loop: maybe\n", "key 'loop.paper_faithful_single_loop': value 'maybe' is not a boolean"},
+      {"loop:\n  single_loop_period_ours_s: 0.0005\n", "key 'loop.single_loop_period_ours_s': value '5e-04' must be >= loop.world_dt_s"},
+      {"loop:\n  single_loop_period_ryden_s: 0\n", "key 'loop.single_loop_period_ryden_s': value '0' must be > 0"},
+      {"scenarios:\n  static: {reference: Ref2}\n", "key 'scenarios.static.reference': value 'Ref2' is not one of: ref1, ref2"},
+      {"camera:\n  standoff_m: 1.5\n", "key 'camera.standoff_m': value '1.5' must lie within [camera.min_range_m, camera.max_range_m]"},
       {"surgeon:\n  constrained_step: long\n", "key 'surgeon.constrained_step': value 'long' is not one of"},
       {"controller:\n  compliance: [1, 2]\n", "key 'controller.compliance': value '<sequence>' must be a list of 3 numbers"},
       {"controller:\n  min_motion_angle_deg: 120\n", "key 'controller.max_motion_angle_deg': value '110' must be > controller.min_motion_angle_deg"},

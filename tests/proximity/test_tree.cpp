@@ -104,6 +104,7 @@ TEST(SphereTree, D3MonitorHasNoFalseNegatives) {
   auto topo = build_sphere_topology(mesh.vertices, mesh.triangles, SphereTreeConfig{});
   const auto sv = subtree_vertices(*topo);
   std::mt19937_64 rng(5);
+  std::size_t missing_nodes = 0;  // implicit spheres that miss a vertex: the monitor must flag each
   for (int it = 0; it < 6; ++it) {
     const auto V = deform(mesh.vertices, rng, 0.12, 0.002 * it);
     std::vector<Sphere> C;
@@ -118,10 +119,12 @@ TEST(SphereTree, D3MonitorHasNoFalseNegatives) {
         if ((V[v] - Vec3(imp.c[0], imp.c[1], imp.c[2])).norm() > imp.r) misses = true;
       }
       if (misses) {
+        ++missing_nodes;
         EXPECT_GT(C[i].r, imp.r) << "node " << i;  // flagged by r^C > r^I
       }
     }
   }
+  EXPECT_GT(missing_nodes, 0u) << "the deformations must break some implicit spheres, or the test checks nothing";
 }
 
 TEST(SphereTree, D4CertifiedContainsUnderArbitraryDeformation) {

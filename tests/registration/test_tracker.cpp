@@ -117,6 +117,24 @@ TEST_F(TrackerTest, FirstRoundThenReuseThenReExtraction) {
   EXPECT_EQ(rf.status, TrackStatus::ReExtracted) << rf.reason;
 }
 
+// The paper's FPFH_new variant (registration.fpfh_first_round_only: false): every frame runs the
+// global round, and is as accurate as the reuse path on the same frames.
+TEST_F(TrackerTest, NoReuseRunsTheGlobalRoundOnEveryFrame) {
+  TrackerConfig cfg;
+  cfg.reuse_correspondences = false;
+  RegistrationTracker tr(*model_, cfg);
+  const Affine3 A0 = pose(1.0, Vec3(0.01, -0.02, 0.55), 0.7);
+  ASSERT_EQ(tr.update(camera_view(A0, 1)).status, TrackStatus::Initialized);
+  for (int k = 1; k <= 2; ++k) {
+    Affine3 Ak = A0;
+    Ak.linear() = A0.linear() * Vec3(1.0 + 0.01 * k, 1.0, 1.0 - 0.005 * k).asDiagonal();
+    Ak.translation() += Vec3(0.001 * k, 0.0, 0.001 * k);
+    const TrackingResult r = tr.update(camera_view(Ak, 40 + k));
+    ASSERT_EQ(r.status, TrackStatus::ReExtracted) << "frame " << k << ": " << r.reason;
+    EXPECT_LT(visible_err_mm(r.T_camera_model, Ak, *model_), 3.0) << "frame " << k;
+  }
+}
+
 TEST_F(TrackerTest, BadInputsKeepTheLastGoodModel) {
   RegistrationTracker& tr = *tracker_;
   tr.reset();

@@ -163,3 +163,39 @@ TEST_F(StudyTest, MissingCameraStopsTheRobot) {
   EXPECT_TRUE(has_event(o, "missing_camera"));
   EXPECT_EQ(o.log->metrics().end.termination, experiment::Termination::Stopped);
 }
+
+// The paper-faithful single loop (loop.paper_faithful_single_loop): one iteration per method period
+// (Table I: 23 ms ours, 28 ms Rydén), registration inside the iteration, one stride per iteration.
+TEST_F(StudyTest, PaperFaithfulSingleLoopRunsAtTheMethodsIterationPeriod) {
+  experiment::StudyConfig c = *config_;  // the loop keys do not change the assets
+  c.loop.paper_faithful_single_loop = true;
+  c.robot.v_max = 1.0;                    // so the arm does not clip the stride: the step is the surgeon's
+  const auto* sc = experiment::find_scenario(c, "dynamic-fast");
+  ASSERT_NE(sc, nullptr);
+  for (const auto m : {experiment::Method::Ours, experiment::Method::Ryden}) {
+    const double period = m == experiment::Method::Ours ? 0.023 : 0.028;
+    EXPECT_DOUBLE_EQ(experiment::loop_period(c, m), period);
+    study::RunOptions opt;
+    opt.max_sim_time = 3.0;
+    const auto o = study::run_one(c, *assets_, {sc, m, 1, experiment::run_seed(c, *sc, 1)}, opt);
+    const auto& ticks = o.log->ticks();
+    ASSERT_GT(ticks.size(), 50u) << o.log->metrics().end.reason;
+    EXPECT_EQ(o.log->info().loop_mode, "single-loop");
+    for (std::size_t i = 1; i < ticks.size(); ++i) ASSERT_NEAR(ticks[i].t_s - ticks[i - 1].t_s, period, 1e-9);
+    EXPECT_NEAR(o.log->metrics().haptic_rate_hz, 1.0 / period, 1e-6);
+    // Free iterations move the commanded tip by at most one stride (2 mm) towards the target; the
+    // reported tip follows with the arm's lag, so check the mean speed against stride / period.
+    const double travelled = (ticks.back().tip_R - ticks.front().tip_R).norm();
+    double path = 0.0;
+    for (std::size_t i = 1; i < ticks.size(); ++i) path += (ticks[i].tip_R - ticks[i - 1].tip_R).norm();
+    const double speed = path / (ticks.back().t_s - ticks.front().t_s);
+    EXPECT_GT(travelled, 0.0);
+    EXPECT_LT(speed, 1.15 * c.surgeon.stride_max / period) << "faster than one stride per iteration";
+    EXPECT_GT(speed, 0.5 * c.surgeon.stride_max / period) << "the hand speed follows the loop rate";
+    if (m == experiment::Method::Ours) {
+      EXPECT_GT(o.frames_registered, 10u);
+    }
+  }
+  // The multi-rate default is untouched.
+  EXPECT_DOUBLE_EQ(experiment::loop_period(*config_, experiment::Method::Ryden), 1e-3);
+}

@@ -50,7 +50,6 @@ struct RydenConfig {
   double rf = 0.008;             ///< [m] radius of the sphere around every point (0 = plain rendering)
   double theta = 1.0 * std::numbers::pi / 180.0;  ///< [rad] rest tolerance of the angle test
   double stiffness = 600.0;      ///< [N/m] K of the logged coupling force K (x_p - x_h)
-  double d_safe = 0.008;         ///< [m] the paper's value for this method; logged only (spec Q1)
   double step_cap = 0.0005;      ///< [m] s_t: longest contact (sliding) step
   double epsilon = 1e-7;         ///< [m] coincidence tolerance
   std::size_t max_iterations = 50000;  ///< N_max per evaluation (reproduction default)

@@ -354,7 +354,8 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
     s.read("camera_rate_hz", c.loop.camera_rate_hz);
     s.read("world_dt_s", c.loop.world_dt);
     s.read("paper_faithful_single_loop", c.loop.paper_faithful_single_loop);
-    s.read("simulated_time", c.loop.simulated_time);
+    s.read("single_loop_period_ours_s", c.loop.single_loop_period_ours);
+    s.read("single_loop_period_ryden_s", c.loop.single_loop_period_ryden);
   });
   r.finish();
   if (std::string why = validate(c); !why.empty()) throw ConfigError(origin + ": " + why);
@@ -523,6 +524,7 @@ std::string validate(const StudyConfig& c) {
     k.require(s.deformation == "static" || s.deformation == "slow" || s.deformation == "fast" ||
                   s.deformation == "super-fast" || s.deformation == "mixed",
               p + "deformation", s.deformation, "is not one of: static, slow, fast, super-fast, mixed");
+    k.require(s.reference == "ref1" || s.reference == "ref2", p + "reference", s.reference, "is not one of: ref1, ref2");
     k.non_negative(p + "d_n_m", s.d_n);
     k.require(s.n_full >= 3, p + "n_full", std::to_string(s.n_full), "must be >= 3");
     k.positive(p + "epsilon_m", s.epsilon);
@@ -581,6 +583,8 @@ std::string validate(const StudyConfig& c) {
   k.positive("camera.height_px", c.camera.height);
   k.range("camera.hfov_deg", deg_of(c.camera.hfov), 1.0, 179.0);
   k.positive("camera.standoff_m", c.camera.standoff);
+  k.require(!(c.camera.standoff > 0.0) || (c.camera.standoff >= c.camera.min_range && c.camera.standoff <= c.camera.max_range),
+            "camera.standoff_m", fmt_double(c.camera.standoff), "must lie within [camera.min_range_m, camera.max_range_m]");
   k.non_negative("camera.latency_s", c.camera.latency);
   k.non_negative("camera.latency_jitter_s", c.camera.latency_jitter);
   k.require(c.camera.latency_jitter <= c.camera.latency, "camera.latency_jitter_s",
@@ -596,8 +600,14 @@ std::string validate(const StudyConfig& c) {
   k.non_negative("robot.jitter_m", c.robot.jitter);
   k.require(c.calibration.pairs >= 3, "calibration.pairs", std::to_string(c.calibration.pairs), "must be >= 3");
   k.positive("loop.haptic_rate_hz", c.loop.haptic_rate_hz);
+  k.positive("loop.single_loop_period_ours_s", c.loop.single_loop_period_ours);
+  k.positive("loop.single_loop_period_ryden_s", c.loop.single_loop_period_ryden);
   k.positive("loop.camera_rate_hz", c.loop.camera_rate_hz);
   k.positive("loop.world_dt_s", c.loop.world_dt);
+  for (const auto& [key, period] : {std::pair{"loop.single_loop_period_ours_s", c.loop.single_loop_period_ours},
+                                    std::pair{"loop.single_loop_period_ryden_s", c.loop.single_loop_period_ryden}})
+    k.require(!(period > 0.0 && c.loop.world_dt > 0.0) || period >= c.loop.world_dt, key, fmt_double(period),
+              "must be >= loop.world_dt_s (one loop iteration spans whole world steps)");
   return k.result();
 }
 
@@ -703,7 +713,8 @@ std::string to_yaml(const StudyConfig& c) {
   w.num(1, "camera_rate_hz", c.loop.camera_rate_hz, "[Hz]");
   w.num(1, "world_dt_s", c.loop.world_dt, "[s]");
   w.flag(1, "paper_faithful_single_loop", c.loop.paper_faithful_single_loop, "");
-  w.flag(1, "simulated_time", c.loop.simulated_time, "");
+  w.num(1, "single_loop_period_ours_s", c.loop.single_loop_period_ours, "[s]");
+  w.num(1, "single_loop_period_ryden_s", c.loop.single_loop_period_ryden, "[s]");
   return w.text();
 }
 
@@ -723,6 +734,11 @@ const ScenarioConfig* find_scenario(const StudyConfig& config, std::string_view 
 
 int effective_runs(const StudyConfig& config, const ScenarioConfig& scenario) {
   return scenario.runs > 0 ? scenario.runs : config.runs_per_level;
+}
+
+double loop_period(const StudyConfig& config, Method m) {
+  if (!config.loop.paper_faithful_single_loop) return 1.0 / config.loop.haptic_rate_hz;
+  return m == Method::Ours ? config.loop.single_loop_period_ours : config.loop.single_loop_period_ryden;
 }
 
 double effective_d_safe(const StudyConfig& config, const ScenarioConfig& scenario, Method m) {
@@ -785,7 +801,8 @@ bool operator==(const StudyConfig& a, const StudyConfig& b) {
          a.robot.jitter == b.robot.jitter && a.calibration.pairs == b.calibration.pairs &&
          a.loop.haptic_rate_hz == b.loop.haptic_rate_hz && a.loop.camera_rate_hz == b.loop.camera_rate_hz &&
          a.loop.world_dt == b.loop.world_dt && a.loop.paper_faithful_single_loop == b.loop.paper_faithful_single_loop &&
-         a.loop.simulated_time == b.loop.simulated_time;
+         a.loop.single_loop_period_ours == b.loop.single_loop_period_ours &&
+         a.loop.single_loop_period_ryden == b.loop.single_loop_period_ryden;
 }
 
 }  // namespace frdac::experiment

@@ -79,7 +79,7 @@ struct RydenConfig {
   double rf = 0.008;            ///< [m] forbidden-region sphere radius r_f [paper]
   double theta = 0.017453292519943295;  ///< [rad] proxy angle θ = 1° [paper]
   double stiffness = 600.0;     ///< [N/m] K [paper]
-  double d_safe = 0.008;        ///< [m] safety distance [paper]
+  double d_safe = 0.008;        ///< [m] safety distance [paper]: the threshold the metrics count against (the proxy keeps rf from every point)
   int cloud_points = 1000;      ///< downsampled tissue cloud size for the proxy [paper Table I]
 };
 
@@ -134,8 +134,13 @@ struct LoopConfig {
   double haptic_rate_hz = 1000.0;   ///< [Hz] constraint loop (query + controller + command)
   double camera_rate_hz = 10.0;     ///< [Hz] depth capture rate [paper]
   double world_dt = 0.001;          ///< [s] physics / world step
-  bool paper_faithful_single_loop = false;  ///< true: one sequential loop, registration every iteration
-  bool simulated_time = true;       ///< true: deterministic simulated clock; false: real-time wall clock
+  /// true: Algorithm 1 as the paper ran it: one sequential loop per method whose iteration (register
+  /// the newest cloud, evaluate, enforce, command one stride) lasts the method's iteration period
+  /// below, in simulated time; false: the multi-rate design (camera-rate registration, haptic_rate_hz
+  /// constraint loop, hand speed stride_max x camera_rate).
+  bool paper_faithful_single_loop = false;
+  double single_loop_period_ours = 0.023;   ///< [s] ours: registration 16 ms + AC evaluation 7 ms [paper Table I] (43.48 Hz)
+  double single_loop_period_ryden = 0.028;  ///< [s] Rydén: AC evaluation 28 ms [paper Table I] (35.71 Hz)
 };
 
 /// One deformation level of the pump (paper Sec. III-E magnitudes; rates [A]).
@@ -221,6 +226,9 @@ void save_yaml(const StudyConfig& config, const std::string& path);
 /// Runs per method for a scenario (resolves runs == 0 to runs_per_level).
 [[nodiscard]] int effective_runs(const StudyConfig& config, const ScenarioConfig& scenario);
 /// d_safe [m] a method uses in a scenario (scenario override, else the method's value).
+/// [s] The constraint loop's period for a method: 1 / haptic_rate_hz in the multi-rate design, the
+/// method's single-loop iteration period when `loop.paper_faithful_single_loop` is set.
+[[nodiscard]] double loop_period(const StudyConfig& config, Method m);
 [[nodiscard]] double effective_d_safe(const StudyConfig& config, const ScenarioConfig& scenario, Method m);
 /// Seed of run `run` (1-based) of a scenario: the listed seed, else derive_seed(seed, hash(name), run).
 /// The same for both methods, so each method sees the same phantom / noise realisation.

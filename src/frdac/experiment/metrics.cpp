@@ -89,7 +89,7 @@ RunInfo make_run_info(const StudyConfig& config, const ScenarioConfig& scenario,
   info.d_safe = effective_d_safe(config, scenario, method);
   info.n_full = scenario.n_full;
   info.epsilon = scenario.epsilon;
-  info.clock = config.loop.simulated_time ? "simulated" : "wall";
+  info.clock = "simulated";  // the study runs in simulated time; wall-clock runs: bench pipeline, the ROS node
   info.loop_mode = config.loop.paper_faithful_single_loop ? "single-loop" : "multi-rate";
   if (method == Method::Ours) {
     info.registration_source = static_cast<std::size_t>(config.registration.n_s);

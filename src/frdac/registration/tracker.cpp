@@ -353,7 +353,7 @@ TrackingResult RegistrationTracker::update(const PointCloud& camera) {
   const std::vector<Vec3>& cam = cam_ds_;
   cam_grid_.build(cam, cfg_.reuse_gate);
 
-  if (has_model_ && !force_reextract_) {
+  if (has_model_ && !force_reextract_ && cfg_.reuse_correspondences) {
     if (track_round(cam, r)) return finish(true, TrackStatus::Tracked);
     if (!cfg_.auto_reextract) return finish(false, TrackStatus::Failed);
     const std::string why = r.reason;

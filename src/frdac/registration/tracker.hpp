@@ -70,6 +70,10 @@ struct TrackerConfig {
   double min_coverage = 0.5;        ///< fraction of (sampled) camera points explained; below = LowOverlap
   std::size_t coverage_samples = 400;
   bool auto_reextract = true;
+  /// true (the paper): features extracted and matched once, the correspondences reused on later
+  /// frames; false: every frame runs the global round (features + matching + solve), the paper's
+  /// "FPFH_new" variant of Fig. 2, at ~40 ms per frame.
+  bool reuse_correspondences = true;
 
   TrackerConfig();
 };

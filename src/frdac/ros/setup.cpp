@@ -49,6 +49,7 @@ NodeSetup make_node_setup(const NodeSetupSpec& spec) {
   if (!(spec.haptic_rate_hz >= 100.0 && spec.haptic_rate_hz <= 10000.0))
     throw std::runtime_error(fmt::format("rate_hz {} outside [100, 10000]", spec.haptic_rate_hz));
   s.study.loop.haptic_rate_hz = spec.haptic_rate_hz;
+  s.study.loop.paper_faithful_single_loop = false;  // the node is the multi-rate design: its own timer ticks
   s.pipeline = study::mapping::pipeline_config(s.study, sc, *method);
   s.d_safe_m = experiment::effective_d_safe(s.study, sc, *method);
   if (spec.d_safe_m) s.pipeline.controller.d_safe = *spec.d_safe_m;
@@ -98,7 +99,7 @@ SimWorld make_sim_world(const std::string& study_config, const std::string& scen
   if (run < 1) throw std::runtime_error(fmt::format("run {} (must be >= 1)", run));
   w.run = run;
   w.seed = experiment::run_seed(w.study, sc, run);
-  w.scene = sim::SceneConfig::for_reference(sc.reference == "ref2" ? 2 : 1);
+  w.scene = sim::SceneConfig::for_reference(sc.reference == "ref2" ? 2 : 1, w.study.camera.standoff);
   w.psm = study::mapping::psm_config(w.study, derive_seed(w.seed, 2));
   w.home_tip_psmbase = w.scene.T_world_psmbase.inverse() * w.scene.home_tip_world;
   w.d_safe_m = experiment::effective_d_safe(w.study, sc, experiment::Method::Ours);

@@ -1,5 +1,6 @@
 #include "frdac/sim/scene.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 namespace frdac::sim {
@@ -22,18 +23,20 @@ Rigid3 look_at_camera(const Vec3& eye, const Vec3& target, const Vec3& right) {
 
 SceneConfig SceneConfig::default_scene() { return around(Vec3(kArchRoi[0], kArchRoi[1], kArchRoi[2])); }
 
-SceneConfig SceneConfig::for_reference(int ref) {
-  if (ref == 1) return around(Vec3(kAscendingRoi[0], kAscendingRoi[1], kAscendingRoi[2]));
-  if (ref == 2) return around(Vec3(kArchRoi[0], kArchRoi[1], kArchRoi[2]));
+SceneConfig SceneConfig::for_reference(int ref, double standoff) {
+  if (ref == 1) return around(Vec3(kAscendingRoi[0], kAscendingRoi[1], kAscendingRoi[2]), standoff);
+  if (ref == 2) return around(Vec3(kArchRoi[0], kArchRoi[1], kArchRoi[2]), standoff);
   throw std::invalid_argument("SceneConfig::for_reference: ref must be 1 or 2");
 }
 
-SceneConfig SceneConfig::around(const Vec3& roi) {
+SceneConfig SceneConfig::around(const Vec3& roi, double standoff) {
+  if (!(standoff > 0.0) || !std::isfinite(standoff))
+    throw std::invalid_argument("SceneConfig: camera standoff must be a finite distance > 0");
   SceneConfig s;
   s.roi_world = roi;
-  // Camera (fixed for every ROI): 0.55 m anterior of the arch wall, looking +y, aimed at the
+  // Camera (fixed for every ROI): `standoff` anterior of the arch wall, looking +y, aimed at the
   // phantom's mid-length so the whole phantom is in view.
-  const Vec3 eye(0.005, kArchRoi[1] - 0.550, -0.090);
+  const Vec3 eye(0.005, kArchRoi[1] - standoff, -0.090);
   s.T_world_camera = look_at_camera(eye, eye + Vec3::UnitY(), Vec3::UnitZ());
   // PSM: RCM 0.13 m from the ROI, anterior, tilted to patient-left and cranial.
   const Vec3 dir = Vec3(0.40, -0.80, 0.45).normalized();   // ROI -> RCM

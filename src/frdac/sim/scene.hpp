@@ -28,11 +28,14 @@ struct SceneConfig {
 
   /// The default scene described above (PSM around the arch ROI, where Ref2 / the dynamic runs are).
   [[nodiscard]] static SceneConfig default_scene();
-  /// Same camera; the RCM placed 0.13 m from `roi_world` (anterior, tilted to patient-left and cranial).
-  [[nodiscard]] static SceneConfig around(const Vec3& roi_world);
+  /// Same camera (`standoff` [m] anterior of the arch wall, paper: 0.5-0.6 m); the RCM placed 0.13 m
+  /// from `roi_world` (anterior, tilted to patient-left and cranial).
+  [[nodiscard]] static SceneConfig around(const Vec3& roi_world, double standoff = kDefaultStandoff);
   /// Scene for a reference trajectory: 1 -> ascending-aorta ROI (Ref1, static), 2 -> arch ROI (Ref2, dynamic).
-  /// Throws std::invalid_argument for another value.
-  [[nodiscard]] static SceneConfig for_reference(int ref);
+  /// Throws std::invalid_argument for another value or a standoff that is not > 0.
+  [[nodiscard]] static SceneConfig for_reference(int ref, double standoff = kDefaultStandoff);
+
+  static constexpr double kDefaultStandoff = 0.550;  ///< [m] camera to the arch wall [paper III-D1: 500-600 mm]
 
   static constexpr double kArchRoi[3] = {0.005, -0.015, 0.060};     ///< anterior wall over AA / arch [m]
   static constexpr double kAscendingRoi[3] = {-0.015, 0.001, 0.049}; ///< anterior wall of the AA below the arch (Ref1) [m]

@@ -26,13 +26,14 @@ double percentile(std::vector<double> v, double q) {
   return v[k];
 }
 
-void pin_to_core(std::thread& th, int core) {
+/// Pins `th` to `core`; false when the machine has fewer than 2 cores or the call failed.
+bool pin_to_core(std::thread& th, int core) {
   const int n = static_cast<int>(std::thread::hardware_concurrency());
-  if (n < 2) return;
+  if (n < 2) return false;
   cpu_set_t set;
   CPU_ZERO(&set);
   CPU_SET(core % n, &set);
-  pthread_setaffinity_np(th.native_handle(), sizeof(set), &set);
+  return pthread_setaffinity_np(th.native_handle(), sizeof(set), &set) == 0;
 }
 
 /// Single-writer seqlock for the true tool pose (haptic thread writes, camera thread reads).
@@ -75,10 +76,14 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   if (!ref.ok()) throw std::runtime_error("run_realtime: reference trajectory: " + ref.reason);
   sim::DepthCamera camera(mapping::camera_config(config, derive_seed(seed, 1)), scene.T_world_camera);
   if (auto r = camera.set_tissue(assets.phantom); !r.empty()) throw std::runtime_error("run_realtime: " + r);
-  sim::SimulatedPsm psm(mapping::psm_config(config, derive_seed(seed, 2)), T_psmbase_world * scene.home_tip_world);
+  sim::PsmConfig psm_cfg = mapping::psm_config(config, derive_seed(seed, 2));
+  psm_cfg.dt = 1.0 / opt.haptic_rate_hz;  // the arm advances once per haptic tick: keep robot time = wall time
+  sim::SimulatedPsm psm(psm_cfg, T_psmbase_world * scene.home_tip_world);
 
-  auto pcfg = mapping::pipeline_config(config, *sc, opt.method);
-  pcfg.tick_period = 1.0 / opt.haptic_rate_hz;
+  experiment::StudyConfig multi_rate = config;  // this mode is the multi-rate design by definition
+  multi_rate.loop.paper_faithful_single_loop = false;
+  multi_rate.loop.haptic_rate_hz = opt.haptic_rate_hz;
+  auto pcfg = mapping::pipeline_config(multi_rate, *sc, opt.method);
   pipeline::PipelineInputs inputs;
   inputs.mesh_model = assets.phantom;
   inputs.cloud_model = assets.model_cloud;
@@ -162,9 +167,10 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
       upd_ms.push_back(rep.model_update_ms);
     }
   });
+  bool pinned = false;
   if (opt.pin_threads) {
-    pin_to_core(haptic, 0);
-    pin_to_core(cam, 1);
+    pinned = pin_to_core(haptic, 0);
+    pinned = pin_to_core(cam, 1) && pinned;
   }
   haptic.join();
   stop.store(true);
@@ -201,8 +207,10 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   r.latency_ms_median = percentile(latencies, 0.5);
   r.latency_ms_p99 = percentile(latencies, 0.99);
   r.targets_reached = reached;
-  r.note = "haptic thread pinned to core 0 (PSM sim + pipeline tick), camera thread pinned to core 1 "
-           "(Embree render + registration + DIBS pose update or refit); latency = frame delivery -> first tick using its model";
+  r.note = std::string(pinned ? "haptic thread pinned to core 0 (PSM sim + pipeline tick), camera thread pinned to core 1 "
+                               : "threads not pinned (haptic: PSM sim + pipeline tick; camera: ") +
+           (pinned ? "(Embree render + registration + DIBS pose update or refit)" : "Embree render + registration + DIBS pose update or refit)") +
+           "; latency = frame delivery -> first tick using its model";
   return r;
 }
 

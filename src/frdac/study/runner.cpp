@@ -96,6 +96,7 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
     f->feature_radius = r_large;
   }
   p.registration.auto_reextract = true;
+  p.registration.reuse_correspondences = c.registration.fpfh_first_round_only;
   p.registration.refine_affine = c.registration.affine_refinement;
   p.dibs.tree.stretch_factor = c.ours.dibs_stretch_factor;
   p.ctg_radius = c.ours.ctg_radius;
@@ -124,16 +125,18 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.ryden.rf = c.ryden.rf;
   p.ryden.theta = c.ryden.theta;
   p.ryden.stiffness = c.ryden.stiffness;
-  p.ryden.d_safe = c.ryden.d_safe;
   p.ryden_cloud_points = static_cast<std::size_t>(c.ryden.cloud_points);
   p.surgeon.epsilon = s.epsilon;
   p.surgeon.hybrid.compliance = Vec3(c.controller.compliance[0], c.controller.compliance[1], c.controller.compliance[2]);
   p.surgeon.hybrid.constrained_step = constrained_step(c.surgeon.constrained_step);
   p.surgeon.latch_violation = !c.surgeon.reset_violation_each_iteration;
-  p.tick_period = 1.0 / c.loop.haptic_rate_hz;
-  // The paper's stride_max is per loop iteration of its 43.48 Hz loop; the virtual surgeon's speed
-  // is that stride per camera period, so the same stride gives the same hand speed at any haptic rate.
-  p.surgeon_speed = c.surgeon.stride_max * c.loop.camera_rate_hz;
+  p.tick_period = experiment::loop_period(c, m);
+  // The paper's stride_max is per loop iteration of its 43.48 Hz loop. Multi-rate: the virtual
+  // surgeon's speed is that stride per camera period, so the same stride gives the same hand speed at
+  // any haptic rate. Single loop (paper-faithful): one stride per iteration, so the hand speed follows
+  // the method's loop rate as it did on the paper's hardware (Algorithm 1, line "send dx to PSM1").
+  p.surgeon_speed = c.loop.paper_faithful_single_loop ? c.surgeon.stride_max / p.tick_period
+                                                      : c.surgeon.stride_max * c.loop.camera_rate_hz;
   return p;
 }
 
@@ -223,7 +226,7 @@ StudyAssets prepare_assets(const experiment::StudyConfig& config, const Progress
   int k = 0;
   for (auto* setup : {&a.ref1, &a.ref2}) {
     ++k;
-    setup->scene = sim::SceneConfig::for_reference(k);
+    setup->scene = sim::SceneConfig::for_reference(k, config.camera.standoff);
     setup->reference = sim::make_reference_trajectory(a.phantom, k == 1 ? sim::TrajectoryConfig::ref1()
                                                                         : sim::TrajectoryConfig::ref2());
     // Hand-eye calibration of this placement, once per study, at the study's noise level.
@@ -253,23 +256,15 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   RunOutcome outcome;
   Stopwatch wall;
 
-  experiment::RunInfo info;
-  info.scenario = sc.name;
-  info.method = spec.method;
-  info.run = spec.run;
-  info.seed = spec.seed;
-  info.d_safe = experiment::effective_d_safe(config, sc, spec.method);
-  info.n_full = sc.n_full;
-  info.epsilon = sc.epsilon;
-  info.clock = "simulated";
-  info.loop_mode = "multi-rate";
+  experiment::RunInfo info = experiment::make_run_info(config, sc, spec.method, spec.run);
+  info.seed = spec.seed;  // the spec's seed (equal to run_seed unless the caller chose another)
+  const bool single_loop = config.loop.paper_faithful_single_loop;
   info.ac_model_size = spec.method == Method::Ours ? assets.phantom.num_triangles()
                                                    : static_cast<std::size_t>(config.ryden.cloud_points);
-  info.registration_source = assets.model_cloud.size();
-  info.registration_target = static_cast<std::size_t>(config.registration.n_m);
+  if (spec.method == Method::Ours) info.registration_source = assets.model_cloud.size();
   const double timeout = options.max_sim_time > 0 ? options.max_sim_time : config.timeout;
   const double dt = config.loop.world_dt;
-  const double haptic_period = 1.0 / config.loop.haptic_rate_hz;
+  const double haptic_period = experiment::loop_period(config, spec.method);
   auto log = std::make_unique<experiment::RunLog>(
       info, static_cast<std::size_t>(std::min(timeout, 120.0) / haptic_period) + 16);
 
@@ -372,8 +367,11 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
         pending.push_back(std::move(p));
       ++next_frame;
     }
-    // Delivery: register at the delivery tick; the model is used from the next haptic tick.
-    while (!pending.empty() && pending.front().delivery <= t + 1e-12) {
+    // Delivery. Multi-rate: register at the delivery tick; the model is used from the next haptic
+    // tick. Single loop: registration is the first step of a loop iteration (Algorithm 1), so clouds
+    // delivered since the last iteration are registered at the start of the next one, newest last.
+    const bool iteration_step = step % ticks_per_haptic == 0;
+    while (!pending.empty() && pending.front().delivery <= t + 1e-12 && (!single_loop || iteration_step)) {
       PointCloud& cloud = pending.front().frame.cloud;
       const double tk = cloud.stamp;
       if (inside(tk, options.faults.registration_garbage_from, options.faults.registration_garbage_to))
@@ -394,8 +392,8 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
       last_frame_ms = rep.total_ms;
       pending.pop_front();
     }
-    // Haptic tick.
-    if (step % ticks_per_haptic == 0) {
+    // Haptic tick (single loop: the rest of the iteration).
+    if (iteration_step) {
       pipeline::TickInput in;
       in.t = t;
       in.tip = psm.measured_cp();
@@ -480,9 +478,10 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   end.wall_time_s = wall.elapsed_s();
   end.targets_reached = targets_reached;
   log->finish(end);
-  for (const auto& e : pipe->supervisor().events())
-    outcome.safety_events.push_back(fmt::format("{:.3f} {} {}->{}: {}", e.t, pipeline::to_string(e.cause),
-                                                pipeline::to_string(e.from), pipeline::to_string(e.to), e.detail));
+  if (options.keep_safety_events)
+    for (const auto& e : pipe->supervisor().events())
+      outcome.safety_events.push_back(fmt::format("{:.3f} {} {}->{}: {}", e.t, pipeline::to_string(e.cause),
+                                                  pipeline::to_string(e.from), pipeline::to_string(e.to), e.detail));
   outcome.log = std::move(log);
   return outcome;
 }
