@@ -89,6 +89,7 @@ registration:             # ours only [paper III-D2, III-F]
   fpfh_normal_radius_m: 0.06    # [m] FPFH normal-estimation radius
   fpfh_first_round_only: true   # extract features once, reuse the correspondences [paper II-A]
   affine_refinement: false      # 12-dof affine after the similarity (beyond the paper); off = TEASER++-style similarity, steadier on a one-sided view [R]
+  nonrigid: false               # BCPD++ from the tracked transform every frame; mesh + reference follow the field (beyond the paper) [R]
 
 ours:                     # mesh FRDAC with DIBS proximity queries
   dibs_stretch_factor: 1.2  # DIBS sphere stretch so deformation needs no tree rebuild [paper]

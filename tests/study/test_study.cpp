@@ -199,3 +199,37 @@ TEST_F(StudyTest, PaperFaithfulSingleLoopRunsAtTheMethodsIterationPeriod) {
   // The multi-rate default is untouched.
   EXPECT_DOUBLE_EQ(experiment::loop_period(*config_, experiment::Method::Ryden), 1e-3);
 }
+
+// registration.nonrigid: the AC mesh and the reference follow a BCPD++ field on every frame; the
+// model's clearance error against the truth is no worse than with the tracked similarity alone.
+TEST_F(StudyTest, NonrigidModelFollowsEveryFrameAndStaysAccurate) {
+  auto model_error_mm = [](const study::RunOutcome& o) {
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (const auto& t : o.log->ticks())
+      if (std::isfinite(t.d_phantom_m) && std::isfinite(t.clearance_true_m) && t.d_phantom_m < 0.03) {
+        sum += std::abs(t.d_phantom_m - t.clearance_true_m);
+        ++n;
+      }
+    return n ? 1e3 * sum / static_cast<double>(n) : 1e9;
+  };
+  experiment::StudyConfig c = *config_;
+  c.noise_scale = 0.0;  // isolate the model (registration + latency) error
+  const auto* sc = experiment::find_scenario(c, "dynamic-fast");
+  ASSERT_NE(sc, nullptr);
+  study::RunOptions opt;
+  opt.max_sim_time = 4.0;
+  const study::RunSpec spec{sc, experiment::Method::Ours, 1, experiment::run_seed(c, *sc, 1)};
+  const auto rigid = study::run_one(c, *assets_, spec, opt);
+  c.registration.nonrigid = true;
+  const auto nr = study::run_one(c, *assets_, spec, opt);
+  ASSERT_GT(nr.frames_registered, 20u);
+  EXPECT_EQ(nr.frames_nonrigid, nr.frames_registered) << (nr.nonrigid_rejections.empty() ? "" : nr.nonrigid_rejections[0]);
+  EXPECT_GT(nr.nonrigid_max_displacement, 5e-4) << "the field should carry the vessel's pulsation";
+  EXPECT_LT(nr.nonrigid_max_displacement, 0.010);
+  EXPECT_EQ(rigid.frames_nonrigid, 0u);
+  const double e_rigid = model_error_mm(rigid), e_nr = model_error_mm(nr);
+  std::cerr << "model clearance error: similarity " << e_rigid << " mm, non-rigid " << e_nr << " mm\n";
+  EXPECT_LT(e_nr, e_rigid + 0.3);
+  EXPECT_EQ(nr.log->metrics().violations_true_surface, 0u);
+}

@@ -294,6 +294,7 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
     s.read("fpfh_normal_radius_m", c.registration.fpfh_normal_radius);
     s.read("fpfh_first_round_only", c.registration.fpfh_first_round_only);
     s.read("affine_refinement", c.registration.affine_refinement);
+    s.read("nonrigid", c.registration.nonrigid);
   });
   section(r, "ours", [&](MapReader& s) {
     s.read("dibs_stretch_factor", c.ours.dibs_stretch_factor);
@@ -659,6 +660,7 @@ std::string to_yaml(const StudyConfig& c) {
   w.num(1, "fpfh_normal_radius_m", c.registration.fpfh_normal_radius, "[m]");
   w.flag(1, "fpfh_first_round_only", c.registration.fpfh_first_round_only, "reuse correspondences");
   w.flag(1, "affine_refinement", c.registration.affine_refinement, "12-dof affine after the similarity (beyond the paper)");
+  w.flag(1, "nonrigid", c.registration.nonrigid, "BCPD++ non-rigid field per frame (beyond the paper)");
   w.line(0, "ours", "", "");
   w.num(1, "dibs_stretch_factor", c.ours.dibs_stretch_factor, "");
   w.num(1, "ctg_radius_m", c.ours.ctg_radius, "[m]");
@@ -779,6 +781,7 @@ bool operator==(const StudyConfig& a, const StudyConfig& b) {
          a.deformation.mixed_segment_s == b.deformation.mixed_segment_s && r1.n_m == r2.n_m && r1.n_s == r2.n_s &&
          r1.fpfh_search_radius == r2.fpfh_search_radius && r1.fpfh_normal_radius == r2.fpfh_normal_radius &&
          r1.fpfh_first_round_only == r2.fpfh_first_round_only && r1.affine_refinement == r2.affine_refinement &&
+         r1.nonrigid == r2.nonrigid &&
          a.ours.dibs_stretch_factor == b.ours.dibs_stretch_factor && a.ours.ctg_radius == b.ours.ctg_radius &&
          a.ours.ctg_length == b.ours.ctg_length && a.ours.d_safe == b.ours.d_safe &&
          a.ours.engage_margin == b.ours.engage_margin && a.ryden.r1 == b.ryden.r1 &&

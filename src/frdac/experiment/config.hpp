@@ -59,6 +59,7 @@ struct RegistrationConfig {
   bool fpfh_first_round_only = true;  ///< features extracted once, correspondences reused [paper II-A]
   bool affine_refinement = false;     ///< 12-dof affine after the similarity (beyond the paper; off: the paper's
                                       ///< TEASER++ similarity, steadier frame to frame on a one-sided view) [R]
+  bool nonrigid = false;              ///< BCPD++ field per frame after the tracker; the mesh and the reference follow it [R]
 };
 
 /// Mesh FRDAC ("ours", paper Sec. II, III-F).

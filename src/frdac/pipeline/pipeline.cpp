@@ -1,12 +1,15 @@
 #include "frdac/pipeline/pipeline.hpp"
 
 #include <Eigen/SVD>
+#include <algorithm>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
 #include <stdexcept>
 
 #include "frdac/core/downsample.hpp"
+#include "frdac/registration/spatial_grid.hpp"
 #include "frdac/core/timer.hpp"
 
 namespace frdac::pipeline {
@@ -47,6 +50,12 @@ std::string PipelineConfig::validate() const {
     return "plausibility band must satisfy 0 < min_singular < max_singular";
   if (auto r = control::validate(controller); !r.empty()) return "controller: " + r;
   if (auto r = control::validate(ryden); !r.empty()) return "ryden: " + r;
+  if (nonrigid.enabled) {
+    if (nonrigid.source_points < 3 || nonrigid.target_points < 3) return "nonrigid: source_points and target_points must be >= 3";
+    if (nonrigid.neighbours < 1 || nonrigid.neighbours > 16) return "nonrigid: neighbours must be in [1, 16]";
+    if (!(nonrigid.max_displacement > 0.0)) return "nonrigid: max_displacement must be > 0";
+    if (auto r = nonrigid::validate(nonrigid.bcpp.bcpd); !r.empty()) return "nonrigid: " + r;
+  }
   return {};
 }
 
@@ -67,6 +76,36 @@ control::DissipativeConfig controller_config(const PipelineConfig& c) {
 }
 
 bool finite(const Vec3& v) { return v.allFinite(); }
+
+/// For every query point: the `k` nearest of `source` (growing-radius grid search) and normalised
+/// inverse-square-distance weights (a point on a source point takes it alone).
+void bind_to_nearest(const std::vector<Vec3>& queries, const std::vector<Vec3>& source, int k,
+                     const registration::SpatialGrid& grid, double start_radius, std::vector<std::int32_t>& idx,
+                     std::vector<double>& w) {
+  const std::size_t K = static_cast<std::size_t>(k);
+  idx.assign(queries.size() * K, 0);
+  w.assign(queries.size() * K, 0.0);
+  std::vector<std::pair<double, int>> found;
+  for (std::size_t q = 0; q < queries.size(); ++q) {
+    found.clear();
+    for (double r = start_radius; found.size() < K; r *= 2.0) {
+      found.clear();
+      grid.for_each_in_radius(queries[q], r, [&](int i, double d2) { found.emplace_back(d2, i); });
+      if (r > 1e3) break;  // fewer source points than k: take what exists
+    }
+    const std::size_t n = std::min(K, found.size());
+    std::partial_sort(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(n), found.end());
+    double sum = 0.0;
+    for (std::size_t j = 0; j < K; ++j) {
+      const auto& [d2, i] = found[std::min(j, n - 1)];
+      const double wj = j < n ? 1.0 / std::max(d2, 1e-12) : 0.0;
+      idx[q * K + j] = i;
+      w[q * K + j] = wj;
+      sum += wj;
+    }
+    for (std::size_t j = 0; j < K; ++j) w[q * K + j] /= sum;
+  }
+}
 
 }  // namespace
 
@@ -92,6 +131,17 @@ FrdacPipeline::FrdacPipeline(const PipelineConfig& config, PipelineInputs inputs
   if (config_.method == Method::Ours) {
     dibs_ = std::make_unique<proximity::ProximityModel>(inputs_.mesh_model, config_.dibs);
     scratch_vertices_.resize(inputs_.mesh_model.vertices.size());
+    if (config_.nonrigid.enabled) {
+      // Uniform subset of the model cloud; every mesh vertex and reference point is bound to it once.
+      const PointCloud sub = downsample_uniform(inputs_.cloud_model, config_.nonrigid.source_points);
+      nr_.source = sub.points;
+      registration::SpatialGrid grid;
+      grid.build(nr_.source, 0.01);
+      bind_to_nearest(inputs_.mesh_model.vertices, nr_.source, config_.nonrigid.neighbours, grid, 0.005, nr_.mesh_idx,
+                      nr_.mesh_w);
+      bind_to_nearest(inputs_.reference_model, nr_.source, config_.nonrigid.neighbours, grid, 0.02, nr_.ref_idx, nr_.ref_w);
+      nr_displacement_.resize(nr_.source.size());
+    }
     Vec3 c = Vec3::Zero();
     for (const auto& v : inputs_.mesh_model.vertices) c += v;
     model_centroid_ = c / static_cast<double>(inputs_.mesh_model.vertices.size());
@@ -129,6 +179,31 @@ void FrdacPipeline::reset(double t0) {
   // A model published before the reset stays valid: tell the supervisor about it again.
   seen_event_ = 0;
   current_.reset();
+}
+
+bool FrdacPipeline::refine_nonrigid(const PointCloud& cloud_ds, const Affine3& T_camera_model, FrameReport& rep) {
+  Stopwatch sw;
+  const NonrigidConfig& c = config_.nonrigid;
+  const PointCloud target = downsample_uniform(cloud_ds, c.target_points);
+  const auto r = nonrigid::register_bcpd_pp(nr_.source, target.points, c.bcpp, T_camera_model);
+  rep.nonrigid_ms = sw.elapsed_ms();
+  if (!r.ok() || r.deformed.size() != nr_.source.size()) {
+    rep.nonrigid_reason = fmt::format("BCPD++ {}: {}", nonrigid::to_string(r.status), r.reason);
+    return false;
+  }
+  double worst = 0.0;
+  for (std::size_t j = 0; j < nr_.source.size(); ++j) {
+    nr_displacement_[j] = r.deformed[j] - T_camera_model * nr_.source[j];
+    const double d = nr_displacement_[j].norm();
+    worst = std::isfinite(d) ? std::max(worst, d) : std::numeric_limits<double>::infinity();
+  }
+  rep.nonrigid_max_displacement = worst;
+  if (!(worst <= c.max_displacement)) {
+    rep.nonrigid_reason = fmt::format("BCPD++ displacement {:.1f} mm above the {:.1f} mm bound: kept the tracked transform",
+                                      worst * 1e3, c.max_displacement * 1e3);
+    return false;
+  }
+  return true;
 }
 
 FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, double t_delivered) noexcept {
@@ -218,9 +293,21 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
     state->T_psmbase_model = T_psmbase_model;
     state->t_capture = cloud_camera.stamp;
     state->registration_ms = rep.registration_ms;
-    state->reference_R.reserve(inputs_.reference_model.size());
-    for (const auto& p : inputs_.reference_model) state->reference_R.push_back(T_psmbase_model * p);
     sw.reset();
+    // 4a. Non-rigid refinement (optional): displacement of each registered model point vs the
+    // tracked transform, in the camera frame; applied below to the mesh and the reference.
+    const bool nonrigid = config_.method == Method::Ours && config_.nonrigid.enabled && refine_nonrigid(cloud_ds, T_camera_model, rep);
+    const std::size_t K = static_cast<std::size_t>(config_.nonrigid.neighbours);
+    const Mat3 R_pc = inputs_.T_psmbase_camera.linear();
+    auto displaced = [&](const std::vector<std::int32_t>& idx, const std::vector<double>& w, std::size_t i) {
+      Vec3 d = Vec3::Zero();
+      for (std::size_t j = 0; j < K; ++j) d += w[i * K + j] * nr_displacement_[static_cast<std::size_t>(idx[i * K + j])];
+      return Vec3(R_pc * d);  // camera -> R (a direction)
+    };
+    state->reference_R.reserve(inputs_.reference_model.size());
+    for (std::size_t i = 0; i < inputs_.reference_model.size(); ++i)
+      state->reference_R.push_back(T_psmbase_model * inputs_.reference_model[i] +
+                                   (nonrigid ? displaced(nr_.ref_idx, nr_.ref_w, i) : Vec3::Zero()));
     if (config_.method == Method::Ours) {
       const auto& V = inputs_.mesh_model.vertices;
       const Mat3 L = T_psmbase_model.linear();
@@ -230,7 +317,7 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
       const double det = L.determinant();
       const double scale = det > 0.0 ? std::cbrt(det) : 0.0;
       const bool similarity =
-          config_.dibs_pose_update && scale > 0.0 &&
+          !nonrigid && config_.dibs_pose_update && scale > 0.0 &&
           (L.transpose() * L - scale * scale * Mat3::Identity()).cwiseAbs().maxCoeff() <= 1e-9 * scale * scale;
       proximity::UpdateResult up;
       if (similarity) {
@@ -240,6 +327,11 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
         }
         if (up.status == proximity::UpdateStatus::Ok) up = dibs_->update_pose({scale, L / scale, t});
         rep.dibs_posed = true;
+      } else if (nonrigid) {
+        for (std::size_t i = 0; i < V.size(); ++i) scratch_vertices_[i] = L * V[i] + t + displaced(nr_.mesh_idx, nr_.mesh_w, i);
+        rep.nonrigid_applied = true;
+        up = dibs_->update(scratch_vertices_);
+        dibs_base_is_model_ = false;
       } else {
         for (std::size_t i = 0; i < V.size(); ++i) scratch_vertices_[i] = L * V[i] + t;
         up = dibs_->update(scratch_vertices_);

@@ -38,6 +38,7 @@
 #include "frdac/control/virtual_surgeon.hpp"
 #include "frdac/core/transforms.hpp"
 #include "frdac/core/types.hpp"
+#include "frdac/nonrigid/bcpd.hpp"
 #include "frdac/pipeline/supervisor.hpp"
 #include "frdac/proximity/capsule_query.hpp"
 #include "frdac/proximity/proximity_model.hpp"
@@ -55,12 +56,28 @@ struct PlausibilityConfig {
   double max_jump = 0.015;          ///< [m] largest move of the model centroid between good frames
 };
 
+/// Non-rigid AC generation (beyond the paper, which uses the affine; its Sec. II-A compares BCPD++
+/// offline): after the tracker, BCPD++ warm-started from the tracked transform registers a subset of
+/// the model cloud onto the camera cloud; the AC mesh and the reference follow the displacement
+/// field (each vertex: inverse-distance weights of its `neighbours` nearest registered model points,
+/// fixed at start-up), and DIBS takes the general certified refit. A failed or implausible BCPD++
+/// keeps the tracked transform for that frame (reported in FrameReport::nonrigid_reason).
+struct NonrigidConfig {
+  bool enabled = false;
+  nonrigid::BcppConfig bcpp{};             ///< the study maps nonrigid::phantom_bcpp_config()
+  std::size_t source_points = 2000;        ///< model-cloud points registered (BCPD++ samples these further)
+  std::size_t target_points = 2000;        ///< camera points registered
+  int neighbours = 4;                      ///< registered model points per mesh vertex (weights 1 / d^2)
+  double max_displacement = 0.010;         ///< [m] a larger displacement vs the tracked transform is implausible
+};
+
 struct PipelineConfig {
   Method method = Method::Ours;
   // AC generation [paper III-F]
   std::size_t camera_points = 8000;   ///< N_m: camera cloud downsampled to this (uniform)
   registration::TrackerConfig registration;
   PlausibilityConfig plausibility;
+  NonrigidConfig nonrigid;            ///< off by default (the paper's similarity/affine AC generation)
   // AC evaluation (ours)
   proximity::ModelConfig dibs;        ///< stretch factor 1.2, certified refit by default
   double ctg_radius = 0.005;          ///< [m] CTG cylinder radius [paper III-F]
@@ -104,6 +121,10 @@ struct FrameReport {
   double total_ms = 0.0;              ///< whole call [ms]
   bool rebuilt = false;               ///< the sphere tree was rebuilt
   bool dibs_posed = false;            ///< DIBS followed the registration by pose (no refit)
+  bool nonrigid_applied = false;      ///< the AC mesh and reference follow this frame's BCPD++ field
+  std::string nonrigid_reason;        ///< why a requested non-rigid refinement was not applied (empty when applied)
+  double nonrigid_ms = 0.0;           ///< BCPD++ + field application [ms] (included in model_update_ms)
+  double nonrigid_max_displacement = 0.0;  ///< [m] largest displacement vs the tracked transform
   std::uint64_t version = 0;          ///< ModelState version published (0 when not)
   Affine3 T_psmbase_model = Affine3::Identity();
 };
@@ -177,6 +198,8 @@ class FrdacPipeline {
  private:
   struct ModelState;
   struct FrameEvent;
+  /// BCPD++ from the tracked transform; fills nr_displacement_ and returns true when usable.
+  bool refine_nonrigid(const PointCloud& cloud_ds, const Affine3& T_camera_model, FrameReport& rep);
 
   PipelineConfig config_;
   PipelineInputs inputs_;
@@ -191,6 +214,14 @@ class FrdacPipeline {
   Vec3 model_centroid_ = Vec3::Zero();
   std::vector<Vec3> scratch_vertices_;
   bool dibs_base_is_model_ = true;    ///< DIBS base positions are the model-frame mesh (pose updates valid)
+  /// Non-rigid: the registered model subset (model frame) and, per mesh vertex / reference point,
+  /// `neighbours` indices into it with normalised weights (row-major, neighbours per row).
+  struct NonrigidBinding {
+    std::vector<Vec3> source;
+    std::vector<std::int32_t> mesh_idx, ref_idx;
+    std::vector<double> mesh_w, ref_w;
+  } nr_;
+  std::vector<Vec3> nr_displacement_;  ///< per registered point, camera frame [m]
 
   // haptic side (touched only by tick/reset)
   proximity::CapsuleQuery query_;

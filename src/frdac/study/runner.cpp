@@ -18,6 +18,7 @@
 #include "frdac/core/mesh_ops.hpp"
 #include "frdac/core/rng.hpp"
 #include "frdac/core/timer.hpp"
+#include "frdac/nonrigid/phantom_study.hpp"
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/measure.hpp"
 #include "frdac/phantom/phantom.hpp"
@@ -98,6 +99,8 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.registration.auto_reextract = true;
   p.registration.reuse_correspondences = c.registration.fpfh_first_round_only;
   p.registration.refine_affine = c.registration.affine_refinement;
+  p.nonrigid.enabled = c.registration.nonrigid;
+  p.nonrigid.bcpp = nonrigid::phantom_bcpp_config();
   p.dibs.tree.stretch_factor = c.ours.dibs_stretch_factor;
   p.ctg_radius = c.ours.ctg_radius;
   p.ctg_length = c.ours.ctg_length;
@@ -380,6 +383,11 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
         for (auto& p : cloud.points) p = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
       const auto rep = pipe->on_camera_frame(cloud, t);
       outcome.registration_ms += rep.total_ms;
+      outcome.nonrigid_ms += rep.nonrigid_ms;
+      outcome.nonrigid_max_displacement = std::max(outcome.nonrigid_max_displacement, rep.nonrigid_max_displacement);
+      if (rep.nonrigid_applied) ++outcome.frames_nonrigid;
+      if (!rep.nonrigid_reason.empty() && outcome.nonrigid_rejections.size() < 20)
+        outcome.nonrigid_rejections.push_back(fmt::format("{:.3f}: {}", t, rep.nonrigid_reason));
       if (rep.ok) {
         ++outcome.frames_registered;
       } else {
@@ -528,6 +536,7 @@ nlohmann::json run_study(const experiment::StudyConfig& config, const std::strin
   std::vector<std::string> errors;
   std::vector<std::unique_ptr<experiment::RunLog>> logs(specs.size());
   nlohmann::json safety = nlohmann::json::object();
+  nlohmann::json frames = nlohmann::json::object();
   auto worker = [&] {
     for (;;) {
       const std::size_t i = next.fetch_add(1);
@@ -545,15 +554,23 @@ nlohmann::json run_study(const experiment::StudyConfig& config, const std::strin
       const auto m = o.log->metrics();
       std::lock_guard lk(mu);
       logs[i] = std::move(o.log);
-      safety[fmt::format("{}/{}/run{}", s.scenario->name, experiment::method_name(s.method), s.run)] = o.safety_events;
+      const std::string key = fmt::format("{}/{}/run{}", s.scenario->name, experiment::method_name(s.method), s.run);
+      safety[key] = o.safety_events;
+      frames[key] = {{"captured", o.frames_captured}, {"registered", o.frames_registered}, {"failed", o.frames_failed},
+                     {"failures", o.frame_failures}, {"nonrigid", o.frames_nonrigid},
+                     {"nonrigid_ms_mean", o.frames_registered ? o.nonrigid_ms / static_cast<double>(o.frames_registered) : 0.0},
+                     {"nonrigid_max_displacement_mm", o.nonrigid_max_displacement * 1e3},
+                     {"nonrigid_rejections", o.nonrigid_rejections}};
       const std::size_t k = ++done;
+      const bool nr = config.registration.nonrigid && s.method == Method::Ours;
       if (progress)
         progress(fmt::format("[{}/{}] {} {} run {}: {} in {:.1f} s simulated ({:.1f} s wall), {} targets, d_traj {:.2f} mm, "
-                             "min true clearance {:.2f} mm, {} ticks below d_safe",
+                             "min true clearance {:.2f} mm, {} ticks below d_safe{}",
                              k, specs.size(), s.scenario->name, experiment::method_name(s.method), s.run,
                              experiment::termination_name(m.end.termination), m.end.run_time_s, m.end.wall_time_s,
                              m.end.targets_reached, m.d_traj.mean * 1e3, m.clearance_true.min * 1e3,
-                             m.violations_true_surface));
+                             m.violations_true_surface,
+                             nr ? fmt::format(", non-rigid on {} of {} frames", o.frames_nonrigid, o.frames_registered) : ""));
     }
   };
   const int n = std::max(1, jobs);
@@ -574,6 +591,7 @@ nlohmann::json run_study(const experiment::StudyConfig& config, const std::strin
   extra["phantom"] = {{"triangles", assets.phantom.num_triangles()}, {"vertices", assets.phantom.num_vertices()},
                       {"generation_ms", assets.phantom_ms}};
   extra["safety_events"] = safety;
+  extra["frames"] = frames;
   extra["errors"] = errors;
   std::ofstream((fs::path(out_dir) / "study_extra.json").string()) << extra.dump(2);
   return j;

@@ -81,6 +81,12 @@ struct RunOutcome {
   std::vector<std::string> safety_events;  ///< "t cause from->to: detail"
   std::size_t frames_captured = 0, frames_registered = 0, frames_failed = 0;
   std::vector<std::string> frame_failures;  ///< "t: cause: reason" of the first failed frames (at most 50)
+  /// registration.nonrigid: frames whose mesh followed the BCPD++ field, and why the others did not
+  /// (first 20); BCPD++ wall time summed into `nonrigid_ms`.
+  std::size_t frames_nonrigid = 0;
+  std::vector<std::string> nonrigid_rejections;
+  double nonrigid_ms = 0.0;
+  double nonrigid_max_displacement = 0.0;  ///< [m] largest over the run
   double fpfh_ms = 0.0;
   // Wall-time breakdown of the run [ms] (the simulator's own costs included).
   double camera_ms = 0.0, registration_ms = 0.0, tick_ms = 0.0, truth_ms = 0.0;
