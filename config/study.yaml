@@ -95,7 +95,10 @@ ours:                     # mesh FRDAC with DIBS proximity queries
   dibs_stretch_factor: 1.2  # DIBS sphere stretch so deformation needs no tree rebuild [paper]
   ctg_radius_m: 0.005       # [m] radius of the cylindrical constrained tool geometry (CTG) [paper]
   ctg_length_m: 0.01        # [m] CTG length along the shaft from the tip [A; not given]
-  engage_margin_m: 0.008   # [m] dynamic scenarios: the constraint engages at d_safe + margin (18 mm; the paper quotes "d_safe = 15 mm" for its dynamic runs) so the true clearance stays >= d_safe [R]
+  predict_motion: true      # latency compensation (beyond the paper): each tick uses the model predicted at its own time
+                            # from the recent registrations (AR predictor), similarity models only; false = the paper [R]
+  engage_margin_m: 0.0065   # [m] dynamic scenarios: the constraint engages at d_safe + margin (16.5 mm; the paper quotes
+                            # "d_safe = 15 mm" for its dynamic runs) so the true clearance stays >= d_safe [R]
   d_safe_m: 0.01            # [m] violation when d_min <= d_safe [paper]
 
 ryden:                    # Rydén & Chizeck point-cloud proxy baseline

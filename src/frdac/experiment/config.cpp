@@ -301,6 +301,7 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
     s.read("ctg_radius_m", c.ours.ctg_radius);
     s.read("ctg_length_m", c.ours.ctg_length);
     s.read("engage_margin_m", c.ours.engage_margin);
+    s.read("predict_motion", c.ours.predict_motion);
     s.read("d_safe_m", c.ours.d_safe);
   });
   section(r, "ryden", [&](MapReader& s) {
@@ -666,6 +667,7 @@ std::string to_yaml(const StudyConfig& c) {
   w.num(1, "ctg_radius_m", c.ours.ctg_radius, "[m]");
   w.num(1, "ctg_length_m", c.ours.ctg_length, "[m]");
   w.num(1, "engage_margin_m", c.ours.engage_margin, "[m] engage at d_safe + margin (true clearance >= d_safe)");
+  w.flag(1, "predict_motion", c.ours.predict_motion, "latency compensation: each tick uses the model predicted at its time");
   w.num(1, "d_safe_m", c.ours.d_safe, "[m]");
   w.line(0, "ryden", "", "");
   w.num(1, "r1_m", c.ryden.r1, "[m]");
@@ -784,7 +786,8 @@ bool operator==(const StudyConfig& a, const StudyConfig& b) {
          r1.nonrigid == r2.nonrigid &&
          a.ours.dibs_stretch_factor == b.ours.dibs_stretch_factor && a.ours.ctg_radius == b.ours.ctg_radius &&
          a.ours.ctg_length == b.ours.ctg_length && a.ours.d_safe == b.ours.d_safe &&
-         a.ours.engage_margin == b.ours.engage_margin && a.ryden.r1 == b.ryden.r1 &&
+         a.ours.engage_margin == b.ours.engage_margin &&
+         a.ours.predict_motion == b.ours.predict_motion && a.ryden.r1 == b.ryden.r1 &&
          a.ryden.r2 == b.ryden.r2 && a.ryden.r3 == b.ryden.r3 && a.ryden.rf == b.ryden.rf &&
          angle_eq(a.ryden.theta, b.ryden.theta) && a.ryden.stiffness == b.ryden.stiffness &&
          a.ryden.d_safe == b.ryden.d_safe && a.ryden.cloud_points == b.ryden.cloud_points &&

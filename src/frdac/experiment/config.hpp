@@ -68,8 +68,9 @@ struct OursConfig {
   double ctg_radius = 0.005;         ///< [m] radius of the cylindrical constrained tool geometry [paper]
   double ctg_length = 0.010;         ///< [m] CTG cylinder length along the shaft from the tip [A]
   double d_safe = 0.010;             ///< [m] safety distance; violation when d_min <= d_safe [paper]
-  double engage_margin = 0.008;      ///< [m] the constraint engages at d_safe + margin, so the true clearance
+  double engage_margin = 0.0065;      ///< [m] the constraint engages at d_safe + margin, so the true clearance
                                      ///< stays >= d_safe under registration/calibration/tracking error [R]
+  bool predict_motion = true;        ///< latency compensation: each tick uses the model predicted at its time (AR on the registrations) [R]
 };
 
 /// Rydén & Chizeck proxy baseline (paper Sec. III-F, Table I).

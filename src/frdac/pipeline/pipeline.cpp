@@ -25,6 +25,7 @@ struct FrdacPipeline::ModelState {
   Affine3 T_psmbase_model = Affine3::Identity();
   std::vector<Vec3> reference_R;
   std::vector<Vec3> cloud_R;  // Rydén: downsampled camera cloud in R
+  std::shared_ptr<const Prediction> prediction;  // ours, similarity models, prediction enabled
 };
 
 /// Outcome of the newest frame, good or bad, for the supervisor on the haptic side.
@@ -145,6 +146,11 @@ FrdacPipeline::FrdacPipeline(const PipelineConfig& config, PipelineInputs inputs
     Vec3 c = Vec3::Zero();
     for (const auto& v : inputs_.mesh_model.vertices) c += v;
     model_centroid_ = c / static_cast<double>(inputs_.mesh_model.vertices.size());
+    if (config_.prediction.enabled) {
+      predictor_ = std::make_unique<MotionPredictor>(config_.prediction,
+                                                     MotionPredictor::control_points_of(inputs_.mesh_model.vertices));
+      predicted_reference_.resize(inputs_.reference_model.size());
+    }
   } else {
     Vec3 c = Vec3::Zero();
     for (const auto& v : inputs_.cloud_model.points) c += v;
@@ -327,12 +333,16 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
         }
         if (up.status == proximity::UpdateStatus::Ok) up = dibs_->update_pose({scale, L / scale, t});
         rep.dibs_posed = true;
-      } else if (nonrigid) {
+        if (predictor_) state->prediction = predictor_->push(cloud_camera.stamp, T_psmbase_model);
+      } else if (predictor_) {
+        predictor_->reset();  // the prediction models similarity motion only
+      }
+      if (!similarity && nonrigid) {
         for (std::size_t i = 0; i < V.size(); ++i) scratch_vertices_[i] = L * V[i] + t + displaced(nr_.mesh_idx, nr_.mesh_w, i);
         rep.nonrigid_applied = true;
         up = dibs_->update(scratch_vertices_);
         dibs_base_is_model_ = false;
-      } else {
+      } else if (!similarity) {
         for (std::size_t i = 0; i < V.size(); ++i) scratch_vertices_[i] = L * V[i] + t;
         up = dibs_->update(scratch_vertices_);
         dibs_base_is_model_ = false;
@@ -405,8 +415,24 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
   control::TargetUpdate tu;
   control::DissipativeOutput ctl;
   if (current_ && inputs_finite) {
-    // 2. Target bookkeeping on the re-mapped reference (Algorithm 1).
-    tu = surgeon_.update_target(std::span<const Vec3>(current_->reference_R), in.tip);
+    // 2. Target bookkeeping on the re-mapped reference (Algorithm 1), predicted to this tick's time
+    // when the motion prediction is on (ours, similarity models).
+    Similarity3 dT;
+    bool use_prediction = false;
+    if (current_->prediction && current_->prediction->ok()) {
+      bool refused = false;
+      dT = current_->prediction->correction(in.t, &refused);
+      use_prediction = !refused;
+    }
+    std::span<const Vec3> reference(current_->reference_R);
+    if (use_prediction && predicted_reference_.size() == current_->reference_R.size()) {
+      for (std::size_t i = 0; i < predicted_reference_.size(); ++i) predicted_reference_[i] = dT * current_->reference_R[i];
+      reference = std::span<const Vec3>(predicted_reference_);
+      out.predicted = true;
+    } else {
+      use_prediction = false;
+    }
+    tu = surgeon_.update_target(reference, in.tip);
     out.target_index = tu.index;
     out.target = tu.target;
     out.finished = tu.finished;
@@ -423,7 +449,27 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
       proximity::QueryOptions opt;
       opt.max_clearance = config_.controller.d_safe + config_.query_margin;
       opt.v_pen_points_to = proximity::VPenPointsTo::Tissue;
-      const auto q = query_.query(*dibs_, ctg, opt);
+      // Under the predicted correction dT (a similarity, scale s) the mesh is dT(mesh): query the
+      // published mesh with dT^-1(capsule) (radius / s) and map the answer back (distances x s).
+      proximity::Capsule qc = ctg;
+      proximity::QueryOptions qopt = opt;
+      if (use_prediction) {
+        const Similarity3 inv = dT.inverse();
+        qc.p0 = inv * ctg.p0;
+        qc.p1 = inv * ctg.p1;
+        qc.radius = ctg.radius / dT.s;
+        qopt.max_clearance = opt.max_clearance / dT.s;
+      }
+      auto q = query_.query(*dibs_, qc, qopt);
+      if (use_prediction && q.status == proximity::QueryStatus::Ok) {
+        q.d_min *= dT.s;
+        q.d_axis *= dT.s;
+        q.p_axis = dT * q.p_axis;
+        q.p_tool = dT * q.p_tool;
+        q.p_tissue = dT * q.p_tissue;
+        q.v_pen = dT.R * q.v_pen;
+        q.direction = dT.R * q.direction;
+      }
       out.ac_eval_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ac).count();
       din.v_mov = tu.v_mov;
       din.target_distance = tu.distance;

@@ -39,6 +39,7 @@
 #include "frdac/core/transforms.hpp"
 #include "frdac/core/types.hpp"
 #include "frdac/nonrigid/bcpd.hpp"
+#include "frdac/pipeline/motion_predictor.hpp"
 #include "frdac/pipeline/supervisor.hpp"
 #include "frdac/proximity/capsule_query.hpp"
 #include "frdac/proximity/proximity_model.hpp"
@@ -78,6 +79,10 @@ struct PipelineConfig {
   registration::TrackerConfig registration;
   PlausibilityConfig plausibility;
   NonrigidConfig nonrigid;            ///< off by default (the paper's similarity/affine AC generation)
+  /// Ours, similarity models: each tick uses the model predicted at the tick's time from the recent
+  /// registrations (latency compensation, motion_predictor.hpp); off = the newest model as it was
+  /// captured (the paper).
+  MotionPredictorConfig prediction;
   // AC evaluation (ours)
   proximity::ModelConfig dibs;        ///< stretch factor 1.2, certified refit by default
   double ctg_radius = 0.005;          ///< [m] CTG cylinder radius [paper III-F]
@@ -156,6 +161,7 @@ struct TickOutput {
   control::StepKind step_kind = control::StepKind::free;
   std::uint64_t model_version = 0;
   bool new_model = false;             ///< first tick using `model_version`
+  bool predicted = false;             ///< ours: the AC and the reference used the motion prediction this tick
   double registration_ms = std::numeric_limits<double>::quiet_NaN();  ///< of the new model (when new_model)
   double model_wall_age_s = std::numeric_limits<double>::quiet_NaN(); ///< wall time since the new model was published
   std::size_t proxy_iterations = 0;   ///< Rydén
@@ -222,6 +228,8 @@ class FrdacPipeline {
     std::vector<double> mesh_w, ref_w;
   } nr_;
   std::vector<Vec3> nr_displacement_;  ///< per registered point, camera frame [m]
+  std::unique_ptr<MotionPredictor> predictor_;  ///< camera side (prediction.enabled)
+  std::vector<Vec3> predicted_reference_;        ///< haptic side scratch: the reference under the prediction
 
   // haptic side (touched only by tick/reset)
   proximity::CapsuleQuery query_;

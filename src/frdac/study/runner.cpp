@@ -100,6 +100,7 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.registration.reuse_correspondences = c.registration.fpfh_first_round_only;
   p.registration.refine_affine = c.registration.affine_refinement;
   p.nonrigid.enabled = c.registration.nonrigid;
+  p.prediction.enabled = m == Method::Ours && c.ours.predict_motion;
   p.nonrigid.bcpp = nonrigid::phantom_bcpp_config();
   p.dibs.tree.stretch_factor = c.ours.dibs_stretch_factor;
   p.ctg_radius = c.ours.ctg_radius;
@@ -113,12 +114,12 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   // The constraint engages `engage_margin` before d_safe so that the *true* clearance stays above
   // d_safe despite registration, calibration and robot-tracking errors and the tissue's own motion
   // (a passive controller cannot push a still tool away from approaching tissue). The paper's
-  // dynamic results quote "d_safe = 15 mm" (Sec. IV-B), i.e. a 5 mm margin; measured here, 5 mm
-  // left ticks below 10 mm on the true surface in fast/slow runs, 6.5 mm one fast run with 58 ticks
-  // (min 9.75 mm), 8 mm (the default) none in all 12 dynamic runs, every run complete (the similarity
-  // registration cannot follow the vessel's radial pulsation: the model's clearance exceeded the true
-  // one by up to 6.7 mm at peak inflation while the tissue approached). 10 mm remains the safety
-  // distance the metrics check.
+  // dynamic results quote "d_safe = 15 mm" (Sec. IV-B), i.e. a 5 mm margin. Measured here without
+  // motion prediction: 5 mm and 6.5 mm left ticks below 10 mm on the true surface, 8 mm none (the
+  // model is 60-160 ms old when used and the similarity cannot follow the radial pulsation). With
+  // the motion prediction (ours.predict_motion, the default) 6.5 mm (the default) and 5 mm leave none
+  // in all 12 dynamic runs on seeds 1 and 2 (min 11.4 / 10.1 mm on seed 1), 3.5 mm does not
+  // (docs/experiment.md). 10 mm remains the safety distance the metrics check.
   // The margin applies to the deforming scenarios (the static trials are paper-faithful: engage at d_safe).
   const bool deforming = s.deformation != "static";
   p.controller.d_safe = experiment::effective_d_safe(c, s, m) + (m == Method::Ours && deforming ? c.ours.engage_margin : 0.0);

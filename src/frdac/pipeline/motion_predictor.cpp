@@ -1,0 +1,156 @@
+#include "frdac/pipeline/motion_predictor.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace frdac::pipeline {
+namespace {
+
+/// Least-squares similarity mapping the four points `a` onto `b` (Umeyama with scale), fixed size so
+/// the haptic tick allocates nothing. Identity when degenerate.
+Similarity3 fit_similarity(const std::array<Vec3, 4>& a, const std::array<Vec3, 4>& b) {
+  Vec3 ca = Vec3::Zero(), cb = Vec3::Zero();
+  for (int i = 0; i < 4; ++i) {
+    ca += a[i];
+    cb += b[i];
+  }
+  ca /= 4.0;
+  cb /= 4.0;
+  Mat3 H = Mat3::Zero();
+  double var_a = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    H += (b[i] - cb) * (a[i] - ca).transpose();
+    var_a += (a[i] - ca).squaredNorm();
+  }
+  if (!(var_a > 0.0)) return Similarity3::identity();
+  Eigen::JacobiSVD<Mat3> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 D = Mat3::Identity();
+  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0) D(2, 2) = -1.0;
+  Similarity3 T;
+  T.R = svd.matrixU() * D * svd.matrixV().transpose();
+  T.s = (svd.singularValues().asDiagonal() * D).trace() / var_a;
+  T.t = cb - T.s * (T.R * ca);
+  if (!T.R.allFinite() || !T.t.allFinite() || !(T.s > 0.0)) return Similarity3::identity();
+  return T;
+}
+
+}  // namespace
+
+std::array<Vec3, 4> MotionPredictor::control_points_of(const std::vector<Vec3>& points) {
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo, c = Vec3::Zero();
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+    c += p;
+  }
+  if (points.empty()) return {Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ()};
+  c /= static_cast<double>(points.size());
+  const Vec3 half = (0.5 * (hi - lo)).cwiseMax(Vec3::Constant(1e-3));
+  return {c, c + Vec3(half.x(), 0, 0), c + Vec3(0, half.y(), 0), c + Vec3(0, 0, half.z())};
+}
+
+MotionPredictor::MotionPredictor(const MotionPredictorConfig& config, const std::array<Vec3, 4>& control_points_model)
+    : config_(config), q_(control_points_model) {
+  config_.order = std::clamp(config_.order, 1, 8);
+  config_.history = std::max<std::size_t>(config_.history, static_cast<std::size_t>(config_.order) + 3);
+  config_.min_history = std::clamp<std::size_t>(config_.min_history, static_cast<std::size_t>(config_.order) + 3,
+                                                config_.history);
+}
+
+std::shared_ptr<const Prediction> MotionPredictor::push(double t_capture, const Affine3& T) {
+  auto pred = std::make_shared<Prediction>();
+  pred->max_correction_ = config_.max_correction;
+  pred->max_h_ = config_.max_horizon_frames;
+  pred->t0_ = t_capture;
+  Sample s{t_capture, {}};
+  for (int i = 0; i < 4; ++i) s.x[static_cast<std::size_t>(i)] = T * q_[static_cast<std::size_t>(i)];
+  bool finite = std::isfinite(t_capture);
+  for (const auto& x : s.x) finite = finite && x.allFinite();
+  if (!finite || (!history_.empty() && !(t_capture > history_.back().t))) {
+    history_.clear();
+    if (finite) history_.push_back(s);
+    return pred;
+  }
+  history_.push_back(s);
+  while (history_.size() > config_.history) history_.pop_front();
+  const std::size_t n = history_.size();
+  if (!config_.enabled || n < config_.min_history) return pred;
+  // Uniform sampling (an AR model is in samples): every interval within 25 % of the mean.
+  const double dt = (history_.back().t - history_.front().t) / static_cast<double>(n - 1);
+  for (std::size_t k = 1; k < n; ++k) {
+    const double h = history_[k].t - history_[k - 1].t;
+    if (!(std::abs(h - dt) <= 0.25 * dt)) {
+      history_.erase(history_.begin(), history_.begin() + static_cast<std::ptrdiff_t>(k));  // keep the uniform tail
+      return pred;
+    }
+  }
+  // Pooled AR(p) over the 12 mean-removed coordinate series.
+  const int p = config_.order;
+  std::array<double, 12> mu{};
+  for (const auto& h : history_)
+    for (int i = 0; i < 4; ++i)
+      for (int d = 0; d < 3; ++d) mu[static_cast<std::size_t>(3 * i + d)] += h.x[static_cast<std::size_t>(i)][d];
+  for (auto& m : mu) m /= static_cast<double>(n);
+  auto val = [&](std::size_t k, int series) {
+    return history_[k].x[static_cast<std::size_t>(series / 3)][series % 3] - mu[static_cast<std::size_t>(series)];
+  };
+  Eigen::MatrixXd AtA = Eigen::MatrixXd::Zero(p, p);
+  Eigen::VectorXd Atb = Eigen::VectorXd::Zero(p);
+  Eigen::VectorXd row(p);
+  for (int series = 0; series < 12; ++series)
+    for (std::size_t k = static_cast<std::size_t>(p); k < n; ++k) {
+      for (int i = 0; i < p; ++i) row(i) = val(k - 1 - static_cast<std::size_t>(i), series);
+      AtA += row * row.transpose();
+      Atb += row * val(k, series);
+    }
+  const double tr = AtA.trace();
+  if (!(tr > 0.0)) return pred;  // no motion at all: nothing to predict (identity is right)
+  AtA.diagonal().array() += config_.ridge * tr / p;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(AtA);
+  if (ldlt.info() != Eigen::Success) return pred;
+  const Eigen::VectorXd a = ldlt.solve(Atb);
+  if (!a.allFinite()) return pred;
+  // Two steps ahead for every series.
+  std::vector<double> ext(static_cast<std::size_t>(p) + 2);
+  for (int series = 0; series < 12; ++series) {
+    for (int i = 0; i < p; ++i) ext[static_cast<std::size_t>(i)] = val(n - static_cast<std::size_t>(p) + static_cast<std::size_t>(i), series);
+    for (int step = 0; step < 2; ++step) {
+      double v = 0.0;
+      for (int i = 0; i < p; ++i) v += a(i) * ext[static_cast<std::size_t>(p + step - 1 - i)];
+      ext[static_cast<std::size_t>(p + step)] = v;
+    }
+    const auto pt = static_cast<std::size_t>(series / 3);
+    const int d = series % 3;
+    const double m = mu[static_cast<std::size_t>(series)];
+    pred->x0_[pt][d] = history_.back().x[pt][d];
+    pred->x1_[pt][d] = ext[static_cast<std::size_t>(p)] + m;
+    pred->x2_[pt][d] = ext[static_cast<std::size_t>(p + 1)] + m;
+  }
+  for (std::size_t i = 0; i < 4; ++i)
+    if (!pred->x1_[i].allFinite() || !pred->x2_[i].allFinite()) return pred;
+  pred->dt_ = dt;
+  pred->ok_ = true;
+  return pred;
+}
+
+Similarity3 Prediction::correction(double t, bool* refused) const {
+  if (refused) *refused = false;
+  if (!ok_ || !std::isfinite(t)) return Similarity3::identity();
+  const double h = std::clamp((t - t0_) / dt_, 0.0, max_h_);
+  // Quadratic Lagrange basis through h = 0, 1, 2.
+  const double l0 = 0.5 * (h - 1.0) * (h - 2.0), l1 = -h * (h - 2.0), l2 = 0.5 * h * (h - 1.0);
+  std::array<Vec3, 4> x;
+  for (std::size_t i = 0; i < 4; ++i) {
+    x[i] = l0 * x0_[i] + l1 * x1_[i] + l2 * x2_[i];
+    if (!((x[i] - x0_[i]).norm() <= max_correction_)) {
+      if (refused) *refused = true;
+      return Similarity3::identity();
+    }
+  }
+  return fit_similarity(x0_, x);
+}
+
+}  // namespace frdac::pipeline
