@@ -202,19 +202,24 @@ TEST_F(StudyTest, PaperFaithfulSingleLoopRunsAtTheMethodsIterationPeriod) {
 
 // registration.nonrigid: the AC mesh and the reference follow a BCPD++ field on every frame; the
 // model's clearance error against the truth is no worse than with the tracked similarity alone.
+namespace {
+/// Mean |model clearance - true clearance| [mm] over the ticks within 30 mm of the model.
+double model_error_mm(const study::RunOutcome& o) {
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (const auto& t : o.log->ticks())
+    if (std::isfinite(t.d_phantom_m) && std::isfinite(t.clearance_true_m) && t.d_phantom_m < 0.03) {
+      sum += std::abs(t.d_phantom_m - t.clearance_true_m);
+      ++n;
+    }
+  return n ? 1e3 * sum / static_cast<double>(n) : 1e9;
+}
+}  // namespace
+
 TEST_F(StudyTest, NonrigidModelFollowsEveryFrameAndStaysAccurate) {
-  auto model_error_mm = [](const study::RunOutcome& o) {
-    double sum = 0.0;
-    std::size_t n = 0;
-    for (const auto& t : o.log->ticks())
-      if (std::isfinite(t.d_phantom_m) && std::isfinite(t.clearance_true_m) && t.d_phantom_m < 0.03) {
-        sum += std::abs(t.d_phantom_m - t.clearance_true_m);
-        ++n;
-      }
-    return n ? 1e3 * sum / static_cast<double>(n) : 1e9;
-  };
   experiment::StudyConfig c = *config_;
   c.noise_scale = 0.0;  // isolate the model (registration + latency) error
+  c.ours.predict_motion = false;  // like for like: the prediction applies to similarity models only
   const auto* sc = experiment::find_scenario(c, "dynamic-fast");
   ASSERT_NE(sc, nullptr);
   study::RunOptions opt;
@@ -232,4 +237,24 @@ TEST_F(StudyTest, NonrigidModelFollowsEveryFrameAndStaysAccurate) {
   std::cerr << "model clearance error: similarity " << e_rigid << " mm, non-rigid " << e_nr << " mm\n";
   EXPECT_LT(e_nr, e_rigid + 0.3);
   EXPECT_EQ(nr.log->metrics().violations_true_surface, 0u);
+}
+
+// ours.predict_motion: the model each tick uses is predicted to the tick's time, which removes most
+// of the error that the model's age (60-160 ms at 10 Hz + 60 ms latency) causes.
+TEST_F(StudyTest, MotionPredictionReducesTheModelError) {
+  experiment::StudyConfig c = *config_;
+  c.noise_scale = 0.0;
+  const auto* sc = experiment::find_scenario(c, "dynamic-fast");
+  ASSERT_NE(sc, nullptr);
+  study::RunOptions opt;
+  opt.max_sim_time = 6.0;
+  const study::RunSpec spec{sc, experiment::Method::Ours, 1, experiment::run_seed(c, *sc, 1)};
+  c.ours.predict_motion = false;
+  const auto stale = study::run_one(c, *assets_, spec, opt);
+  c.ours.predict_motion = true;
+  const auto pred = study::run_one(c, *assets_, spec, opt);
+  const double e_stale = model_error_mm(stale), e_pred = model_error_mm(pred);
+  std::cerr << "model clearance error: as captured " << e_stale << " mm, predicted " << e_pred << " mm\n";
+  EXPECT_LT(e_pred, 0.85 * e_stale);
+  EXPECT_EQ(pred.log->metrics().violations_true_surface, 0u);
 }
