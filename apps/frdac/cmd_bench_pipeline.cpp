@@ -17,6 +17,7 @@ struct Options {
   std::string scenario = "dynamic-fast";
   std::string method = "ours";
   int triangles = 122806;
+  std::string config;
   bool json = true;
 };
 
@@ -28,10 +29,12 @@ void add(frdac::cli::Parents& p) {
   c->add_option("--scenario", o->scenario, "static | dynamic-slow | dynamic-fast | dynamic-mixed");
   c->add_option("--method", o->method, "ours | ryden")->check(CLI::IsMember({"ours", "ryden"}));
   c->add_option("--triangles", o->triangles, "Phantom triangles (even)")->check(CLI::PositiveNumber);
+  c->add_option("--config", o->config, "Study YAML (default: the built-in study config); --triangles still applies")
+      ->check(CLI::ExistingFile);
   c->add_flag("--json", o->json, "JSON output (always; accepted for uniformity with the other bench commands)");
   c->callback([o] {
     using namespace frdac;
-    auto cfg = experiment::default_study_config();
+    auto cfg = o->config.empty() ? experiment::default_study_config() : experiment::load_study_config(o->config);
     cfg.phantom.triangles = o->triangles;
     study::StudyAssets assets;
     try {
