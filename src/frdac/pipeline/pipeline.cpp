@@ -78,11 +78,10 @@ control::DissipativeConfig controller_config(const PipelineConfig& c) {
 
 bool finite(const Vec3& v) { return v.allFinite(); }
 
-/// For every query point: the `k` nearest of `source` (growing-radius grid search) and normalised
-/// inverse-square-distance weights (a point on a source point takes it alone).
-void bind_to_nearest(const std::vector<Vec3>& queries, const std::vector<Vec3>& source, int k,
-                     const registration::SpatialGrid& grid, double start_radius, std::vector<std::int32_t>& idx,
-                     std::vector<double>& w) {
+/// For every query point: the `k` nearest of the points `grid` was built on (growing-radius search)
+/// and normalised inverse-square-distance weights.
+void bind_to_nearest(const std::vector<Vec3>& queries, int k, const registration::SpatialGrid& grid, double start_radius,
+                     std::vector<std::int32_t>& idx, std::vector<double>& w) {
   const std::size_t K = static_cast<std::size_t>(k);
   idx.assign(queries.size() * K, 0);
   w.assign(queries.size() * K, 0.0);
@@ -138,9 +137,8 @@ FrdacPipeline::FrdacPipeline(const PipelineConfig& config, PipelineInputs inputs
       nr_.source = sub.points;
       registration::SpatialGrid grid;
       grid.build(nr_.source, 0.01);
-      bind_to_nearest(inputs_.mesh_model.vertices, nr_.source, config_.nonrigid.neighbours, grid, 0.005, nr_.mesh_idx,
-                      nr_.mesh_w);
-      bind_to_nearest(inputs_.reference_model, nr_.source, config_.nonrigid.neighbours, grid, 0.02, nr_.ref_idx, nr_.ref_w);
+      bind_to_nearest(inputs_.mesh_model.vertices, config_.nonrigid.neighbours, grid, 0.005, nr_.mesh_idx, nr_.mesh_w);
+      bind_to_nearest(inputs_.reference_model, config_.nonrigid.neighbours, grid, 0.02, nr_.ref_idx, nr_.ref_w);
       nr_displacement_.resize(nr_.source.size());
     }
     Vec3 c = Vec3::Zero();
