@@ -18,6 +18,7 @@ struct Options {
   std::string method = "ours";
   int triangles = 122806;
   std::string config;
+  double spin_us = 200.0;
   bool json = true;
 };
 
@@ -31,6 +32,8 @@ void add(frdac::cli::Parents& p) {
   c->add_option("--triangles", o->triangles, "Phantom triangles (even)")->check(CLI::PositiveNumber);
   c->add_option("--config", o->config, "Study YAML (default: the built-in study config); --triangles still applies")
       ->check(CLI::ExistingFile);
+  c->add_option("--spin-us", o->spin_us, "Spin this long before each haptic deadline instead of sleeping [us]; 0 = sleep only")
+      ->check(CLI::NonNegativeNumber);
   c->add_flag("--json", o->json, "JSON output (always; accepted for uniformity with the other bench commands)");
   c->callback([o] {
     using namespace frdac;
@@ -46,6 +49,7 @@ void add(frdac::cli::Parents& p) {
     study::RealtimeOptions ro;
     ro.duration_s = o->duration;
     ro.haptic_rate_hz = o->rate;
+    ro.spin_us = o->spin_us;
     ro.scenario = o->scenario;
     ro.method = *experiment::parse_method(o->method);
     frdac::cli::progress(fmt::format("running {} s of wall-clock multi-rate mode at {} Hz", o->duration, o->rate));
@@ -56,7 +60,7 @@ void add(frdac::cli::Parents& p) {
     j["method"] = o->method;
     j["triangles"] = assets.phantom.num_triangles();
     j["duration_s"] = r.duration_s;
-    j["haptic"] = {{"target_hz", o->rate},        {"rate_hz", r.rate_hz},
+    j["haptic"] = {{"target_hz", o->rate},        {"rate_hz", r.rate_hz}, {"spin_us", o->spin_us},
                    {"ticks", r.ticks},            {"period_us_median", r.period_us_median},
                    {"period_us_p99", r.period_us_p99}, {"period_us_max", r.period_us_max},
                    {"jitter_us_sd", r.jitter_us_sd},   {"missed_deadlines", r.missed_deadlines},

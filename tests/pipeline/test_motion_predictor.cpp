@@ -122,6 +122,14 @@ TEST(MotionPredictor, RefusesWithoutEnoughUniformHistoryOrOnImplausibleMotion) {
   bool near_refused = true;
   (void)p->correction(p->t_capture() + 0.001, &near_refused);  // 1 ms ahead: a small correction is fine
   EXPECT_FALSE(near_refused);
+  // Far beyond the horizon (a camera gap): the model as captured.
+  MotionPredictor gap(cfg, MotionPredictor::control_points_of(kModel));
+  for (int k = 0; k < 30; ++k) p = gap.push(0.1 * k, motion(0.1 * k, 1.0));
+  ASSERT_TRUE(p->ok());
+  const Similarity3 held = p->correction(p->t_capture() + 0.35), none_far = p->correction(p->t_capture() + 0.45);
+  EXPECT_EQ(held.t, p->correction(p->t_capture() + 0.2).t) << "held at the horizon";
+  EXPECT_TRUE(none_far.t.isZero());
+  EXPECT_EQ(none_far.s, 1.0);
   // Disabled: never a prediction.
   MotionPredictorConfig off;
   MotionPredictor none(off, MotionPredictor::control_points_of(kModel));

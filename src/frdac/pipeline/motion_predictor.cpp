@@ -139,7 +139,11 @@ std::shared_ptr<const Prediction> MotionPredictor::push(double t_capture, const 
 Similarity3 Prediction::correction(double t, bool* refused) const {
   if (refused) *refused = false;
   if (!ok_ || !std::isfinite(t)) return Similarity3::identity();
-  const double h = std::clamp((t - t0_) / dt_, 0.0, max_h_);
+  // Up to max_h frames ahead: predicted; up to 2 max_h: held at max_h (a late frame); beyond (a
+  // camera gap, the supervisor is holding): the model as captured, the measured data.
+  const double h_raw = (t - t0_) / dt_;
+  if (h_raw > 2.0 * max_h_) return Similarity3::identity();
+  const double h = std::clamp(h_raw, 0.0, max_h_);
   // Quadratic Lagrange basis through h = 0, 1, 2.
   const double l0 = 0.5 * (h - 1.0) * (h - 2.0), l1 = -h * (h - 2.0), l2 = 0.5 * h * (h - 1.0);
   std::array<Vec3, 4> x;

@@ -42,7 +42,7 @@ struct MotionPredictorConfig {
   int order = 4;                   ///< AR order p (2 = one sinusoid; 4 = plus a harmonic)
   double ridge = 1e-6;             ///< ridge on the normal equations, relative to their trace
   double max_correction = 0.008;   ///< [m] largest predicted move of a control point from T_k (super-fast: ~5 mm in 0.16 s)
-  double max_horizon_frames = 2.0; ///< predictions beyond t_k + this x dt are clamped to it
+  double max_horizon_frames = 2.0; ///< predictions beyond t_k + this x dt are held at it; beyond twice this: none
 };
 
 /// What the haptic side evaluates: the predicted correction dT(t) (R -> R) for the model of frame k.

@@ -117,7 +117,13 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   std::thread haptic([&] {
     for (std::size_t k = 0; k < max_ticks && !stop.load(std::memory_order_relaxed); ++k) {
       const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(static_cast<double>(k) * period));
-      std::this_thread::sleep_until(deadline);
+      if (opt.spin_us > 0.0) {
+        std::this_thread::sleep_until(deadline - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(opt.spin_us * 1e-6)));
+        while (Clock::now() < deadline) {
+        }
+      } else {
+        std::this_thread::sleep_until(deadline);
+      }
       const auto start = Clock::now();
       const double t = secs(start);
       if (t > opt.duration_s) break;

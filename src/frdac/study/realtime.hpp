@@ -22,6 +22,9 @@ struct RealtimeOptions {
   std::string scenario = "dynamic-fast";
   experiment::Method method = experiment::Method::Ours;
   bool pin_threads = true;       ///< pin the haptic thread to core 0 and the camera thread to core 1 (if available)
+  /// [us] the haptic thread sleeps until this long before each deadline, then spins (keeps its core
+  /// and caches warm: a thread that sleeps the whole period wakes on a cold core); 0 = sleep only.
+  double spin_us = 200.0;
 };
 
 struct RealtimeReport {
