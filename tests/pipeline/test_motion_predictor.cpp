@@ -114,22 +114,41 @@ TEST(MotionPredictor, RefusesWithoutEnoughUniformHistoryOrOnImplausibleMotion) {
     T.translation() = Vec3(0.05 * 0.1 * k * k * 0.1, 0.0, 0.0);  // accelerating
     p = ramp.push(0.1 * k, T);
   }
-  bool refused = false;
-  const Similarity3 r = p->correction(p->t_capture() + 0.19, &refused);
   ASSERT_TRUE(p->ok());
-  EXPECT_TRUE(refused);
-  EXPECT_TRUE(r.t.isZero());
-  bool near_refused = true;
-  (void)p->correction(p->t_capture() + 0.001, &near_refused);  // 1 ms ahead: a small correction is fine
-  EXPECT_FALSE(near_refused);
-  // Far beyond the horizon (a camera gap): the model as captured.
+  bool active = false, limited = false;
+  const Similarity3 r = p->correction(p->t_capture() + 0.19, &active, &limited);
+  EXPECT_TRUE(active);
+  EXPECT_TRUE(limited) << "scaled down to max_correction, not refused (no step in the AC surface)";
+  const auto cps = MotionPredictor::control_points_of(kModel);
+  Affine3 Tk = Affine3::Identity();
+  Tk.translation() = Vec3(0.05 * 0.1 * 29 * 29 * 0.1, 0.0, 0.0);
+  double largest = 0.0;
+  for (const auto& q : cps) largest = std::max(largest, (r * (Tk * q) - Tk * q).norm());
+  EXPECT_NEAR(largest, cfg.max_correction, 1e-9);
+  bool near_limited = true;
+  (void)p->correction(p->t_capture() + 0.001, &active, &near_limited);  // 1 ms ahead: a small correction
+  EXPECT_FALSE(near_limited);
+  // Past the horizon (a late frame, a gap) the correction fades linearly to none at twice it.
   MotionPredictor gap(cfg, MotionPredictor::control_points_of(kModel));
   for (int k = 0; k < 30; ++k) p = gap.push(0.1 * k, motion(0.1 * k, 1.0));
   ASSERT_TRUE(p->ok());
-  const Similarity3 held = p->correction(p->t_capture() + 0.35), none_far = p->correction(p->t_capture() + 0.45);
-  EXPECT_EQ(held.t, p->correction(p->t_capture() + 0.2).t) << "held at the horizon";
+  const Affine3 T29 = motion(2.9, 1.0);
+  auto moved = [&](const Similarity3& d) { return (d * (T29 * kModel[0]) - T29 * kModel[0]).norm(); };
+  const double at_h = moved(p->correction(p->t_capture() + 0.2));
+  EXPECT_GT(at_h, 1e-4);
+  EXPECT_NEAR(moved(p->correction(p->t_capture() + 0.3)), 0.5 * at_h, 0.05 * at_h) << "half way to none";
+  bool far_active = true;
+  const Similarity3 none_far = p->correction(p->t_capture() + 0.45, &far_active);
+  EXPECT_FALSE(far_active);
   EXPECT_TRUE(none_far.t.isZero());
   EXPECT_EQ(none_far.s, 1.0);
+  // A long camera gap: the prediction resumes min_history frames after it, not a whole window later.
+  for (int k = 0; k < 30; ++k) p = gap.push(10.0 + 0.1 * k, motion(10.0 + 0.1 * k, 1.0));
+  EXPECT_TRUE(p->ok());
+  MotionPredictor gap2(cfg, MotionPredictor::control_points_of(kModel));
+  for (int k = 0; k < 30; ++k) (void)gap2.push(0.1 * k, motion(0.1 * k, 1.0));
+  for (int k = 0; k < static_cast<int>(cfg.min_history); ++k) p = gap2.push(5.0 + 0.1 * k, motion(5.0 + 0.1 * k, 1.0));
+  EXPECT_TRUE(p->ok()) << "after a 2 s gap, " << cfg.min_history << " regular frames suffice";
   // Disabled: never a prediction.
   MotionPredictorConfig off;
   MotionPredictor none(off, MotionPredictor::control_points_of(kModel));

@@ -229,6 +229,35 @@ TEST(Query, PosedSnapshotEqualsRefitOnTransformedMesh) {
   }
 }
 
+// update(base, pose): new base positions and their pose in one publish answer like a model built on
+// pose(base); an invalid pose is rejected before anything is copied.
+TEST(Query, UpdateWithPoseIsOnePublishOfPoseOfBase) {
+  const TriangleMesh mesh = procedural_aorta(4000, 32);
+  const double D = diameter(mesh.vertices);
+  std::mt19937_64 rng(23);
+  ProximityModel model(mesh);
+  std::vector<Vec3> base = mesh.vertices;
+  std::normal_distribution<double> n(0.0, 0.002 * D);
+  for (auto& v : base) v += Vec3(n(rng), n(rng), n(rng));  // a deformed base (as after an affine frame)
+  const Similarity3 T = random_similarity(rng, D);
+  const std::uint64_t v0 = model.version();
+  const auto up = model.update(base, T);
+  ASSERT_EQ(up.status, UpdateStatus::Ok) << up.reason;
+  EXPECT_EQ(up.version, v0 + 1) << "exactly one publish";
+  const auto moved = moved_by(T, base);
+  CapsuleQuery q;
+  for (int i = 0; i < 200; ++i) {
+    TriangleMesh mm = mesh;
+    mm.vertices = moved;
+    const Capsule c = random_capsule(rng, mm, D * T.s);
+    EXPECT_NEAR(q.query(model, c).d_axis, brute_force_query(moved, mesh.triangles, {&c, 1}).d_axis, 1e-9 * D * T.s);
+  }
+  Similarity3 bad = T;
+  bad.s = -1.0;
+  EXPECT_EQ(model.update(base, bad).status, UpdateStatus::InvalidPose);
+  EXPECT_EQ(model.version(), up.version);
+}
+
 TEST(Query, PoseLifecycleAndValidation) {
   const TriangleMesh mesh = procedural_aorta(4000, 32);
   const double D = diameter(mesh.vertices);

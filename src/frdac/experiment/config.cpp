@@ -608,8 +608,10 @@ std::string validate(const StudyConfig& c) {
   k.positive("loop.world_dt_s", c.loop.world_dt);
   for (const auto& [key, period] : {std::pair{"loop.single_loop_period_ours_s", c.loop.single_loop_period_ours},
                                     std::pair{"loop.single_loop_period_ryden_s", c.loop.single_loop_period_ryden}})
-    k.require(!(period > 0.0 && c.loop.world_dt > 0.0) || period >= c.loop.world_dt, key, fmt_double(period),
-              "must be >= loop.world_dt_s (one loop iteration spans whole world steps)");
+    k.require(!(period > 0.0 && c.loop.world_dt > 0.0) ||
+                  (period >= c.loop.world_dt &&
+                   std::abs(period / c.loop.world_dt - std::round(period / c.loop.world_dt)) < 1e-6),
+              key, fmt_double(period), "must be a whole multiple of loop.world_dt_s (one iteration spans whole world steps)");
   return k.result();
 }
 

@@ -39,6 +39,15 @@ Similarity3 fit_similarity(const std::array<Vec3, 4>& a, const std::array<Vec3, 
 
 }  // namespace
 
+std::string validate(const MotionPredictorConfig& c) {
+  if (!(c.max_horizon_frames > 0.0 && c.max_horizon_frames <= 2.0)) return "max_horizon_frames must be in (0, 2]";
+  if (!(c.max_correction > 0.0) || !std::isfinite(c.max_correction)) return "max_correction must be finite and > 0";
+  if (!(c.ridge >= 0.0) || !std::isfinite(c.ridge)) return "ridge must be finite and >= 0";
+  if (c.order < 1 || c.order > 8) return "order must be in [1, 8]";
+  if (c.history < 4 || c.min_history < 1) return "history must be >= 4 and min_history >= 1";
+  return {};
+}
+
 std::array<Vec3, 4> MotionPredictor::control_points_of(const std::vector<Vec3>& points) {
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo, c = Vec3::Zero();
   for (const auto& p : points) {
@@ -76,18 +85,25 @@ std::shared_ptr<const Prediction> MotionPredictor::push(double t_capture, const 
   }
   history_.push_back(s);
   while (history_.size() > config_.history) history_.pop_front();
-  const std::size_t n = history_.size();
+  std::size_t n = history_.size();
   if (!config_.enabled || n < config_.min_history) return pred;
-  // Uniform sampling (an AR model is in samples): every interval within 25 % of the mean.
-  const double dt = (history_.back().t - history_.front().t) / static_cast<double>(n - 1);
-  for (std::size_t k = 1; k < n; ++k) {
+  // Uniform sampling (an AR model is in samples): every interval within 25 % of the newest one.
+  // Scanning from the newest backwards, everything before the last irregular interval (a camera gap,
+  // a dropped frame) is forgotten at once, so the prediction resumes min_history frames after a gap.
+  const double dt_ref = history_[n - 1].t - history_[n - 2].t;
+  for (std::size_t k = n - 1; k >= 1; --k) {
     const double h = history_[k].t - history_[k - 1].t;
-    if (!(std::abs(h - dt) <= 0.25 * dt)) {
+    if (!(std::abs(h - dt_ref) <= 0.25 * dt_ref)) {
       history_.erase(history_.begin(), history_.begin() + static_cast<std::ptrdiff_t>(k));  // keep the uniform tail
-      return pred;
+      if (history_.size() < config_.min_history) return pred;
+      break;
     }
   }
+  const std::size_t kept = history_.size();
+  if (kept < config_.min_history) return pred;
+  const double dt = (history_.back().t - history_.front().t) / static_cast<double>(kept - 1);
   // Pooled AR(p) over the 12 mean-removed coordinate series.
+  n = kept;
   const int p = config_.order;
   std::array<double, 12> mu{};
   for (const auto& h : history_)
@@ -136,24 +152,33 @@ std::shared_ptr<const Prediction> MotionPredictor::push(double t_capture, const 
   return pred;
 }
 
-Similarity3 Prediction::correction(double t, bool* refused) const {
-  if (refused) *refused = false;
+Similarity3 Prediction::correction(double t, bool* active, bool* limited) const {
+  if (active) *active = false;
+  if (limited) *limited = false;
   if (!ok_ || !std::isfinite(t)) return Similarity3::identity();
-  // Up to max_h frames ahead: predicted; up to 2 max_h: held at max_h (a late frame); beyond (a
-  // camera gap, the supervisor is holding): the model as captured, the measured data.
+  // Up to max_h frames ahead: predicted; from max_h to 2 max_h (a late frame, a gap) the correction
+  // at max_h fades linearly to none; beyond: the model as captured, the measured data. No step.
   const double h_raw = (t - t0_) / dt_;
-  if (h_raw > 2.0 * max_h_) return Similarity3::identity();
+  if (!(h_raw < 2.0 * max_h_)) return Similarity3::identity();
   const double h = std::clamp(h_raw, 0.0, max_h_);
+  double fade = h_raw > max_h_ ? (2.0 * max_h_ - h_raw) / max_h_ : 1.0;
   // Quadratic Lagrange basis through h = 0, 1, 2.
   const double l0 = 0.5 * (h - 1.0) * (h - 2.0), l1 = -h * (h - 2.0), l2 = 0.5 * h * (h - 1.0);
   std::array<Vec3, 4> x;
+  double largest = 0.0;
   for (std::size_t i = 0; i < 4; ++i) {
     x[i] = l0 * x0_[i] + l1 * x1_[i] + l2 * x2_[i];
-    if (!((x[i] - x0_[i]).norm() <= max_correction_)) {
-      if (refused) *refused = true;
-      return Similarity3::identity();
-    }
+    largest = std::max(largest, (x[i] - x0_[i]).norm());
   }
+  if (!std::isfinite(largest)) return Similarity3::identity();
+  // A larger predicted move than max_correction is scaled down to it (never refused at once: the AC
+  // surface must not step between ticks).
+  if (fade * largest > max_correction_) {
+    fade = max_correction_ / largest;
+    if (limited) *limited = true;
+  }
+  for (std::size_t i = 0; i < 4; ++i) x[i] = x0_[i] + fade * (x[i] - x0_[i]);
+  if (active) *active = true;
   return fit_similarity(x0_, x);
 }
 

@@ -18,10 +18,11 @@
 /// scale) is the correction dT, and the tick uses dT * T_k. AR(2) reproduces a pure sinusoid exactly;
 /// the order 4 default also carries a second harmonic.
 ///
-/// Guarantees: `predict` never throws and returns the identity (with `ok() == false`) when the history
-/// is shorter than `min_history`, the capture times are not uniform within 25 %, the fit is singular,
-/// the prediction is not finite, or any control point would move more than `max_correction` (a
-/// prediction that large is not trusted: hold the measured model). Frames: R (the PSM base). Units:
+/// Guarantees: `push` never throws and publishes no prediction (`ok() == false`, correction =
+/// identity) while the uniform history (intervals within 25 % of the newest) is shorter than
+/// `min_history`, or when the fit is singular or not finite. `correction` never returns a NaN and never
+/// steps: a predicted move above `max_correction` is scaled down to it, and beyond `max_horizon_frames`
+/// the correction fades linearly to none at twice the horizon (a camera gap: the measured model). Frames: R (the PSM base). Units:
 /// metres, seconds. `push` and `prediction` are for the camera thread; a `Prediction` is immutable and
 /// can be read by the haptic thread (it allocates nothing when evaluated).
 
@@ -29,6 +30,7 @@
 #include <cstddef>
 #include <deque>
 #include <memory>
+#include <string>
 
 #include "frdac/core/transforms.hpp"
 #include "frdac/core/types.hpp"
@@ -41,16 +43,20 @@ struct MotionPredictorConfig {
   std::size_t min_history = 12;    ///< fewer frames: no prediction
   int order = 4;                   ///< AR order p (2 = one sinusoid; 4 = plus a harmonic)
   double ridge = 1e-6;             ///< ridge on the normal equations, relative to their trace
-  double max_correction = 0.008;   ///< [m] largest predicted move of a control point from T_k (super-fast: ~5 mm in 0.16 s)
-  double max_horizon_frames = 2.0; ///< predictions beyond t_k + this x dt are held at it; beyond twice this: none
+  double max_correction = 0.008;   ///< [m] largest move of a control point from T_k (larger predictions are scaled down; super-fast: ~5 mm in 0.16 s)
+  double max_horizon_frames = 2.0; ///< (0, 2]: predicted up to t_k + this x dt, then faded to none at twice this
 };
+
+/// Empty when usable, else the reason (history >= min_history >= order + 3 is enforced by clamping).
+[[nodiscard]] std::string validate(const MotionPredictorConfig& config);
 
 /// What the haptic side evaluates: the predicted correction dT(t) (R -> R) for the model of frame k.
 class Prediction {
  public:
-  /// dT at time t (pipeline clock); identity when not ok. `clamped` (optional) tells whether the
-  /// correction was refused (too large) at this t.
-  [[nodiscard]] Similarity3 correction(double t, bool* refused = nullptr) const;
+  /// dT at time t (pipeline clock); identity when not ok or beyond twice the horizon. `active`
+  /// (optional): a correction applies at t; `limited`: the predicted move was scaled down to
+  /// max_correction.
+  [[nodiscard]] Similarity3 correction(double t, bool* active = nullptr, bool* limited = nullptr) const;
   [[nodiscard]] bool ok() const { return ok_; }
   [[nodiscard]] double t_capture() const { return t0_; }
 

@@ -26,6 +26,7 @@ struct FrdacPipeline::ModelState {
   std::vector<Vec3> reference_R;
   std::vector<Vec3> cloud_R;  // Rydén: downsampled camera cloud in R
   std::shared_ptr<const Prediction> prediction;  // ours, similarity models, prediction enabled
+  std::uint64_t dibs_version = 0;  // ours: the DIBS snapshot this state goes with (0 = not checked)
 };
 
 /// Outcome of the newest frame, good or bad, for the supervisor on the haptic side.
@@ -51,6 +52,8 @@ std::string PipelineConfig::validate() const {
     return "plausibility band must satisfy 0 < min_singular < max_singular";
   if (auto r = control::validate(controller); !r.empty()) return "controller: " + r;
   if (auto r = control::validate(ryden); !r.empty()) return "ryden: " + r;
+  if (prediction.enabled)
+    if (auto r = pipeline::validate(prediction); !r.empty()) return "prediction: " + r;
   if (nonrigid.enabled) {
     if (nonrigid.source_points < 3 || nonrigid.target_points < 3) return "nonrigid: source_points and target_points must be >= 3";
     if (nonrigid.neighbours < 1 || nonrigid.neighbours > 16) return "nonrigid: neighbours must be in [1, 16]";
@@ -94,6 +97,7 @@ void bind_to_nearest(const std::vector<Vec3>& queries, int k, const registration
       if (r > 1e3) break;  // fewer source points than k: take what exists
     }
     const std::size_t n = std::min(K, found.size());
+    if (n == 0) throw std::invalid_argument("pipeline: non-rigid binding found no model point");
     std::partial_sort(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(n), found.end());
     double sum = 0.0;
     for (std::size_t j = 0; j < K; ++j) {
@@ -325,11 +329,12 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
           (L.transpose() * L - scale * scale * Mat3::Identity()).cwiseAbs().maxCoeff() <= 1e-9 * scale * scale;
       proximity::UpdateResult up;
       if (similarity) {
-        if (!dibs_base_is_model_) {  // the base was overwritten by an affine frame: restore it once
-          up = dibs_->update(V);
+        if (!dibs_base_is_model_) {  // the base was overwritten by an affine frame: restore it with the pose, one publish
+          up = dibs_->update(V, {scale, L / scale, t});
           dibs_base_is_model_ = up.status == proximity::UpdateStatus::Ok;
+        } else {
+          up = dibs_->update_pose({scale, L / scale, t});
         }
-        if (up.status == proximity::UpdateStatus::Ok) up = dibs_->update_pose({scale, L / scale, t});
         rep.dibs_posed = true;
         if (predictor_) state->prediction = predictor_->push(cloud_camera.stamp, T_psmbase_model);
       } else if (predictor_) {
@@ -345,6 +350,7 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
         up = dibs_->update(scratch_vertices_);
         dibs_base_is_model_ = false;
       }
+      state->dibs_version = up.version;
       if (up.status != proximity::UpdateStatus::Ok) {
         rep.cause = FaultCause::RegistrationImplausible;
         rep.reason = "DIBS update rejected the model: " + up.reason;
@@ -417,11 +423,7 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
     // when the motion prediction is on (ours, similarity models).
     Similarity3 dT;
     bool use_prediction = false;
-    if (current_->prediction && current_->prediction->ok()) {
-      bool refused = false;
-      dT = current_->prediction->correction(in.t, &refused);
-      use_prediction = !refused;
-    }
+    if (current_->prediction && current_->prediction->ok()) dT = current_->prediction->correction(in.t, &use_prediction);
     std::span<const Vec3> reference(current_->reference_R);
     if (use_prediction && predicted_reference_.size() == current_->reference_R.size()) {
       for (std::size_t i = 0; i < predicted_reference_.size(); ++i) predicted_reference_[i] = dT * current_->reference_R[i];
@@ -459,6 +461,13 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
         qopt.max_clearance = opt.max_clearance / dT.s;
       }
       auto q = query_.query(*dibs_, qc, qopt);
+      if (use_prediction && q.snapshot_version != current_->dibs_version) {
+        // The camera half has published the next mesh but not yet its state: the prediction of this
+        // state does not apply to that mesh. Use the newer mesh as it is (consistent on its own).
+        use_prediction = false;
+        out.predicted = false;
+        q = query_.query(*dibs_, ctg, opt);
+      }
       if (use_prediction && q.status == proximity::QueryStatus::Ok) {
         q.d_min *= dT.s;
         q.d_axis *= dT.s;

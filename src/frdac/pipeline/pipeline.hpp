@@ -128,7 +128,7 @@ struct FrameReport {
   bool dibs_posed = false;            ///< DIBS followed the registration by pose (no refit)
   bool nonrigid_applied = false;      ///< the AC mesh and reference follow this frame's BCPD++ field
   std::string nonrigid_reason;        ///< why a requested non-rigid refinement was not applied (empty when applied)
-  double nonrigid_ms = 0.0;           ///< BCPD++ + field application [ms] (included in model_update_ms)
+  double nonrigid_ms = 0.0;           ///< BCPD++ [ms] (the field's application is in model_update_ms)
   double nonrigid_max_displacement = 0.0;  ///< [m] largest displacement vs the tracked transform
   std::uint64_t version = 0;          ///< ModelState version published (0 when not)
   Affine3 T_psmbase_model = Affine3::Identity();

@@ -83,9 +83,29 @@ void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo
   current_.store(back, std::memory_order_seq_cst);
 }
 
-UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices) {
+namespace {
+/// Empty when T is a usable pose (finite, s > 0, R a rotation), else the reason.
+std::string pose_error(const Similarity3& T) {
+  const bool finite = std::isfinite(T.s) && T.R.allFinite() && T.t.allFinite();
+  const double ortho = finite ? (T.R.transpose() * T.R - Mat3::Identity()).cwiseAbs().maxCoeff() : 0.0;
+  if (!finite) return "non-finite pose";
+  if (!(T.s > 0.0)) return "scale must be > 0";
+  if (ortho > 1e-6 || T.R.determinant() <= 0.0) return "R is not a rotation (orthonormality error or det <= 0)";
+  return {};
+}
+}  // namespace
+
+UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices) { return update(vertices, Similarity3::identity()); }
+
+UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices, const Similarity3& pose) {
   std::lock_guard<std::mutex> lock(writer_);
   UpdateResult res;
+  if (auto why = pose_error(pose); !why.empty()) {
+    res.version = slots_[current_.load()].snap.version;
+    res.status = UpdateStatus::InvalidPose;
+    res.reason = why;
+    return res;
+  }
   const Snapshot& cur = slots_[current_.load()].snap;
   res.version = cur.version;
   if (vertices.size() != cur.topology->num_vertices) {
@@ -114,7 +134,7 @@ UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices) {
     res.reason = "vertex " + std::to_string(bad) + " is not finite";
     return res;  // the slot is not published; the previous snapshot stays current
   }
-  fill_and_publish(cur.topology, nullptr, res);
+  fill_and_publish(cur.topology, nullptr, res, pose);
   return res;
 }
 
@@ -125,13 +145,9 @@ UpdateResult ProximityModel::update_pose(const Similarity3& T) {
   const Snapshot& cur = slots_[cur_i].snap;
   res.version = cur.version;
   res.max_kappa = cur.max_kappa;
-  const bool finite = std::isfinite(T.s) && T.R.allFinite() && T.t.allFinite();
-  const double ortho = finite ? (T.R.transpose() * T.R - Mat3::Identity()).cwiseAbs().maxCoeff() : 0.0;
-  if (!finite || !(T.s > 0.0) || ortho > 1e-6 || T.R.determinant() <= 0.0) {
+  if (auto why = pose_error(T); !why.empty()) {
     res.status = UpdateStatus::InvalidPose;
-    res.reason = !finite ? "non-finite pose"
-                 : !(T.s > 0.0) ? "scale must be > 0"
-                                : "R is not a rotation (orthonormality error or det <= 0)";
+    res.reason = why;
     return res;
   }
   const int back = 1 - cur_i;

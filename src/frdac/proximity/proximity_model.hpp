@@ -113,6 +113,9 @@ class ProximityModel {
   /// Publishes new vertex positions (same count and order as the build mesh): refit per the mode,
   /// then an atomic swap. On invalid input returns the status and keeps the previous snapshot.
   UpdateResult update(const std::vector<Vec3>& vertices);
+  /// The same with the new positions as the base and `T_current_base` as the pose, in one publish
+  /// (no query ever sees the base without its pose). Pose rules as in update_pose.
+  UpdateResult update(const std::vector<Vec3>& base_vertices, const Similarity3& T_current_base);
 
   /// Publishes "current mesh = T_current_base * base" (see the file comment). `T.R` must be a
   /// rotation (orthonormal to 1e-6, det +1) and `T.s` > 0 and finite; otherwise InvalidPose and the

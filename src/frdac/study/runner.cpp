@@ -100,7 +100,8 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.registration.reuse_correspondences = c.registration.fpfh_first_round_only;
   p.registration.refine_affine = c.registration.affine_refinement;
   p.nonrigid.enabled = c.registration.nonrigid;
-  p.prediction.enabled = m == Method::Ours && c.ours.predict_motion;
+  // The paper-faithful single loop has no latency compensation (the paper had none).
+  p.prediction.enabled = m == Method::Ours && c.ours.predict_motion && !c.loop.paper_faithful_single_loop;
   p.nonrigid.bcpp = nonrigid::phantom_bcpp_config();
   p.dibs.tree.stretch_factor = c.ours.dibs_stretch_factor;
   p.ctg_radius = c.ours.ctg_radius;
