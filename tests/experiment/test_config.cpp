@@ -116,7 +116,7 @@ TEST(StudyConfig, SaveLoadRoundTripIsExact) {
   c.surgeon.constrained_step = fe::ConstrainedStep::ComplianceClipped;
   c.camera.hfov = 0.987654321;
   c.loop.paper_faithful_single_loop = true;
-  c.loop.single_loop_period_ryden = 0.0315;
+  c.loop.single_loop_period_ryden = 0.031;
   c.phantom.source = "/data/my \"aorta\".ply";
   c.phantom.unit = "mm";
   c.scenarios.resize(2);
