@@ -214,7 +214,27 @@ bool FrdacPipeline::refine_nonrigid(const PointCloud& cloud_ds, const Affine3& T
   return true;
 }
 
+void FrdacPipeline::retire(std::shared_ptr<const ModelState> old) noexcept {
+  if (!old) return;
+  const std::size_t t = retired_.tail.load(std::memory_order_relaxed);
+  if (t - retired_.head.load(std::memory_order_acquire) < RetiredRing::kSlots) {
+    retired_.slot[t % RetiredRing::kSlots] = std::move(old);  // the slot is empty: nothing is freed here
+    retired_.tail.store(t + 1, std::memory_order_release);
+  }
+  // else the ring is full (eight model changes without a camera frame cannot happen: every change is
+  // a frame); `old` is then released here, the only case in which the tick frees a state.
+}
+
+void FrdacPipeline::drain_retired() noexcept {
+  const std::size_t t = retired_.tail.load(std::memory_order_acquire);
+  for (std::size_t h = retired_.head.load(std::memory_order_relaxed); h != t; ++h) {
+    retired_.slot[h % RetiredRing::kSlots].reset();
+    retired_.head.store(h + 1, std::memory_order_release);
+  }
+}
+
 FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, double t_delivered) noexcept {
+  drain_retired();
   FrameReport rep;
   Stopwatch total;
   rep.t_capture = cloud_camera.stamp;
@@ -396,6 +416,7 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
     supervisor_.on_frame(ev->t_capture, ev->t_delivered, ev->ok, ev->cause, ev->reason);
   }
   if (auto s = state_.load(); s && (!current_ || s->version != current_->version)) {
+    retire(std::move(current_));
     current_ = std::move(s);
     out.new_model = true;
     out.registration_ms = current_->registration_ms;

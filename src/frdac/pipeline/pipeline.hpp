@@ -25,6 +25,7 @@
 /// that sees a new cloud (once per camera frame, 1,000 points). Nothing throws out of either call:
 /// failures are statuses, and the supervisor turns them into safe outputs (hold, zero force).
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <limits>
@@ -204,6 +205,11 @@ class FrdacPipeline {
  private:
   struct ModelState;
   struct FrameEvent;
+  /// Hands a model state the tick no longer uses to the camera half, which frees it (so the tick
+  /// never frees the vectors of a state). Haptic thread only.
+  void retire(std::shared_ptr<const ModelState> old) noexcept;
+  /// Frees the retired states (camera thread, at the start of each frame).
+  void drain_retired() noexcept;
   /// BCPD++ from the tracked transform; fills nr_displacement_ and returns true when usable.
   bool refine_nonrigid(const PointCloud& cloud_ds, const Affine3& T_camera_model, FrameReport& rep);
 
@@ -238,6 +244,12 @@ class FrdacPipeline {
   control::VirtualSurgeon surgeon_;
   SafetySupervisor supervisor_;
   std::shared_ptr<const ModelState> current_;
+  /// Single-producer (tick) single-consumer (camera half) ring of retired model states.
+  struct RetiredRing {
+    static constexpr std::size_t kSlots = 8;
+    std::array<std::shared_ptr<const ModelState>, kSlots> slot;
+    std::atomic<std::size_t> head{0}, tail{0};
+  } retired_;
   std::uint64_t seen_event_ = 0;
   bool have_prev_tip_ = false;
   Vec3 prev_tip_ = Vec3::Zero();
