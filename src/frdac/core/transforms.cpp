@@ -13,14 +13,13 @@ double rotation_angle(const Mat3& R) {
   return std::atan2(0.5 * w.norm(), c);
 }
 
-bool umeyama(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, bool with_scale,
-             Similarity3& T_dst_src, const std::vector<double>* weights) {
-  const std::size_t n = src.size();
-  if (n < 3 || dst.size() != n || (weights && weights->size() != n)) return false;
+bool umeyama(const Vec3* src, const Vec3* dst, std::size_t n, bool with_scale, Similarity3& T_dst_src,
+             const double* weights) {
+  if (n < 3) return false;
   double wsum = 0.0;
   Vec3 ms = Vec3::Zero(), md = Vec3::Zero();
   for (std::size_t i = 0; i < n; ++i) {
-    const double w = weights ? (*weights)[i] : 1.0;
+    const double w = weights ? weights[i] : 1.0;
     if (!(w >= 0.0) || !std::isfinite(w)) return false;
     wsum += w;
     ms += w * src[i];
@@ -32,7 +31,7 @@ bool umeyama(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, bool wi
   Mat3 H = Mat3::Zero();
   double var_s = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    const double w = weights ? (*weights)[i] : 1.0;
+    const double w = weights ? weights[i] : 1.0;
     const Vec3 a = src[i] - ms, b = dst[i] - md;
     H += w * b * a.transpose();
     var_s += w * a.squaredNorm();

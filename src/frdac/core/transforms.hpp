@@ -7,6 +7,7 @@
 /// `p_a = T_a_b * p_b`. All translations are in metres.
 
 #include <Eigen/Geometry>
+#include <cstddef>
 #include <vector>
 
 #include "frdac/core/types.hpp"
@@ -54,7 +55,14 @@ template <typename Transform>
 /// Closed-form least-squares similarity (Umeyama 1991) mapping `src` onto `dst` (same size >= 3),
 /// optionally with per-pair weights. With `with_scale == false` returns s = 1 (Kabsch).
 /// Returns false when the problem is degenerate (fewer than 3 pairs, collinear, zero weight).
-bool umeyama(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, bool with_scale,
-             Similarity3& T_dst_src, const std::vector<double>* weights = nullptr);
+/// Allocates nothing; the pointer form serves fixed-size arrays (the 1 kHz motion prediction).
+/// (Pointer + count rather than std::span: the ROS adapter includes this header as C++17.)
+bool umeyama(const Vec3* src, const Vec3* dst, std::size_t n, bool with_scale, Similarity3& T_dst_src,
+             const double* weights = nullptr);
+inline bool umeyama(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, bool with_scale,
+                    Similarity3& T_dst_src, const std::vector<double>* weights = nullptr) {
+  if (dst.size() != src.size() || (weights && weights->size() != src.size())) return false;
+  return umeyama(src.data(), dst.data(), src.size(), with_scale, T_dst_src, weights ? weights->data() : nullptr);
+}
 
 }  // namespace frdac

@@ -1,7 +1,6 @@
 #include "frdac/pipeline/motion_predictor.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -9,31 +8,11 @@
 namespace frdac::pipeline {
 namespace {
 
-/// Least-squares similarity mapping the four points `a` onto `b` (Umeyama with scale), fixed size so
-/// the haptic tick allocates nothing. Identity when degenerate.
+/// The similarity that maps the four points `a` onto `b` (least squares, with scale; frdac::umeyama
+/// allocates nothing). Identity when degenerate.
 Similarity3 fit_similarity(const std::array<Vec3, 4>& a, const std::array<Vec3, 4>& b) {
-  Vec3 ca = Vec3::Zero(), cb = Vec3::Zero();
-  for (int i = 0; i < 4; ++i) {
-    ca += a[i];
-    cb += b[i];
-  }
-  ca /= 4.0;
-  cb /= 4.0;
-  Mat3 H = Mat3::Zero();
-  double var_a = 0.0;
-  for (int i = 0; i < 4; ++i) {
-    H += (b[i] - cb) * (a[i] - ca).transpose();
-    var_a += (a[i] - ca).squaredNorm();
-  }
-  if (!(var_a > 0.0)) return Similarity3::identity();
-  Eigen::JacobiSVD<Mat3> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Mat3 D = Mat3::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0) D(2, 2) = -1.0;
   Similarity3 T;
-  T.R = svd.matrixU() * D * svd.matrixV().transpose();
-  T.s = (svd.singularValues().asDiagonal() * D).trace() / var_a;
-  T.t = cb - T.s * (T.R * ca);
-  if (!T.R.allFinite() || !T.t.allFinite() || !(T.s > 0.0)) return Similarity3::identity();
+  if (!umeyama(a.data(), b.data(), a.size(), true, T) || !T.R.allFinite() || !T.t.allFinite()) return Similarity3::identity();
   return T;
 }
 
