@@ -17,6 +17,11 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# Hidden symbols: our Eigen template instantiations (built with -march=x86-64-v3, 32-byte alignment)
+# must not be exported, or a shared library built with another Eigen ABI (Debian's Open3D: SSE,
+# 16-byte alignment) binds to them and crashes (seen: FGR's LDLT solve segfaulting in our copy).
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 include(GNUInstallDirs)

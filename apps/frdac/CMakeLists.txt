@@ -12,4 +12,8 @@ if(FRDAC_BUILD_TESTS)
            COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/test_study_registration
                    -P ${PROJECT_SOURCE_DIR}/tests/cli/study_registration.cmake)
   set_tests_properties(Cli.StudyRegistrationWritesJsonTableAndFigure PROPERTIES TIMEOUT 300)
+  add_test(NAME Cli.BenchRegistrationRunsWithTheOpen3DAnchors
+           COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DNM=${CMAKE_NM}
+                   -P ${PROJECT_SOURCE_DIR}/tests/cli/bench_registration.cmake)
+  set_tests_properties(Cli.BenchRegistrationRunsWithTheOpen3DAnchors PROPERTIES TIMEOUT 300)
 endif()
