@@ -138,6 +138,8 @@ camera:                   # depth camera (Acusense-like) [A unless stated]
   sigma_z_500_m: 0.00025  # [m] axial depth-noise SD at 0.5 m (scaled by noise_scale)
   min_range_m: 0.3        # [m] nearest valid depth
   max_range_m: 1          # [m] farthest valid depth
+  flying_blend_probability: 0.5  # a flying pixel (depth jump > 5 mm to a 4-neighbour, e.g. at the instrument's
+                                 # silhouette) is kept at a blended depth with this probability, else dropped [A, spec 3 (d)]
 
 robot:                    # simulated dVRK PSM1, Cartesian level [A]
   latency_s: 0.01         # [s] command delay

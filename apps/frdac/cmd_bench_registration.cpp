@@ -46,6 +46,7 @@ struct Options {
   bool similarity_only = false;
   bool open3d = true;
   bool json = false;
+  double flying_blend = sim::CameraConfig{}.flying_blend_probability;
 };
 
 double median(std::vector<double> v) {
@@ -149,6 +150,7 @@ void run(const Options& o) {
   sim::CameraConfig ccfg;
   ccfg.seed = derive_seed(o.seed, 3);
   ccfg.scale_noise(o.noise_scale);
+  ccfg.flying_blend_probability = o.flying_blend;
   sim::DepthCamera camera(ccfg, T_world_camera);
   const std::string why = camera.set_tissue(mesh);
   if (!why.empty()) {
@@ -316,7 +318,7 @@ void run(const Options& o) {
   j["machine"] = cli::machine_description() + "; single-threaded (Open3D OMP threads = 1)";
   j["bench"] = "registration";
   j["config"] = {{"seed", o.seed},
-                 {"noise_scale", o.noise_scale},
+                 {"noise_scale", o.noise_scale}, {"flying_blend_probability", o.flying_blend},
                  {"level", phantom::level_name(level)},
                  {"frames", o.frames},
                  {"frame_period_s", period},
@@ -351,6 +353,9 @@ void add(cli::Parents& p) {
   c->add_flag("--paper-literal-radii", o->paper_literal_radii, "normals 0.06 m / features 0.02 m (paper's labels)");
   c->add_flag("--similarity-only", o->similarity_only, "paper-faithful: no 12-dof affine refinement");
   c->add_flag("!--no-open3d", o->open3d, "skip the Open3D anchors");
+  c->add_option("--flying-blend", o->flying_blend,
+                "probability that a flying pixel is kept at a blended depth (mixed pixel) instead of dropped")
+      ->check(CLI::Range(0.0, 1.0));
   c->callback([o] { run(*o); });  // main() reports any exception and exits 1
 }
 

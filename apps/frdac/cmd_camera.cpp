@@ -113,6 +113,7 @@ void add(frdac::cli::Parents& p) {
     j["tool_hits"] = frame.tool_hits;
     j["dropped"] = {{"range", frame.dropped_range}, {"grazing", frame.dropped_grazing}, {"random", frame.dropped_random},
                     {"shadow", frame.dropped_shadow}, {"flying", frame.dropped_flying}};
+    j["blended_flying"] = frame.blended_flying;
     j["outliers"] = frame.outliers;
     j["frame"] = "camera optical (z forward, x right, y down), metres";
     j["phantom_ms"] = gen_ms;

@@ -208,6 +208,53 @@ TEST(DepthCamera, ToolOccludesAndShadowsTheTissue) {
   EXPECT_EQ(cam.capture(0.0, 0).cloud.size(), without.cloud.size());
 }
 
+TEST(DepthCamera, FlyingPixelsAreDroppedOrBlendedBetweenTheTwoDepths) {
+  // Tool in front of a plane: the plane's pixels next to the tool's silhouette see a depth jump of
+  // ~0.1 m, far beyond flying_jump. Noiseless, so any point off the plane is a mixed pixel.
+  const ToolPose tool{Vec3(0.06, 0.01, 0.30), Vec3(0.0, 0.0, 0.42)};
+  auto render = [&](double p_blend) {
+    CameraConfig c = noiseless();
+    c.random_dropout = 0.0;
+    c.projector_shadow = false;
+    c.flying_blend_probability = p_blend;
+    DepthCamera cam(c, kIdentity);
+    EXPECT_TRUE(cam.set_tissue(make_plane(Vec3(0, 0, 0.5), Vec3(0, 0, -1), 0.6, 2)).empty());
+    cam.set_tool(tool);
+    return cam.capture(0.0, 0);
+  };
+  const auto all = render(1.0), none = render(0.0), half = render(0.5);
+  auto off_plane = [](const CameraFrame& f) {
+    std::size_t n = 0;
+    for (const auto& q : f.cloud.points) {
+      if (q.z() < 0.5 - 1e-9) {
+        ++n;
+        EXPECT_GT(q.z(), 0.30 - 1e-9);   // between the tool's nearest depth and the plane
+      }
+      EXPECT_LT(q.z(), 0.5 + 1e-9);      // never behind the plane
+    }
+    return n;
+  };
+  // p = 1: every flying pixel is kept, floating between the two surfaces, and labelled tissue.
+  EXPECT_GT(all.blended_flying, 100u);
+  EXPECT_EQ(all.dropped_flying, 0u);
+  EXPECT_EQ(off_plane(all), all.blended_flying);
+  for (auto s : all.source) EXPECT_EQ(s, HitSource::Tissue);
+  // p = 0: the same pixels are dropped instead (the random streams are the same up to that choice).
+  EXPECT_EQ(none.blended_flying, 0u);
+  EXPECT_EQ(none.dropped_flying, all.blended_flying);
+  EXPECT_EQ(off_plane(none), 0u);
+  EXPECT_EQ(none.cloud.size() + all.blended_flying, all.cloud.size());
+  // p = 0.5: about half of them are kept.
+  const std::size_t flying = half.blended_flying + half.dropped_flying;
+  EXPECT_EQ(flying, all.blended_flying);
+  EXPECT_NEAR(static_cast<double>(half.blended_flying) / static_cast<double>(flying), 0.5, 0.1);
+  EXPECT_EQ(off_plane(half), half.blended_flying);
+  // A bad probability is a configuration error.
+  CameraConfig bad;
+  bad.flying_blend_probability = 1.5;
+  EXPECT_FALSE(bad.validate().empty());
+}
+
 TEST(DepthCamera, FramesAreReproducibleForASeed) {
   auto render = [](std::uint64_t seed, std::uint64_t frame) {
     CameraConfig c;

@@ -158,6 +158,15 @@ TEST(HandEyeCalibration, ZeroNoiseIsExact) {
   EXPECT_LT(rep.error.camera_origin, 1e-9);
   EXPECT_LT(rep.estimate.rms_residual, 1e-9);
   EXPECT_LT(rep.mean_centre_error, 1e-9);
+  // The exactness comes from eroding the fiducial blobs: the camera keeps mixed pixels on the
+  // spheres' rims (here all of them), and fitting those moves the centres.
+  cam.flying_blend_probability = 1.0;
+  const auto eroded = simulate_hand_eye_calibration(SceneConfig::default_scene(), cam, psm, cc);
+  ASSERT_TRUE(eroded.estimate.ok());
+  EXPECT_LT(eroded.mean_centre_error, 1e-9);
+  cc.erode_fiducial_blobs = false;
+  const auto raw = simulate_hand_eye_calibration(SceneConfig::default_scene(), cam, psm, cc);
+  EXPECT_GT(raw.mean_centre_error, 1e-6);
 }
 
 TEST(HandEyeCalibration, DegradesGracefullyWithNoise) {

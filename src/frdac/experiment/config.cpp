@@ -342,6 +342,7 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
     s.read("sigma_z_500_m", c.camera.sigma_z_500);
     s.read("min_range_m", c.camera.min_range);
     s.read("max_range_m", c.camera.max_range);
+    s.read("flying_blend_probability", c.camera.flying_blend_probability);
   });
   section(r, "robot", [&](MapReader& s) {
     s.read("latency_s", c.robot.latency);
@@ -595,6 +596,7 @@ std::string validate(const StudyConfig& c) {
   k.positive("camera.min_range_m", c.camera.min_range);
   k.require(c.camera.max_range > c.camera.min_range, "camera.max_range_m", fmt_double(c.camera.max_range),
             "must be > camera.min_range_m");
+  k.range("camera.flying_blend_probability", c.camera.flying_blend_probability, 0.0, 1.0);
   k.non_negative("robot.latency_s", c.robot.latency);
   k.positive("robot.v_max_m_per_s", c.robot.v_max);
   k.non_negative("robot.tau_s", c.robot.tau);
@@ -706,6 +708,8 @@ std::string to_yaml(const StudyConfig& c) {
   w.num(1, "sigma_z_500_m", c.camera.sigma_z_500, "[m]");
   w.num(1, "min_range_m", c.camera.min_range, "[m]");
   w.num(1, "max_range_m", c.camera.max_range, "[m]");
+  w.num(1, "flying_blend_probability", c.camera.flying_blend_probability,
+        "a flying pixel (depth jump > 5 mm) is kept at a blended depth with this probability, else dropped");
   w.line(0, "robot", "", "");
   w.num(1, "latency_s", c.robot.latency, "[s]");
   w.num(1, "v_max_m_per_s", c.robot.v_max, "[m/s]");
@@ -804,7 +808,8 @@ bool operator==(const StudyConfig& a, const StudyConfig& b) {
          angle_eq(a.camera.hfov, b.camera.hfov) && a.camera.standoff == b.camera.standoff &&
          a.camera.latency == b.camera.latency && a.camera.latency_jitter == b.camera.latency_jitter &&
          a.camera.sigma_z_500 == b.camera.sigma_z_500 && a.camera.min_range == b.camera.min_range &&
-         a.camera.max_range == b.camera.max_range && a.robot.latency == b.robot.latency &&
+         a.camera.max_range == b.camera.max_range &&
+         a.camera.flying_blend_probability == b.camera.flying_blend_probability && a.robot.latency == b.robot.latency &&
          a.robot.v_max == b.robot.v_max && a.robot.tau == b.robot.tau && a.robot.bias_rms == b.robot.bias_rms &&
          a.robot.jitter == b.robot.jitter && a.calibration.pairs == b.calibration.pairs &&
          a.loop.haptic_rate_hz == b.loop.haptic_rate_hz && a.loop.camera_rate_hz == b.loop.camera_rate_hz &&

@@ -115,6 +115,8 @@ struct CameraConfig {
   double sigma_z_500 = 0.00025;    ///< [m] axial noise SD at 0.5 m (scaled by noise_scale) [A]
   double min_range = 0.3;          ///< [m] [A]
   double max_range = 1.0;          ///< [m] [A]
+  double flying_blend_probability = 0.5;  ///< a flying pixel (depth jump > 5 mm to a neighbour) is kept at a
+                                          ///< blended depth with this probability, else dropped [A, spec 3 (d)]
 };
 
 /// Simulated PSM (specs/simulator.md 4.1, all [A]).

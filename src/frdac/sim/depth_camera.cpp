@@ -61,6 +61,8 @@ std::string CameraConfig::validate() const {
   if (!(random_dropout >= 0.0 && random_dropout <= 1.0)) return "random_dropout must be in [0, 1]";
   if (!(outlier_fraction >= 0.0 && outlier_fraction <= 1.0) || !(outlier_range >= 0.0)) return "outlier parameters out of range";
   if (!(flying_jump > 0.0)) return "flying_jump must be > 0";
+  if (!(flying_blend_probability >= 0.0 && flying_blend_probability <= 1.0))
+    return "flying_blend_probability must be in [0, 1]";
   if (!std::isfinite(baseline)) return "baseline must be finite";
   if (tool.segments < 3 || !(tool.shaft_radius > 0.0) || !(tool.jaw_length > 0.0)) return "tool geometry invalid";
   if (build_threads < 1) return "build_threads must be >= 1";
@@ -327,6 +329,7 @@ void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, Cam
   out.frame_index = frame_index;
   out.hits = out.tool_hits = out.candidates = 0;
   out.dropped_range = out.dropped_grazing = out.dropped_random = out.dropped_shadow = out.dropped_flying = 0;
+  out.blended_flying = 0;
   out.outliers = 0;
   const int W = cfg.width, H = cfg.height;
   out.rays = static_cast<std::size_t>(W) * static_cast<std::size_t>(H);
@@ -453,19 +456,26 @@ void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, Cam
       if (z < cfg.z_min || z > cfg.z_max) { ++out.dropped_range; continue; }
       if (u_graze >= cfg.grazing_keep_probability(theta)) { ++out.dropped_grazing; continue; }
       if (u_rand < cfg.random_dropout) { ++out.dropped_random; continue; }
+      double z_pt = z;   // depth the point is placed at (differs from z for a mixed pixel)
       if (cfg.drop_flying_pixels) {
-        bool flying = false;
+        double jump = 0.0;   // the largest 4-neighbour depth jump beyond the threshold (signed)
         auto check = [&](int rr, int cc2) {
           if (rr < 0 || rr >= H || cc2 < 0 || cc2 >= W) return;
           const std::size_t j = static_cast<std::size_t>(rr) * static_cast<std::size_t>(W) + static_cast<std::size_t>(cc2);
-          if (src[j] != kNoHit && std::abs(depth[j] - z) > cfg.flying_jump) flying = true;
+          const double dz = depth[j] - z;
+          if (src[j] != kNoHit && std::abs(dz) > cfg.flying_jump && std::abs(dz) > std::abs(jump)) jump = dz;
         };
         check(r - 1, c); check(r + 1, c); check(r, c - 1); check(r, c + 1);
-        if (flying) { ++out.dropped_flying; continue; }
+        if (jump != 0.0) {
+          const double u_blend = uni(rng), w = uni(rng);
+          if (u_blend >= cfg.flying_blend_probability) { ++out.dropped_flying; continue; }
+          z_pt = z + w * jump;
+          ++out.blended_flying;
+        }
       }
       const Vec3 d = R * Vec3(ray_x[static_cast<std::size_t>(c)], ray_y[static_cast<std::size_t>(r)], 1.0);
       if (shadow) {
-        const Vec3 p = o + z * d;
+        const Vec3 p = o + z_pt * d;
         const Vec3 dp = p - o_proj;
         const double len = dp.norm();
         RTCRay ray;
@@ -484,7 +494,7 @@ void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, Cam
       // Noise: axial along the ray (depth), lateral in the image plane, outliers, quantisation.
       const double n_ax = gauss(rng), n_u = gauss(rng), n_v = gauss(rng);
       const double u_out = uni(rng), u_out_val = uni(rng);
-      double zn = z + cfg.sigma_axial(z, theta) * n_ax + cfg.translucency_bias;
+      double zn = z_pt + cfg.sigma_axial(z_pt, theta) * n_ax + cfg.translucency_bias;
       if (u_out < cfg.outlier_fraction) {
         zn += (2.0 * u_out_val - 1.0) * cfg.outlier_range;
         ++out.outliers;

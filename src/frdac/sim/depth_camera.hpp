@@ -17,8 +17,12 @@
 ///    then depth quantisation. theta is the angle between the ray and the hit face's normal.
 ///  - Dropouts: depth outside [z_min, z_max]; grazing (keep prob 1 below 60 deg, linear to 0 at 80 deg);
 ///    random loss; projector shadow (a ray from the projector, offset by the baseline along +x_C, must
-///    reach the point unoccluded); flying pixels (a 4-neighbour depth jump above a threshold). Optional
-///    outliers displace a point along its ray uniformly within +-outlier_range.
+///    reach the point unoccluded); flying pixels (a 4-neighbour depth jump above a threshold): each is
+///    either dropped or, with probability flying_blend_probability, kept as a mixed pixel at a depth
+///    blended between its own and that neighbour's (spec 3 (d); such points float between the two
+///    surfaces, e.g. beside the instrument's silhouette, and are labelled with the pixel's own
+///    source, as a segmentation of the instrument would miss them). Optional outliers displace a
+///    point along its ray uniformly within +-outlier_range.
 ///  - Points on the instrument are dropped by default (emulated segmentation) or kept.
 ///  - Deterministic: frame k uses the stream derive_seed(seed, k); rows use sub-streams, so results
 ///    do not depend on anything but (seed, frame index, geometry, config).
@@ -67,8 +71,10 @@ struct CameraConfig {
   double random_dropout = 0.01;       ///< probability of losing any valid pixel
   bool projector_shadow = true;       ///< drop points the projector cannot see
   double baseline = 0.050;            ///< camera-projector offset along +x_C [m]
-  bool drop_flying_pixels = true;     ///< drop pixels with a 4-neighbour depth jump > flying_jump
+  bool drop_flying_pixels = true;     ///< handle pixels with a 4-neighbour depth jump > flying_jump (false: keep them exact)
   double flying_jump = 0.005;         ///< [m]
+  double flying_blend_probability = 0.5;  ///< probability that a flying pixel is kept at a blended depth
+                                          ///< z + w (z_nb - z), w ~ U(0, 1), instead of dropped [spec 3 (d)]
   double outlier_fraction = 0.0;      ///< probability that a kept point becomes an outlier
   double outlier_range = 0.020;       ///< [m] outliers move uniformly within +- this along the ray
   // Instrument
@@ -120,6 +126,7 @@ struct CameraFrame {
   std::size_t candidates = 0;             ///< hits that could give a point (tissue, fiducials, tool if kept)
   std::size_t dropped_range = 0, dropped_grazing = 0, dropped_random = 0, dropped_shadow = 0,
               dropped_flying = 0;
+  std::size_t blended_flying = 0;         ///< flying pixels kept at a blended depth (mixed pixels)
   std::size_t outliers = 0;
   double render_ms = 0.0;                 ///< wall time of the capture call [ms]
   /// Fraction of candidate pixels that were dropped (range, grazing, random, shadow, flying).

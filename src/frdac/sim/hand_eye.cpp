@@ -160,6 +160,8 @@ CalibrationReport simulate_hand_eye_calibration(const SceneConfig& scene, Camera
   std::vector<Vec3> pc, pr;
   CameraFrame frame;
   std::vector<Vec3> near_pts, far_pts;
+  constexpr std::uint8_t kNoLabel = 0xFF;
+  std::vector<std::uint8_t> label;   // pixel -> source of its point (kNoLabel: no point)
   for (int k = 0; k < cfg.pairs; ++k) {
     CalibrationPose pose;
     // Uniform direction on the spherical cap around -z_R, uniform distance.
@@ -188,9 +190,24 @@ CalibrationReport simulate_hand_eye_calibration(const SceneConfig& scene, Camera
     cam.capture(psm.time(), static_cast<std::uint64_t>(k), frame);
     near_pts.clear();
     far_pts.clear();
+    if (cfg.erode_fiducial_blobs) {
+      label.assign(static_cast<std::size_t>(camera.width) * static_cast<std::size_t>(camera.height), kNoLabel);
+      for (std::size_t i = 0; i < frame.cloud.size(); ++i) label[frame.pixel[i]] = static_cast<std::uint8_t>(frame.source[i]);
+    }
+    auto interior = [&](std::size_t i) {
+      if (!cfg.erode_fiducial_blobs) return true;
+      const auto W = static_cast<std::size_t>(camera.width), H = static_cast<std::size_t>(camera.height);
+      const std::size_t px = frame.pixel[i], r = px / W, c = px % W;
+      if (r == 0 || c == 0 || r + 1 >= H || c + 1 >= W) return false;
+      const std::uint8_t s = label[px];
+      return label[px - 1] == s && label[px + 1] == s && label[px - W] == s && label[px + W] == s;
+    };
     for (std::size_t i = 0; i < frame.cloud.size(); ++i) {
-      if (frame.source[i] == HitSource::FiducialNear) near_pts.push_back(frame.cloud.points[i]);
-      else if (frame.source[i] == HitSource::FiducialFar) far_pts.push_back(frame.cloud.points[i]);
+      if (frame.source[i] == HitSource::FiducialNear) {
+        if (interior(i)) near_pts.push_back(frame.cloud.points[i]);
+      } else if (frame.source[i] == HitSource::FiducialFar) {
+        if (interior(i)) far_pts.push_back(frame.cloud.points[i]);
+      }
     }
     pose.points_near = near_pts.size();
     pose.points_far = far_pts.size();

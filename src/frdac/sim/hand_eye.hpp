@@ -75,6 +75,10 @@ struct CalibrationConfig {
   int camera_width = 1280;              ///< calibration renders at the sensor resolution
   int camera_height = 800;
   SphereFitConfig sphere_fit{0.0, 10, 40};   ///< known radii are filled in per sphere
+  /// Erode each fiducial's pixel blob by one pixel before the sphere fit: a fiducial point is used
+  /// only when its four neighbour pixels are points of the same fiducial. This is the usual guard
+  /// against mixed ("flying") pixels on a blob's rim, which the camera blends toward the background.
+  bool erode_fiducial_blobs = true;
   HandEyeConfig estimator;
 };
 

@@ -43,6 +43,7 @@ sim::CameraConfig camera_config(const experiment::StudyConfig& c, std::uint64_t 
   cc.z_max = c.camera.max_range;
   cc.sigma_z_ref = c.camera.sigma_z_500;
   cc.z_ref = 0.5;
+  cc.flying_blend_probability = c.camera.flying_blend_probability;
   cc.seed = seed;
   cc.scale_noise(c.noise_scale);
   return cc;
