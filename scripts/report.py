@@ -920,8 +920,10 @@ def findings(study):
             items.append((lower, f"{s}: d_traj ours {fmt(o.get('d_traj_mm'))} mm vs Rydén {fmt(r.get('d_traj_mm'))} mm "
                                  f"(Welch p={fmt_p(p)}, {sig_label(p)})"))
             faster = (o.get("run_time_s") or 0) < (r.get("run_time_s") or 0)
-            items.append((faster, f"{s}: run time ours {fmt(o.get('run_time_s'), 1)} s vs Rydén "
-                                  f"{fmt(r.get('run_time_s'), 1)} s"))
+            pt = sc.get("p_value_run_time")
+            ptxt = f" (Welch p={fmt_p(pt)}, {sig_label(pt)})" if pt is not None else ""
+            items.append((faster, f"{s}: run time ours {fmt(o.get('run_time_s'), 2)} s vs Rydén "
+                                  f"{fmt(r.get('run_time_s'), 2)} s{ptxt}"))
             items.append((None, f"{s}: Rydén completed {r.get('completed')}/{r.get('runs')} runs, "
                                 f"{r.get('violations_true_surface')} ticks below its d_safe on the true surface"))
     return items
@@ -940,6 +942,35 @@ table.t th{background:#f0f0f0}
 .bad{color:#b00020;font-weight:bold} figure{margin:1.5em 0} figure img{max-width:100%;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#444;max-width:900px} code{background:#f4f4f4;padding:0 .2em}
 """
+
+
+PAPER_LOOP_DIR = "paper-loop"
+
+
+def paper_loop_section(study):
+    """The paper's loop architecture replayed (scripts/study writes it to DIR/paper-loop with
+    config/study-paper-loop.yaml): its checks, next to this study's, and a link to its own report."""
+    root = os.path.join(study.root, PAPER_LOOP_DIR)
+    if not os.path.exists(os.path.join(root, "summary.json")):
+        return []
+    try:
+        replay = Study(root)
+    except (OSError, ValueError) as e:
+        return [f"<p class='note'>paper-loop replay present but unreadable: {html.escape(str(e))}</p>"]
+    parts = ["<h2>The paper's loop replayed: run time follows the loop rate</h2>",
+             "<p>The study above runs the constraint at 1 kHz, decoupled from the camera, with one hand speed "
+             "for both methods, so the run time cannot favour the cheaper AC evaluation. The paper ran one "
+             "sequential loop per method whose period was the registration plus the AC evaluation "
+             "(43.48 Hz ours, 35.71 Hz Rydén, Table I), one step per iteration. "
+             f"<a href='{PAPER_LOOP_DIR}/index.html'>This replay</a> "
+             f"(<a href='{PAPER_LOOP_DIR}/config.yaml'>config</a>: "
+             "<code>loop.paper_faithful_single_loop: true</code>, 1 mm steps free and constrained, the literal "
+             "unit step of Algorithm 1) runs the same scenarios that way, same seeds:</p><ul>"]
+    for ok, text in findings(replay):
+        mark = "" if ok is None else ("<span class='good'>✓</span> " if ok else "<span class='bad'>✗</span> ")
+        parts.append(f"<li>{mark}{html.escape(text)}</li>")
+    parts.append("</ul>")
+    return parts
 
 
 def write_page(study, figures, tables, out_dir):
@@ -963,6 +994,10 @@ def write_page(study, figures, tables, out_dir):
             mark = "" if ok is None else ("<span class='good'>✓</span> " if ok else "<span class='bad'>✗</span> ")
             parts.append(f"<li>{mark}{html.escape(text)}</li>")
         parts.append("</ul>")
+
+    replay = paper_loop_section(study)
+    if replay:
+        parts.extend(replay)
 
     parts.append("<h2>Tables</h2>")
     for t in tables:

@@ -91,6 +91,25 @@ TEST(StudyConfig, ShippedStudyYamlIsExactlyTheDefaults) {
   EXPECT_TRUE(c == fe::default_study_config()) << "config/study.yaml drifted from default_study_config()";
 }
 
+TEST(StudyConfig, ShippedPaperLoopYamlIsTheDefaultsInThePapersLoop) {
+  // config/study-paper-loop.yaml (scripts/study runs it): the default study in the paper's single
+  // loop at the Table I periods with 1 mm steps, nothing else changed.
+  const std::filesystem::path file = std::filesystem::path(FRDAC_SOURCE_DIR) / "config" / "study-paper-loop.yaml";
+  ASSERT_TRUE(std::filesystem::exists(file)) << file;
+  const auto c = fe::load_study_config(file.string());
+  EXPECT_EQ(fe::validate(c), "");
+  EXPECT_TRUE(c.loop.paper_faithful_single_loop);
+  EXPECT_DOUBLE_EQ(c.loop.single_loop_period_ours, 0.023);
+  EXPECT_DOUBLE_EQ(c.loop.single_loop_period_ryden, 0.028);
+  EXPECT_DOUBLE_EQ(c.surgeon.stride_max, 0.001);
+  EXPECT_EQ(c.surgeon.constrained_step, fe::ConstrainedStep::UnitMillimetre);
+  auto expected = fe::default_study_config();
+  expected.loop.paper_faithful_single_loop = true;
+  expected.surgeon.stride_max = 0.001;
+  expected.surgeon.constrained_step = fe::ConstrainedStep::UnitMillimetre;
+  EXPECT_TRUE(c == expected) << "config/study-paper-loop.yaml changes more than the loop and the step";
+}
+
 TEST(StudyConfig, EmptyDocumentGivesDefaults) {
   EXPECT_TRUE(fe::parse_study_config("") == fe::default_study_config());
   EXPECT_TRUE(fe::parse_study_config("# only a comment\n") == fe::default_study_config());

@@ -140,6 +140,28 @@ TEST(Report, SummaryOnlyDirectoryStillGivesAnIndex) {
   fs::remove_all(dir);
 }
 
+TEST(Report, PaperLoopReplayBesideTheStudyIsShownWithItsChecks) {
+  // scripts/study writes the paper's single-loop replay to DIR/paper-loop; the main index shows its
+  // checks and links its report. Without it, no such section.
+  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
+  const fs::path dir = fresh_dir("paper_loop");
+  ft::SyntheticStudyOptions opt;
+  opt.dynamic_runs = 2;
+  ft::write_synthetic_study(dir.string(), opt);
+  fs::remove_all(dir / "runs");
+  const fs::path log = dir / "report.log";
+  ASSERT_EQ(run_report(dir, log), 0) << slurp(log);
+  EXPECT_EQ(slurp(dir / "index.html").find("The paper's loop replayed"), std::string::npos);
+  ft::write_synthetic_study((dir / "paper-loop").string(), opt);
+  ASSERT_EQ(run_report(dir, log), 0) << slurp(log);
+  const std::string index = slurp(dir / "index.html");
+  const auto at = index.find("The paper's loop replayed");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_NE(index.find("href='paper-loop/index.html'"), std::string::npos);
+  EXPECT_NE(index.find("run time ours", at), std::string::npos);   // the replay's own checks follow
+  fs::remove_all(dir);
+}
+
 TEST(Report, MissingSummaryIsAnError) {
   if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
   const fs::path dir = fresh_dir("empty");

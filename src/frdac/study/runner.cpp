@@ -101,8 +101,10 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.registration.reuse_correspondences = c.registration.fpfh_first_round_only;
   p.registration.refine_affine = c.registration.affine_refinement;
   p.nonrigid.enabled = c.registration.nonrigid;
-  // The paper-faithful single loop has no latency compensation (the paper had none).
-  p.prediction.enabled = m == Method::Ours && c.ours.predict_motion && !c.loop.paper_faithful_single_loop;
+  // Latency compensation belongs to our method, not to the loop: it runs in the paper's single loop
+  // too (each iteration uses the model predicted at its own time); ours.predict_motion: false is
+  // the paper's method.
+  p.prediction.enabled = m == Method::Ours && c.ours.predict_motion;
   p.nonrigid.bcpp = nonrigid::phantom_bcpp_config();
   p.dibs.tree.stretch_factor = c.ours.dibs_stretch_factor;
   p.ctg_radius = c.ours.ctg_radius;
