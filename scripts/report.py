@@ -672,7 +672,14 @@ def fig10_ryden_guidance(study, out):
     change = np.flatnonzero(np.diff(ti) != 0)
     starts = np.concatenate([[0], change + 1])
     ends = np.concatenate([change + 1, [len(ti)]])
-    i = int(np.argmax(ends - starts))
+    # The stretch of one target with the most constrained ticks (then the longest): where the guidance
+    # acted. The approach to the first target from the home pose is excluded when the run has more.
+    vflag = c["violation"] > 0.5
+    cons = np.array([vflag[a:b].sum() for a, b in zip(starts, ends)], dtype=float)
+    score = cons * len(ti) + (ends - starts)
+    if len(starts) > 1:
+        score[ti[starts] == ti[0]] = -1.0
+    i = int(np.argmax(score))
     a_, b_ = max(0, starts[i] - 5), min(len(ti), ends[i] + 5)
     tip = xyz(c, "tip")[a_:b_]
     tgt = xyz(c, "target")[a_:b_]
@@ -702,14 +709,16 @@ def fig10_ryden_guidance(study, out):
     ax.set_zlabel("z [mm]")
     ax.legend(fontsize=7, loc="upper left")
     dur = c["t_s"][ends[i] - 1] - c["t_s"][starts[i]]
-    ax.set_title(f"Rydén guidance where the target stalled longest ({ends[i] - starts[i]} ticks, {dur:.1f} s)",
+    ax.set_title(f"Rydén guidance on one target (target {ti[starts[i]]}: {ends[i] - starts[i]} ticks, {dur:.1f} s, "
+                 f"{int(cons[i])} constrained)",
                  fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=130)
     plt.close(fig)
     n_c = int(viol.sum())
     return (f"Fig. 10 analogue: the Rydén run that struggled most ({s} run {k}, chosen by incompleteness, then run "
-            f"time); the stretch where the current target did not advance, with the direction of F_AC (red) on the "
+            f"time); the stretch of one target (after the approach from the home pose) with the most constrained "
+            f"ticks, with the direction of F_AC (red) on the "
             f"{n_c} constrained ticks and v_mov towards the target (violet). Arrows pointing away from the target "
             "show the false guidance the paper describes."), []
 
@@ -855,7 +864,7 @@ def table_tracking_safety(study):
         for m in METHODS:
             x = sc.get(m) or {}
             if not x.get("runs"):
-                rows.append([s, SHORT_LABEL[m], "0", "—", "—", "—", "—", "—", "—", "—", "—"])
+                rows.append([s, SHORT_LABEL[m], "0", "—", "—", "—", "—", "—", "—", "—", "—", "—"])
                 continue
             pm = ""
             if s == "static" and PAPER_STATIC[m]["d_traj_mm"] is not None:
@@ -873,22 +882,28 @@ def table_tracking_safety(study):
                          fmt(x.get("d_phantom_mm")) + ("" if sd_p is None else f" ± {sd_p:.2f}") + pp,
                          fmt(x.get("min_clearance_true_mm")), viol_s, fmt(x.get("d_safe_mm"), 1),
                          fmt(x.get("run_time_s"), 1), fmt(x.get("n_points"), 1),
-                         fmt(x.get("frequency_hz"), 1)])
+                         fmt(x.get("frequency_hz"), 1),
+                         "—" if x.get("false_constraint_ticks") is None else
+                         f'{x.get("false_constraint_ticks")} of {x.get("constrained_ticks")}'])
         t = sc.get("t_test_d_traj") or {}
         tp = sc.get("t_test_d_phantom") or {}
         rows.append([s, "<i>Welch t-test</i>", "",
                      f"t={fmt(t.get('t'))}, df={fmt(t.get('df'), 1)}, p={fmt_p(sc.get('p_value_d_traj'))} "
                      f"<b>{html.escape(sig_label(sc.get('p_value_d_traj')))}</b><br><small>{t.get('basis', '')}, {t.get('status', '')}</small>",
                      f"t={fmt(tp.get('t'))}, p={fmt_p(sc.get('p_value_d_phantom'))} <b>{html.escape(sig_label(sc.get('p_value_d_phantom')))}</b>",
-                     "", "", "", f"p={fmt_p(sc.get('p_value_run_time'))}", "", ""])
+                     "", "", "", f"p={fmt_p(sc.get('p_value_run_time'))}", "", "", ""])
     if not rows:
         raise Skip("no scenarios")
     head = ["scenario", "method", "completed", "d_traj [mm] (mean ± SD of run means)", "d_phantom [mm]",
             "min true clearance [mm]", "ticks below d_safe (true surface)", "d_safe [mm]", "run time [s]",
-            "n_points", "1/(reg + AC) [Hz]"]
+            "n_points", "1/(reg + AC) [Hz]", "false constraints (of constrained ticks)"]
     return ("Tracking accuracy and safety per scenario and method. d_phantom is each method's own measure (not "
             "comparable across methods, as in the paper); the true clearance is measured the same way for both. "
-            "t-tests are ours minus Rydén.", html_table(head, rows))
+            "t-tests are ours minus Rydén. A false constraint is a constrained tick whose true surface was more "
+            "than 3 mm beyond the method's engagement reach (ours: d_safe + margin; Rydén: r_f + proxy radius from "
+            "the tip, 8 mm of capsule clearance): "
+            "the method reacted to something that was not the tissue (Rydén: cloud points off the surface, "
+            "the paper's Fig. 9; ours: model error).", html_table(head, rows))
 
 
 TABLES = [
@@ -901,6 +916,17 @@ TABLES = [
 
 # ------------------------------------------------------------------------------------------------
 # Checks of the paper's findings (stated from the data; nothing is assumed)
+
+
+def false_guidance_text(m):
+    """Constrained ticks whose true surface was out of the method's reach (summary.json
+    `false_constraint_ticks`: true clearance > engagement reach + 3 mm), e.g. Rydén's proxy pushed by
+    a cloud point off the tissue (the paper's Fig. 9)."""
+    c, f = m.get("constrained_ticks"), m.get("false_constraint_ticks")
+    if c is None or f is None:
+        return ""
+    return (f"; constrained on {c} ticks, {f} of them with the true surface out of its reach "
+            "(false guidance from cloud points off the tissue)")
 
 
 def findings(study):
@@ -925,7 +951,8 @@ def findings(study):
             items.append((faster, f"{s}: run time ours {fmt(o.get('run_time_s'), 2)} s vs Rydén "
                                   f"{fmt(r.get('run_time_s'), 2)} s{ptxt}"))
             items.append((None, f"{s}: Rydén completed {r.get('completed')}/{r.get('runs')} runs, "
-                                f"{r.get('violations_true_surface')} ticks below its d_safe on the true surface"))
+                                f"{r.get('violations_true_surface')} ticks below its d_safe on the true surface"
+                                + false_guidance_text(r)))
     return items
 
 

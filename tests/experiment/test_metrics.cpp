@@ -120,6 +120,51 @@ TEST(Metrics, GeometryHelpers) {
   EXPECT_EQ(fe::paper_frequency_hz(0.0, 0.0), 0.0);
 }
 
+TEST(Metrics, FalseConstraintsAreConstrainedTicksWithTheSurfaceOutOfReach) {
+  // Engagement reach 3 mm of true clearance, slack 3 mm: a constrained tick counts as false beyond
+  // 6 mm; free ticks never count.
+  fe::RunInfo info;
+  info.engage_clearance = 0.003;
+  fe::RunLog log(info, 8);
+  auto tick = [&](double t_s, double clearance, bool constrained) {
+    fe::TickRecord t;
+    t.t_s = t_s;
+    t.clearance_true_m = clearance;
+    t.violation = constrained;
+    log.add(t);
+  };
+  tick(0.0, 0.002, true);    // real contact
+  tick(0.1, 0.0059, true);   // within the slack
+  tick(0.2, 0.0061, true);   // false
+  tick(0.3, 0.020, true);    // false (a point in the air)
+  tick(0.4, 0.020, false);   // free
+  tick(0.5, fe::kNotMeasured, true);  // no truth: not counted
+  fe::RunEnd end;
+  end.run_time_s = 0.6;
+  log.finish(end);
+  const auto m = log.metrics();
+  EXPECT_EQ(m.constrained_ticks, 5u);
+  EXPECT_EQ(m.false_constraint_ticks, 2u);
+  EXPECT_EQ(m.to_json()["false_constraint_ticks"], 2);
+  // Unknown reach: no count.
+  fe::RunLog unknown(fe::RunInfo{}, 1);
+  fe::TickRecord t;
+  t.clearance_true_m = 1.0;
+  t.violation = true;
+  unknown.add(t);
+  unknown.finish(end);
+  EXPECT_EQ(unknown.metrics().false_constraint_ticks, 0u);
+  // make_run_info: ours d_safe (+ margin when deforming), Rydén r_f + r_c - CTG radius (8 mm).
+  const auto c = fe::default_study_config();
+  for (const auto& s : c.scenarios) {
+    const auto ours = fe::make_run_info(c, s, fe::Method::Ours, 1);
+    const auto ryden = fe::make_run_info(c, s, fe::Method::Ryden, 1);
+    EXPECT_DOUBLE_EQ(ours.engage_clearance, ours.d_safe + (s.deformation == "static" ? 0.0 : c.ours.engage_margin)) << s.name;
+    EXPECT_DOUBLE_EQ(ryden.engage_clearance, c.ryden.rf + 0.5 * (c.ryden.r1 + c.ryden.r2) - c.ours.ctg_radius) << s.name;
+    EXPECT_NEAR(ryden.engage_clearance, 0.008, 1e-12) << s.name;
+  }
+}
+
 TEST(Metrics, ScriptedThreeStepRunMatchesHandComputedValues) {
   const auto log = scripted_run();
   const auto m = log.metrics();

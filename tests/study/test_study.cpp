@@ -100,6 +100,27 @@ TEST_F(StudyTest, RydenRunsAndReportsFiniteMetrics) {
   for (const auto& t : o.log->ticks()) ASSERT_TRUE(t.force_R.allFinite());
 }
 
+// The paper's Fig. 9 failure: mixed pixels beside the instrument (spec 3 (d), kept at a blended
+// depth by default) float off the tissue, and Rydén's proxy reacts to them although the true surface
+// is out of its reach. With every flying pixel dropped that almost never happens.
+TEST_F(StudyTest, MixedPixelsGiveRydenFalseGuidance) {
+  const auto* sc = experiment::find_scenario(*config_, "dynamic-fast");
+  ASSERT_NE(sc, nullptr);
+  auto false_ticks = [&](double blend) {
+    experiment::StudyConfig c = *config_;
+    c.camera.flying_blend_probability = blend;
+    study::RunSpec spec{sc, experiment::Method::Ryden, 1, experiment::run_seed(c, *sc, 1)};
+    const auto o = study::run_one(c, *assets_, spec, {});
+    const auto m = o.log->metrics();
+    EXPECT_EQ(m.end.termination, experiment::Termination::Completed) << m.end.reason;
+    EXPECT_GE(m.constrained_ticks, m.false_constraint_ticks);
+    return m.false_constraint_ticks;
+  };
+  const std::size_t blended = false_ticks(0.5), dropped = false_ticks(0.0);
+  EXPECT_GT(blended, 100u);
+  EXPECT_GT(blended, 5 * dropped + 50) << "blended " << blended << ", dropped " << dropped;
+}
+
 TEST_F(StudyTest, CameraBlackoutHoldsThenStopsThenResumes) {
   study::RunOptions opt;
   opt.faults.camera_blackout_from = 2.0;

@@ -91,6 +91,10 @@ RunInfo make_run_info(const StudyConfig& config, const ScenarioConfig& scenario,
   info.epsilon = scenario.epsilon;
   info.clock = "simulated";  // the study runs in simulated time; wall-clock runs: bench pipeline, the ROS node
   info.loop_mode = config.loop.paper_faithful_single_loop ? "single-loop" : "multi-rate";
+  const bool deforming = scenario.deformation != "static";
+  info.engage_clearance = method == Method::Ours
+                              ? info.d_safe + (deforming ? config.ours.engage_margin : 0.0)
+                              : config.ryden.rf + 0.5 * (config.ryden.r1 + config.ryden.r2) - config.ours.ctg_radius;
   if (method == Method::Ours) {
     info.registration_source = static_cast<std::size_t>(config.registration.n_s);
     info.registration_target = static_cast<std::size_t>(config.registration.n_m);
@@ -176,7 +180,12 @@ RunMetrics RunLog::metrics() const {
         m.penetration_duration_s += interval;
       }
     }
-    if (t.violation) ++m.constrained_ticks;
+    if (t.violation) {
+      ++m.constrained_ticks;
+      if (std::isfinite(info_.engage_clearance) && std::isfinite(t.clearance_true_m) &&
+          t.clearance_true_m > info_.engage_clearance + kFalseConstraintSlack)
+        ++m.false_constraint_ticks;
+    }
     if (t.state == TickState::Holding) ++m.holding_ticks;
     if (t.state == TickState::Stopped) ++m.stopped_ticks;
   }
@@ -235,6 +244,8 @@ nlohmann::json RunMetrics::to_json() const {
   j["penetration_ticks"] = penetration_ticks;
   j["penetration_duration_s"] = penetration_duration_s;
   j["constrained_ticks"] = constrained_ticks;
+  j["false_constraint_ticks"] = false_constraint_ticks;
+  j["engage_clearance_mm"] = std::isfinite(info.engage_clearance) ? json(info.engage_clearance * mm) : json(nullptr);
   j["holding_ticks"] = holding_ticks;
   j["stopped_ticks"] = stopped_ticks;
 
@@ -411,9 +422,10 @@ nlohmann::json StudySummary::to_json() const {
                       {"d_phantom_mm", json::array()},  {"run_time_s", json::array()},
                       {"n_points", json::array()},      {"targets_reached", json::array()},
                       {"violations_true_surface", json::array()}, {"min_clearance_true_mm", json::array()},
+                      {"false_constraint_ticks", json::array()},
                       {"ac_eval_ms_median", json::array()}, {"frequency_hz", json::array()},
                       {"seed", json::array()}};
-      std::size_t completed = 0, violations = 0, penetrations = 0;
+      std::size_t completed = 0, violations = 0, penetrations = 0, constrained = 0, false_constrained = 0;
       double min_clear = kInf;
       std::vector<double> ac_med, ac_mean, rate, lat_med, freq, npts, reg_mean, fpfh, d_safe;
       std::size_t ac_size = 0;
@@ -422,6 +434,8 @@ nlohmann::json StudySummary::to_json() const {
         completed += m.completed ? 1 : 0;
         violations += m.violations_true_surface;
         penetrations += m.penetration_ticks;
+        constrained += m.constrained_ticks;
+        false_constrained += m.false_constraint_ticks;
         if (m.clearance_true.n) min_clear = std::min(min_clear, m.clearance_true.min);
         if (m.d_traj.n) p.d_traj.push_back(m.d_traj.mean);
         if (m.d_phantom.n) p.d_phantom.push_back(m.d_phantom.mean);
@@ -445,6 +459,7 @@ nlohmann::json StudySummary::to_json() const {
         per_run["n_points"].push_back(m.n_points);
         per_run["targets_reached"].push_back(m.end.targets_reached);
         per_run["violations_true_surface"].push_back(m.violations_true_surface);
+        per_run["false_constraint_ticks"].push_back(m.false_constraint_ticks);
         per_run["min_clearance_true_mm"].push_back(stat(m.clearance_true, &Description::min, mm));
         per_run["ac_eval_ms_median"].push_back(stat(m.ac_eval, &Description::median, ms));
         per_run["frequency_hz"].push_back(m.frequency_hz);
@@ -463,6 +478,8 @@ nlohmann::json StudySummary::to_json() const {
       mj["completed"] = completed;
       mj["violations_true_surface"] = violations;
       mj["penetration_ticks"] = penetrations;
+      mj["constrained_ticks"] = constrained;
+      mj["false_constraint_ticks"] = false_constrained;
       mj["min_clearance_true_mm"] = std::isfinite(min_clear) ? json(min_clear * mm) : json(nullptr);
       mj["d_traj_mm"] = mean_or_null(p.d_traj, mm);
       mj["d_traj_mm_sd"] = sd_or_null(p.d_traj, mm);

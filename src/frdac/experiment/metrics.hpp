@@ -83,7 +83,18 @@ struct RunInfo {
   std::size_t ac_model_size = 0;        ///< AC evaluation size: mesh polygons (ours) / cloud points (Rydén)
   std::size_t registration_source = 0;  ///< registration size (source points), 0 = none
   std::size_t registration_target = 0;  ///< registration size (target points), 0 = none
+  /// [m] the method's engagement reach as a true clearance of the tool capsule: ours d_safe (+ the
+  /// engagement margin when the tissue deforms); Rydén r_f + r_c - CTG radius (its proxy, of radius
+  /// r_c = (r1 + r2) / 2, leaves the free state within r_f + r_c of a cloud point, measured from the
+  /// tip, and the tip is at least the capsule radius farther from the surface than the capsule):
+  /// 8 + 5 - 5 = 8 mm. NaN = not known (no false-constraint count).
+  double engage_clearance = kNotMeasured;
 };
+
+/// A constrained tick is counted as a *false constraint* when the true clearance exceeds the
+/// method's engagement reach by more than this [m]: the surface the method reacted to was not the
+/// tissue (Rydén: a cloud point off the surface, the paper's Fig. 9; ours: model error).
+inline constexpr double kFalseConstraintSlack = 0.003;
 
 enum class Termination : std::uint8_t {
   Completed = 0,  ///< the last target was reached
@@ -121,6 +132,7 @@ struct RunMetrics {
   std::size_t penetration_ticks = 0;        ///< ticks with clearance_true < 0
   double penetration_duration_s = 0.0;      ///< [s]
   std::size_t constrained_ticks = 0;        ///< ticks whose own violation flag was set
+  std::size_t false_constraint_ticks = 0;   ///< constrained with clearance_true > engage_clearance + kFalseConstraintSlack
   std::size_t holding_ticks = 0;            ///< supervisor holding ticks
   std::size_t stopped_ticks = 0;            ///< supervisor stopped ticks
   Description ac_eval;             ///< [s] AC evaluation time per tick
