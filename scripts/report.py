@@ -22,6 +22,7 @@ import html
 import json
 import math
 import os
+import re
 import struct
 import sys
 import traceback
@@ -883,7 +884,7 @@ def table_tracking_safety(study):
                          fmt(x.get("min_clearance_true_mm")), viol_s, fmt(x.get("d_safe_mm"), 1),
                          fmt(x.get("run_time_s"), 1), fmt(x.get("n_points"), 1),
                          fmt(x.get("frequency_hz"), 1),
-                         "—" if x.get("false_constraint_ticks") is None else
+                         "—" if x.get("false_constraint_ticks") is None or x.get("constrained_ticks") is None else
                          f'{x.get("false_constraint_ticks")} of {x.get("constrained_ticks")}'])
         t = sc.get("t_test_d_traj") or {}
         tp = sc.get("t_test_d_phantom") or {}
@@ -900,8 +901,8 @@ def table_tracking_safety(study):
     return ("Tracking accuracy and safety per scenario and method. d_phantom is each method's own measure (not "
             "comparable across methods, as in the paper); the true clearance is measured the same way for both. "
             "t-tests are ours minus Rydén. A false constraint is a constrained tick whose true surface was more "
-            "than 3 mm beyond the method's engagement reach (ours: d_safe + margin; Rydén: r_f + proxy radius from "
-            "the tip, 8 mm of capsule clearance): "
+            "than 3 mm beyond the method's engagement reach (ours: d_safe + margin; Rydén: r_f + r2 from "
+            "the tip, 8.01 mm of capsule clearance): "
             "the method reacted to something that was not the tissue (Rydén: cloud points off the surface, "
             "the paper's Fig. 9; ours: model error).", html_table(head, rows))
 
@@ -925,8 +926,8 @@ def false_guidance_text(m):
     c, f = m.get("constrained_ticks"), m.get("false_constraint_ticks")
     if c is None or f is None:
         return ""
-    return (f"; constrained on {c} ticks, {f} of them with the true surface out of its reach "
-            "(false guidance from cloud points off the tissue)")
+    return (f"; constrained on {c} ticks, {f} of them with the true surface > 3 mm beyond its reach "
+            "(false guidance: cloud points off the tissue, or sensing error)")
 
 
 def findings(study):
@@ -974,6 +975,19 @@ figcaption{font-size:.9em;color:#444;max-width:900px} code{background:#f4f4f4;pa
 PAPER_LOOP_DIR = "paper-loop"
 
 
+def top_level_seed(root):
+    """The `seed:` of DIR/config.yaml (the effective configuration the study wrote), or None."""
+    try:
+        with open(os.path.join(root, "config.yaml"), encoding="utf-8") as fh:
+            for line in fh:
+                m = re.match(r"^seed:\s*([0-9]+)", line)
+                if m:
+                    return int(m.group(1))
+    except OSError:
+        pass
+    return None
+
+
 def paper_loop_section(study):
     """The paper's loop architecture replayed (scripts/study writes it to DIR/paper-loop with
     config/study-paper-loop.yaml): its checks, next to this study's, and a link to its own report."""
@@ -982,8 +996,10 @@ def paper_loop_section(study):
         return []
     try:
         replay = Study(root)
-    except (OSError, ValueError) as e:
+        items = findings(replay)
+    except Exception as e:  # noqa: BLE001 (a bad replay must not cost the main report)
         return [f"<p class='note'>paper-loop replay present but unreadable: {html.escape(str(e))}</p>"]
+    mine, theirs = top_level_seed(study.root), top_level_seed(root)
     parts = ["<h2>The paper's loop replayed: run time follows the loop rate</h2>",
              "<p>The study above runs the constraint at 1 kHz, decoupled from the camera, with one hand speed "
              "for both methods, so the run time cannot favour the cheaper AC evaluation. The paper ran one "
@@ -992,8 +1008,15 @@ def paper_loop_section(study):
              f"<a href='{PAPER_LOOP_DIR}/index.html'>This replay</a> "
              f"(<a href='{PAPER_LOOP_DIR}/config.yaml'>config</a>: "
              "<code>loop.paper_faithful_single_loop: true</code>, 1 mm steps free and constrained, the literal "
-             "unit step of Algorithm 1) runs the same scenarios that way, same seeds:</p><ul>"]
-    for ok, text in findings(replay):
+             "unit step of Algorithm 1) runs the same scenarios that way:</p>"]
+    if mine != theirs:
+        parts.append(f"<p class='bad'>The replay was run with seed {html.escape(str(theirs))}, this study with seed "
+                     f"{html.escape(str(mine))}: it is not the same realisation (re-run scripts/study).</p>")
+    if not items:
+        parts.append("<p class='note'>The replay has no dynamic scenario with both methods.</p>")
+        return parts
+    parts.append("<ul>")
+    for ok, text in items:
         mark = "" if ok is None else ("<span class='good'>✓</span> " if ok else "<span class='bad'>✗</span> ")
         parts.append(f"<li>{mark}{html.escape(text)}</li>")
     parts.append("</ul>")

@@ -181,7 +181,7 @@ void run(const Options& o) {
   reg::SpatialGrid vis_grid;
   std::vector<Vec3> vis_rest, vis_gt;
   std::size_t reextractions = 0, tracked = 0;
-  std::vector<std::string> statuses;
+  std::vector<std::string> statuses, reasons;
   const double period = 0.1;
   reg::anchors::RansacParams rp;
   rp.max_correspondence_distance = 2.0 * tcfg.solver.noise_bound;
@@ -219,6 +219,7 @@ void run(const Options& o) {
 
     const reg::TrackingResult r = tracker.update(cloud);
     statuses.emplace_back(reg::to_string(r.status));
+    reasons.emplace_back(r.reason);
     const double err = vertex_error_mm(r.T_camera_model, rest, gt);
     const double err_sim = vertex_error_mm(r.S_camera_model.affine(), rest, gt);
     if (k == 0) {
@@ -292,6 +293,7 @@ void run(const Options& o) {
   f["tracked_frames"] = tracked;
   f["reextracted_frames"] = reextractions;
   f["frame_statuses"] = statuses;
+  f["frame_reasons"] = reasons;   // why a frame was re-extracted or failed (empty when tracked)
   f["solver"] = "frdac TEASER-style (scale TLS vote, exact max clique, GNC-TLS, TLS translation, LS polish) + "
                 "guarded affine ICP; frames: reused first-round inlier model indices re-associated by gated NN";
   nlohmann::json methods;

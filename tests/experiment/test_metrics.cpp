@@ -154,14 +154,14 @@ TEST(Metrics, FalseConstraintsAreConstrainedTicksWithTheSurfaceOutOfReach) {
   unknown.add(t);
   unknown.finish(end);
   EXPECT_EQ(unknown.metrics().false_constraint_ticks, 0u);
-  // make_run_info: ours d_safe (+ margin when deforming), Rydén r_f + r_c - CTG radius (8 mm).
+  // make_run_info: ours d_safe (+ margin when deforming), Rydén r_f + r2 - CTG radius (8.01 mm).
   const auto c = fe::default_study_config();
   for (const auto& s : c.scenarios) {
     const auto ours = fe::make_run_info(c, s, fe::Method::Ours, 1);
     const auto ryden = fe::make_run_info(c, s, fe::Method::Ryden, 1);
     EXPECT_DOUBLE_EQ(ours.engage_clearance, ours.d_safe + (s.deformation == "static" ? 0.0 : c.ours.engage_margin)) << s.name;
-    EXPECT_DOUBLE_EQ(ryden.engage_clearance, c.ryden.rf + 0.5 * (c.ryden.r1 + c.ryden.r2) - c.ours.ctg_radius) << s.name;
-    EXPECT_NEAR(ryden.engage_clearance, 0.008, 1e-12) << s.name;
+    EXPECT_DOUBLE_EQ(ryden.engage_clearance, c.ryden.rf + c.ryden.r2 - c.ours.ctg_radius) << s.name;
+    EXPECT_NEAR(ryden.engage_clearance, 0.00801, 1e-12) << s.name;
   }
 }
 

@@ -156,6 +156,7 @@ TEST(DepthCamera, GrazingDropoutGrowsWithAngle) {
 TEST(DepthCamera, ToolOccludesAndShadowsTheTissue) {
   CameraConfig c = noiseless();
   c.random_dropout = 0.0;
+  c.flying_blend_probability = 0.0;   // surface points only (the mixed pixels have their own test)
   const ToolPose tool{Vec3(0.06, 0.01, 0.30), Vec3(0.0, 0.0, 0.42)};
   DepthCamera cam(c, kIdentity);
   ASSERT_TRUE(cam.set_tissue(make_plane(Vec3(0, 0, 0.5), Vec3(0, 0, -1), 0.6, 2)).empty());
@@ -238,17 +239,33 @@ TEST(DepthCamera, FlyingPixelsAreDroppedOrBlendedBetweenTheTwoDepths) {
   EXPECT_GT(all.blended_flying, 100u);
   EXPECT_EQ(all.dropped_flying, 0u);
   EXPECT_EQ(off_plane(all), all.blended_flying);
-  for (auto s : all.source) EXPECT_EQ(s, HitSource::Tissue);
-  // p = 0: the same pixels are dropped instead (the random streams are the same up to that choice).
+  // p = 0: the same pixels are dropped instead (the random streams are the same up to that choice;
+  // at p = 1 a blend outside the depth range is dropped as out of range).
   EXPECT_EQ(none.blended_flying, 0u);
-  EXPECT_EQ(none.dropped_flying, all.blended_flying);
+  EXPECT_EQ(none.dropped_flying, all.blended_flying + (all.dropped_range - none.dropped_range));
   EXPECT_EQ(off_plane(none), 0u);
   EXPECT_EQ(none.cloud.size() + all.blended_flying, all.cloud.size());
   // p = 0.5: about half of them are kept.
-  const std::size_t flying = half.blended_flying + half.dropped_flying;
-  EXPECT_EQ(flying, all.blended_flying);
+  const std::size_t flying = half.blended_flying + half.dropped_flying + (half.dropped_range - none.dropped_range);
+  EXPECT_EQ(flying, none.dropped_flying);
   EXPECT_NEAR(static_cast<double>(half.blended_flying) / static_cast<double>(flying), 0.5, 0.1);
   EXPECT_EQ(off_plane(half), half.blended_flying);
+  // With the projector shadow on, every candidate is either kept (exact or blended) or dropped for
+  // exactly one reason; kept mixed pixels are never counted as dropped.
+  {
+    CameraConfig c = noiseless();
+    c.flying_blend_probability = 0.5;
+    DepthCamera cam(c, kIdentity);
+    ASSERT_TRUE(cam.set_tissue(make_plane(Vec3(0, 0, 0.5), Vec3(0, 0, -1), 0.6, 2)).empty());
+    cam.set_tool(tool);
+    const auto f = cam.capture(0.0, 0);
+    EXPECT_GT(f.blended_flying, 0u);
+    EXPECT_GT(f.dropped_shadow, 0u);
+    EXPECT_EQ(f.cloud.size() + f.dropped_range + f.dropped_grazing + f.dropped_random + f.dropped_shadow +
+                  f.dropped_flying,
+              f.candidates);
+    EXPECT_EQ(off_plane(f), f.blended_flying);
+  }
   // A bad probability is a configuration error.
   CameraConfig bad;
   bad.flying_blend_probability = 1.5;

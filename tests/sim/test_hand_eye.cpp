@@ -159,7 +159,7 @@ TEST(HandEyeCalibration, ZeroNoiseIsExact) {
   EXPECT_LT(rep.estimate.rms_residual, 1e-9);
   EXPECT_LT(rep.mean_centre_error, 1e-9);
   // The exactness comes from eroding the fiducial blobs: the camera keeps mixed pixels on the
-  // spheres' rims (here all of them), and fitting those moves the centres.
+  // spheres' rims (here every flying pixel the projector lights), and fitting those moves the centres.
   cam.flying_blend_probability = 1.0;
   const auto eroded = simulate_hand_eye_calibration(SceneConfig::default_scene(), cam, psm, cc);
   ASSERT_TRUE(eroded.estimate.ok());

@@ -94,7 +94,7 @@ RunInfo make_run_info(const StudyConfig& config, const ScenarioConfig& scenario,
   const bool deforming = scenario.deformation != "static";
   info.engage_clearance = method == Method::Ours
                               ? info.d_safe + (deforming ? config.ours.engage_margin : 0.0)
-                              : config.ryden.rf + 0.5 * (config.ryden.r1 + config.ryden.r2) - config.ours.ctg_radius;
+                              : config.ryden.rf + std::max(config.ryden.r1, config.ryden.r2) - config.ours.ctg_radius;
   if (method == Method::Ours) {
     info.registration_source = static_cast<std::size_t>(config.registration.n_s);
     info.registration_target = static_cast<std::size_t>(config.registration.n_m);
@@ -422,7 +422,7 @@ nlohmann::json StudySummary::to_json() const {
                       {"d_phantom_mm", json::array()},  {"run_time_s", json::array()},
                       {"n_points", json::array()},      {"targets_reached", json::array()},
                       {"violations_true_surface", json::array()}, {"min_clearance_true_mm", json::array()},
-                      {"false_constraint_ticks", json::array()},
+                      {"false_constraint_ticks", json::array()}, {"constrained_ticks", json::array()},
                       {"ac_eval_ms_median", json::array()}, {"frequency_hz", json::array()},
                       {"seed", json::array()}};
       std::size_t completed = 0, violations = 0, penetrations = 0, constrained = 0, false_constrained = 0;
@@ -460,6 +460,7 @@ nlohmann::json StudySummary::to_json() const {
         per_run["targets_reached"].push_back(m.end.targets_reached);
         per_run["violations_true_surface"].push_back(m.violations_true_surface);
         per_run["false_constraint_ticks"].push_back(m.false_constraint_ticks);
+        per_run["constrained_ticks"].push_back(m.constrained_ticks);
         per_run["min_clearance_true_mm"].push_back(stat(m.clearance_true, &Description::min, mm));
         per_run["ac_eval_ms_median"].push_back(stat(m.ac_eval, &Description::median, ms));
         per_run["frequency_hz"].push_back(m.frequency_hz);

@@ -84,10 +84,11 @@ struct RunInfo {
   std::size_t registration_source = 0;  ///< registration size (source points), 0 = none
   std::size_t registration_target = 0;  ///< registration size (target points), 0 = none
   /// [m] the method's engagement reach as a true clearance of the tool capsule: ours d_safe (+ the
-  /// engagement margin when the tissue deforms); Rydén r_f + r_c - CTG radius (its proxy, of radius
-  /// r_c = (r1 + r2) / 2, leaves the free state within r_f + r_c of a cloud point, measured from the
-  /// tip, and the tip is at least the capsule radius farther from the surface than the capsule):
-  /// 8 + 5 - 5 = 8 mm. NaN = not known (no false-constraint count).
+  /// engagement margin when the tissue deforms); Rydén r_f + r2 - CTG radius (its proxy is free
+  /// beyond r_f + r2 of every cloud point, measured from the tip, and the tip is at least the capsule
+  /// radius farther from the surface than the capsule): 8 + 5.01 - 5 = 8.01 mm. The count is against
+  /// the measured tip, the truth uses the true tip: the 3 mm slack also absorbs the robot's tip bias
+  /// (1.5 mm RMS) and the calibration. NaN = not known (no false-constraint count).
   double engage_clearance = kNotMeasured;
 };
 

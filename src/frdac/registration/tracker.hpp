@@ -64,7 +64,13 @@ struct TrackerConfig {
   double reuse_inlier_bound = 0.004;///< [m] TLS bound of the per-frame similarity re-solve
   int reuse_iterations = 4;         ///< TLS re-weighting rounds per frame
   double min_reuse_ratio = 0.5;     ///< degraded when reused inliers < ratio x first-round inliers
-  std::size_t min_reuse_inliers = 30; ///< ... or below this absolute floor
+  /// ... or below this absolute floor. 10, not 30 (sessions 1-3): a re-extraction on a hard frame
+  /// often finds only 10-16 inliers, and a floor above that declared the very next frame degraded
+  /// even with every pair still consistent, so one hard frame re-extracted 3-4 frames in a row
+  /// (measured, `bench registration --level super-fast`: 10 of 19 frames, median frame 45.8 ms;
+  /// with 10: none, 1.54 ms, and a lower error, 4.42 vs 4.84 mm). The pairs only warm-start the
+  /// dense ICP that re-anchors the model on the whole visible surface every frame.
+  std::size_t min_reuse_inliers = 10;
   double max_rms = 0.003;           ///< [m] degraded when the ICP residual exceeds this
   double coverage_gate = 0.005;     ///< [m] camera point "explained" within this of the model
   double min_coverage = 0.5;        ///< fraction of (sampled) camera points explained; below = LowOverlap

@@ -467,15 +467,19 @@ void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, Cam
         };
         check(r - 1, c); check(r + 1, c); check(r, c - 1); check(r, c + 1);
         if (jump != 0.0) {
+          // No draws at p = 0, so that setting reproduces the drop-only camera exactly.
+          if (!(cfg.flying_blend_probability > 0.0)) { ++out.dropped_flying; continue; }
           const double u_blend = uni(rng), w = uni(rng);
           if (u_blend >= cfg.flying_blend_probability) { ++out.dropped_flying; continue; }
           z_pt = z + w * jump;
-          ++out.blended_flying;
+          if (z_pt < cfg.z_min || z_pt > cfg.z_max) { ++out.dropped_range; continue; }
         }
       }
       const Vec3 d = R * Vec3(ray_x[static_cast<std::size_t>(c)], ray_y[static_cast<std::size_t>(r)], 1.0);
       if (shadow) {
-        const Vec3 p = o + z_pt * d;
+        // The projector must light the pixel's own surface point (a mixed pixel's return comes from
+        // the lit surfaces it straddles; its blended depth is no surface).
+        const Vec3 p = o + z * d;
         const Vec3 dp = p - o_proj;
         const double len = dp.norm();
         RTCRay ray;
@@ -491,6 +495,7 @@ void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, Cam
         rtcOccluded1(scene, &sctx, &ray);
         if (ray.tfar < 0.0f) { ++out.dropped_shadow; continue; }   // occluded
       }
+      if (z_pt != z) ++out.blended_flying;   // a kept mixed pixel
       // Noise: axial along the ray (depth), lateral in the image plane, outliers, quantisation.
       const double n_ax = gauss(rng), n_u = gauss(rng), n_v = gauss(rng);
       const double u_out = uni(rng), u_out_val = uni(rng);

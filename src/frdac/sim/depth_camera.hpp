@@ -21,8 +21,9 @@
 ///    either dropped or, with probability flying_blend_probability, kept as a mixed pixel at a depth
 ///    blended between its own and that neighbour's (spec 3 (d); such points float between the two
 ///    surfaces, e.g. beside the instrument's silhouette, and are labelled with the pixel's own
-///    source, as a segmentation of the instrument would miss them). Optional outliers displace a
-///    point along its ray uniformly within +-outlier_range.
+///    source and normal, as a segmentation of the instrument would miss them; the projector-shadow
+///    test uses the pixel's own surface point, and a blended depth outside the range is dropped).
+///    Optional outliers displace a point along its ray uniformly within +-outlier_range.
 ///  - Points on the instrument are dropped by default (emulated segmentation) or kept.
 ///  - Deterministic: frame k uses the stream derive_seed(seed, k); rows use sub-streams, so results
 ///    do not depend on anything but (seed, frame index, geometry, config).
@@ -126,7 +127,7 @@ struct CameraFrame {
   std::size_t candidates = 0;             ///< hits that could give a point (tissue, fiducials, tool if kept)
   std::size_t dropped_range = 0, dropped_grazing = 0, dropped_random = 0, dropped_shadow = 0,
               dropped_flying = 0;
-  std::size_t blended_flying = 0;         ///< flying pixels kept at a blended depth (mixed pixels)
+  std::size_t blended_flying = 0;         ///< flying pixels kept at a blended depth (mixed pixels; not counted as dropped)
   std::size_t outliers = 0;
   double render_ms = 0.0;                 ///< wall time of the capture call [ms]
   /// Fraction of candidate pixels that were dropped (range, grazing, random, shadow, flying).
