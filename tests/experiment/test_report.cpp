@@ -126,13 +126,19 @@ TEST(Report, PhantomInAnotherFrameIsFlagged) {
   fs::remove_all(dir);
 }
 
-TEST(Report, SummaryOnlyDirectoryStillGivesAnIndex) {
-  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
-  const fs::path dir = fresh_dir("summary_only");
+// A synthetic study with two dynamic runs per level and no per-run files (summary.json and the
+// optional extras only) in `dir`.
+void write_summary_only_study(const fs::path& dir) {
   ft::SyntheticStudyOptions opt;
   opt.dynamic_runs = 2;
   ft::write_synthetic_study(dir.string(), opt);
   fs::remove_all(dir / "runs");
+}
+
+TEST(Report, SummaryOnlyDirectoryStillGivesAnIndex) {
+  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
+  const fs::path dir = fresh_dir("summary_only");
+  write_summary_only_study(dir);
   const fs::path log = dir / "report.log";
   ASSERT_EQ(run_report(dir, log), 0) << slurp(log);
   EXPECT_TRUE(fs::exists(dir / "index.html"));
@@ -145,20 +151,28 @@ TEST(Report, PaperLoopReplayBesideTheStudyIsShownWithItsChecks) {
   // checks and links its report. Without it, no such section.
   if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
   const fs::path dir = fresh_dir("paper_loop");
-  ft::SyntheticStudyOptions opt;
-  opt.dynamic_runs = 2;
-  ft::write_synthetic_study(dir.string(), opt);
-  fs::remove_all(dir / "runs");
+  write_summary_only_study(dir);
   const fs::path log = dir / "report.log";
   ASSERT_EQ(run_report(dir, log), 0) << slurp(log);
   EXPECT_EQ(slurp(dir / "index.html").find("The paper's loop replayed"), std::string::npos);
-  ft::write_synthetic_study((dir / "paper-loop").string(), opt);
+  write_summary_only_study(dir / "paper-loop");
   ASSERT_EQ(run_report(dir, log), 0) << slurp(log);
-  const std::string index = slurp(dir / "index.html");
+  std::string index = slurp(dir / "index.html");
   const auto at = index.find("The paper's loop replayed");
   ASSERT_NE(at, std::string::npos);
   EXPECT_NE(index.find("href='paper-loop/index.html'"), std::string::npos);
   EXPECT_NE(index.find("run time ours", at), std::string::npos);   // the replay's own checks follow
+  EXPECT_EQ(index.find("not the same realisation"), std::string::npos);
+  // A replay run with another seed is flagged.
+  std::ofstream(dir / "paper-loop" / "config.yaml") << "seed: 7\n";
+  std::ofstream(dir / "config.yaml") << "seed: 1\n";
+  ASSERT_EQ(run_report(dir, log), 0) << slurp(log);
+  index = slurp(dir / "index.html");
+  EXPECT_NE(index.find("not the same realisation"), std::string::npos);
+  // An unreadable replay costs a note, not the report.
+  std::ofstream(dir / "paper-loop" / "summary.json") << "{\"scenarios\": null}";
+  ASSERT_EQ(run_report(dir, log), 0) << slurp(log);
+  EXPECT_NE(slurp(dir / "index.html").find("paper-loop replay present but unreadable"), std::string::npos);
   fs::remove_all(dir);
 }
 
