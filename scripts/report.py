@@ -972,6 +972,15 @@ figcaption{font-size:.9em;color:#444;max-width:900px} code{background:#f4f4f4;pa
 """
 
 
+def checks_html(items):
+    """A <ul> of (ok, text) checks: ✓ for True, ✗ for False, no mark for None (information)."""
+    lis = []
+    for ok, text in items:
+        mark = "" if ok is None else ("<span class='good'>✓</span> " if ok else "<span class='bad'>✗</span> ")
+        lis.append(f"<li>{mark}{html.escape(text)}</li>")
+    return "<ul>" + "\n".join(lis) + "</ul>"
+
+
 PAPER_LOOP_DIR = "paper-loop"
 
 
@@ -1015,11 +1024,7 @@ def paper_loop_section(study):
     if not items:
         parts.append("<p class='note'>The replay has no dynamic scenario with both methods.</p>")
         return parts
-    parts.append("<ul>")
-    for ok, text in items:
-        mark = "" if ok is None else ("<span class='good'>✓</span> " if ok else "<span class='bad'>✗</span> ")
-        parts.append(f"<li>{mark}{html.escape(text)}</li>")
-    parts.append("</ul>")
+    parts.append(checks_html(items))
     return parts
 
 
@@ -1039,11 +1044,8 @@ def write_page(study, figures, tables, out_dir):
 
     items = findings(study)
     if items:
-        parts.append("<h2>Checks against the paper's findings</h2><ul>")
-        for ok, text in items:
-            mark = "" if ok is None else ("<span class='good'>✓</span> " if ok else "<span class='bad'>✗</span> ")
-            parts.append(f"<li>{mark}{html.escape(text)}</li>")
-        parts.append("</ul>")
+        parts.append("<h2>Checks against the paper's findings</h2>")
+        parts.append(checks_html(items))
 
     replay = paper_loop_section(study)
     if replay:

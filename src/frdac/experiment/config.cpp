@@ -756,6 +756,11 @@ double effective_d_safe(const StudyConfig& config, const ScenarioConfig& scenari
   return scenario.d_safe_ryden > 0.0 ? scenario.d_safe_ryden : config.ryden.d_safe;
 }
 
+double engage_distance(const StudyConfig& config, const ScenarioConfig& scenario, Method m) {
+  const bool deforming = scenario.deformation != "static";
+  return effective_d_safe(config, scenario, m) + (m == Method::Ours && deforming ? config.ours.engage_margin : 0.0);
+}
+
 std::uint64_t run_seed(const StudyConfig& config, const ScenarioConfig& scenario, int run) {
   if (run >= 1 && static_cast<std::size_t>(run) <= scenario.seeds.size()) {
     return scenario.seeds[static_cast<std::size_t>(run - 1)];

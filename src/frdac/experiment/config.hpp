@@ -234,6 +234,9 @@ void save_yaml(const StudyConfig& config, const std::string& path);
 /// method's single-loop iteration period when `loop.paper_faithful_single_loop` is set.
 [[nodiscard]] double loop_period(const StudyConfig& config, Method m);
 [[nodiscard]] double effective_d_safe(const StudyConfig& config, const ScenarioConfig& scenario, Method m);
+/// [m] The distance at which the method's controller engages: effective_d_safe, plus
+/// `ours.engage_margin` for ours in a deforming scenario (the static trials engage at d_safe).
+[[nodiscard]] double engage_distance(const StudyConfig& config, const ScenarioConfig& scenario, Method m);
 /// Seed of run `run` (1-based) of a scenario: the listed seed, else derive_seed(seed, hash(name), run).
 /// The same for both methods, so each method sees the same phantom / noise realisation.
 [[nodiscard]] std::uint64_t run_seed(const StudyConfig& config, const ScenarioConfig& scenario, int run);

@@ -91,9 +91,8 @@ RunInfo make_run_info(const StudyConfig& config, const ScenarioConfig& scenario,
   info.epsilon = scenario.epsilon;
   info.clock = "simulated";  // the study runs in simulated time; wall-clock runs: bench pipeline, the ROS node
   info.loop_mode = config.loop.paper_faithful_single_loop ? "single-loop" : "multi-rate";
-  const bool deforming = scenario.deformation != "static";
   info.engage_clearance = method == Method::Ours
-                              ? info.d_safe + (deforming ? config.ours.engage_margin : 0.0)
+                              ? engage_distance(config, scenario, method)
                               : config.ryden.rf + std::max(config.ryden.r1, config.ryden.r2) - config.ours.ctg_radius;
   if (method == Method::Ours) {
     info.registration_source = static_cast<std::size_t>(config.registration.n_s);

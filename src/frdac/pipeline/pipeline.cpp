@@ -360,13 +360,10 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
       } else if (predictor_) {
         predictor_->reset();  // the prediction models similarity motion only
       }
-      if (!similarity && nonrigid) {
-        for (std::size_t i = 0; i < V.size(); ++i) scratch_vertices_[i] = L * V[i] + t + displaced(nr_.mesh_idx, nr_.mesh_w, i);
-        rep.nonrigid_applied = true;
-        up = dibs_->update(scratch_vertices_);
-        dibs_base_is_model_ = false;
-      } else if (!similarity) {
-        for (std::size_t i = 0; i < V.size(); ++i) scratch_vertices_[i] = L * V[i] + t;
+      if (!similarity) {  // affine or non-rigid: transform the vertices and refit
+        for (std::size_t i = 0; i < V.size(); ++i)
+          scratch_vertices_[i] = L * V[i] + t + (nonrigid ? displaced(nr_.mesh_idx, nr_.mesh_w, i) : Vec3::Zero());
+        rep.nonrigid_applied = nonrigid;
         up = dibs_->update(scratch_vertices_);
         dibs_base_is_model_ = false;
       }

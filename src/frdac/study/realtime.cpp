@@ -214,8 +214,9 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   r.latency_ms_p99 = percentile(latencies, 0.99);
   r.targets_reached = reached;
   r.note = std::string(pinned ? "haptic thread pinned to core 0 (PSM sim + pipeline tick), camera thread pinned to core 1 "
-                               : "threads not pinned (haptic: PSM sim + pipeline tick; camera: ") +
-           (pinned ? "(Embree render + registration + DIBS pose update or refit)" : "Embree render + registration + DIBS pose update or refit)") +
+                               "(Embree render + registration + DIBS pose update or refit)"
+                             : "threads not pinned (haptic: PSM sim + pipeline tick; camera: Embree render + registration + "
+                               "DIBS pose update or refit)") +
            "; latency = frame delivery -> first tick using its model";
   return r;
 }

@@ -125,8 +125,7 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   // in all 12 dynamic runs on seeds 1 and 2 (min 11.4 / 10.1 mm on seed 1), 3.5 mm does not
   // (docs/experiment.md). 10 mm remains the safety distance the metrics check.
   // The margin applies to the deforming scenarios (the static trials are paper-faithful: engage at d_safe).
-  const bool deforming = s.deformation != "static";
-  p.controller.d_safe = experiment::effective_d_safe(c, s, m) + (m == Method::Ours && deforming ? c.ours.engage_margin : 0.0);
+  p.controller.d_safe = experiment::engage_distance(c, s, m);
   p.ryden.r1 = c.ryden.r1;
   p.ryden.r2 = c.ryden.r2;
   p.ryden.r3 = c.ryden.r3;
