@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <atomic>
+#include <cstring>
+#include <random>
 #include <thread>
 
 #include "frdac/proximity/capsule_query.hpp"
@@ -211,4 +214,134 @@ TEST(SphereTree, D12ConcurrentQueriesSeeConsistentSnapshots) {
   reader.join();
   EXPECT_EQ(bad.load(), 0);
   EXPECT_GT(done.load(), 0);
+}
+
+// Refit groups: structure, and the lazy path (refit_upper + complete_group on demand, carry-over)
+// gives exactly the eager refit's spheres, float copies and slabs.
+TEST(SphereTree, D13RefitGroupsPartitionTheTree) {
+  const auto mesh = procedural_aorta(20000, 64);
+  for (int G : {8, 32, 64, 128}) {
+    SphereTreeConfig tc;
+    tc.group_triangles = G;
+    auto topo = build_sphere_topology(mesh.vertices, mesh.triangles, tc);
+    const auto sv = subtree_vertices(*topo);
+    std::vector<int> leaf_seen(topo->num_leaves(), 0);
+    for (std::size_t g = 0; g < topo->groups.size(); ++g) {
+      const auto& grp = topo->groups[g];
+      int tris = 0;
+      for (int l = grp.leaf_begin; l < grp.leaf_end; ++l) {
+        ++leaf_seen[l];
+        tris += topo->leaf_first[l + 1] - topo->leaf_first[l];
+      }
+      EXPECT_LE(tris, G);
+      for (int i = grp.root; i < grp.node_end; ++i) ASSERT_EQ(topo->node_group[i], static_cast<int>(g));
+      // the distinct vertex list is the subtree's vertex set (padding repeats the first entry)
+      std::vector<int> want = sv[grp.root];
+      std::sort(want.begin(), want.end());
+      want.erase(std::unique(want.begin(), want.end()), want.end());
+      const int first = topo->group_vert_first[g], end = topo->group_vert_first[g + 1];
+      EXPECT_EQ((end - first) % 4, 0);
+      EXPECT_EQ(grp.vert_count, static_cast<int>(want.size()));
+      std::vector<int> got(topo->group_verts.begin() + first, topo->group_verts.begin() + first + grp.vert_count);
+      EXPECT_EQ(got, want);
+    }
+    for (int s : leaf_seen) ASSERT_EQ(s, 1);
+    // upper nodes are internal with more than G triangles below them (so groups are maximal)
+    for (int i : topo->upper) {
+      EXPECT_LT(topo->node_group[i], 0);
+      ASSERT_FALSE(topo->nodes[i].is_leaf());
+      const int left = i + 1, right = topo->nodes[i].right;
+      const auto count = [&](int root) {
+        int c = 0, end = root;
+        while (!topo->nodes[end].is_leaf()) end = topo->nodes[end].right;  // rightmost leaf
+        int first = root;
+        while (!topo->nodes[first].is_leaf()) first = first + 1;           // leftmost leaf
+        for (int l = topo->nodes[first].leaf; l <= topo->nodes[end].leaf; ++l) c += topo->leaf_first[l + 1] - topo->leaf_first[l];
+        return c;
+      };
+      EXPECT_GT(count(left) + count(right), G);
+    }
+  }
+  SphereTreeConfig bad;
+  bad.group_triangles = 4;
+  EXPECT_THROW(build_sphere_topology(mesh.vertices, mesh.triangles, bad), std::invalid_argument);
+}
+
+TEST(SphereTree, D14LazyGroupsEqualTheEagerRefit) {
+  const auto mesh = procedural_aorta(20000, 64);
+  std::mt19937_64 rng(7);
+  for (SphereMode mode : {SphereMode::Certified, SphereMode::Implicit, SphereMode::Refit}) {
+    ModelConfig cfg;
+    cfg.mode = mode;
+    ProximityModel model(mesh, cfg);
+    CapsuleQuery q;
+    for (int frame = 0; frame < 4; ++frame) {
+      const auto V = deform(mesh.vertices, rng, 0.05, 0.002);
+      ASSERT_EQ(model.update(V).status, UpdateStatus::Ok);
+      const SnapshotGuard g = model.acquire();
+      const SphereTopology& t = *g->topology;
+      // carried-over groups are complete before any query; the rest are not
+      std::size_t carried = 0;
+      for (const auto& st : g->group_state) carried += st.load() == 3;
+      if (frame > 0) {
+        EXPECT_GT(carried, 0u) << "the previous frame's queries used groups";
+      } else {
+        EXPECT_EQ(carried, 0u) << "nothing was queried before the first update";
+      }
+      for (int k = 0; k < 20; ++k) {
+        const Vec3 c = V[static_cast<std::size_t>(k * 397) % V.size()];
+        const Capsule cap{c + Vec3(0.004, 0.003, 0.01), c + Vec3(0.02, 0.0, 0.03), 0.0025};
+        const ProximityResult r = q.query(*g, std::span<const Capsule>(&cap, 1));
+        const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&cap, 1));
+        ASSERT_EQ(r.status, QueryStatus::Ok);
+        EXPECT_NEAR(r.d_min, bf.d_min, 1e-12);
+      }
+      std::vector<Sphere> S;
+      std::vector<TriBlock8> B;
+      std::vector<LeafSlab> L;
+      refit_spheres(t, V.data(), mode, S, &B, &L);
+      std::size_t complete = 0;
+      for (std::size_t gi = 0; gi < t.groups.size(); ++gi) {
+        const auto& grp = t.groups[gi];
+        if (g->group_state[gi].load() < 2) continue;
+        ++complete;
+        for (int i = grp.root; i < grp.node_end; ++i) {
+          if (mode == SphereMode::Implicit && !t.nodes[i].is_leaf()) continue;  // evaluated in the query
+          for (int d = 0; d < 3; ++d) ASSERT_EQ(g->spheres[i].c[d], S[i].c[d]) << "node " << i;
+          ASSERT_EQ(g->spheres[i].r, S[i].r) << "node " << i;
+        }
+        for (int l = grp.leaf_begin; l < grp.leaf_end; ++l) {
+          ASSERT_EQ(std::memcmp(&g->blocks[l], &B[l], sizeof(TriBlock8)), 0) << "leaf " << l;
+          ASSERT_EQ(std::memcmp(&g->slabs[l], &L[l], sizeof(LeafSlab)), 0) << "leaf " << l;
+        }
+      }
+      EXPECT_GT(complete, 0u);
+      EXPECT_LT(complete, t.groups.size()) << "the queries should not have needed every group";
+    }
+  }
+}
+
+TEST(SphereTree, D15ConcurrentReadersCompleteGroupsOnce) {
+  const auto mesh = procedural_aorta(20000, 64);
+  ProximityModel model(mesh);
+  std::mt19937_64 rng(9);
+  for (int frame = 0; frame < 20; ++frame) {
+    const auto V = deform(mesh.vertices, rng, 0.05, 0.002);
+    ASSERT_EQ(model.update(V).status, UpdateStatus::Ok);
+    std::atomic<int> bad{0};
+    auto reader = [&](int seed) {
+      CapsuleQuery q;
+      for (int k = 0; k < 30; ++k) {
+        const Vec3 c = V[static_cast<std::size_t>((k + seed) * 211) % V.size()];
+        const Capsule cap{c + Vec3(0.003, 0.004, 0.008), c + Vec3(0.01, 0.02, 0.03), 0.0025};
+        const auto r = q.query(model, cap);
+        const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&cap, 1));
+        if (std::abs(r.d_min - bf.d_min) > 1e-12) ++bad;
+      }
+    };
+    std::thread a(reader, 0), b(reader, 0);  // the same capsules: both race for the same groups
+    a.join();
+    b.join();
+    EXPECT_EQ(bad.load(), 0);
+  }
 }

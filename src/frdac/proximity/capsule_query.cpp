@@ -145,8 +145,11 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
   std::array<Entry, 256> stack;  // depth of a median-split tree is <= log2(m) + 1 << 128
 
   // Lower bound of node j: sphere (and slab for leaves); -inf when the node has no valid sphere.
+  // A node inside a refit group (or a leaf) is read only after its group is complete (Snapshot).
   auto node_lb = [&](const SegCtx& s, int j) -> double {
     const SphereNode& n = topo->nodes[j];
+    if (const int g = topo->node_group[j]; g >= 0 && (n.is_leaf() || j != topo->groups[g].root))
+      S.ensure_group(static_cast<std::size_t>(g));
     if (n.is_leaf()) {
       const Sphere& sp = S.spheres[j];
       return std::max(sphere_lb(s, sp.c, sp.r), slab_lb(s, sp.c, S.slabs[n.leaf]));

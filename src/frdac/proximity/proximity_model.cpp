@@ -3,6 +3,9 @@
 
 #include "frdac/proximity/proximity_model.hpp"
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 #include <cmath>
 #include <stdexcept>
 #include <thread>
@@ -19,7 +22,37 @@ std::string to_string(UpdateStatus s) {
   return "unknown";
 }
 
+void Snapshot::ensure_group(std::size_t g) const {
+  std::atomic<std::uint8_t>& st = group_state[g];
+  const std::uint8_t now = st.load(std::memory_order_acquire);
+  if (now == 2) return;
+  if (now == 3) {  // completed by the writer's carry-over: mark it used, so the next update carries it
+    std::uint8_t carried = 3;
+    st.compare_exchange_strong(carried, 2, std::memory_order_acq_rel);
+    return;
+  }
+  std::uint8_t expected = 0;
+  if (st.compare_exchange_strong(expected, 1, std::memory_order_acq_rel)) {
+    complete_group(*topology, positions.data(), mode, g, spheres.data(), blocks.data(), slabs.data());
+    st.store(2, std::memory_order_release);
+    return;
+  }
+  while (st.load(std::memory_order_acquire) < 2) std::this_thread::yield();
+}
+
 namespace {
+// Sizes the lazily completed arrays of a slot for its topology and marks every group incomplete.
+void reset_lazy(Snapshot& s) {
+  const SphereTopology& t = *s.topology;
+  s.blocks.resize(t.num_leaves());
+  s.slabs.resize(t.num_leaves());
+  if (s.group_state.size() != t.groups.size()) {
+    s.group_state = std::vector<std::atomic<std::uint8_t>>(t.groups.size());
+  } else {
+    for (auto& x : s.group_state) x.store(0, std::memory_order_relaxed);
+  }
+}
+
 long first_non_finite(const std::vector<Vec3>& v) {
   for (std::size_t i = 0; i < v.size(); ++i)
     if (!std::isfinite(v[i][0]) || !std::isfinite(v[i][1]) || !std::isfinite(v[i][2]))
@@ -59,7 +92,19 @@ void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo
   s.topology = std::move(topo);
   if (vertices) s.positions.assign(vertices->begin(), vertices->end());
   s.mode = config_.mode;
-  const RefitStats st = refit_spheres(*s.topology, s.positions.data(), config_.mode, s.spheres, &s.blocks, &s.slabs);
+  const RefitStats st = refit_upper(*s.topology, s.positions.data(), config_.mode, s.spheres);
+  reset_lazy(s);
+  // Groups the queries needed in the published version are likely needed in this one.
+  const Snapshot& prev = slots_[1 - back].snap;
+  if (config_.carry_over_groups > 0 && prev.topology == s.topology && prev.group_state.size() == s.group_state.size()) {
+    int budget = config_.carry_over_groups;
+    for (std::size_t g = 0; g < s.group_state.size() && budget > 0; ++g) {
+      if (prev.group_state[g].load(std::memory_order_acquire) != 2) continue;
+      complete_group(*s.topology, s.positions.data(), s.mode, g, s.spheres.data(), s.blocks.data(), s.slabs.data());
+      s.group_state[g].store(3, std::memory_order_relaxed);  // published by the store to current_ below
+      --budget;
+    }
+  }
   res.max_kappa = st.max_kappa;
   res.degenerate = st.degenerate;
   res.flagged = st.flagged;
@@ -123,11 +168,25 @@ UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices, const Sim
   const std::size_t n = 3 * vertices.size();
   const double* src = n ? vertices.data()->data() : nullptr;
   double* dst = n ? slot.snap.positions.data()->data() : nullptr;
-  bool finite = true;
-  for (std::size_t i = 0; i < n; ++i) {
-    dst[i] = src[i];
-    finite &= std::isfinite(src[i]);
+  // x - x is 0 for finite x and NaN for NaN/inf: one accumulated NaN test for the whole copy.
+  double acc = 0.0;
+  std::size_t i = 0;
+#if defined(__AVX2__)
+  __m256d vacc = _mm256_setzero_pd();
+  for (; i + 4 <= n; i += 4) {
+    const __m256d v = _mm256_loadu_pd(src + i);
+    _mm256_storeu_pd(dst + i, v);
+    vacc = _mm256_add_pd(vacc, _mm256_sub_pd(v, v));
   }
+  alignas(32) double lanes[4];
+  _mm256_store_pd(lanes, vacc);
+  acc = lanes[0] + lanes[1] + lanes[2] + lanes[3];
+#endif
+  for (; i < n; ++i) {
+    dst[i] = src[i];
+    acc += src[i] - src[i];
+  }
+  const bool finite = acc == 0.0;
   if (!finite) {
     const long bad = first_non_finite(vertices);
     res.status = UpdateStatus::NonFiniteVertex;
@@ -155,12 +214,12 @@ UpdateResult ProximityModel::update_pose(const Similarity3& T) {
   while (slot.readers.load(std::memory_order_seq_cst) != 0) std::this_thread::yield();
   Snapshot& s = slot.snap;
   if (s.geometry_id != cur.geometry_id) {  // once per base geometry: the other buffer catches up
+    // (the published slot's lazy entries may be being completed by readers: recompute, never copy)
     s.topology = cur.topology;
     s.positions = cur.positions;
-    s.spheres = cur.spheres;
-    s.blocks = cur.blocks;
-    s.slabs = cur.slabs;
     s.mode = cur.mode;
+    (void)refit_upper(*s.topology, s.positions.data(), s.mode, s.spheres);
+    reset_lazy(s);
     s.max_kappa = cur.max_kappa;
     s.geometry_id = cur.geometry_id;
   }

@@ -18,13 +18,15 @@
 /// kernels handle them). Units: metres.
 ///
 /// Two ways to follow the tissue:
-///  - `update(vertices)`: any deformation; the mode's refit runs (mode C: O(m), see BENCHMARKS.md);
+///  - `update(vertices)`: any deformation; the mode's per-frame refit runs (`refit_upper`: the group
+///    roots and the nodes above them, O(m) in the vertices read once; the groups themselves are
+///    completed lazily by the queries that enter them, see Snapshot and BENCHMARKS.md);
 ///  - `update_pose(T)`: the mesh is a similarity image x -> s R x + t of the *base* positions (those of
 ///    the last `update()`, the build or a `rebuild()`). This is DIBS's deformation invariance used
 ///    literally: spheres, slabs and the leaf copies are unchanged, the query maps the capsule into the
 ///    base frame (segment by T^-1, radius by 1/s), and maps distances (times s) and witnesses back.
-///    Exact to rounding, O(1) per update (the first pose after a refit copies the base geometry into
-///    the second buffer once). This is what the pipeline uses while the registration is a similarity.
+///    Exact to rounding, O(1) per update (the first pose after a refit copies the base positions into
+///    the second buffer and reruns the per-frame refit there once). This is what the pipeline uses while the registration is a similarity.
 
 #include <atomic>
 #include <cstdint>
@@ -44,6 +46,10 @@ struct ModelConfig {
   SphereTreeConfig tree;                    ///< stretch factor, leaf size, anchor guards
   SphereMode mode = SphereMode::Certified;  ///< how spheres follow the deformation
   bool monitor_implicit = false;            ///< mode I: also run the mode-C pass to count violations
+  /// Temporal coherence of the lazy groups: `update()` completes, before publishing, up to this many
+  /// of the groups the queries completed in the version it replaces (the tool is still there), so
+  /// the first query of a frame does not pay for them. 0 = everything on demand.
+  int carry_over_groups = 256;
 };
 
 enum class UpdateStatus : std::uint8_t {
@@ -66,19 +72,32 @@ struct UpdateResult {
   std::string reason;            ///< one line when status != Ok
 };
 
-/// One immutable model version. Obtained through `ProximityModel::acquire()`.
+/// One model version. Obtained through `ProximityModel::acquire()`.
+///
+/// What `update()` publishes is immutable: positions, topology, pose and the spheres of the group
+/// roots and of the nodes above them (sphere_tree.hpp, "Refit groups"). The rest (spheres inside a
+/// group, the float copies and slabs of its leaves) is completed once per version by the first
+/// query that enters the group (`ensure_group`); `group_state` makes that race-free: 0 = not yet,
+/// 1 = being completed, 2 = complete and used by a query, 3 = completed by `update()` from the
+/// previous version's used groups and not used yet (release/acquire). Completing writes only that
+/// group's entries.
 struct Snapshot {
   std::shared_ptr<const SphereTopology> topology;
   std::vector<Vec3> positions;          ///< base vertices [m]; the current mesh is `pose` applied to them
-  std::vector<Sphere> spheres;          ///< per-node spheres of this version (see SphereMode)
-  std::vector<TriBlock8> blocks;        ///< leaf-contiguous float copies of the leaf triangles
-  std::vector<LeafSlab> slabs;          ///< per-leaf normal slabs (second lower bound)
+  mutable std::vector<Sphere> spheres;  ///< per-node spheres of this version (see SphereMode)
+  mutable std::vector<TriBlock8> blocks;  ///< leaf-contiguous float copies of the leaf triangles
+  mutable std::vector<LeafSlab> slabs;  ///< per-leaf normal slabs (second lower bound)
+  mutable std::vector<std::atomic<std::uint8_t>> group_state;  ///< per refit group, see above
   SphereMode mode = SphereMode::Certified;
   std::uint64_t version = 0;
   double max_kappa = 0.0;
   Similarity3 pose;                     ///< current mesh = pose(base); identity after update()/rebuild()
   bool posed = false;                   ///< pose differs from the identity (queries map through it)
   std::uint64_t geometry_id = 0;        ///< which base geometry the slot holds (private bookkeeping)
+
+  /// Makes group g complete in this version (lock-free fast path; the first caller completes it,
+  /// a concurrent caller waits for it, a few hundred nanoseconds). Never throws.
+  void ensure_group(std::size_t g) const;
 };
 
 class ProximityModel;

@@ -24,6 +24,7 @@ struct Builder {
   std::vector<Vec3> centroid;
   std::vector<double> rC;       // certified radius at the build pose, per node
   std::vector<Vec3> cC;         // centre used by the certified rule at the build pose
+  std::vector<int> tri_count;   // triangles in each node's subtree
 
   // Top-down median split; emits nodes in depth-first order.
   void split(int lo, int hi, int depth) {
@@ -32,6 +33,7 @@ struct Builder {
     topo.nodes[idx].depth = depth;
     topo.max_depth = std::max(topo.max_depth, depth);
     const int count = hi - lo;
+    tri_count.push_back(count);
     const int B = topo.config.leaf_size;
     if (count <= B) {
       topo.nodes[idx].leaf = static_cast<int>(topo.leaf_node.size());
@@ -170,7 +172,9 @@ struct Builder {
 
 }  // namespace
 
-bool implicit_sphere(const SphereNode& node, const Vec3* P, double s, double degenerate_area, Sphere& out) {
+namespace {
+[[gnu::always_inline]] inline bool implicit_sphere_impl(const SphereNode& node, const Vec3* P, double s,
+                                                       double degenerate_area, Sphere& out) {
   const Vec3& a = P[node.anchor[0]];
   const Vec3 e1 = P[node.anchor[1]] - a, e2 = P[node.anchor[2]] - a;
   const Vec3 m = e1.cross(e2);
@@ -181,6 +185,11 @@ bool implicit_sphere(const SphereNode& node, const Vec3* P, double s, double deg
   const Vec3 c = a + node.alpha * e1 + node.beta * e2 + node.gamma * nu;
   out = {{c[0], c[1], c[2]}, s * node.rho_I * std::sqrt(L2)};
   return true;
+}
+}  // namespace
+
+bool implicit_sphere(const SphereNode& node, const Vec3* P, double s, double degenerate_area, Sphere& out) {
+  return implicit_sphere_impl(node, P, s, degenerate_area, out);
 }
 
 namespace {
@@ -340,6 +349,8 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
     throw std::invalid_argument("build_sphere_topology: certify_depth must be in 1..5");
   if (!(config.stretch_factor >= 1.0))
     throw std::invalid_argument("build_sphere_topology: stretch_factor must be >= 1");
+  if (config.group_triangles < config.leaf_size)
+    throw std::invalid_argument("build_sphere_topology: group_triangles must be >= leaf_size");
   const auto nv = static_cast<int>(vertices.size());
   for (std::size_t t = 0; t < triangles.size(); ++t)
     for (int k = 0; k < 3; ++k)
@@ -356,7 +367,7 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
     topo->leaf_vert_first.push_back(0);
     return topo;
   }
-  Builder b{vertices, triangles, *topo, {}, {}, {}, {}};
+  Builder b{vertices, triangles, *topo, {}, {}, {}, {}, {}};
   b.centroid.resize(m);
   for (int t = 0; t < m; ++t)
     b.centroid[t] = (vertices[triangles[t][0]] + vertices[triangles[t][1]] + vertices[triangles[t][2]]) / 3.0;
@@ -383,18 +394,53 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
   }
   for (int i = static_cast<int>(topo->nodes.size()) - 1; i >= 0; --i)
     if (!topo->nodes[i].is_leaf() && !topo->nodes[i].anchored()) topo->unanchored.push_back(i);
-  // Certification lists: descendants `certify_depth` levels down (or leaves), as refit's rule.
+  // Refit groups: maximal subtrees of <= group_triangles triangles (every leaf is in one).
+  const int N = static_cast<int>(topo->nodes.size());
+  std::vector<int> node_end(N);
+  for (int i = N - 1; i >= 0; --i) node_end[i] = topo->nodes[i].is_leaf() ? i + 1 : node_end[topo->nodes[i].right];
+  topo->node_group.assign(N, -1);
+  topo->group_vert_first.assign(1, 0);
+  for (int j = 0; j < N;) {
+    if (b.tri_count[j] > config.group_triangles) {
+      ++j;
+      continue;
+    }
+    const int g = static_cast<int>(topo->groups.size());
+    SphereTopology::Group grp{j, node_end[j], -1, -1, 0};
+    std::vector<int> verts;
+    for (int k = j; k < node_end[j]; ++k) {
+      topo->node_group[k] = g;
+      const int leaf = topo->nodes[k].leaf;
+      if (leaf < 0) continue;
+      if (grp.leaf_begin < 0) grp.leaf_begin = leaf;
+      grp.leaf_end = leaf + 1;
+      verts.insert(verts.end(), topo->leaf_verts.begin() + topo->leaf_vert_first[leaf],
+                   topo->leaf_verts.begin() + topo->leaf_vert_first[leaf + 1]);
+    }
+    std::sort(verts.begin(), verts.end());
+    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+    grp.vert_count = static_cast<int>(verts.size());
+    while (verts.size() % 4 != 0) verts.push_back(verts.front());
+    topo->group_verts.insert(topo->group_verts.end(), verts.begin(), verts.end());
+    topo->group_vert_first.push_back(static_cast<std::int32_t>(topo->group_verts.size()));
+    topo->groups.push_back(grp);
+    j = node_end[j];
+  }
+  for (int i = N - 1; i >= 0; --i)
+    if (topo->node_group[i] < 0) topo->upper.push_back(i);  // internal: every leaf is in a group
+  // Certification lists of the upper nodes: descendants `certify_depth` levels down, stopping at
+  // group roots (the nodes inside groups take their children, see complete_group).
   topo->cert_first.assign(1, 0);
   for (std::size_t i = 0; i < topo->nodes.size(); ++i) {
     const SphereNode& n = topo->nodes[i];
-    if (!n.is_leaf()) {
+    if (!n.is_leaf() && topo->node_group[i] < 0) {
       const std::size_t first = topo->cert_ids.size();
       std::vector<std::pair<int, int>> stack = {{static_cast<int>(i) + 1, 1}, {n.right, 1}};
       while (!stack.empty()) {
         const auto [j, d] = stack.back();
         stack.pop_back();
         const SphereNode& nj = topo->nodes[j];
-        if (d >= config.certify_depth || nj.is_leaf()) {
+        if (d >= config.certify_depth || nj.is_leaf() || topo->node_group[j] >= 0) {
           topo->cert_ids.push_back(j);
         } else {
           stack.push_back({j + 1, d + 1});
@@ -418,21 +464,118 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
   return topo;
 }
 
-RefitStats refit_spheres(const SphereTopology& topo, const Vec3* P, SphereMode mode, std::vector<Sphere>& S,
-                         std::vector<TriBlock8>* blocks, std::vector<LeafSlab>* slabs) {
+namespace {
+
+// max over the (padded) vertex list of |v - c|^2; 4 vertices per step.
+inline double max_sq_dist(const std::int32_t* ids, int count, const Vec3* P, const double* c) {
+#if defined(__AVX2__) && defined(__FMA__)
+  const double* base = P->data();
+  const __m256d cx = _mm256_set1_pd(c[0]), cy = _mm256_set1_pd(c[1]), cz = _mm256_set1_pd(c[2]);
+  const __m128i three = _mm_set1_epi32(3);
+  const __m256d zero = _mm256_setzero_pd(), all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+  __m256d best = zero;
+  for (int k = 0; k < count; k += 4) {
+    const __m128i id = _mm_mullo_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(ids + k)), three);
+    const __m256d dx = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, base, id, all, 8), cx);
+    const __m256d dy = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, base + 1, id, all, 8), cy);
+    const __m256d dz = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, base + 2, id, all, 8), cz);
+    best = _mm256_max_pd(best, _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dz, dz))));
+  }
+  return hmax(best);
+#else
+  double best = 0.0;
+  for (int k = 0; k < count; ++k) {
+    const Vec3& p = P[ids[k]];
+    const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
+    best = std::max(best, dx * dx + dy * dy + dz * dz);
+  }
+  return best;
+#endif
+}
+
+// Mean of the group's real vertices (the padding repeats the first one `pad` times).
+inline void group_mean(const std::int32_t* ids, int padded, int real, const Vec3* P, double* c) {
+  double sx = 0, sy = 0, sz = 0;
+  for (int k = 0; k < padded; ++k) {
+    const Vec3& p = P[ids[k]];
+    sx += p[0]; sy += p[1]; sz += p[2];
+  }
+  const Vec3& f = P[ids[0]];
+  const double pad = padded - real, inv = 1.0 / real;
+  c[0] = (sx - pad * f[0]) * inv;
+  c[1] = (sy - pad * f[1]) * inv;
+  c[2] = (sz - pad * f[2]) * inv;
+}
+
+inline Vec3 centre_of(const Sphere& x) { return Vec3(x.c[0], x.c[1], x.c[2]); }
+
+// Kappa and monitor bookkeeping of one anchored node with certified radius r about imp's centre.
+inline void note_certified(const SphereNode& n, const Sphere& imp, double r, double s, RefitStats& st) {
+  const double L = imp.r / (s * n.rho_I);
+  st.max_kappa = std::max(st.max_kappa, r / (n.rho_C * L));
+  if (r > imp.r) ++st.flagged;
+}
+
+}  // namespace
+
+RefitStats refit_upper(const SphereTopology& topo, const Vec3* P, SphereMode mode, std::vector<Sphere>& S) {
   RefitStats st;
   S.resize(topo.nodes.size());
-  if (blocks) blocks->resize(topo.num_leaves());
-  if (slabs) slabs->resize(topo.num_leaves());
-  const double s = topo.config.stretch_factor;
-  // Leaves (and their float copies).
-  const std::int32_t* ids = topo.leaf_lane_verts.data();
-  for (std::size_t l = 0; l < topo.num_leaves(); ++l)
-    S[topo.leaf_node[l]] = leaf_pass(ids + 24 * l, P, blocks ? &(*blocks)[l] : nullptr, slabs ? &(*slabs)[l] : nullptr);
-  auto centre = [](const Sphere& x) { return Vec3(x.c[0], x.c[1], x.c[2]); };
-  // Certified radius about c: max over the descendants `certify_depth` levels down (or leaves).
-  // Every descendant sphere already contains its subtree, so the result contains node i's.
-  // Sphere is 4 doubles (cx, cy, cz, r): four descendants are loaded and transposed at once.
+  const double s = topo.config.stretch_factor, deg = topo.config.degenerate_area;
+  const std::int32_t* lane_ids = topo.leaf_lane_verts.data();
+  if (mode == SphereMode::Implicit) {
+    for (std::size_t l = 0; l < topo.num_leaves(); ++l) S[topo.leaf_node[l]] = leaf_pass(lane_ids + 24 * l, P, nullptr);
+    // Unanchored nodes get the plain-refit sphere of their children's (possibly implicit) spheres.
+    auto child = [&](int j) {
+      const SphereNode& n = topo.nodes[j];
+      Sphere x;
+      if (n.is_leaf() || !n.anchored()) return S[j];
+      if (!implicit_sphere(n, P, s, deg, x)) x = {{0, 0, 0}, 1e300};
+      return x;
+    };
+    for (int i : topo.unanchored) S[i] = Builder::merge(child(i + 1), child(topo.nodes[i].right));
+    return st;
+  }
+  // Mode C: the implicit spheres (anchor centres) of the group roots and upper nodes first, in one
+  // independent loop (their square roots overlap; in the sweeps below they would be serialised).
+  // S[i] holds them until node i is refit; r < 0 marks a degenerate anchor triangle.
+  const bool certified = mode == SphereMode::Certified;
+  if (certified) {
+    auto prime = [&](int i) {
+      const SphereNode& n = topo.nodes[i];
+      if (n.is_leaf() || !n.anchored()) return;
+      if (!implicit_sphere_impl(n, P, s, deg, S[i])) S[i].r = -1.0;
+    };
+    for (const auto& grp : topo.groups) prime(grp.root);
+    for (int i : topo.upper) prime(i);
+  }
+  // Group roots: exact spheres from one pass over the group's distinct vertices.
+  for (std::size_t g = 0; g < topo.groups.size(); ++g) {
+    const SphereTopology::Group& grp = topo.groups[g];
+    const SphereNode& n = topo.nodes[grp.root];
+    if (n.is_leaf()) {
+      S[grp.root] = leaf_pass(lane_ids + 24 * static_cast<std::size_t>(n.leaf), P, nullptr);
+      continue;
+    }
+    const std::int32_t* ids = topo.group_verts.data() + topo.group_vert_first[g];
+    const int padded = topo.group_vert_first[g + 1] - topo.group_vert_first[g];
+    const Sphere imp = S[grp.root];
+    const bool centred = certified && n.anchored() && imp.r >= 0.0;
+    if (certified && n.anchored() && !centred) ++st.degenerate;
+    double c[3];
+    if (centred) {
+      c[0] = imp.c[0]; c[1] = imp.c[1]; c[2] = imp.c[2];
+    } else {
+      group_mean(ids, padded, grp.vert_count, P, c);
+    }
+    const double r = std::sqrt(max_sq_dist(ids, padded, P, c));
+    S[grp.root] = {{c[0], c[1], c[2]}, r};
+    if (centred) note_certified(n, imp, r, s, st);
+  }
+  // Nodes above the groups. Certified radius about c: max over the descendants `certify_depth`
+  // levels down (or group roots / leaves). Every descendant sphere already contains its subtree, so
+  // the result contains node i's. Sphere is 4 doubles (cx, cy, cz, r): four descendants are loaded
+  // and transposed at once.
   static_assert(sizeof(Sphere) == 4 * sizeof(double));
   auto enclose = [&](const Vec3& c, int i) {
     const std::int32_t* desc = topo.cert_ids.data() + topo.cert_first[i];
@@ -462,41 +605,62 @@ RefitStats refit_spheres(const SphereTopology& topo, const Vec3* P, SphereMode m
     return r;
 #endif
   };
-  if (mode == SphereMode::Implicit) {
-    // Unanchored nodes get the plain-refit sphere of their children's (possibly implicit) spheres.
-    auto child = [&](int j) {
-      const SphereNode& n = topo.nodes[j];
-      Sphere x;
-      if (n.is_leaf() || !n.anchored()) return S[j];
-      if (!implicit_sphere(n, P, s, topo.config.degenerate_area, x)) x = {{0, 0, 0}, 1e300};
-      return x;
-    };
-    for (int i : topo.unanchored) {
-      S[i] = Builder::merge(child(i + 1), child(topo.nodes[i].right));
-    }
-    return st;
-  }
-  for (int i = static_cast<int>(topo.nodes.size()) - 1; i >= 0; --i) {
+  for (int i : topo.upper) {
     const SphereNode& n = topo.nodes[i];
-    if (n.is_leaf()) continue;
     if (mode == SphereMode::Refit || !n.anchored()) {
       S[i] = Builder::merge(S[i + 1], S[n.right]);
       continue;
     }
-    Sphere imp;
-    if (!implicit_sphere(n, P, s, topo.config.degenerate_area, imp)) {
+    const Sphere imp = S[i];
+    if (imp.r < 0.0) {
       ++st.degenerate;
       S[i] = Builder::merge(S[i + 1], S[n.right]);
       continue;
     }
-    const Vec3 c = centre(imp);
-    const double r = enclose(c, i);
-    S[i] = {{c[0], c[1], c[2]}, r};
-    const double L = imp.r / (s * n.rho_I);
-    const double kappa = r / (n.rho_C * L);
-    st.max_kappa = std::max(st.max_kappa, kappa);
-    if (r > imp.r) ++st.flagged;
+    const double r = enclose(centre_of(imp), i);
+    S[i] = {{imp.c[0], imp.c[1], imp.c[2]}, r};
+    note_certified(n, imp, r, s, st);
   }
+  return st;
+}
+
+void complete_group(const SphereTopology& topo, const Vec3* P, SphereMode mode, std::size_t g, Sphere* S,
+                    TriBlock8* blocks, LeafSlab* slabs) {
+  const SphereTopology::Group& grp = topo.groups[g];
+  const std::int32_t* lane_ids = topo.leaf_lane_verts.data();
+  const bool own_spheres = mode != SphereMode::Implicit;  // mode I: leaf spheres are refit_upper's
+  for (int l = grp.leaf_begin; l < grp.leaf_end; ++l) {
+    const int node = topo.leaf_node[l];
+    const Sphere sp = leaf_pass(lane_ids + 24 * static_cast<std::size_t>(l), P, blocks ? blocks + l : nullptr,
+                                slabs ? slabs + l : nullptr);
+    if (own_spheres && node != grp.root) S[node] = sp;
+  }
+  if (!own_spheres) return;
+  const double s = topo.config.stretch_factor, deg = topo.config.degenerate_area;
+  for (int i = grp.node_end - 1; i > grp.root; --i) {
+    const SphereNode& n = topo.nodes[i];
+    if (n.is_leaf()) continue;
+    Sphere imp;
+    if (mode == SphereMode::Refit || !n.anchored() || !implicit_sphere(n, P, s, deg, imp)) {
+      S[i] = Builder::merge(S[i + 1], S[n.right]);
+      continue;
+    }
+    const Vec3 c = centre_of(imp);
+    const Sphere& a = S[i + 1];
+    const Sphere& b = S[n.right];
+    const double r = std::max((c - centre_of(a)).norm() + a.r, (c - centre_of(b)).norm() + b.r);
+    S[i] = {{c[0], c[1], c[2]}, r};
+  }
+}
+
+RefitStats refit_spheres(const SphereTopology& topo, const Vec3* P, SphereMode mode, std::vector<Sphere>& S,
+                         std::vector<TriBlock8>* blocks, std::vector<LeafSlab>* slabs) {
+  const RefitStats st = refit_upper(topo, P, mode, S);
+  if (blocks) blocks->resize(topo.num_leaves());
+  if (slabs) slabs->resize(topo.num_leaves());
+  if (mode == SphereMode::Implicit && !blocks && !slabs) return st;
+  for (std::size_t g = 0; g < topo.groups.size(); ++g)
+    complete_group(topo, P, mode, g, S.data(), blocks ? blocks->data() : nullptr, slabs ? slabs->data() : nullptr);
   return st;
 }
 

@@ -9,7 +9,16 @@
 /// coefficients of their sphere:
 ///   e1 = b - a, e2 = c - a, m = e1 x e2, nu = m / sqrt|m|, centre = a + alpha e1 + beta e2 + gamma nu,
 ///   L = max(|e1|, |e2|, |e2 - e1|), implicit radius r_I = s rho_I L, certified build ratio rho_C.
-/// Per-frame part (`NodeSpheres`): what a refit computes from the current vertex positions.
+/// Per-frame part: what a refit computes from the current vertex positions.
+///
+/// Refit groups (our addition, measured in docs/BENCHMARKS.md): the subtrees of at most
+/// `group_triangles` triangles whose parent has more are the *groups*. A per-frame refit
+/// (`refit_upper`) computes only the group roots and the nodes above them: a group root's sphere is
+/// exact, centred at its anchor centre (mode C) and reaching its farthest vertex, from one pass over
+/// the group's distinct vertices (~0.8 vertex reads per triangle instead of ~1.25 for 8-triangle
+/// leaves, and ~1/4 of the internal nodes). The nodes inside a group, the leaves' float copies and
+/// slabs are completed on demand (`complete_group`) by the first query that enters the group.
+/// `refit_spheres` does both for every group (the eager refit: tests, the affine-map method).
 ///
 /// Guarantees (tested): every triangle is in exactly one leaf; leaf spheres are exact (they
 /// contain their vertices, hence their triangles); in mode C every node sphere contains its whole
@@ -38,6 +47,7 @@ struct SphereTreeConfig {
   double min_anchor_area = 0.1; ///< build guard: |m| >= this * L^2, else the node is unanchored
   double degenerate_area = 1e-3;///< run-time guard: |m| < this * L^2 marks the node degenerate
   int certify_depth = 3;        ///< mode C radius: max over descendants this many levels down (1 = children)
+  int group_triangles = 128;     ///< refit-group size (>= leaf_size): see the file comment
 };
 
 /// Static (per-topology) node record, 64 bytes.
@@ -84,6 +94,17 @@ struct SphereTopology {
   /// down, or leaves), padded to a multiple of 4 with repeats (empty for leaves).
   std::vector<std::int32_t> cert_first;  ///< size nodes + 1
   std::vector<std::int32_t> cert_ids;
+  /// Refit groups (file comment). A group owns the node range [root, node_end) and the leaf range
+  /// [leaf_begin, leaf_end); `vert_first`/`verts` (CSR over groups) hold its distinct vertices padded
+  /// to a multiple of 4 with repeats of its first vertex (`vert_count` = the real count).
+  struct Group {
+    std::int32_t root, node_end, leaf_begin, leaf_end, vert_count;
+  };
+  std::vector<Group> groups;
+  std::vector<std::int32_t> node_group;  ///< per node: its group when at or below a group root, else -1
+  std::vector<std::int32_t> group_vert_first;  ///< size groups + 1
+  std::vector<std::int32_t> group_verts;
+  std::vector<std::int32_t> upper;       ///< internal nodes above the group roots, decreasing index
   int max_depth = 0;
 
   [[nodiscard]] std::size_t num_leaves() const { return leaf_node.size(); }
@@ -111,13 +132,31 @@ struct RefitStats {
   std::size_t flagged = 0;       ///< nodes whose certified radius exceeds the implicit one (monitor)
 };
 
-/// Recomputes per-frame spheres into `spheres` (size = nodes) for the given mode:
-///  - Certified/Refit: every node (one reverse sweep); returns kappa and monitor counts;
+/// The eager refit: recomputes per-frame spheres into `spheres` (size = nodes) for the given mode:
+///  - Certified/Refit: every node; returns kappa and monitor counts (over the group roots and the
+///    nodes above them, as `refit_upper`);
 ///  - Implicit: leaves and unanchored internal nodes only (the rest is evaluated in the query).
 /// When `blocks` / `slabs` are non-null (size = leaves), the leaf-contiguous float copies of the
-/// leaf triangles (relative to the leaf centre) and the leaf slabs are refreshed in the same pass.
+/// leaf triangles (relative to the leaf centre) and the leaf slabs are refreshed too.
+/// Equals `refit_upper` followed by `complete_group` for every group.
 RefitStats refit_spheres(const SphereTopology& topo, const Vec3* positions, SphereMode mode,
                          std::vector<Sphere>& spheres, std::vector<TriBlock8>* blocks = nullptr,
                          std::vector<LeafSlab>* slabs = nullptr);
+
+/// The per-frame part of the lazy refit (what `ProximityModel::update` runs): the spheres of the
+/// group roots and of every node above them (Certified/Refit), or of every leaf and unanchored
+/// node (Implicit). Spheres inside groups are left as they were. O(distinct vertices of the groups
+/// + internal nodes above them).
+RefitStats refit_upper(const SphereTopology& topo, const Vec3* positions, SphereMode mode,
+                       std::vector<Sphere>& spheres);
+
+/// Completes group `g` after `refit_upper` with the same positions and mode: the spheres of the
+/// nodes strictly inside it (Certified/Refit; mode C uses the anchor centre and its children, so
+/// every node still contains its subtree and r^C > r^I whenever the implicit sphere misses a
+/// vertex), and the float copies and slabs of its leaves (all modes). Writes only the entries of
+/// group g (`spheres` inside it, `blocks`/`slabs` of its leaves: sized by the caller), so groups
+/// can be completed concurrently by different threads.
+void complete_group(const SphereTopology& topo, const Vec3* positions, SphereMode mode, std::size_t g,
+                    Sphere* spheres, TriBlock8* blocks, LeafSlab* slabs);
 
 }  // namespace frdac::proximity
