@@ -157,8 +157,11 @@ class ProximityModel {
     Snapshot snap;
     mutable std::atomic<int> readers{0};
   };
+  /// Fills the unpublished slot and publishes it. `refit_done`: the slot's spheres already hold
+  /// `refit_upper` of its positions (update() runs it on the caller's array), with these stats.
   void fill_and_publish(std::shared_ptr<const SphereTopology> topo, const std::vector<Vec3>* vertices,
-                        UpdateResult& res, const Similarity3& pose = Similarity3::identity());
+                        UpdateResult& res, const Similarity3& pose = Similarity3::identity(),
+                        const RefitStats* refit_done = nullptr);
 
   ModelConfig config_;
   Slot slots_[2];

@@ -428,19 +428,20 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
   }
   for (int i = N - 1; i >= 0; --i)
     if (topo->node_group[i] < 0) topo->upper.push_back(i);  // internal: every leaf is in a group
-  // Certification lists of the upper nodes: descendants `certify_depth` levels down, stopping at
-  // group roots (the nodes inside groups take their children, see complete_group).
+  // Certification lists: descendants `certify_depth` levels down (or leaves); an upper node's list
+  // stops at group roots (their spheres are the per-frame refit's), a node inside a group stays in it.
   topo->cert_first.assign(1, 0);
   for (std::size_t i = 0; i < topo->nodes.size(); ++i) {
     const SphereNode& n = topo->nodes[i];
-    if (!n.is_leaf() && topo->node_group[i] < 0) {
+    const bool upper_node = topo->node_group[i] < 0;
+    if (!n.is_leaf()) {
       const std::size_t first = topo->cert_ids.size();
       std::vector<std::pair<int, int>> stack = {{static_cast<int>(i) + 1, 1}, {n.right, 1}};
       while (!stack.empty()) {
         const auto [j, d] = stack.back();
         stack.pop_back();
         const SphereNode& nj = topo->nodes[j];
-        if (d >= config.certify_depth || nj.is_leaf() || topo->node_group[j] >= 0) {
+        if (d >= config.certify_depth || nj.is_leaf() || (upper_node && topo->node_group[j] >= 0)) {
           topo->cert_ids.push_back(j);
         } else {
           stack.push_back({j + 1, d + 1});
@@ -507,13 +508,46 @@ inline void group_mean(const std::int32_t* ids, int padded, int real, const Vec3
   c[2] = (sz - pad * f[2]) * inv;
 }
 
-inline Vec3 centre_of(const Sphere& x) { return Vec3(x.c[0], x.c[1], x.c[2]); }
 
 // Kappa and monitor bookkeeping of one anchored node with certified radius r about imp's centre.
 inline void note_certified(const SphereNode& n, const Sphere& imp, double r, double s, RefitStats& st) {
   const double L = imp.r / (s * n.rho_I);
   st.max_kappa = std::max(st.max_kappa, r / (n.rho_C * L));
   if (r > imp.r) ++st.flagged;
+}
+
+// Certified radius about c: max over node i's certification list (descendants `certify_depth`
+// levels down, leaves or group roots) of |c - c_j| + r_j. Every listed sphere already contains its
+// subtree, so the result contains node i's. Sphere is 4 doubles (cx, cy, cz, r): four descendants
+// are loaded and transposed at once (the lists are padded to a multiple of 4).
+inline double certified_radius(const SphereTopology& topo, const Sphere* S, const double* c, int i) {
+  static_assert(sizeof(Sphere) == 4 * sizeof(double));
+  const std::int32_t* desc = topo.cert_ids.data() + topo.cert_first[i];
+  const int count = topo.cert_first[i + 1] - topo.cert_first[i];
+#if defined(__AVX2__) && defined(__FMA__)
+  const __m256d qx = _mm256_set1_pd(c[0]), qy = _mm256_set1_pd(c[1]), qz = _mm256_set1_pd(c[2]);
+  __m256d best = _mm256_setzero_pd();
+  for (int k = 0; k < count; k += 4) {
+    const __m256d s0 = _mm256_loadu_pd(S[desc[k]].c), s1 = _mm256_loadu_pd(S[desc[k + 1]].c);
+    const __m256d s2 = _mm256_loadu_pd(S[desc[k + 2]].c), s3 = _mm256_loadu_pd(S[desc[k + 3]].c);
+    const __m256d t0 = _mm256_unpacklo_pd(s0, s1), t1 = _mm256_unpackhi_pd(s0, s1);
+    const __m256d t2 = _mm256_unpacklo_pd(s2, s3), t3 = _mm256_unpackhi_pd(s2, s3);
+    const __m256d x = _mm256_permute2f128_pd(t0, t2, 0x20), y = _mm256_permute2f128_pd(t1, t3, 0x20);
+    const __m256d z = _mm256_permute2f128_pd(t0, t2, 0x31), r = _mm256_permute2f128_pd(t1, t3, 0x31);
+    const __m256d dx = _mm256_sub_pd(qx, x), dy = _mm256_sub_pd(qy, y), dz = _mm256_sub_pd(qz, z);
+    const __m256d d2 = _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dz, dz)));
+    best = _mm256_max_pd(best, _mm256_add_pd(_mm256_sqrt_pd(d2), r));
+  }
+  return hmax(best);
+#else
+  double r = 0.0;
+  for (int k = 0; k < count; ++k) {
+    const Sphere& sj = S[desc[k]];
+    const double dx = c[0] - sj.c[0], dy = c[1] - sj.c[1], dz = c[2] - sj.c[2];
+    r = std::max(r, std::sqrt(dx * dx + dy * dy + dz * dz) + sj.r);
+  }
+  return r;
+#endif
 }
 
 }  // namespace
@@ -572,39 +606,7 @@ RefitStats refit_upper(const SphereTopology& topo, const Vec3* P, SphereMode mod
     S[grp.root] = {{c[0], c[1], c[2]}, r};
     if (centred) note_certified(n, imp, r, s, st);
   }
-  // Nodes above the groups. Certified radius about c: max over the descendants `certify_depth`
-  // levels down (or group roots / leaves). Every descendant sphere already contains its subtree, so
-  // the result contains node i's. Sphere is 4 doubles (cx, cy, cz, r): four descendants are loaded
-  // and transposed at once.
-  static_assert(sizeof(Sphere) == 4 * sizeof(double));
-  auto enclose = [&](const Vec3& c, int i) {
-    const std::int32_t* desc = topo.cert_ids.data() + topo.cert_first[i];
-    const int count = topo.cert_first[i + 1] - topo.cert_first[i];
-#if defined(__AVX2__) && defined(__FMA__)
-    const __m256d qx = _mm256_set1_pd(c[0]), qy = _mm256_set1_pd(c[1]), qz = _mm256_set1_pd(c[2]);
-    __m256d best = _mm256_setzero_pd();
-    for (int k = 0; k < count; k += 4) {
-      const __m256d s0 = _mm256_loadu_pd(S[desc[k]].c), s1 = _mm256_loadu_pd(S[desc[k + 1]].c);
-      const __m256d s2 = _mm256_loadu_pd(S[desc[k + 2]].c), s3 = _mm256_loadu_pd(S[desc[k + 3]].c);
-      const __m256d t0 = _mm256_unpacklo_pd(s0, s1), t1 = _mm256_unpackhi_pd(s0, s1);
-      const __m256d t2 = _mm256_unpacklo_pd(s2, s3), t3 = _mm256_unpackhi_pd(s2, s3);
-      const __m256d x = _mm256_permute2f128_pd(t0, t2, 0x20), y = _mm256_permute2f128_pd(t1, t3, 0x20);
-      const __m256d z = _mm256_permute2f128_pd(t0, t2, 0x31), r = _mm256_permute2f128_pd(t1, t3, 0x31);
-      const __m256d dx = _mm256_sub_pd(qx, x), dy = _mm256_sub_pd(qy, y), dz = _mm256_sub_pd(qz, z);
-      const __m256d d2 = _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dz, dz)));
-      best = _mm256_max_pd(best, _mm256_add_pd(_mm256_sqrt_pd(d2), r));
-    }
-    return hmax(best);
-#else
-    double r = 0.0;
-    for (int k = 0; k < count; ++k) {
-      const Sphere& sj = S[desc[k]];
-      const double dx = c[0] - sj.c[0], dy = c[1] - sj.c[1], dz = c[2] - sj.c[2];
-      r = std::max(r, std::sqrt(dx * dx + dy * dy + dz * dz) + sj.r);
-    }
-    return r;
-#endif
-  };
+  // Nodes above the groups.
   for (int i : topo.upper) {
     const SphereNode& n = topo.nodes[i];
     if (mode == SphereMode::Refit || !n.anchored()) {
@@ -617,7 +619,7 @@ RefitStats refit_upper(const SphereTopology& topo, const Vec3* P, SphereMode mod
       S[i] = Builder::merge(S[i + 1], S[n.right]);
       continue;
     }
-    const double r = enclose(centre_of(imp), i);
+    const double r = certified_radius(topo, S.data(), imp.c, i);
     S[i] = {{imp.c[0], imp.c[1], imp.c[2]}, r};
     note_certified(n, imp, r, s, st);
   }
@@ -645,11 +647,7 @@ void complete_group(const SphereTopology& topo, const Vec3* P, SphereMode mode, 
       S[i] = Builder::merge(S[i + 1], S[n.right]);
       continue;
     }
-    const Vec3 c = centre_of(imp);
-    const Sphere& a = S[i + 1];
-    const Sphere& b = S[n.right];
-    const double r = std::max((c - centre_of(a)).norm() + a.r, (c - centre_of(b)).norm() + b.r);
-    S[i] = {{c[0], c[1], c[2]}, r};
+    S[i] = {{imp.c[0], imp.c[1], imp.c[2]}, certified_radius(topo, S, imp.c, i)};
   }
 }
 

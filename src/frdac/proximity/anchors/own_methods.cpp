@@ -22,7 +22,7 @@ class Dibs final : public Method {
   }
   [[nodiscard]] std::string notes() const override {
     return mode_ == SphereMode::Certified
-               ? "frdac DIBS, mode C (certified refit per update; exact under any deformation), warm start"
+               ? "frdac DIBS, mode C (certified refit of the group roots and above per update, groups completed on demand and carried over; exact under any deformation), warm start"
                : mode_ == SphereMode::Implicit
                      ? "frdac DIBS, mode I (implicit anchor spheres, leaves refreshed per update; exact while "
                        "kappa <= 1.2), warm start"
