@@ -145,11 +145,12 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
   std::array<Entry, 256> stack;  // depth of a median-split tree is <= log2(m) + 1 << 128
 
   // Lower bound of node j: sphere (and slab for leaves); -inf when the node has no valid sphere.
-  // A node inside a refit group (or a leaf) is read only after its group is complete (Snapshot).
+  // A node strictly inside a refit group, or a leaf's slab and float copy, is read only after its
+  // group is complete (Snapshot): a leaf ensures its group here; an internal node inside a group is
+  // only reached through its group's root, which ensures the group when it is expanded (below).
   auto node_lb = [&](const SegCtx& s, int j) -> double {
     const SphereNode& n = topo->nodes[j];
-    if (const int g = topo->node_group[j]; g >= 0 && (n.is_leaf() || j != topo->groups[g].root))
-      S.ensure_group(static_cast<std::size_t>(g));
+    if (n.is_leaf()) S.ensure_group(static_cast<std::size_t>(topo->node_group[j]));
     if (n.is_leaf()) {
       const Sphere& sp = S.spheres[j];
       return std::max(sphere_lb(s, sp.c, sp.r), slab_lb(s, sp.c, S.slabs[n.leaf]));
@@ -215,6 +216,7 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
         if (best_axis <= 0.0) break;
         continue;
       }
+      if (const int g = topo->node_group[e.node]; g >= 0) S.ensure_group(static_cast<std::size_t>(g));
       const int a = e.node + 1, b = n.right;
       const double la = node_lb(s, a);
       const double lb = node_lb(s, b);

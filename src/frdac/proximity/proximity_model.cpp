@@ -22,7 +22,7 @@ std::string to_string(UpdateStatus s) {
   return "unknown";
 }
 
-void Snapshot::ensure_group(std::size_t g) const {
+void Snapshot::complete_or_wait(std::size_t g) const {
   std::atomic<std::uint8_t>& st = group_state[g];
   const std::uint8_t now = st.load(std::memory_order_acquire);
   if (now == 2) return;

@@ -97,7 +97,10 @@ struct Snapshot {
 
   /// Makes group g complete in this version (lock-free fast path; the first caller completes it,
   /// a concurrent caller waits for it, a few hundred nanoseconds). Never throws.
-  void ensure_group(std::size_t g) const;
+  void ensure_group(std::size_t g) const {
+    if (group_state[g].load(std::memory_order_acquire) != 2) complete_or_wait(g);
+  }
+  void complete_or_wait(std::size_t g) const;  ///< ensure_group's slow path
 };
 
 class ProximityModel;
