@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstring>
+#include <latch>
 #include <random>
 #include <thread>
 
@@ -270,9 +271,11 @@ TEST(SphereTree, D13RefitGroupsPartitionTheTree) {
 TEST(SphereTree, D14LazyGroupsEqualTheEagerRefit) {
   const auto mesh = procedural_aorta(20000, 64);
   std::mt19937_64 rng(7);
+  for (int G : {8, 256})  // 8: every leaf is its own group root
   for (SphereMode mode : {SphereMode::Certified, SphereMode::Implicit, SphereMode::Refit}) {
     ModelConfig cfg;
     cfg.mode = mode;
+    cfg.tree.group_triangles = G;
     ProximityModel model(mesh, cfg);
     CapsuleQuery q;
     for (int frame = 0; frame < 4; ++frame) {
@@ -323,25 +326,138 @@ TEST(SphereTree, D14LazyGroupsEqualTheEagerRefit) {
 
 TEST(SphereTree, D15ConcurrentReadersCompleteGroupsOnce) {
   const auto mesh = procedural_aorta(20000, 64);
-  ProximityModel model(mesh);
+  ModelConfig cfg;
+  cfg.carry_over_groups = 0;  // every frame starts with every group incomplete: the readers race
+  ProximityModel model(mesh, cfg);
   std::mt19937_64 rng(9);
   for (int frame = 0; frame < 20; ++frame) {
     const auto V = deform(mesh.vertices, rng, 0.05, 0.002);
     ASSERT_EQ(model.update(V).status, UpdateStatus::Ok);
-    std::atomic<int> bad{0};
-    auto reader = [&](int seed) {
+    std::vector<Capsule> caps;
+    for (int k = 0; k < 30; ++k) {
+      const Vec3 c = V[static_cast<std::size_t>((k + 7 * frame) * 211) % V.size()];
+      caps.push_back({c + Vec3(0.003, 0.004, 0.008), c + Vec3(0.01, 0.02, 0.03), 0.0025});
+    }
+    std::latch start(2);
+    std::vector<double> got[2];
+    auto reader = [&](int id) {
       CapsuleQuery q;
-      for (int k = 0; k < 30; ++k) {
-        const Vec3 c = V[static_cast<std::size_t>((k + seed) * 211) % V.size()];
-        const Capsule cap{c + Vec3(0.003, 0.004, 0.008), c + Vec3(0.01, 0.02, 0.03), 0.0025};
-        const auto r = q.query(model, cap);
-        const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&cap, 1));
-        if (std::abs(r.d_min - bf.d_min) > 1e-12) ++bad;
-      }
+      start.arrive_and_wait();
+      for (const Capsule& cap : caps) got[id].push_back(q.query(model, cap).d_min);  // same capsules, same groups
     };
-    std::thread a(reader, 0), b(reader, 0);  // the same capsules: both race for the same groups
+    std::thread a(reader, 0), b(reader, 1);
     a.join();
     b.join();
-    EXPECT_EQ(bad.load(), 0);
+    const SnapshotGuard g = model.acquire();
+    for (const auto& st : g->group_state) ASSERT_NE(st.load(), 1) << "a completion was left half done";
+    for (std::size_t k = 0; k < caps.size(); ++k) {
+      const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&caps[k], 1));
+      EXPECT_NEAR(got[0][k], bf.d_min, 1e-12);
+      EXPECT_NEAR(got[1][k], bf.d_min, 1e-12);
+    }
   }
+}
+
+// A reader never waits for another: a group that is being completed (state 1) is tested directly.
+// Its inside spheres, slabs and float copies are poisoned here, so reading them would prune the
+// true closest triangle.
+TEST(SphereTree, D16BusyGroupIsTestedDirectlyNotAwaited) {
+  const auto mesh = procedural_aorta(20000, 64);
+  ModelConfig cfg;
+  cfg.carry_over_groups = 0;
+  ProximityModel model(mesh, cfg);
+  std::mt19937_64 rng(13);
+  const auto V = deform(mesh.vertices, rng, 0.05, 0.002);
+  ASSERT_EQ(model.update(V).status, UpdateStatus::Ok);
+  const SnapshotGuard g = model.acquire();
+  const SphereTopology& t = *g->topology;
+  ASSERT_GT(t.groups.size(), 4u);
+  int checked = 0;
+  for (std::size_t gi = 1; gi < t.groups.size(); gi += t.groups.size() / 4) {
+    const auto& grp = t.groups[gi];
+    g->group_state[gi].store(1);
+    for (int i = grp.root + 1; i < grp.node_end; ++i) g->spheres[i].r = -1e9;  // lb = +1e9: prunes all
+    for (int l = grp.leaf_begin; l < grp.leaf_end; ++l) {
+      g->slabs[l] = {{0, 0, 1}, 1e9, 2e9};
+      for (auto& row : g->blocks[l].v)
+        for (float& x : row) x = 1e9f;
+    }
+    // a capsule 3 mm off a triangle in the middle of the group
+    const int tri = t.tri_order[(t.leaf_first[grp.leaf_begin] + t.leaf_first[grp.leaf_end]) / 2];
+    const Tri& tr = mesh.triangles[tri];
+    const Vec3 c = (V[tr[0]] + V[tr[1]] + V[tr[2]]) / 3.0;
+    const Vec3 nrm = (V[tr[1]] - V[tr[0]]).cross(V[tr[2]] - V[tr[0]]).normalized();
+    const Capsule cap{c + 0.003 * nrm, c + 0.003 * nrm + 0.02 * nrm.unitOrthogonal(), 0.001};
+    CapsuleQuery q;
+    const auto r = q.query(*g, std::span<const Capsule>(&cap, 1));
+    const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&cap, 1));
+    ASSERT_EQ(r.status, QueryStatus::Ok);
+    EXPECT_NEAR(r.d_min, bf.d_min, 1e-12);
+    EXPECT_EQ(g->group_state[gi].load(), 1) << "the query must not touch a group another reader owns";
+    ++checked;
+  }
+  EXPECT_EQ(checked, 4);
+}
+
+// Meshes of a few triangles: the root is a group root, or a leaf that is its own group.
+TEST(SphereTree, D17TinyMeshesThroughTheLazyPath) {
+  std::mt19937_64 rng(17);
+  for (int m : {1, 2, 8, 9, 40}) {
+    const auto full = icosphere(1, 0.02);  // 80 triangles
+    TriangleMesh mesh;
+    mesh.vertices = full.vertices;
+    mesh.triangles.assign(full.triangles.begin(), full.triangles.begin() + m);
+    ProximityModel model(mesh);
+    CapsuleQuery q;
+    for (int frame = 0; frame < 3; ++frame) {
+      const auto V = deform(mesh.vertices, rng, 0.04, 0.01);
+      ASSERT_EQ(model.update(V).status, UpdateStatus::Ok);
+      for (int k = 0; k < 20; ++k) {
+        const Capsule cap = random_capsule(rng, mesh, 0.04);
+        const auto r = q.query(model, cap);
+        const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&cap, 1));
+        ASSERT_EQ(r.status, QueryStatus::Ok);
+        EXPECT_NEAR(r.d_min, bf.d_min, 1e-12) << m << " triangles";
+      }
+    }
+  }
+}
+
+// The mode-I monitor counts every anchored node, the ones inside groups included (the eager refit
+// adds complete_group's counts): a missed vertex anywhere is flagged.
+TEST(SphereTree, D18MonitorCoversNodesInsideGroups) {
+  const auto mesh = tube(0.012, 0.12, 40, 50);
+  ModelConfig cfg;
+  cfg.mode = SphereMode::Implicit;
+  cfg.monitor_implicit = true;
+  ProximityModel model(mesh, cfg);
+  const auto topo = model.acquire()->topology;  // no pin held: update() waits for pinned slots
+  const SphereTopology& t = *topo;
+  const auto sv = subtree_vertices(t);
+  std::mt19937_64 rng(21);
+  std::size_t inside_missing = 0;
+  for (int it = 0; it < 6; ++it) {
+    const auto V = deform(mesh.vertices, rng, 0.12, 0.002 * it);
+    const UpdateResult r = model.update(V);
+    ASSERT_EQ(r.status, UpdateStatus::Ok);
+    std::size_t missing = 0, inside = 0;
+    for (std::size_t i = 0; i < t.nodes.size(); ++i) {
+      const SphereNode& n = t.nodes[i];
+      Sphere imp;
+      if (n.is_leaf() || !n.anchored() || !implicit_sphere(n, V.data(), 1.2, 1e-3, imp)) continue;
+      bool misses = false;
+      for (int v : sv[i])
+        if ((V[v] - Vec3(imp.c[0], imp.c[1], imp.c[2])).norm() > imp.r) misses = true;
+      if (!misses) continue;
+      ++missing;
+      const int grp = t.node_group[i];
+      if (grp >= 0 && t.groups[grp].root != static_cast<int>(i)) ++inside;
+    }
+    EXPECT_GE(r.flagged, missing) << "every node whose implicit sphere misses a vertex is flagged";
+    if (missing > 0) {
+      EXPECT_TRUE(r.rebuild_recommended);
+    }
+    inside_missing += inside;
+  }
+  EXPECT_GT(inside_missing, 0u) << "the deformations must break implicit spheres inside groups, or this checks nothing";
 }

@@ -144,14 +144,30 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
   };
   std::array<Entry, 256> stack;  // depth of a median-split tree is <= log2(m) + 1 << 128
 
-  // Lower bound of node j: sphere (and slab for leaves); -inf when the node has no valid sphere.
   // A node strictly inside a refit group, or a leaf's slab and float copy, is read only after its
-  // group is complete (Snapshot): a leaf ensures its group here; an internal node inside a group is
-  // only reached through its group's root, which ensures the group when it is expanded (below).
-  auto node_lb = [&](const SegCtx& s, int j) -> double {
+  // group is complete (Snapshot): a leaf ensures its group in node_lb; an internal node inside a
+  // group is only reached through its group's root, which ensures the group when it is expanded.
+  // When another reader is completing the group right now, this query does not wait: it tests the
+  // group's triangles exactly (at most group_triangles of them, once per capsule) and prunes it.
+  std::array<int, 8> direct{};  // groups tested directly for the current capsule
+  int n_direct = 0;
+  auto usable = [&](const SegCtx& s, int g, double& best_axis) {
+    if (S.ensure_group(static_cast<std::size_t>(g))) return true;
+    for (int d = 0; d < n_direct; ++d)
+      if (direct[d] == g) return false;
+    if (n_direct < static_cast<int>(direct.size())) direct[n_direct++] = g;
+    const SphereTopology::Group& grp = topo->groups[g];
+    for (int i = topo->leaf_first[grp.leaf_begin]; i < topo->leaf_first[grp.leaf_end]; ++i)
+      try_triangle(s, topo->tri_order[i], best_axis);
+    return false;
+  };
+
+  // Lower bound of node j: sphere (and slab for leaves); -inf when the node has no valid sphere,
+  // +inf when its group was tested directly.
+  auto node_lb = [&](const SegCtx& s, int j, double& best_axis) -> double {
     const SphereNode& n = topo->nodes[j];
-    if (n.is_leaf()) S.ensure_group(static_cast<std::size_t>(topo->node_group[j]));
     if (n.is_leaf()) {
+      if (!usable(s, topo->node_group[j], best_axis)) return kInf;
       const Sphere& sp = S.spheres[j];
       return std::max(sphere_lb(s, sp.c, sp.r), slab_lb(s, sp.c, S.slabs[n.leaf]));
     }
@@ -163,14 +179,14 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
     return implicit_sphere(n, P, stretch, deg_area, sp) ? sphere_lb(s, sp.c, sp.r) : -kInf;
   };
 
-
   for (std::size_t k = 0; k < capsules.size(); ++k) {
     const SegCtx s = make_ctx(k);
     double best_axis = best_clear + s.radius;
     if (!(best_axis > 0.0)) continue;
+    n_direct = 0;
     int top = 0;
     {
-      const double lb = node_lb(s, 0);
+      const double lb = node_lb(s, 0, best_axis);
       if (lb < best_axis) stack[top++] = {0, lb};
     }
     while (top > 0) {
@@ -216,10 +232,13 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
         if (best_axis <= 0.0) break;
         continue;
       }
-      if (const int g = topo->node_group[e.node]; g >= 0) S.ensure_group(static_cast<std::size_t>(g));
+      if (const int g = topo->node_group[e.node]; g >= 0 && !usable(s, g, best_axis)) {
+        if (best_axis <= 0.0) break;
+        continue;
+      }
       const int a = e.node + 1, b = n.right;
-      const double la = node_lb(s, a);
-      const double lb = node_lb(s, b);
+      const double la = node_lb(s, a, best_axis);
+      const double lb = node_lb(s, b, best_axis);
       if (la <= lb) {
         if (lb < best_axis) stack[top++] = {b, lb};
         if (la < best_axis) stack[top++] = {a, la};

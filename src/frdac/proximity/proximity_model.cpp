@@ -22,22 +22,21 @@ std::string to_string(UpdateStatus s) {
   return "unknown";
 }
 
-void Snapshot::complete_or_wait(std::size_t g) const {
+bool Snapshot::complete_group_now(std::size_t g) const {
   std::atomic<std::uint8_t>& st = group_state[g];
-  const std::uint8_t now = st.load(std::memory_order_acquire);
-  if (now == 2) return;
+  std::uint8_t now = st.load(std::memory_order_acquire);
   if (now == 3) {  // completed by the writer's carry-over: mark it used, so the next update carries it
-    std::uint8_t carried = 3;
-    st.compare_exchange_strong(carried, 2, std::memory_order_acq_rel);
-    return;
+    st.compare_exchange_strong(now, 2, std::memory_order_acq_rel);
+    return true;
   }
+  if (now >= 2) return true;
   std::uint8_t expected = 0;
   if (st.compare_exchange_strong(expected, 1, std::memory_order_acq_rel)) {
     complete_group(*topology, positions.data(), mode, g, spheres.data(), blocks.data(), slabs.data());
     st.store(2, std::memory_order_release);
-    return;
+    return true;
   }
-  while (st.load(std::memory_order_acquire) < 2) std::this_thread::yield();
+  return expected >= 2;  // 1: another reader is completing it (the caller does not wait)
 }
 
 namespace {

@@ -78,7 +78,8 @@ struct UpdateResult {
 /// roots and of the nodes above them (sphere_tree.hpp, "Refit groups"). The rest (spheres inside a
 /// group, the float copies and slabs of its leaves) is completed once per version by the first
 /// query that enters the group (`ensure_group`); `group_state` makes that race-free: 0 = not yet,
-/// 1 = being completed, 2 = complete and used by a query, 3 = completed by `update()` from the
+/// 1 = being completed (by one reader; the others do not wait, see `ensure_group`), 2 = complete
+/// and used by a query, 3 = completed by `update()` from the
 /// previous version's used groups and not used yet (release/acquire). Completing writes only that
 /// group's entries.
 struct Snapshot {
@@ -95,12 +96,13 @@ struct Snapshot {
   bool posed = false;                   ///< pose differs from the identity (queries map through it)
   std::uint64_t geometry_id = 0;        ///< which base geometry the slot holds (private bookkeeping)
 
-  /// Makes group g complete in this version (lock-free fast path; the first caller completes it,
-  /// a concurrent caller waits for it, a few hundred nanoseconds). Never throws.
-  void ensure_group(std::size_t g) const {
-    if (group_state[g].load(std::memory_order_acquire) != 2) complete_or_wait(g);
+  /// Makes group g complete in this version and returns true, or returns false when another
+  /// reader is completing it right now (the caller then tests the group's triangles directly:
+  /// a query never waits for another thread). Lock-free; never throws.
+  [[nodiscard]] bool ensure_group(std::size_t g) const {
+    return group_state[g].load(std::memory_order_acquire) == 2 || complete_group_now(g);
   }
-  void complete_or_wait(std::size_t g) const;  ///< ensure_group's slow path
+  [[nodiscard]] bool complete_group_now(std::size_t g) const;  ///< ensure_group's slow path
 };
 
 class ProximityModel;

@@ -627,7 +627,7 @@ RefitStats refit_upper(const SphereTopology& topo, const Vec3* P, SphereMode mod
 }
 
 void complete_group(const SphereTopology& topo, const Vec3* P, SphereMode mode, std::size_t g, Sphere* S,
-                    TriBlock8* blocks, LeafSlab* slabs) {
+                    TriBlock8* blocks, LeafSlab* slabs, RefitStats* stats) {
   const SphereTopology::Group& grp = topo.groups[g];
   const std::int32_t* lane_ids = topo.leaf_lane_verts.data();
   const bool own_spheres = mode != SphereMode::Implicit;  // mode I: leaf spheres are refit_upper's
@@ -644,21 +644,25 @@ void complete_group(const SphereTopology& topo, const Vec3* P, SphereMode mode, 
     if (n.is_leaf()) continue;
     Sphere imp;
     if (mode == SphereMode::Refit || !n.anchored() || !implicit_sphere(n, P, s, deg, imp)) {
+      if (stats && mode == SphereMode::Certified && n.anchored()) ++stats->degenerate;
       S[i] = Builder::merge(S[i + 1], S[n.right]);
       continue;
     }
-    S[i] = {{imp.c[0], imp.c[1], imp.c[2]}, certified_radius(topo, S, imp.c, i)};
+    const double r = certified_radius(topo, S, imp.c, i);
+    S[i] = {{imp.c[0], imp.c[1], imp.c[2]}, r};
+    if (stats) note_certified(n, imp, r, s, *stats);
   }
 }
 
 RefitStats refit_spheres(const SphereTopology& topo, const Vec3* P, SphereMode mode, std::vector<Sphere>& S,
                          std::vector<TriBlock8>* blocks, std::vector<LeafSlab>* slabs) {
-  const RefitStats st = refit_upper(topo, P, mode, S);
+  RefitStats st = refit_upper(topo, P, mode, S);
   if (blocks) blocks->resize(topo.num_leaves());
   if (slabs) slabs->resize(topo.num_leaves());
   if (mode == SphereMode::Implicit && !blocks && !slabs) return st;
   for (std::size_t g = 0; g < topo.groups.size(); ++g)
-    complete_group(topo, P, mode, g, S.data(), blocks ? blocks->data() : nullptr, slabs ? slabs->data() : nullptr);
+    complete_group(topo, P, mode, g, S.data(), blocks ? blocks->data() : nullptr, slabs ? slabs->data() : nullptr,
+                   &st);
   return st;
 }
 

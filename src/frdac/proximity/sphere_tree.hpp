@@ -134,8 +134,7 @@ struct RefitStats {
 };
 
 /// The eager refit: recomputes per-frame spheres into `spheres` (size = nodes) for the given mode:
-///  - Certified/Refit: every node; returns kappa and monitor counts (over the group roots and the
-///    nodes above them, as `refit_upper`);
+///  - Certified/Refit: every node; returns kappa and monitor counts over every anchored node;
 ///  - Implicit: leaves and unanchored internal nodes only (the rest is evaluated in the query).
 /// When `blocks` / `slabs` are non-null (size = leaves), the leaf-contiguous float copies of the
 /// leaf triangles (relative to the leaf centre) and the leaf slabs are refreshed too.
@@ -158,7 +157,10 @@ RefitStats refit_upper(const SphereTopology& topo, const Vec3* positions, Sphere
 /// vertex), and the float copies and slabs of its leaves (all modes). Writes only the entries of
 /// group g (`spheres` inside it, `blocks`/`slabs` of its leaves: sized by the caller), so groups
 /// can be completed concurrently by different threads.
+/// `stats` (optional): adds the mode-C kappa, monitor and degenerate counts of the group's inside
+/// nodes (the eager refit reports every node this way; the lazy path's update reports the group
+/// roots and the nodes above them only).
 void complete_group(const SphereTopology& topo, const Vec3* positions, SphereMode mode, std::size_t g,
-                    Sphere* spheres, TriBlock8* blocks, LeafSlab* slabs);
+                    Sphere* spheres, TriBlock8* blocks, LeafSlab* slabs, RefitStats* stats = nullptr);
 
 }  // namespace frdac::proximity
