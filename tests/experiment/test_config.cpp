@@ -5,6 +5,9 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <string>
+
+#include <unistd.h>  // getpid
 
 #include "frdac/experiment/config.hpp"
 
@@ -24,7 +27,9 @@ std::string error_of(const std::string& yaml) {
 }
 
 std::filesystem::path temp_dir(const std::string& name) {
-  auto p = std::filesystem::temp_directory_path() / ("frdac_test_config_" + name);
+  // per process: concurrent test runs (two build trees, ctest -j) never share a directory
+  auto p = std::filesystem::temp_directory_path() /
+           ("frdac_test_config_" + name + "_" + std::to_string(static_cast<long>(::getpid())));
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p;
