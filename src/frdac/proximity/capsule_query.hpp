@@ -27,8 +27,12 @@
 ///  - Exactness: node bounds are conservative spheres (mode C always; mode I while kappa <= s);
 ///    leaves are filtered in float with a relative margin and every candidate is decided by the
 ///    exact double-precision kernel, so d_axis equals brute force to rounding.
-///  - No allocation, no lock, no exception on the query path; non-finite or negative-radius input
-///    returns InvalidInput with d_min = +inf, never NaN.
+///  - No allocation, no lock, no wait, no exception on the query path; non-finite or
+///    negative-radius input returns InvalidInput with d_min = +inf, never NaN.
+///  - The first query of a snapshot that enters a refit group completes it in the snapshot
+///    (proximity_model.hpp, Snapshot): a few microseconds once per group and version, usually
+///    already done by the update's carry-over; a group another reader is completing is tested
+///    directly instead of waited for.
 
 #include <cstdint>
 #include <limits>
