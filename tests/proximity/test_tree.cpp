@@ -271,7 +271,7 @@ TEST(SphereTree, D13RefitGroupsPartitionTheTree) {
 TEST(SphereTree, D14LazyGroupsEqualTheEagerRefit) {
   const auto mesh = procedural_aorta(20000, 64);
   std::mt19937_64 rng(7);
-  for (int G : {8, 256})  // 8: every leaf is its own group root
+  for (int G : {8, 64, 512})  // 8: every leaf is its own group root; 512: the default
   for (SphereMode mode : {SphereMode::Certified, SphereMode::Implicit, SphereMode::Refit}) {
     ModelConfig cfg;
     cfg.mode = mode;

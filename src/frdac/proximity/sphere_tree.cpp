@@ -648,7 +648,20 @@ void complete_group(const SphereTopology& topo, const Vec3* P, SphereMode mode, 
       S[i] = Builder::merge(S[i + 1], S[n.right]);
       continue;
     }
-    const double r = certified_radius(topo, S, imp.c, i);
+    // Exact radius about the anchor centre: the node's leaves are contiguous, so are their
+    // distinct-vertex lists (the group's vertices are in cache from the leaf passes above).
+    int first = i, last = i;
+    while (!topo.nodes[first].is_leaf()) first = first + 1;
+    while (!topo.nodes[last].is_leaf()) last = topo.nodes[last].right;
+    const int lo = topo.leaf_vert_first[topo.nodes[first].leaf], hi = topo.leaf_vert_first[topo.nodes[last].leaf + 1];
+    const int bulk = (hi - lo) & ~3;
+    double m2 = max_sq_dist(topo.leaf_verts.data() + lo, bulk, P, imp.c);
+    for (int k = lo + bulk; k < hi; ++k) {
+      const Vec3& p = P[topo.leaf_verts[k]];
+      const double dx = p[0] - imp.c[0], dy = p[1] - imp.c[1], dz = p[2] - imp.c[2];
+      m2 = std::max(m2, dx * dx + dy * dy + dz * dz);
+    }
+    const double r = std::sqrt(m2);
     S[i] = {{imp.c[0], imp.c[1], imp.c[2]}, r};
     if (stats) note_certified(n, imp, r, s, *stats);
   }

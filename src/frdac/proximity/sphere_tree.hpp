@@ -15,9 +15,10 @@
 /// `group_triangles` triangles whose parent has more are the *groups*. A per-frame refit
 /// (`refit_upper`) computes only the group roots and the nodes above them: a group root's sphere is
 /// exact, centred at its anchor centre (mode C) and reaching its farthest vertex, from one pass over
-/// the group's distinct vertices (phantom, 122,806 triangles, 256 per group: 0.63 vertex reads per
-/// triangle instead of 3 for the 24 lane vertices of every 8-triangle leaf, and 1,023 of the 15,350
-/// internal nodes). The nodes inside a group (same certified rule), the leaves' float copies and
+/// the group's distinct vertices (phantom, 122,806 triangles, 512 per group: 0.59 vertex reads per
+/// triangle instead of 3 for the 24 lane vertices of every 8-triangle leaf, and 511 of the 15,350
+/// internal nodes). The nodes inside a group (exact too: anchor centre, farthest subtree vertex,
+/// from the group's vertices already in cache), the leaves' float copies and
 /// slabs are completed on demand (`complete_group`) by the first query that enters the group.
 /// `refit_spheres` does both for every group (the eager refit: tests, the affine-map method).
 ///
@@ -48,7 +49,7 @@ struct SphereTreeConfig {
   double min_anchor_area = 0.1; ///< build guard: |m| >= this * L^2, else the node is unanchored
   double degenerate_area = 1e-3;///< run-time guard: |m| < this * L^2 marks the node degenerate
   int certify_depth = 3;        ///< mode C radius: max over descendants this many levels down (1 = children)
-  int group_triangles = 256;     ///< refit-group size (>= leaf_size): see the file comment
+  int group_triangles = 512;     ///< refit-group size (>= leaf_size): see the file comment
 };
 
 /// Static (per-topology) node record, 64 bytes.
@@ -151,8 +152,8 @@ RefitStats refit_upper(const SphereTopology& topo, const Vec3* positions, Sphere
                        std::vector<Sphere>& spheres);
 
 /// Completes group `g` after `refit_upper` with the same positions and mode: the spheres of the
-/// nodes strictly inside it (Certified/Refit; mode C uses the anchor centre and the certified rule
-/// over the descendants `certify_depth` levels down inside the group, so
+/// nodes strictly inside it (Certified/Refit; mode C: anchor centre and the exact radius to the
+/// farthest vertex of the node's subtree, so
 /// every node still contains its subtree and r^C > r^I whenever the implicit sphere misses a
 /// vertex), and the float copies and slabs of its leaves (all modes). Writes only the entries of
 /// group g (`spheres` inside it, `blocks`/`slabs` of its leaves: sized by the caller), so groups
