@@ -428,20 +428,19 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
   }
   for (int i = N - 1; i >= 0; --i)
     if (topo->node_group[i] < 0) topo->upper.push_back(i);  // internal: every leaf is in a group
-  // Certification lists: descendants `certify_depth` levels down (or leaves); an upper node's list
-  // stops at group roots (their spheres are the per-frame refit's), a node inside a group stays in it.
+  // Certification lists of the upper nodes: descendants `certify_depth` levels down, stopping at
+  // group roots (group roots and the nodes inside groups get exact radii, no list).
   topo->cert_first.assign(1, 0);
   for (std::size_t i = 0; i < topo->nodes.size(); ++i) {
     const SphereNode& n = topo->nodes[i];
-    const bool upper_node = topo->node_group[i] < 0;
-    if (!n.is_leaf()) {
+    if (!n.is_leaf() && topo->node_group[i] < 0) {
       const std::size_t first = topo->cert_ids.size();
       std::vector<std::pair<int, int>> stack = {{static_cast<int>(i) + 1, 1}, {n.right, 1}};
       while (!stack.empty()) {
         const auto [j, d] = stack.back();
         stack.pop_back();
         const SphereNode& nj = topo->nodes[j];
-        if (d >= config.certify_depth || nj.is_leaf() || (upper_node && topo->node_group[j] >= 0)) {
+        if (d >= config.certify_depth || nj.is_leaf() || topo->node_group[j] >= 0) {
           topo->cert_ids.push_back(j);
         } else {
           stack.push_back({j + 1, d + 1});

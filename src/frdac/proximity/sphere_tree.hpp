@@ -92,8 +92,9 @@ struct SphereTopology {
   std::vector<std::int32_t> leaf_verts;  ///< distinct vertices of each leaf
   std::vector<std::int32_t> leaf_lane_verts;  ///< [24 leaf + 3 lane + k]: vertex k of lane `lane` (pads = lane 0)
   std::vector<std::int32_t> unanchored;  ///< internal nodes without anchors, in decreasing index order
-  /// CSR, per node: the descendants the mode-C radius takes the max over (`certify_depth` levels
-  /// down, or leaves), padded to a multiple of 4 with repeats (empty for leaves).
+  /// CSR, per node: the descendants the mode-C radius of an upper node takes the max over
+  /// (`certify_depth` levels down, or leaves / group roots), padded to a multiple of 4 with repeats
+  /// (empty for leaves and for nodes at or below a group root, whose radii are exact).
   std::vector<std::int32_t> cert_first;  ///< size nodes + 1
   std::vector<std::int32_t> cert_ids;
   /// Refit groups (file comment). A group owns the node range [root, node_end) and the leaf range
