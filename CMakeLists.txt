@@ -70,6 +70,7 @@ function(frdac_add_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE frdac::options GTest::gtest GTest::gtest_main ${ARG_DEPS})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)  # frdac_test/*.hpp
   target_compile_definitions(${name} PRIVATE
     FRDAC_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   if(NOT ARG_TIMEOUT)

@@ -2,7 +2,6 @@
 // malformed input with messages naming the file and the problem, and a no-crash fuzz pass.
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <bit>
@@ -16,6 +15,7 @@
 
 #include "frdac/core/io.hpp"
 #include "frdac/core/rng.hpp"
+#include "frdac_test/temp_dir.hpp"
 
 namespace frdac {
 namespace {
@@ -26,18 +26,11 @@ namespace fs = std::filesystem;
 class Io : public testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           fmt_name("frdac_test_io_", static_cast<long>(::getpid()), testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
+    dir_ = frdac::test::fresh_temp_dir("io");
   }
   void TearDown() override {
     std::error_code ec;
     fs::remove_all(dir_, ec);
-  }
-  static std::string fmt_name(const char* a, long pid, const char* b) {
-    std::ostringstream s;
-    s << a << pid << "_" << b;
-    return s.str();
   }
   [[nodiscard]] std::string path(const std::string& name) const { return (dir_ / name).string(); }
   void write_text(const std::string& p, const std::string& content) const {

@@ -7,9 +7,8 @@
 #include <numbers>
 #include <string>
 
-#include <unistd.h>  // getpid
-
 #include "frdac/experiment/config.hpp"
+#include "frdac_test/temp_dir.hpp"
 
 namespace fe = frdac::experiment;
 
@@ -27,12 +26,7 @@ std::string error_of(const std::string& yaml) {
 }
 
 std::filesystem::path temp_dir(const std::string& name) {
-  // per process: concurrent test runs (two build trees, ctest -j) never share a directory
-  auto p = std::filesystem::temp_directory_path() /
-           ("frdac_test_config_" + name + "_" + std::to_string(static_cast<long>(::getpid())));
-  std::filesystem::remove_all(p);
-  std::filesystem::create_directories(p);
-  return p;
+  return frdac::test::fresh_temp_dir("config_" + name);
 }
 
 }  // namespace

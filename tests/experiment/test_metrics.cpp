@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "frdac/experiment/metrics.hpp"
+#include "frdac_test/temp_dir.hpp"
 
 namespace fe = frdac::experiment;
 using frdac::Vec3;
@@ -18,10 +19,7 @@ using nlohmann::json;
 namespace {
 
 std::filesystem::path temp_dir(const std::string& name) {
-  auto p = std::filesystem::temp_directory_path() / ("frdac_test_metrics_" + name);
-  std::filesystem::remove_all(p);
-  std::filesystem::create_directories(p);
-  return p;
+  return frdac::test::fresh_temp_dir("metrics_" + name);
 }
 
 std::vector<std::string> read_lines(const std::filesystem::path& p) {

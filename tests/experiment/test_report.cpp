@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "frdac/experiment/report.hpp"
+#include "frdac_test/temp_dir.hpp"
 #include "synthetic_study.hpp"
 
 namespace fs = std::filesystem;
@@ -42,10 +43,7 @@ std::string slurp(const fs::path& p) {
 }
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("frdac_test_report_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
+  return frdac::test::fresh_temp_dir("report_" + name);
 }
 
 const std::vector<std::string> kFigures{
@@ -179,7 +177,7 @@ TEST(Report, PaperLoopReplayBesideTheStudyIsShownWithItsChecks) {
 TEST(Report, MissingSummaryIsAnError) {
   if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib+numpy not available";
   const fs::path dir = fresh_dir("empty");
-  const fs::path log = fs::temp_directory_path() / "frdac_test_report_empty.log";
+  const fs::path log = fresh_dir("empty_log") / "report.log";
   EXPECT_NE(run_report(dir, log), 0);
   EXPECT_NE(slurp(log).find("summary.json"), std::string::npos) << slurp(log);
   fs::remove(log);

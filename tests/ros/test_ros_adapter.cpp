@@ -18,6 +18,7 @@
 #include "frdac/ros/convert.hpp"
 #include "frdac/ros/gate.hpp"
 #include "frdac/ros/markers.hpp"
+#include "frdac_test/temp_dir.hpp"
 
 using namespace frdac;
 using namespace frdac::ros1;
@@ -362,8 +363,7 @@ TEST(Convert, ServoGoalKeepsTheSetpointsOrientationAndFrame) {
 }
 
 TEST(Convert, ReferenceCsvFormats) {
-  const auto dir = std::filesystem::temp_directory_path() / "frdac_ros_test_csv";
-  std::filesystem::create_directories(dir);
+  const auto dir = frdac::test::fresh_temp_dir("ros_csv");
   const auto a = (dir / "a.csv").string(), b = (dir / "b.csv").string(), bad = (dir / "bad.csv").string();
   std::ofstream(a) << "index,x_m,y_m,z_m\n0,0.1,0.2,0.3\n1,0.4,0.5,0.6\n";
   std::ofstream(b) << "# mm\n100 200 300\n400;500;600\n";

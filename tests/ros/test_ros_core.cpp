@@ -9,6 +9,7 @@
 #include "frdac/core/io.hpp"
 #include "frdac/proximity/synthetic_meshes.hpp"
 #include "frdac/ros/engine.hpp"
+#include "frdac_test/temp_dir.hpp"
 
 using namespace frdac;
 using namespace frdac::ros1;
@@ -26,10 +27,9 @@ std::string expect_error(const NodeSetupSpec& spec) {
 }
 
 struct Files {
-  std::filesystem::path dir = std::filesystem::temp_directory_path() / "frdac_ros_core_test";
+  std::filesystem::path dir = frdac::test::fresh_temp_dir("ros_core");
   std::string mesh, reference;
   Files() {
-    std::filesystem::create_directories(dir);
     mesh = (dir / "sphere.ply").string();
     reference = (dir / "ref.csv").string();
     write_mesh(mesh, proximity::icosphere(3, 0.05));
