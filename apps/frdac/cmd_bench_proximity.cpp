@@ -20,6 +20,7 @@ struct Options {
   int fcl_frames = 4;
   bool no_libraries = false;
   bool json = true;
+  std::string trace;
 };
 
 void add(frdac::cli::Parents& p) {
@@ -33,6 +34,7 @@ void add(frdac::cli::Parents& p) {
   c->add_option("--frames", o->frames, "camera frames per method (default 60, 30 at >= 300k triangles)");
   c->add_option("--fcl-frames", o->fcl_frames, "frames for FCL (its correct top-down refit is slow)");
   c->add_flag("--no-libraries", o->no_libraries, "skip CGAL, Embree and FCL");
+  c->add_option("--trace", o->trace, "write every timed query to this CSV (method,frame,query,query_us,...)");
   c->add_flag("--json", o->json, "JSON on stdout (always on; accepted for symmetry with the other benches)");
   c->callback([o] {
     using namespace frdac;
@@ -41,6 +43,7 @@ void add(frdac::cli::Parents& p) {
     bo.seed = o->seed;
     bo.run_libraries = !o->no_libraries;
     bo.fcl_frames = o->fcl_frames;
+    bo.trace_path = o->trace;
     std::unique_ptr<phantom::Deformation> def;
     if (!o->mesh.empty()) {
       try {
@@ -80,7 +83,13 @@ void add(frdac::cli::Parents& p) {
       cli::progress(std::string("bench proximity: phantom deformation unavailable (") + e.what() + "), built-in");
     }
     bo.frames = o->frames > 0 ? o->frames : (mesh.triangles.size() >= 300000 ? 30 : 60);
-    nlohmann::json j = proximity::anchors::run_proximity_benchmark(mesh, bo, cli::progress);
+    nlohmann::json j;
+    try {
+      j = proximity::anchors::run_proximity_benchmark(mesh, bo, cli::progress);
+    } catch (const std::runtime_error& e) {
+      cli::progress(std::string("bench proximity: ") + e.what());
+      throw CLI::RuntimeError(1);
+    }
     nlohmann::json out;
     out["machine"] = cli::machine_description();
     for (auto it = j.begin(); it != j.end(); ++it) out[it.key()] = it.value();

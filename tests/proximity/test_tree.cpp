@@ -1,5 +1,5 @@
 // D1 build, D2 similarity invariance, D3 monitor, D4 certified containment, D11 rebuild trigger,
-// D12 concurrency.
+// D12 concurrency, D13-D18 refit groups, D19 rebuild trigger inside queried groups.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -460,4 +460,96 @@ TEST(SphereTree, D18MonitorCoversNodesInsideGroups) {
     inside_missing += inside;
   }
   EXPECT_GT(inside_missing, 0u) << "the deformations must break implicit spheres inside groups, or this checks nothing";
+}
+
+// The rebuild trigger also sees a stretch confined inside one refit group: the update's own
+// statistics cover the group roots and the nodes above them (and the groups it carries over);
+// queries that complete a group add its inside nodes, and the next update (or update_pose)
+// reports them. Rigid motion with queries everywhere recommends nothing.
+TEST(SphereTree, D19RebuildTriggerSeesStretchInsideQueriedGroups) {
+  const auto mesh = procedural_aorta(20000, 64);
+  const auto topo0 = build_sphere_topology(mesh.vertices, mesh.triangles, {});
+  const SphereTopology& t = *topo0;
+  ASSERT_GT(t.groups.size(), 4u);
+  const auto sv = subtree_vertices(t);
+  // Find an inside node whose one-axis 2x stretch (about its centroid) the group roots and upper
+  // nodes do not see but the eager refit does: the case the per-frame statistics alone miss.
+  int node = -1;
+  std::vector<Vec3> V;
+  for (std::size_t i = 0; i < t.nodes.size() && node < 0; ++i) {
+    const int g = t.node_group[i];
+    if (g < 0 || t.groups[g].root == static_cast<int>(i) || t.nodes[i].is_leaf() || sv[i].size() > 60) continue;
+    V = mesh.vertices;
+    Vec3 c = Vec3::Zero();
+    for (int v : sv[i]) c += mesh.vertices[v];
+    c /= static_cast<double>(sv[i].size());
+    for (int v : sv[i]) V[v][1] = c[1] + 2.0 * (V[v][1] - c[1]);
+    std::vector<Sphere> S;
+    const RefitStats upper = refit_upper(t, V.data(), SphereMode::Certified, S);
+    const RefitStats eager = refit_spheres(t, V.data(), SphereMode::Certified, S);
+    if (upper.max_kappa <= 1.2 && upper.degenerate == 0 && eager.max_kappa > 1.2) node = static_cast<int>(i);
+  }
+  ASSERT_GE(node, 0) << "no inside node whose stretch the upper statistics miss: this test would check nothing";
+  const int g = t.node_group[node];
+  int leaf_node = node;
+  while (!t.nodes[leaf_node].is_leaf()) leaf_node = leaf_node + 1;
+  const int tri = t.tri_order[t.leaf_first[t.nodes[leaf_node].leaf]];
+  const auto& f = mesh.triangles[tri];
+  const Vec3 centroid = (V[f[0]] + V[f[1]] + V[f[2]]) / 3.0;
+  const Capsule cap{centroid - Vec3(0, 0, 1e-4), centroid + Vec3(0, 0, 1e-4), 5e-4};
+  for (const int carry : {0, 256}) {
+    ModelConfig cfg;
+    cfg.carry_over_groups = carry;
+    ProximityModel model(mesh, cfg);
+    UpdateResult r = model.update(V);
+    ASSERT_EQ(r.status, UpdateStatus::Ok);
+    EXPECT_LE(r.max_kappa, 1.2);
+    EXPECT_FALSE(r.rebuild_recommended) << "no query has entered the stretched group yet";
+    CapsuleQuery q;
+    const auto res = q.query(model, cap);
+    const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&cap, 1));
+    ASSERT_EQ(res.status, QueryStatus::Ok);
+    EXPECT_NEAR(res.d_min, bf.d_min, 1e-12);
+    EXPECT_GE(model.acquire()->group_state[g].load(), 2) << "the query completed the stretched group";
+    r = model.update_pose(Similarity3::identity());  // same geometry: reports what queries found so far
+    EXPECT_GT(r.queried_max_kappa, 1.2) << "carry " << carry;
+    EXPECT_TRUE(r.rebuild_recommended);
+    q.reset();  // no warm start: the query descends into the group again
+    (void)q.query(model, cap);
+    r = model.update(V);  // the next frame, one late
+    EXPECT_GT(r.queried_max_kappa, 1.2) << "carry " << carry;
+    EXPECT_TRUE(r.rebuild_recommended);
+    if (carry > 0) {
+      EXPECT_GT(r.max_kappa, 1.2) << "the carried-over group is in the update's own statistics";
+    } else {
+      EXPECT_LE(r.max_kappa, 1.2);
+    }
+    r = model.rebuild();
+    EXPECT_LE(r.max_kappa, 1.0 + 1e-9);
+    EXPECT_FALSE(r.rebuild_recommended);
+    q.reset();
+    (void)q.query(model, cap);
+    r = model.update_pose(Similarity3::identity());
+    EXPECT_LE(r.queried_max_kappa, 1.0 + 1e-9) << "after the rebuild the stretched shape is the rest shape";
+    EXPECT_FALSE(r.rebuild_recommended);
+  }
+  // Rigid motion and uniform scale with queries all over the mesh: nothing recommended.
+  ProximityModel model(mesh);
+  CapsuleQuery q;
+  std::mt19937_64 rng(19);
+  for (int it = 0; it < 4; ++it) {
+    const Mat3 Q = Eigen::AngleAxisd(0.7 + it, rand_unit(rng)).toRotationMatrix();
+    const double lam = 0.7 + 0.3 * it;
+    std::vector<Vec3> W;
+    for (const auto& p : mesh.vertices) W.push_back(lam * (Q * p) + Vec3(0.05, -0.1, 0.2));
+    const UpdateResult r = model.update(W);
+    ASSERT_EQ(r.status, UpdateStatus::Ok);
+    EXPECT_LE(r.max_kappa, 1.0 + 1e-9);
+    EXPECT_LE(r.queried_max_kappa, 1.0 + 1e-9);
+    EXPECT_FALSE(r.rebuild_recommended) << it;
+    TriangleMesh moved;
+    moved.vertices = W;
+    moved.triangles = mesh.triangles;
+    for (int k = 0; k < 200; ++k) (void)q.query(model, random_capsule(rng, moved, 0.02));
+  }
 }

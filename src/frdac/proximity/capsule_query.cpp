@@ -152,7 +152,7 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
   std::array<int, 8> direct{};  // groups tested directly for the current capsule
   int n_direct = 0;
   auto usable = [&](const SegCtx& s, int g, double& best_axis) {
-    if (S.ensure_group(static_cast<std::size_t>(g))) return true;
+    if (S.ensure_group(static_cast<std::size_t>(g), &res.groups_completed)) return true;
     for (int d = 0; d < n_direct; ++d)
       if (direct[d] == g) return false;
     if (n_direct < static_cast<int>(direct.size())) direct[n_direct++] = g;

@@ -6,6 +6,7 @@
 #if defined(__AVX2__)
 #include <immintrin.h>
 #endif
+#include <bit>
 #include <cmath>
 #include <stdexcept>
 #include <thread>
@@ -22,7 +23,7 @@ std::string to_string(UpdateStatus s) {
   return "unknown";
 }
 
-bool Snapshot::complete_group_now(std::size_t g) const {
+bool Snapshot::complete_group_now(std::size_t g, std::uint32_t* completed) const {
   std::atomic<std::uint8_t>& st = group_state[g];
   std::uint8_t now = st.load(std::memory_order_acquire);
   if (now == 3) {  // completed by the writer's carry-over: mark it used, so the next update carries it
@@ -32,8 +33,19 @@ bool Snapshot::complete_group_now(std::size_t g) const {
   if (now >= 2) return true;
   std::uint8_t expected = 0;
   if (st.compare_exchange_strong(expected, 1, std::memory_order_acq_rel)) {
-    complete_group(*topology, positions.data(), mode, g, spheres.data(), blocks.data(), slabs.data());
+    RefitStats seen;
+    complete_group(*topology, positions.data(), mode, g, spheres.data(), blocks.data(), slabs.data(),
+                   mode == SphereMode::Certified ? &seen : nullptr);
     st.store(2, std::memory_order_release);
+    if (completed) ++*completed;
+    if (seen.max_kappa > 0.0) {  // rebuild trigger statistics, read by the next update (relaxed)
+      const std::uint64_t bits = std::bit_cast<std::uint64_t>(seen.max_kappa);
+      std::uint64_t old = queried_kappa_bits.load(std::memory_order_relaxed);
+      while (old < bits && !queried_kappa_bits.compare_exchange_weak(old, bits, std::memory_order_relaxed)) {
+      }
+    }
+    if (seen.degenerate > 0)
+      queried_degenerate.fetch_add(static_cast<std::uint32_t>(seen.degenerate), std::memory_order_relaxed);
     return true;
   }
   return expected >= 2;  // 1: another reader is completing it (the caller does not wait)
@@ -50,6 +62,22 @@ void reset_lazy(Snapshot& s) {
   } else {
     for (auto& x : s.group_state) x.store(0, std::memory_order_relaxed);
   }
+  s.queried_kappa_bits.store(0, std::memory_order_relaxed);
+  s.queried_degenerate.store(0, std::memory_order_relaxed);
+}
+
+// The rebuild-trigger statistics queries gathered in snapshot q (while it is published, readers
+// may still add to them: what has been gathered so far).
+void read_queried(const Snapshot& q, UpdateResult& res) {
+  res.queried_max_kappa = std::bit_cast<double>(q.queried_kappa_bits.load(std::memory_order_relaxed));
+  res.queried_degenerate = q.queried_degenerate.load(std::memory_order_relaxed);
+}
+
+bool recommend_rebuild(const ModelConfig& c, const UpdateResult& r) {
+  const double s = c.tree.stretch_factor;
+  return c.mode != SphereMode::Refit &&
+         (r.max_kappa > s || r.degenerate > 0 || r.queried_max_kappa > s || r.queried_degenerate > 0 ||
+          (c.mode == SphereMode::Implicit && r.flagged > 0));
 }
 
 long first_non_finite(const std::vector<Vec3>& v) {
@@ -91,7 +119,7 @@ void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo
   s.topology = std::move(topo);
   if (vertices) s.positions.assign(vertices->begin(), vertices->end());
   s.mode = config_.mode;
-  const RefitStats st = refit_done ? *refit_done : refit_upper(*s.topology, s.positions.data(), config_.mode, s.spheres);
+  RefitStats st = refit_done ? *refit_done : refit_upper(*s.topology, s.positions.data(), config_.mode, s.spheres);
   reset_lazy(s);
   // Groups the queries needed in the published version are likely needed in this one.
   const Snapshot& prev = slots_[1 - back].snap;
@@ -99,7 +127,8 @@ void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo
     int budget = config_.carry_over_groups;
     for (std::size_t g = 0; g < s.group_state.size() && budget > 0; ++g) {
       if (prev.group_state[g].load(std::memory_order_acquire) != 2) continue;
-      complete_group(*s.topology, s.positions.data(), s.mode, g, s.spheres.data(), s.blocks.data(), s.slabs.data());
+      complete_group(*s.topology, s.positions.data(), s.mode, g, s.spheres.data(), s.blocks.data(), s.slabs.data(),
+                     &st);  // adds the group's inside nodes to this update's statistics
       s.group_state[g].store(3, std::memory_order_relaxed);  // published by the store to current_ below
       --budget;
     }
@@ -114,9 +143,8 @@ void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo
     res.degenerate = mon.degenerate;
     res.flagged = mon.flagged;
   }
-  res.rebuild_recommended = config_.mode != SphereMode::Refit &&
-                            (res.max_kappa > config_.tree.stretch_factor || res.degenerate > 0 ||
-                             (config_.mode == SphereMode::Implicit && res.flagged > 0));
+  if (config_.mode == SphereMode::Certified && prev.topology == s.topology) read_queried(prev, res);
+  res.rebuild_recommended = recommend_rebuild(config_, res);
   s.max_kappa = res.max_kappa;
   s.pose = pose;
   s.posed = !(pose.s == 1.0 && pose.R == Mat3::Identity() && pose.t == Vec3::Zero());
@@ -207,6 +235,7 @@ UpdateResult ProximityModel::update_pose(const Similarity3& T) {
   const Snapshot& cur = slots_[cur_i].snap;
   res.version = cur.version;
   res.max_kappa = cur.max_kappa;
+  if (config_.mode == SphereMode::Certified) read_queried(cur, res);
   if (auto why = pose_error(T); !why.empty()) {
     res.status = UpdateStatus::InvalidPose;
     res.reason = why;
@@ -231,6 +260,7 @@ UpdateResult ProximityModel::update_pose(const Similarity3& T) {
   s.version = next_version_++;
   res.version = s.version;
   res.status = UpdateStatus::Ok;
+  res.rebuild_recommended = recommend_rebuild(config_, res);
   current_.store(back, std::memory_order_seq_cst);
   return res;
 }

@@ -65,10 +65,20 @@ enum class UpdateStatus : std::uint8_t {
 struct UpdateResult {
   UpdateStatus status = UpdateStatus::Ok;
   std::uint64_t version = 0;     ///< version now published (unchanged on failure)
-  double max_kappa = 0.0;        ///< mode C: largest certified stretch ratio kappa^C
-  std::size_t degenerate = 0;    ///< anchored nodes with a degenerate anchor triangle
+  /// mode C: largest certified stretch ratio kappa^C over the group roots, the nodes above them
+  /// and the groups completed by this update's carry-over (every node in mode I's monitor)
+  double max_kappa = 0.0;
+  std::size_t degenerate = 0;    ///< anchored nodes with a degenerate anchor triangle (same nodes)
   std::size_t flagged = 0;       ///< nodes whose implicit sphere may miss a vertex (monitor)
-  bool rebuild_recommended = false;  ///< mode C: max_kappa > s or degenerate nodes (spec 1.5)
+  /// mode C: the same two statistics over the nodes inside the groups that queries completed in
+  /// the version published before this one (one frame late; a group no query entered is not
+  /// covered, and its spheres are exact whatever its stretch). update_pose reports them for the
+  /// current version's groups completed so far.
+  double queried_max_kappa = 0.0;
+  std::size_t queried_degenerate = 0;
+  /// mode C: max_kappa or queried_max_kappa > s, or degenerate nodes (spec 1.5); mode I: also a
+  /// monitor flag
+  bool rebuild_recommended = false;
   std::string reason;            ///< one line when status != Ok
 };
 
@@ -89,6 +99,10 @@ struct Snapshot {
   mutable std::vector<TriBlock8> blocks;  ///< leaf-contiguous float copies of the leaf triangles
   mutable std::vector<LeafSlab> slabs;  ///< per-leaf normal slabs (second lower bound)
   mutable std::vector<std::atomic<std::uint8_t>> group_state;  ///< per refit group, see above
+  /// mode C: max kappa^C (the bits of a non-negative double, which order as the doubles do) and
+  /// the degenerate count over the inside nodes of the groups completed by queries (not by update)
+  mutable std::atomic<std::uint64_t> queried_kappa_bits{0};
+  mutable std::atomic<std::uint32_t> queried_degenerate{0};
   SphereMode mode = SphereMode::Certified;
   std::uint64_t version = 0;
   double max_kappa = 0.0;
@@ -99,10 +113,12 @@ struct Snapshot {
   /// Makes group g complete in this version and returns true, or returns false when another
   /// reader is completing it right now (the caller then tests the group's triangles directly:
   /// a query never waits for another thread). Lock-free; never throws.
-  [[nodiscard]] bool ensure_group(std::size_t g) const {
-    return group_state[g].load(std::memory_order_acquire) == 2 || complete_group_now(g);
+  /// `completed` (optional) is incremented when this call did the completion.
+  [[nodiscard]] bool ensure_group(std::size_t g, std::uint32_t* completed = nullptr) const {
+    return group_state[g].load(std::memory_order_acquire) == 2 || complete_group_now(g, completed);
   }
-  [[nodiscard]] bool complete_group_now(std::size_t g) const;  ///< ensure_group's slow path
+  /// ensure_group's slow path
+  [[nodiscard]] bool complete_group_now(std::size_t g, std::uint32_t* completed = nullptr) const;
 };
 
 class ProximityModel;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <numbers>
 #include <random>
 #include <time.h>
@@ -161,6 +162,12 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOpti
   };
   std::vector<Summary> sums;
   std::vector<double> dmins;
+  std::ofstream trace;
+  if (!o.trace_path.empty()) {
+    trace.open(o.trace_path);
+    if (!trace) throw std::runtime_error("cannot write the trace file " + o.trace_path);
+    trace << "method,frame,query,query_us,nodes_visited,exact_tests,groups_completed\n";
+  }
 
   auto run = [&](Method& m, int frames, bool reference, bool is_exact) {
     progress("bench proximity: " + m.name());
@@ -195,6 +202,9 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOpti
         frame_us += q_us;
         nodes.push_back(m.last_nodes_visited());
         tests.push_back(m.last_exact_tests());
+        if (trace.is_open())
+          trace << m.name() << ',' << f << ',' << j << ',' << q_us << ',' << nodes.back() << ',' << tests.back() << ','
+                << m.last_groups_completed() << '\n';
         const std::size_t k = static_cast<std::size_t>(f * Q + j);
         if (reference) {
           ref[k] = r.d_min;

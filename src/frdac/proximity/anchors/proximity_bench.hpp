@@ -34,6 +34,10 @@ struct BenchOptions {
   std::function<std::vector<Vec3>(double)> deformation;
   std::string deformation_name = "built-in radial pulsation + moving bulge";
   std::string mesh_name = "mesh";
+  /// Optional CSV of every timed query (method, frame, query, query_us, nodes_visited,
+  /// exact_tests, groups_completed), for tail-latency analysis. Empty = none. Throws std::runtime_error when it
+  /// cannot be written.
+  std::string trace_path;
 };
 
 /// Runs every method and returns the JSON object of the `bench proximity` command (without the
