@@ -268,7 +268,7 @@ TEST(SphereTree, D13RefitGroupsPartitionTheTree) {
   EXPECT_THROW(build_sphere_topology(mesh.vertices, mesh.triangles, bad), std::invalid_argument);
 }
 
-TEST(SphereTree, D14LazyGroupsEqualTheEagerRefit) {
+TEST(SphereTree, D14LazyEntriesEqualTheEagerRefit) {
   const auto mesh = procedural_aorta(20000, 64);
   std::mt19937_64 rng(7);
   for (int G : {8, 64, 512})  // 8: every leaf is its own group root; 512: the default
@@ -283,9 +283,12 @@ TEST(SphereTree, D14LazyGroupsEqualTheEagerRefit) {
       ASSERT_EQ(model.update(V).status, UpdateStatus::Ok);
       const SnapshotGuard g = model.acquire();
       const SphereTopology& t = *g->topology;
-      // carried-over groups are complete before any query; the rest are not
-      std::size_t carried = 0;
-      for (const auto& st : g->group_state) carried += st.load() == 3;
+      // carried-over entries are complete before any query; the rest are not
+      std::size_t carried = 0, lazy = 0;
+      for (int j = 0; j < static_cast<int>(t.nodes.size()); ++j) {
+        carried += g->entry_state(j) == Snapshot::Entry::Carried;
+        lazy += g->lazy(j);
+      }
       if (frame > 0) {
         EXPECT_GT(carried, 0u) << "the previous frame's queries used groups";
       } else {
@@ -304,30 +307,31 @@ TEST(SphereTree, D14LazyGroupsEqualTheEagerRefit) {
       std::vector<LeafSlab> L;
       refit_spheres(t, V.data(), mode, S, &B, &L);
       std::size_t complete = 0;
-      for (std::size_t gi = 0; gi < t.groups.size(); ++gi) {
-        const auto& grp = t.groups[gi];
-        if (g->group_state[gi].load() < 2) continue;
-        ++complete;
-        for (int i = grp.root; i < grp.node_end; ++i) {
-          if (mode == SphereMode::Implicit && !t.nodes[i].is_leaf()) continue;  // evaluated in the query
+      for (int i = 0; i < static_cast<int>(t.nodes.size()); ++i) {
+        const bool ready = !g->lazy(i) || g->entry_state(i) == Snapshot::Entry::Used ||
+                           g->entry_state(i) == Snapshot::Entry::Carried;
+        if (!ready) continue;
+        complete += g->lazy(i);
+        if (!(mode == SphereMode::Implicit && !t.nodes[i].is_leaf() && t.nodes[i].anchored())) {  // else: in the query
           for (int d = 0; d < 3; ++d) ASSERT_EQ(g->spheres[i].c[d], S[i].c[d]) << "node " << i;
           ASSERT_EQ(g->spheres[i].r, S[i].r) << "node " << i;
         }
-        for (int l = grp.leaf_begin; l < grp.leaf_end; ++l) {
+        if (g->lazy(i) && t.nodes[i].is_leaf()) {
+          const int l = t.nodes[i].leaf;
           ASSERT_EQ(std::memcmp(&g->blocks[l], &B[l], sizeof(TriBlock8)), 0) << "leaf " << l;
           ASSERT_EQ(std::memcmp(&g->slabs[l], &L[l], sizeof(LeafSlab)), 0) << "leaf " << l;
         }
       }
       EXPECT_GT(complete, 0u);
-      EXPECT_LT(complete, t.groups.size()) << "the queries should not have needed every group";
+      EXPECT_LT(complete, lazy) << "the queries should have needed only the entries along their paths";
     }
   }
 }
 
-TEST(SphereTree, D15ConcurrentReadersCompleteGroupsOnce) {
+TEST(SphereTree, D15ConcurrentReadersCompleteEntriesOnce) {
   const auto mesh = procedural_aorta(20000, 64);
   ModelConfig cfg;
-  cfg.carry_over_groups = 0;  // every frame starts with every group incomplete: the readers race
+  cfg.carry_over_groups = 0;  // every frame starts with every entry incomplete: the readers race
   ProximityModel model(mesh, cfg);
   std::mt19937_64 rng(9);
   for (int frame = 0; frame < 20; ++frame) {
@@ -349,7 +353,8 @@ TEST(SphereTree, D15ConcurrentReadersCompleteGroupsOnce) {
     a.join();
     b.join();
     const SnapshotGuard g = model.acquire();
-    for (const auto& st : g->group_state) ASSERT_NE(st.load(), 1) << "a completion was left half done";
+    for (int j = 0; j < static_cast<int>(g->topology->nodes.size()); ++j)
+      ASSERT_NE(g->entry_state(j), Snapshot::Entry::Busy) << "a completion was left half done";
     for (std::size_t k = 0; k < caps.size(); ++k) {
       const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&caps[k], 1));
       EXPECT_NEAR(got[0][k], bf.d_min, 1e-12);
@@ -358,10 +363,10 @@ TEST(SphereTree, D15ConcurrentReadersCompleteGroupsOnce) {
   }
 }
 
-// A reader never waits for another: a group that is being completed (state 1) is tested directly.
-// Its inside spheres, slabs and float copies are poisoned here, so reading them would prune the
-// true closest triangle.
-TEST(SphereTree, D16BusyGroupIsTestedDirectlyNotAwaited) {
+// A reader never waits for another: an entry that is being completed (Busy) is computed privately.
+// The shared spheres, slabs and float copies of a whole group are poisoned and marked Busy here,
+// so reading them would prune the true closest triangle.
+TEST(SphereTree, D16BusyEntriesAreComputedPrivatelyNotAwaited) {
   const auto mesh = procedural_aorta(20000, 64);
   ModelConfig cfg;
   cfg.carry_over_groups = 0;
@@ -375,8 +380,11 @@ TEST(SphereTree, D16BusyGroupIsTestedDirectlyNotAwaited) {
   int checked = 0;
   for (std::size_t gi = 1; gi < t.groups.size(); gi += t.groups.size() / 4) {
     const auto& grp = t.groups[gi];
-    g->group_state[gi].store(1);
-    for (int i = grp.root + 1; i < grp.node_end; ++i) g->spheres[i].r = -1e9;  // lb = +1e9: prunes all
+    for (int i = grp.root; i < grp.node_end; ++i) {
+      if (!g->lazy(i)) continue;
+      g->stamps[i].store(g->epoch << 2);  // Busy: owned by another (imaginary) reader
+      g->spheres[i].r = -1e9;             // lb = +1e9: prunes all
+    }
     for (int l = grp.leaf_begin; l < grp.leaf_end; ++l) {
       g->slabs[l] = {{0, 0, 1}, 1e9, 2e9};
       for (auto& row : g->blocks[l].v)
@@ -393,7 +401,11 @@ TEST(SphereTree, D16BusyGroupIsTestedDirectlyNotAwaited) {
     const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&cap, 1));
     ASSERT_EQ(r.status, QueryStatus::Ok);
     EXPECT_NEAR(r.d_min, bf.d_min, 1e-12);
-    EXPECT_EQ(g->group_state[gi].load(), 1) << "the query must not touch a group another reader owns";
+    for (int i = grp.root; i < grp.node_end; ++i) {
+      if (!g->lazy(i)) continue;
+      ASSERT_EQ(g->entry_state(i), Snapshot::Entry::Busy) << "the query must not touch an entry another reader owns";
+      ASSERT_EQ(g->spheres[i].r, -1e9);
+    }
     ++checked;
   }
   EXPECT_EQ(checked, 4);
@@ -490,7 +502,6 @@ TEST(SphereTree, D19RebuildTriggerSeesStretchInsideQueriedGroups) {
     if (upper.max_kappa <= 1.2 && upper.degenerate == 0 && eager.max_kappa > 1.2) node = static_cast<int>(i);
   }
   ASSERT_GE(node, 0) << "no inside node whose stretch the upper statistics miss: this test would check nothing";
-  const int g = t.node_group[node];
   int leaf_node = node;
   while (!t.nodes[leaf_node].is_leaf()) leaf_node = leaf_node + 1;
   const int tri = t.tri_order[t.leaf_first[t.nodes[leaf_node].leaf]];
@@ -510,7 +521,7 @@ TEST(SphereTree, D19RebuildTriggerSeesStretchInsideQueriedGroups) {
     const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&cap, 1));
     ASSERT_EQ(res.status, QueryStatus::Ok);
     EXPECT_NEAR(res.d_min, bf.d_min, 1e-12);
-    EXPECT_GE(model.acquire()->group_state[g].load(), 2) << "the query completed the stretched group";
+    EXPECT_EQ(model.acquire()->entry_state(node), Snapshot::Entry::Used) << "the query completed the stretched node";
     r = model.update_pose(Similarity3::identity());  // same geometry: reports what queries found so far
     EXPECT_GT(r.queried_max_kappa, 1.2) << "carry " << carry;
     EXPECT_TRUE(r.rebuild_recommended);

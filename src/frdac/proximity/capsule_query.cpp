@@ -144,36 +144,22 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
   };
   std::array<Entry, 256> stack;  // depth of a median-split tree is <= log2(m) + 1 << 128
 
-  // A node strictly inside a refit group, or a leaf's slab and float copy, is read only after its
-  // group is complete (Snapshot): a leaf ensures its group in node_lb; an internal node inside a
-  // group is only reached through its group's root, which ensures the group when it is expanded.
-  // When another reader is completing the group right now, this query does not wait: it tests the
-  // group's triangles exactly (at most group_triangles of them, once per capsule) and prunes it.
-  std::array<int, 8> direct{};  // groups tested directly for the current capsule
-  int n_direct = 0;
-  auto usable = [&](const SegCtx& s, int g, double& best_axis) {
-    if (S.ensure_group(static_cast<std::size_t>(g), &res.groups_completed)) return true;
-    for (int d = 0; d < n_direct; ++d)
-      if (direct[d] == g) return false;
-    if (n_direct < static_cast<int>(direct.size())) direct[n_direct++] = g;
-    const SphereTopology::Group& grp = topo->groups[g];
-    for (int i = topo->leaf_first[grp.leaf_begin]; i < topo->leaf_first[grp.leaf_end]; ++i)
-      try_triangle(s, topo->tri_order[i], best_axis);
-    return false;
-  };
+  // Lazy entries (Snapshot): a leaf's sphere, slab and float copy and the sphere of a node inside
+  // a refit group are read through the snapshot, which completes them on first use (or, when
+  // another reader is completing one right now, computes it into the scratch: never waits).
+  LeafScratch scratch;
 
-  // Lower bound of node j: sphere (and slab for leaves); -inf when the node has no valid sphere,
-  // +inf when its group was tested directly.
-  auto node_lb = [&](const SegCtx& s, int j, double& best_axis) -> double {
+  // Lower bound of node j: sphere (and slab for leaves); -inf when the node has no valid sphere.
+  auto node_lb = [&](const SegCtx& s, int j) -> double {
     const SphereNode& n = topo->nodes[j];
     if (n.is_leaf()) {
-      if (!usable(s, topo->node_group[j], best_axis)) return kInf;
-      const Sphere& sp = S.spheres[j];
-      return std::max(sphere_lb(s, sp.c, sp.r), slab_lb(s, sp.c, S.slabs[n.leaf]));
+      const LeafView v = S.leaf(j, scratch, &res.entries_completed);
+      return std::max(sphere_lb(s, v.sphere->c, v.sphere->r), slab_lb(s, v.sphere->c, *v.slab));
     }
     if (!implicit || !n.anchored()) {
-      const Sphere& sp = S.spheres[j];
-      return sphere_lb(s, sp.c, sp.r);
+      Sphere tmp;
+      const Sphere* sp = S.node_sphere(j, tmp, &res.entries_completed);
+      return sphere_lb(s, sp->c, sp->r);
     }
     Sphere sp;
     return implicit_sphere(n, P, stretch, deg_area, sp) ? sphere_lb(s, sp.c, sp.r) : -kInf;
@@ -183,10 +169,9 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
     const SegCtx s = make_ctx(k);
     double best_axis = best_clear + s.radius;
     if (!(best_axis > 0.0)) continue;
-    n_direct = 0;
     int top = 0;
     {
-      const double lb = node_lb(s, 0, best_axis);
+      const double lb = node_lb(s, 0);
       if (lb < best_axis) stack[top++] = {0, lb};
     }
     while (top > 0) {
@@ -197,7 +182,8 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
       if (n.is_leaf()) {
         ++res.leaves_visited;
         const int leaf = n.leaf;
-        const Sphere& ls = S.spheres[e.node];
+        const LeafView view = S.leaf(e.node, scratch, &res.entries_completed);
+        const Sphere& ls = *view.sphere;
         const double q0[3] = {s.p0[0] - ls.c[0], s.p0[1] - ls.c[1], s.p0[2] - ls.c[2]};
         const double q1[3] = {s.p1[0] - ls.c[0], s.p1[1] - ls.c[1], s.p1[2] - ls.c[2]};
         const float f0[3] = {static_cast<float>(q0[0]), static_cast<float>(q0[1]), static_cast<float>(q0[2])};
@@ -212,7 +198,7 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
           const double thr0 = best_axis + margin;
           const float cut2 = std::isfinite(thr0) ? static_cast<float>(thr0 * thr0)
                                                  : std::numeric_limits<float>::infinity();
-          segment_triangle_sq_float8(f0, f1, S.blocks[leaf], d2f, cut2);
+          segment_triangle_sq_float8(f0, f1, *view.block, d2f, cut2);
         }
         for (;;) {
           const double thr = best_axis + margin;
@@ -232,13 +218,9 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
         if (best_axis <= 0.0) break;
         continue;
       }
-      if (const int g = topo->node_group[e.node]; g >= 0 && !usable(s, g, best_axis)) {
-        if (best_axis <= 0.0) break;
-        continue;
-      }
       const int a = e.node + 1, b = n.right;
-      const double la = node_lb(s, a, best_axis);
-      const double lb = node_lb(s, b, best_axis);
+      const double la = node_lb(s, a);
+      const double lb = node_lb(s, b);
       if (la <= lb) {
         if (lb < best_axis) stack[top++] = {b, lb};
         if (la < best_axis) stack[top++] = {a, la};

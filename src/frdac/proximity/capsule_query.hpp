@@ -92,7 +92,7 @@ struct ProximityResult {
   std::uint32_t nodes_visited = 0;
   std::uint32_t leaves_visited = 0;
   std::uint32_t exact_tests = 0;   ///< exact double segment-triangle evaluations
-  std::uint32_t groups_completed = 0;  ///< refit groups this query completed (Snapshot::ensure_group)
+  std::uint32_t entries_completed = 0;  ///< lazy snapshot entries this query completed (Snapshot)
 };
 
 /// Reusable query object: holds the warm-start state and a fixed traversal stack. Not thread-safe

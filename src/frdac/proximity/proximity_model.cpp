@@ -23,47 +23,175 @@ std::string to_string(UpdateStatus s) {
   return "unknown";
 }
 
-bool Snapshot::complete_group_now(std::size_t g, std::uint32_t* completed) const {
-  std::atomic<std::uint8_t>& st = group_state[g];
-  std::uint8_t now = st.load(std::memory_order_acquire);
-  if (now == 3) {  // completed by the writer's carry-over: mark it used, so the next update carries it
-    st.compare_exchange_strong(now, 2, std::memory_order_acq_rel);
-    return true;
-  }
-  if (now >= 2) return true;
-  std::uint8_t expected = 0;
-  if (st.compare_exchange_strong(expected, 1, std::memory_order_acq_rel)) {
-    RefitStats seen;
-    complete_group(*topology, positions.data(), mode, g, spheres.data(), blocks.data(), slabs.data(),
-                   mode == SphereMode::Certified ? &seen : nullptr);
-    st.store(2, std::memory_order_release);
-    if (completed) ++*completed;
-    if (seen.max_kappa > 0.0) {  // rebuild trigger statistics, read by the next update (relaxed)
-      const std::uint64_t bits = std::bit_cast<std::uint64_t>(seen.max_kappa);
-      std::uint64_t old = queried_kappa_bits.load(std::memory_order_relaxed);
-      while (old < bits && !queried_kappa_bits.compare_exchange_weak(old, bits, std::memory_order_relaxed)) {
-      }
+namespace {
+constexpr std::uint32_t kBusy = 0, kUsed = 1, kCarried = 2;
+
+// The sphere of internal lazy node j into `out`: mode C's exact anchor-centred sphere, or the
+// merge of its children's (mode R, unanchored or degenerate nodes), read through `child`.
+template <class Child>
+void compute_inner(const Snapshot& S, int j, Sphere& out, RefitStats* stats, Child&& child) {
+  const SphereTopology& t = *S.topology;
+  if (S.mode == SphereMode::Certified && exact_inside_sphere(t, S.positions.data(), j, out, stats)) return;
+  Sphere sa, sb;
+  const Sphere* a = child(j + 1, sa);
+  const Sphere* b = child(t.nodes[j].right, sb);
+  out = merge_spheres(*a, *b);
+}
+
+// Leaf j: its own sphere is written only for a leaf strictly inside a group in modes C and R (a
+// group-root leaf and every leaf in mode I keep refit_upper's, which is the same value).
+bool owns_leaf_sphere(const Snapshot& S, int j) {
+  const SphereTopology& t = *S.topology;
+  return S.mode != SphereMode::Implicit && t.groups[t.node_group[j]].root != j;
+}
+
+void mark_used(const Snapshot& S, int j) {
+  std::atomic<std::uint8_t>& u = S.group_used[S.topology->node_group[j]];
+  if (!u.load(std::memory_order_relaxed)) u.store(1, std::memory_order_relaxed);
+}
+
+// Rebuild-trigger statistics of an entry a query completed (read by the next update, relaxed).
+void note_queried(const Snapshot& S, const RefitStats& seen) {
+  if (seen.max_kappa > 0.0) {
+    const std::uint64_t bits = std::bit_cast<std::uint64_t>(seen.max_kappa);
+    std::uint64_t old = S.queried_kappa_bits.load(std::memory_order_relaxed);
+    while (old < bits && !S.queried_kappa_bits.compare_exchange_weak(old, bits, std::memory_order_relaxed)) {
     }
-    if (seen.degenerate > 0)
-      queried_degenerate.fetch_add(static_cast<std::uint32_t>(seen.degenerate), std::memory_order_relaxed);
-    return true;
   }
-  return expected >= 2;  // 1: another reader is completing it (the caller does not wait)
+  if (seen.degenerate > 0)
+    S.queried_degenerate.fetch_add(static_cast<std::uint32_t>(seen.degenerate), std::memory_order_relaxed);
+}
+
+// Claims lazy entry j for this reader: true = the caller completes it and then stores "used";
+// false = nothing to write (`ready`: complete; else another reader is completing it).
+bool claim(const Snapshot& S, int j, bool& ready) {
+  std::atomic<std::uint32_t>& stamp = S.stamps[j];
+  const std::uint32_t e = S.epoch << 2;
+  std::uint32_t now = stamp.load(std::memory_order_acquire);
+  for (;;) {
+    if (now == (e | kUsed)) {
+      ready = true;
+      return false;
+    }
+    if (now == (e | kBusy)) {
+      ready = false;
+      return false;
+    }
+    if (now == (e | kCarried)) {  // completed by update(): mark it used, so the next update carries it
+      if (stamp.compare_exchange_weak(now, e | kUsed, std::memory_order_acq_rel)) {
+        mark_used(S, j);
+        ready = true;
+        return false;
+      }
+      continue;
+    }
+    if (stamp.compare_exchange_weak(now, e | kBusy, std::memory_order_acq_rel)) return true;
+  }
+}
+}  // namespace
+
+Snapshot::Entry Snapshot::entry_state(int j) const {
+  const std::uint32_t st = stamps[j].load(std::memory_order_acquire);
+  if ((st >> 2) != epoch) return Entry::NotYet;
+  switch (st & 3u) {
+    case kBusy: return Entry::Busy;
+    case kUsed: return Entry::Used;
+    case kCarried: return Entry::Carried;
+    default: return Entry::NotYet;
+  }
+}
+
+const Sphere* Snapshot::node_sphere_slow(int j, Sphere& scratch, std::uint32_t* completed) const {
+  if (!lazy(j)) return &spheres[j];  // refit_upper's (stamped in reset_lazy; this is a fallback)
+  auto child = [&](int c, Sphere& tmp) -> const Sphere* {
+    if (topology->nodes[c].is_leaf()) {
+      LeafScratch ls;
+      tmp = *leaf(c, ls, completed).sphere;
+      return &tmp;
+    }
+    return node_sphere(c, tmp, completed);
+  };
+  bool ready = false;
+  if (claim(*this, j, ready)) {
+    RefitStats seen;
+    compute_inner(*this, j, spheres[j], mode == SphereMode::Certified ? &seen : nullptr, child);
+    stamps[j].store((epoch << 2) | kUsed, std::memory_order_release);
+    mark_used(*this, j);
+    note_queried(*this, seen);
+    if (completed) ++*completed;
+    return &spheres[j];
+  }
+  if (ready) return &spheres[j];
+  compute_inner(*this, j, scratch, nullptr, child);  // another reader is writing it: do not wait
+  return &scratch;
+}
+
+LeafView Snapshot::leaf_slow(int j, LeafScratch& scratch, std::uint32_t* completed) const {
+  const auto l = static_cast<std::size_t>(topology->nodes[j].leaf);
+  bool ready = false;
+  if (claim(*this, j, ready)) {
+    const Sphere sp = complete_leaf(*topology, positions.data(), l, &blocks[l], &slabs[l]);
+    if (owns_leaf_sphere(*this, j)) spheres[j] = sp;
+    stamps[j].store((epoch << 2) | kUsed, std::memory_order_release);
+    mark_used(*this, j);
+    if (completed) ++*completed;
+    return {&spheres[j], &blocks[l], &slabs[l]};
+  }
+  if (ready) return {&spheres[j], &blocks[l], &slabs[l]};
+  scratch.sphere = complete_leaf(*topology, positions.data(), l, &scratch.block, &scratch.slab);
+  return {&scratch.sphere, &scratch.block, &scratch.slab};
+}
+
+void Snapshot::carry_entry(int j, RefitStats& stats) {
+  const std::uint32_t e = epoch << 2;
+  const std::uint32_t now = stamps[j].load(std::memory_order_relaxed);
+  if (now == (e | kCarried) || now == (e | kUsed)) return;
+  const SphereNode& n = topology->nodes[j];
+  if (n.is_leaf()) {
+    const auto l = static_cast<std::size_t>(n.leaf);
+    const Sphere sp = complete_leaf(*topology, positions.data(), l, &blocks[l], &slabs[l]);
+    if (owns_leaf_sphere(*this, j)) spheres[j] = sp;
+  } else {
+    auto child = [&](int c, Sphere&) -> const Sphere* {
+      if (lazy(c)) carry_entry(c, stats);
+      return &spheres[c];
+    };
+    compute_inner(*this, j, spheres[j], mode == SphereMode::Certified ? &stats : nullptr, child);
+  }
+  stamps[j].store(e | kCarried, std::memory_order_relaxed);  // published by the store to current_
 }
 
 namespace {
-// Sizes the lazily completed arrays of a slot for its topology and marks every group incomplete.
+// Sizes the lazy arrays of a slot for its topology and starts a new lazy epoch: every lazy entry
+// is "not yet" without touching the stamps (except when the epoch wraps).
 void reset_lazy(Snapshot& s) {
   const SphereTopology& t = *s.topology;
   s.blocks.resize(t.num_leaves());
   s.slabs.resize(t.num_leaves());
-  if (s.group_state.size() != t.groups.size()) {
-    s.group_state = std::vector<std::atomic<std::uint8_t>>(t.groups.size());
+  if (s.stamps.size() != t.nodes.size()) {
+    s.stamps = std::vector<std::atomic<std::uint32_t>>(t.nodes.size());  // zero: epoch 0 is never used
+    s.epoch = 0;
+  }
+  if (s.group_used.size() != t.groups.size()) {
+    s.group_used = std::vector<std::atomic<std::uint8_t>>(t.groups.size());
   } else {
-    for (auto& x : s.group_state) x.store(0, std::memory_order_relaxed);
+    for (auto& x : s.group_used) x.store(0, std::memory_order_relaxed);
+  }
+  if (++s.epoch >= (1u << 30)) {
+    for (auto& x : s.stamps) x.store(0, std::memory_order_relaxed);
+    s.epoch = 1;
   }
   s.queried_kappa_bits.store(0, std::memory_order_relaxed);
   s.queried_degenerate.store(0, std::memory_order_relaxed);
+  // The spheres refit_upper wrote are complete: stamping them "used" lets node_sphere's fast path
+  // be a single compare (the nodes above the groups and the internal group roots; in mode I the
+  // unanchored internal nodes, the only internal spheres a mode-I query reads).
+  const std::uint32_t done = (s.epoch << 2) | kUsed;
+  for (int i : t.upper) s.stamps[i].store(done, std::memory_order_relaxed);
+  for (const auto& grp : t.groups)
+    if (!t.nodes[grp.root].is_leaf()) s.stamps[grp.root].store(done, std::memory_order_relaxed);
+  if (s.mode == SphereMode::Implicit)
+    for (int i : t.unanchored) s.stamps[i].store(done, std::memory_order_relaxed);
 }
 
 // The rebuild-trigger statistics queries gathered in snapshot q (while it is published, readers
@@ -123,13 +251,15 @@ void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo
   reset_lazy(s);
   // Groups the queries needed in the published version are likely needed in this one.
   const Snapshot& prev = slots_[1 - back].snap;
-  if (config_.carry_over_groups > 0 && prev.topology == s.topology && prev.group_state.size() == s.group_state.size()) {
+  if (config_.carry_over_groups > 0 && prev.topology == s.topology && prev.stamps.size() == s.stamps.size()) {
     int budget = config_.carry_over_groups;
-    for (std::size_t g = 0; g < s.group_state.size() && budget > 0; ++g) {
-      if (prev.group_state[g].load(std::memory_order_acquire) != 2) continue;
-      complete_group(*s.topology, s.positions.data(), s.mode, g, s.spheres.data(), s.blocks.data(), s.slabs.data(),
-                     &st);  // adds the group's inside nodes to this update's statistics
-      s.group_state[g].store(3, std::memory_order_relaxed);  // published by the store to current_ below
+    const std::uint32_t used = (prev.epoch << 2) | kUsed;
+    const SphereTopology& t = *s.topology;
+    for (std::size_t g = 0; g < t.groups.size() && budget > 0; ++g) {
+      if (!prev.group_used[g].load(std::memory_order_relaxed)) continue;
+      for (int j = t.groups[g].root; j < t.groups[g].node_end; ++j)
+        if (s.lazy(j) && prev.stamps[j].load(std::memory_order_relaxed) == used)
+          s.carry_entry(j, st);  // adds the entry's statistics to this update's
       --budget;
     }
   }

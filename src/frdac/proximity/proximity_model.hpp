@@ -46,9 +46,9 @@ struct ModelConfig {
   SphereTreeConfig tree;                    ///< stretch factor, leaf size, anchor guards
   SphereMode mode = SphereMode::Certified;  ///< how spheres follow the deformation
   bool monitor_implicit = false;            ///< mode I: also run the mode-C pass to count violations
-  /// Temporal coherence of the lazy groups: `update()` completes, before publishing, up to this many
-  /// of the groups the queries completed in the version it replaces (the tool is still there), so
-  /// the first query of a frame does not pay for them. 0 = everything on demand.
+  /// Temporal coherence of the lazy entries: `update()` completes, before publishing, the entries
+  /// the queries used in the version it replaces (the tool is still there), in up to this many
+  /// refit groups, so the first query of a frame does not pay for them. 0 = everything on demand.
   int carry_over_groups = 256;
 };
 
@@ -82,25 +82,48 @@ struct UpdateResult {
   std::string reason;            ///< one line when status != Ok
 };
 
+/// What a query needs of one leaf: its sphere, float copy and slab (either the snapshot's own
+/// entries or, when another reader is completing them right now, the caller's scratch copy).
+struct LeafView {
+  const Sphere* sphere;
+  const TriBlock8* block;
+  const LeafSlab* slab;
+};
+/// Caller-provided storage for an entry computed privately (never touched on the fast path).
+struct LeafScratch {
+  Sphere sphere;
+  TriBlock8 block;
+  LeafSlab slab;
+};
+
 /// One model version. Obtained through `ProximityModel::acquire()`.
 ///
 /// What `update()` publishes is immutable: positions, topology, pose and the spheres of the group
-/// roots and of the nodes above them (sphere_tree.hpp, "Refit groups"). The rest (spheres inside a
-/// group, the float copies and slabs of its leaves) is completed once per version by the first
-/// query that enters the group (`ensure_group`); `group_state` makes that race-free: 0 = not yet,
-/// 1 = being completed (by one reader; the others do not wait, see `ensure_group`), 2 = complete
-/// and used by a query, 3 = completed by `update()` from the
-/// previous version's used groups and not used yet (release/acquire). Completing writes only that
-/// group's entries.
+/// roots and of the nodes above them (sphere_tree.hpp, "Refit groups"). The other per-frame
+/// entries, each leaf's float copy and slab and, in modes C and R, the sphere of each node strictly
+/// inside a group (and of each leaf that is not a group root), are *lazy*: completed once per
+/// version by the first query that needs that entry. The lazy entries are exactly those of the
+/// eager refit (`complete_group`), bit for bit.
+///
+/// Each lazy entry has an atomic stamp: (epoch << 2) | code, where `epoch` changes whenever the
+/// slot's geometry does (so no per-frame reset of the stamps) and code 0 = being completed by one
+/// reader, 1 = complete and used by a query, 2 = completed by `update()` from the previous
+/// version's used entries and not used yet; any other epoch = not yet. The reader that moves a
+/// stamp to "being completed" writes the entry and then publishes it (release); a reader that
+/// finds an entry being completed computes it privately into its scratch and does not wait. An
+/// entry's parent is expanded before the entry is read, so a query needs only the entries along
+/// its own path (measured in docs/proximity.md, "The per-frame update").
 struct Snapshot {
   std::shared_ptr<const SphereTopology> topology;
   std::vector<Vec3> positions;          ///< base vertices [m]; the current mesh is `pose` applied to them
   mutable std::vector<Sphere> spheres;  ///< per-node spheres of this version (see SphereMode)
   mutable std::vector<TriBlock8> blocks;  ///< leaf-contiguous float copies of the leaf triangles
   mutable std::vector<LeafSlab> slabs;  ///< per-leaf normal slabs (second lower bound)
-  mutable std::vector<std::atomic<std::uint8_t>> group_state;  ///< per refit group, see above
+  mutable std::vector<std::atomic<std::uint32_t>> stamps;  ///< per node, see above (internal: sphere; leaf: all three)
+  mutable std::vector<std::atomic<std::uint8_t>> group_used;  ///< per refit group: a query used a lazy entry in it
+  std::uint32_t epoch = 1;              ///< lazy epoch of this slot's geometry (< 2^30)
   /// mode C: max kappa^C (the bits of a non-negative double, which order as the doubles do) and
-  /// the degenerate count over the inside nodes of the groups completed by queries (not by update)
+  /// the degenerate count over the inside nodes completed by queries (not by update)
   mutable std::atomic<std::uint64_t> queried_kappa_bits{0};
   mutable std::atomic<std::uint32_t> queried_degenerate{0};
   SphereMode mode = SphereMode::Certified;
@@ -110,15 +133,35 @@ struct Snapshot {
   bool posed = false;                   ///< pose differs from the identity (queries map through it)
   std::uint64_t geometry_id = 0;        ///< which base geometry the slot holds (private bookkeeping)
 
-  /// Makes group g complete in this version and returns true, or returns false when another
-  /// reader is completing it right now (the caller then tests the group's triangles directly:
-  /// a query never waits for another thread). Lock-free; never throws.
-  /// `completed` (optional) is incremented when this call did the completion.
-  [[nodiscard]] bool ensure_group(std::size_t g, std::uint32_t* completed = nullptr) const {
-    return group_state[g].load(std::memory_order_acquire) == 2 || complete_group_now(g, completed);
+  enum class Entry : std::uint8_t { NotYet, Busy, Used, Carried };
+  [[nodiscard]] Entry entry_state(int node) const;  ///< for tests and diagnostics
+  /// Node j's per-frame data are lazy (see above).
+  [[nodiscard]] bool lazy(int j) const {
+    const SphereTopology& t = *topology;
+    const int g = t.node_group[j];
+    return g >= 0 && (t.nodes[j].is_leaf() || (mode != SphereMode::Implicit && t.groups[g].root != j));
   }
-  /// ensure_group's slow path
-  [[nodiscard]] bool complete_group_now(std::size_t g, std::uint32_t* completed = nullptr) const;
+  /// Sphere of internal node j, completing it when it is lazy and not yet complete (lock-free,
+  /// never waits, never throws). Returns either &spheres[j] or &scratch. `completed` (optional)
+  /// counts the entries this call completed.
+  [[nodiscard]] const Sphere* node_sphere(int j, Sphere& scratch, std::uint32_t* completed = nullptr) const {
+    if (stamps[j].load(std::memory_order_acquire) == ((epoch << 2) | 1u)) return &spheres[j];
+    return node_sphere_slow(j, scratch, completed);
+  }
+  /// Sphere, float copy and slab of leaf node j, completed likewise.
+  [[nodiscard]] LeafView leaf(int j, LeafScratch& scratch, std::uint32_t* completed = nullptr) const {
+    if (stamps[j].load(std::memory_order_acquire) == ((epoch << 2) | 1u)) {
+      const int l = topology->nodes[j].leaf;
+      return {&spheres[j], &blocks[l], &slabs[l]};
+    }
+    return leaf_slow(j, scratch, completed);
+  }
+
+  [[nodiscard]] const Sphere* node_sphere_slow(int j, Sphere& scratch, std::uint32_t* completed) const;
+  [[nodiscard]] LeafView leaf_slow(int j, LeafScratch& scratch, std::uint32_t* completed) const;
+  /// Writer side (`update()`, unpublished slot, no readers): completes lazy entry j with code 2,
+  /// adding its statistics to `stats`.
+  void carry_entry(int j, RefitStats& stats);
 };
 
 class ProximityModel;

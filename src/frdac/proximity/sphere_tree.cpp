@@ -625,44 +625,56 @@ RefitStats refit_upper(const SphereTopology& topo, const Vec3* P, SphereMode mod
   return st;
 }
 
+Sphere complete_leaf(const SphereTopology& topo, const Vec3* P, std::size_t leaf, TriBlock8* block, LeafSlab* slab) {
+  return leaf_pass(topo.leaf_lane_verts.data() + 24 * leaf, P, block, slab);
+}
+
+Sphere merge_spheres(const Sphere& a, const Sphere& b) { return Builder::merge(a, b); }
+
+bool exact_inside_sphere(const SphereTopology& topo, const Vec3* P, int i, Sphere& out, RefitStats* stats) {
+  const SphereNode& n = topo.nodes[i];
+  const double s = topo.config.stretch_factor;
+  Sphere imp;
+  if (!n.anchored() || !implicit_sphere_impl(n, P, s, topo.config.degenerate_area, imp)) {
+    if (stats && n.anchored()) ++stats->degenerate;
+    return false;
+  }
+  // Exact radius about the anchor centre: the node's leaves are contiguous, so are their
+  // distinct-vertex lists.
+  int first = i, last = i;
+  while (!topo.nodes[first].is_leaf()) first = first + 1;
+  while (!topo.nodes[last].is_leaf()) last = topo.nodes[last].right;
+  const int lo = topo.leaf_vert_first[topo.nodes[first].leaf], hi = topo.leaf_vert_first[topo.nodes[last].leaf + 1];
+  const int bulk = (hi - lo) & ~3;
+  double m2 = max_sq_dist(topo.leaf_verts.data() + lo, bulk, P, imp.c);
+  for (int k = lo + bulk; k < hi; ++k) {
+    const Vec3& p = P[topo.leaf_verts[k]];
+    const double dx = p[0] - imp.c[0], dy = p[1] - imp.c[1], dz = p[2] - imp.c[2];
+    m2 = std::max(m2, dx * dx + dy * dy + dz * dz);
+  }
+  const double r = std::sqrt(m2);
+  out = {{imp.c[0], imp.c[1], imp.c[2]}, r};
+  if (stats) note_certified(n, imp, r, s, *stats);
+  return true;
+}
+
 void complete_group(const SphereTopology& topo, const Vec3* P, SphereMode mode, std::size_t g, Sphere* S,
                     TriBlock8* blocks, LeafSlab* slabs, RefitStats* stats) {
   const SphereTopology::Group& grp = topo.groups[g];
-  const std::int32_t* lane_ids = topo.leaf_lane_verts.data();
   const bool own_spheres = mode != SphereMode::Implicit;  // mode I: leaf spheres are refit_upper's
   for (int l = grp.leaf_begin; l < grp.leaf_end; ++l) {
     const int node = topo.leaf_node[l];
-    const Sphere sp = leaf_pass(lane_ids + 24 * static_cast<std::size_t>(l), P, blocks ? blocks + l : nullptr,
-                                slabs ? slabs + l : nullptr);
+    const Sphere sp = complete_leaf(topo, P, static_cast<std::size_t>(l), blocks ? blocks + l : nullptr,
+                                    slabs ? slabs + l : nullptr);
     if (own_spheres && node != grp.root) S[node] = sp;
   }
   if (!own_spheres) return;
-  const double s = topo.config.stretch_factor, deg = topo.config.degenerate_area;
   for (int i = grp.node_end - 1; i > grp.root; --i) {
     const SphereNode& n = topo.nodes[i];
     if (n.is_leaf()) continue;
-    Sphere imp;
-    if (mode == SphereMode::Refit || !n.anchored() || !implicit_sphere(n, P, s, deg, imp)) {
-      if (stats && mode == SphereMode::Certified && n.anchored()) ++stats->degenerate;
+    RefitStats* st = mode == SphereMode::Certified ? stats : nullptr;
+    if (mode == SphereMode::Refit || !exact_inside_sphere(topo, P, i, S[i], st))
       S[i] = Builder::merge(S[i + 1], S[n.right]);
-      continue;
-    }
-    // Exact radius about the anchor centre: the node's leaves are contiguous, so are their
-    // distinct-vertex lists (the group's vertices are in cache from the leaf passes above).
-    int first = i, last = i;
-    while (!topo.nodes[first].is_leaf()) first = first + 1;
-    while (!topo.nodes[last].is_leaf()) last = topo.nodes[last].right;
-    const int lo = topo.leaf_vert_first[topo.nodes[first].leaf], hi = topo.leaf_vert_first[topo.nodes[last].leaf + 1];
-    const int bulk = (hi - lo) & ~3;
-    double m2 = max_sq_dist(topo.leaf_verts.data() + lo, bulk, P, imp.c);
-    for (int k = lo + bulk; k < hi; ++k) {
-      const Vec3& p = P[topo.leaf_verts[k]];
-      const double dx = p[0] - imp.c[0], dy = p[1] - imp.c[1], dz = p[2] - imp.c[2];
-      m2 = std::max(m2, dx * dx + dy * dy + dz * dz);
-    }
-    const double r = std::sqrt(m2);
-    S[i] = {{imp.c[0], imp.c[1], imp.c[2]}, r};
-    if (stats) note_certified(n, imp, r, s, *stats);
   }
 }
 

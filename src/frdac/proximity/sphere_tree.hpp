@@ -165,4 +165,18 @@ RefitStats refit_upper(const SphereTopology& topo, const Vec3* positions, Sphere
 void complete_group(const SphereTopology& topo, const Vec3* positions, SphereMode mode, std::size_t g,
                     Sphere* spheres, TriBlock8* blocks, LeafSlab* slabs, RefitStats* stats = nullptr);
 
+/// One entry of `complete_group` at a time (what `Snapshot` completes on demand); the results are
+/// bit for bit those of `complete_group`.
+///  - `complete_leaf`: leaf `leaf`'s float copy and slab (either may be null); returns its sphere.
+///  - `exact_inside_sphere`, mode C, internal node i inside a group: when i is anchored and its
+///    anchor triangle is not degenerate, sets `out` to the anchor-centred sphere reaching its
+///    farthest subtree vertex and returns true (adding kappa and the monitor count to `stats`);
+///    otherwise returns false (a degenerate node counted) and the node's sphere is the
+///    `merge_spheres` of its children's, as in mode R.
+Sphere complete_leaf(const SphereTopology& topo, const Vec3* positions, std::size_t leaf, TriBlock8* block,
+                     LeafSlab* slab);
+bool exact_inside_sphere(const SphereTopology& topo, const Vec3* positions, int i, Sphere& out, RefitStats* stats);
+/// The smallest sphere containing both (the plain refit rule).
+Sphere merge_spheres(const Sphere& a, const Sphere& b);
+
 }  // namespace frdac::proximity

@@ -42,7 +42,7 @@ class Method {
   /// Nodes visited and exact triangle tests by the last query (0 when not reported).
   [[nodiscard]] virtual std::uint32_t last_nodes_visited() const { return 0; }
   [[nodiscard]] virtual std::uint32_t last_exact_tests() const { return 0; }
-  [[nodiscard]] virtual std::uint32_t last_groups_completed() const { return 0; }
+  [[nodiscard]] virtual std::uint32_t last_entries_completed() const { return 0; }
 };
 
 std::unique_ptr<Method> make_dibs(SphereMode mode);

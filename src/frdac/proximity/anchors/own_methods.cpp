@@ -41,7 +41,7 @@ class Dibs final : public Method {
   }
   [[nodiscard]] std::uint32_t last_nodes_visited() const override { return last_.nodes_visited; }
   [[nodiscard]] std::uint32_t last_exact_tests() const override { return last_.exact_tests; }
-  [[nodiscard]] std::uint32_t last_groups_completed() const override { return last_.groups_completed; }
+  [[nodiscard]] std::uint32_t last_entries_completed() const override { return last_.entries_completed; }
 
  private:
   SphereMode mode_;
