@@ -382,7 +382,7 @@ TEST(SphereTree, D16BusyEntriesAreComputedPrivatelyNotAwaited) {
     const auto& grp = t.groups[gi];
     for (int i = grp.root; i < grp.node_end; ++i) {
       if (!g->lazy(i)) continue;
-      g->stamps[i].store(g->epoch << 2);  // Busy: owned by another (imaginary) reader
+      g->stamps[i].store(g->stamp_of(0));  // Busy: owned by another (imaginary) reader
       g->spheres[i].r = -1e9;             // lb = +1e9: prunes all
     }
     for (int l = grp.leaf_begin; l < grp.leaf_end; ++l) {
@@ -401,6 +401,10 @@ TEST(SphereTree, D16BusyEntriesAreComputedPrivatelyNotAwaited) {
     const auto bf = brute_force_query(V, mesh.triangles, std::span<const Capsule>(&cap, 1));
     ASSERT_EQ(r.status, QueryStatus::Ok);
     EXPECT_NEAR(r.d_min, bf.d_min, 1e-12);
+    // the answer is in the busy group, so the query did go through its private copies
+    const auto in_group = std::find(t.tri_order.begin() + t.leaf_first[grp.leaf_begin],
+                                    t.tri_order.begin() + t.leaf_first[grp.leaf_end], r.triangle);
+    ASSERT_NE(in_group, t.tri_order.begin() + t.leaf_first[grp.leaf_end]) << "the closest triangle must be in group " << gi;
     for (int i = grp.root; i < grp.node_end; ++i) {
       if (!g->lazy(i)) continue;
       ASSERT_EQ(g->entry_state(i), Snapshot::Entry::Busy) << "the query must not touch an entry another reader owns";
@@ -522,7 +526,7 @@ TEST(SphereTree, D19RebuildTriggerSeesStretchInsideQueriedGroups) {
     ASSERT_EQ(res.status, QueryStatus::Ok);
     EXPECT_NEAR(res.d_min, bf.d_min, 1e-12);
     EXPECT_EQ(model.acquire()->entry_state(node), Snapshot::Entry::Used) << "the query completed the stretched node";
-    r = model.update_pose(Similarity3::identity());  // same geometry: reports what queries found so far
+    r = model.update_pose(Similarity3::identity());  // reports what queries found so far in the published version
     EXPECT_GT(r.queried_max_kappa, 1.2) << "carry " << carry;
     EXPECT_TRUE(r.rebuild_recommended);
     q.reset();  // no warm start: the query descends into the group again

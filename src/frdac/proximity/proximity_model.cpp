@@ -24,7 +24,8 @@ std::string to_string(UpdateStatus s) {
 }
 
 namespace {
-constexpr std::uint32_t kBusy = 0, kUsed = 1, kCarried = 2;
+constexpr unsigned kBusy = 0, kUsed = 1, kCarried = 2;
+using Stamp = Snapshot::Stamp;
 
 // The sphere of internal lazy node j into `out`: mode C's exact anchor-centred sphere, or the
 // merge of its children's (mode R, unanchored or degenerate nodes), read through `child`.
@@ -65,33 +66,33 @@ void note_queried(const Snapshot& S, const RefitStats& seen) {
 // Claims lazy entry j for this reader: true = the caller completes it and then stores "used";
 // false = nothing to write (`ready`: complete; else another reader is completing it).
 bool claim(const Snapshot& S, int j, bool& ready) {
-  std::atomic<std::uint32_t>& stamp = S.stamps[j];
-  const std::uint32_t e = S.epoch << 2;
-  std::uint32_t now = stamp.load(std::memory_order_acquire);
+  std::atomic<Stamp>& stamp = S.stamps[j];
+  const Stamp used = S.stamp_of(kUsed), busy = S.stamp_of(kBusy), carried = S.stamp_of(kCarried);
+  Stamp now = stamp.load(std::memory_order_acquire);
   for (;;) {
-    if (now == (e | kUsed)) {
+    if (now == used) {
       ready = true;
       return false;
     }
-    if (now == (e | kBusy)) {
+    if (now == busy) {
       ready = false;
       return false;
     }
-    if (now == (e | kCarried)) {  // completed by update(): mark it used, so the next update carries it
-      if (stamp.compare_exchange_weak(now, e | kUsed, std::memory_order_acq_rel)) {
+    if (now == carried) {  // completed by update(): mark it used, so the next update carries it
+      if (stamp.compare_exchange_weak(now, used, std::memory_order_acq_rel)) {
         mark_used(S, j);
         ready = true;
         return false;
       }
       continue;
     }
-    if (stamp.compare_exchange_weak(now, e | kBusy, std::memory_order_acq_rel)) return true;
+    if (stamp.compare_exchange_weak(now, busy, std::memory_order_acq_rel)) return true;
   }
 }
 }  // namespace
 
 Snapshot::Entry Snapshot::entry_state(int j) const {
-  const std::uint32_t st = stamps[j].load(std::memory_order_acquire);
+  const unsigned st = stamps[j].load(std::memory_order_acquire);
   if ((st >> 2) != epoch) return Entry::NotYet;
   switch (st & 3u) {
     case kBusy: return Entry::Busy;
@@ -115,7 +116,7 @@ const Sphere* Snapshot::node_sphere_slow(int j, Sphere& scratch, std::uint32_t* 
   if (claim(*this, j, ready)) {
     RefitStats seen;
     compute_inner(*this, j, spheres[j], mode == SphereMode::Certified ? &seen : nullptr, child);
-    stamps[j].store((epoch << 2) | kUsed, std::memory_order_release);
+    stamps[j].store(stamp_of(kUsed), std::memory_order_release);
     mark_used(*this, j);
     note_queried(*this, seen);
     if (completed) ++*completed;
@@ -132,7 +133,7 @@ LeafView Snapshot::leaf_slow(int j, LeafScratch& scratch, std::uint32_t* complet
   if (claim(*this, j, ready)) {
     const Sphere sp = complete_leaf(*topology, positions.data(), l, &blocks[l], &slabs[l]);
     if (owns_leaf_sphere(*this, j)) spheres[j] = sp;
-    stamps[j].store((epoch << 2) | kUsed, std::memory_order_release);
+    stamps[j].store(stamp_of(kUsed), std::memory_order_release);
     mark_used(*this, j);
     if (completed) ++*completed;
     return {&spheres[j], &blocks[l], &slabs[l]};
@@ -143,9 +144,8 @@ LeafView Snapshot::leaf_slow(int j, LeafScratch& scratch, std::uint32_t* complet
 }
 
 void Snapshot::carry_entry(int j, RefitStats& stats) {
-  const std::uint32_t e = epoch << 2;
-  const std::uint32_t now = stamps[j].load(std::memory_order_relaxed);
-  if (now == (e | kCarried) || now == (e | kUsed)) return;
+  const Stamp now = stamps[j].load(std::memory_order_relaxed);
+  if (now == stamp_of(kCarried) || now == stamp_of(kUsed)) return;
   const SphereNode& n = topology->nodes[j];
   if (n.is_leaf()) {
     const auto l = static_cast<std::size_t>(n.leaf);
@@ -158,7 +158,7 @@ void Snapshot::carry_entry(int j, RefitStats& stats) {
     };
     compute_inner(*this, j, spheres[j], mode == SphereMode::Certified ? &stats : nullptr, child);
   }
-  stamps[j].store(e | kCarried, std::memory_order_relaxed);  // published by the store to current_
+  stamps[j].store(stamp_of(kCarried), std::memory_order_relaxed);  // published by the store to current_
 }
 
 namespace {
@@ -169,7 +169,7 @@ void reset_lazy(Snapshot& s) {
   s.blocks.resize(t.num_leaves());
   s.slabs.resize(t.num_leaves());
   if (s.stamps.size() != t.nodes.size()) {
-    s.stamps = std::vector<std::atomic<std::uint32_t>>(t.nodes.size());  // zero: epoch 0 is never used
+    s.stamps = std::vector<std::atomic<Stamp>>(t.nodes.size());  // zero: epoch 0 is never used
     s.epoch = 0;
   }
   if (s.group_used.size() != t.groups.size()) {
@@ -177,7 +177,7 @@ void reset_lazy(Snapshot& s) {
   } else {
     for (auto& x : s.group_used) x.store(0, std::memory_order_relaxed);
   }
-  if (++s.epoch >= (1u << 30)) {
+  if (++s.epoch >= 64) {  // the epoch has 6 bits: zero the stamps once every 63 geometries
     for (auto& x : s.stamps) x.store(0, std::memory_order_relaxed);
     s.epoch = 1;
   }
@@ -186,12 +186,14 @@ void reset_lazy(Snapshot& s) {
   // The spheres refit_upper wrote are complete: stamping them "used" lets node_sphere's fast path
   // be a single compare (the nodes above the groups and the internal group roots; in mode I the
   // unanchored internal nodes, the only internal spheres a mode-I query reads).
-  const std::uint32_t done = (s.epoch << 2) | kUsed;
-  for (int i : t.upper) s.stamps[i].store(done, std::memory_order_relaxed);
-  for (const auto& grp : t.groups)
-    if (!t.nodes[grp.root].is_leaf()) s.stamps[grp.root].store(done, std::memory_order_relaxed);
-  if (s.mode == SphereMode::Implicit)
+  const Stamp done = s.stamp_of(kUsed);
+  if (s.mode == SphereMode::Implicit) {  // refit_upper computes no anchored internal sphere in mode I
     for (int i : t.unanchored) s.stamps[i].store(done, std::memory_order_relaxed);
+  } else {
+    for (int i : t.upper) s.stamps[i].store(done, std::memory_order_relaxed);
+    for (const auto& grp : t.groups)
+      if (!t.nodes[grp.root].is_leaf()) s.stamps[grp.root].store(done, std::memory_order_relaxed);
+  }
 }
 
 // The rebuild-trigger statistics queries gathered in snapshot q (while it is published, readers
@@ -253,7 +255,7 @@ void ProximityModel::fill_and_publish(std::shared_ptr<const SphereTopology> topo
   const Snapshot& prev = slots_[1 - back].snap;
   if (config_.carry_over_groups > 0 && prev.topology == s.topology && prev.stamps.size() == s.stamps.size()) {
     int budget = config_.carry_over_groups;
-    const std::uint32_t used = (prev.epoch << 2) | kUsed;
+    const Stamp used = prev.stamp_of(kUsed);
     const SphereTopology& t = *s.topology;
     for (std::size_t g = 0; g < t.groups.size() && budget > 0; ++g) {
       if (!prev.group_used[g].load(std::memory_order_relaxed)) continue;

@@ -66,14 +66,14 @@ struct UpdateResult {
   UpdateStatus status = UpdateStatus::Ok;
   std::uint64_t version = 0;     ///< version now published (unchanged on failure)
   /// mode C: largest certified stretch ratio kappa^C over the group roots, the nodes above them
-  /// and the groups completed by this update's carry-over (every node in mode I's monitor)
+  /// and the nodes this update's carry-over completed (every node in mode I's monitor)
   double max_kappa = 0.0;
   std::size_t degenerate = 0;    ///< anchored nodes with a degenerate anchor triangle (same nodes)
   std::size_t flagged = 0;       ///< nodes whose implicit sphere may miss a vertex (monitor)
-  /// mode C: the same two statistics over the nodes inside the groups that queries completed in
-  /// the version published before this one (one frame late; a group no query entered is not
-  /// covered, and its spheres are exact whatever its stretch). update_pose reports them for the
-  /// current version's groups completed so far.
+  /// mode C: the same two statistics over the nodes inside groups that queries completed in the
+  /// version published before this one (one frame late; a node no query needed is not covered,
+  /// and its sphere is exact whatever its stretch). update_pose reports them for the current
+  /// version's nodes completed so far.
   double queried_max_kappa = 0.0;
   std::size_t queried_degenerate = 0;
   /// mode C: max_kappa or queried_max_kappa > s, or degenerate nodes (spec 1.5); mode I: also a
@@ -105,7 +105,7 @@ struct LeafScratch {
 /// version by the first query that needs that entry. The lazy entries are exactly those of the
 /// eager refit (`complete_group`), bit for bit.
 ///
-/// Each lazy entry has an atomic stamp: (epoch << 2) | code, where `epoch` changes whenever the
+/// Each lazy entry has an atomic one-byte stamp: (epoch << 2) | code, where `epoch` changes whenever the
 /// slot's geometry does (so no per-frame reset of the stamps) and code 0 = being completed by one
 /// reader, 1 = complete and used by a query, 2 = completed by `update()` from the previous
 /// version's used entries and not used yet; any other epoch = not yet. The reader that moves a
@@ -119,9 +119,10 @@ struct Snapshot {
   mutable std::vector<Sphere> spheres;  ///< per-node spheres of this version (see SphereMode)
   mutable std::vector<TriBlock8> blocks;  ///< leaf-contiguous float copies of the leaf triangles
   mutable std::vector<LeafSlab> slabs;  ///< per-leaf normal slabs (second lower bound)
-  mutable std::vector<std::atomic<std::uint32_t>> stamps;  ///< per node, see above (internal: sphere; leaf: all three)
+  using Stamp = std::uint8_t;           ///< one byte per node: the stamps add ~1 % to the bytes a query reads
+  mutable std::vector<std::atomic<Stamp>> stamps;  ///< per node, see above (internal: sphere; leaf: all three)
   mutable std::vector<std::atomic<std::uint8_t>> group_used;  ///< per refit group: a query used a lazy entry in it
-  std::uint32_t epoch = 1;              ///< lazy epoch of this slot's geometry (< 2^30)
+  Stamp epoch = 1;                      ///< lazy epoch of this slot's geometry, 1..63 (stamps zeroed on wrap)
   /// mode C: max kappa^C (the bits of a non-negative double, which order as the doubles do) and
   /// the degenerate count over the inside nodes completed by queries (not by update)
   mutable std::atomic<std::uint64_t> queried_kappa_bits{0};
@@ -134,6 +135,8 @@ struct Snapshot {
   std::uint64_t geometry_id = 0;        ///< which base geometry the slot holds (private bookkeeping)
 
   enum class Entry : std::uint8_t { NotYet, Busy, Used, Carried };
+  /// The stamp of this epoch with the given code (0 busy, 1 used, 2 carried).
+  [[nodiscard]] Stamp stamp_of(unsigned code) const { return static_cast<Stamp>((unsigned{epoch} << 2) | code); }
   [[nodiscard]] Entry entry_state(int node) const;  ///< for tests and diagnostics
   /// Node j's per-frame data are lazy (see above).
   [[nodiscard]] bool lazy(int j) const {
@@ -145,12 +148,12 @@ struct Snapshot {
   /// never waits, never throws). Returns either &spheres[j] or &scratch. `completed` (optional)
   /// counts the entries this call completed.
   [[nodiscard]] const Sphere* node_sphere(int j, Sphere& scratch, std::uint32_t* completed = nullptr) const {
-    if (stamps[j].load(std::memory_order_acquire) == ((epoch << 2) | 1u)) return &spheres[j];
+    if (stamps[j].load(std::memory_order_acquire) == stamp_of(1)) return &spheres[j];
     return node_sphere_slow(j, scratch, completed);
   }
   /// Sphere, float copy and slab of leaf node j, completed likewise.
   [[nodiscard]] LeafView leaf(int j, LeafScratch& scratch, std::uint32_t* completed = nullptr) const {
-    if (stamps[j].load(std::memory_order_acquire) == ((epoch << 2) | 1u)) {
+    if (stamps[j].load(std::memory_order_acquire) == stamp_of(1)) {
       const int l = topology->nodes[j].leaf;
       return {&spheres[j], &blocks[l], &slabs[l]};
     }
