@@ -143,8 +143,26 @@ TEST(SphereTree, D4CertifiedContainsUnderArbitraryDeformation) {
         for (auto& p : V) p = Vec3(p[0], 0.0, 0.0);  // collapse onto a line
       for (SphereMode mode : {SphereMode::Certified, SphereMode::Refit}) {
         std::vector<Sphere> S;
-        refit_spheres(*topo, V.data(), mode, S);
-        for (std::size_t i = 0; i < topo->nodes.size(); ++i) expect_contains(S[i], V, sv[i], 1e-12 * D);
+        std::vector<LeafSlab> NS;
+        refit_spheres(*topo, V.data(), mode, S, nullptr, nullptr, &NS);
+        std::size_t slabbed = 0;
+        for (std::size_t i = 0; i < topo->nodes.size(); ++i) {
+          expect_contains(S[i], V, sv[i], 1e-12 * D);
+          // the node slabs (mode C, inside groups) hold every subtree vertex too
+          const LeafSlab& sl = NS[i];
+          if (sl.n[0] == 0.0 && sl.n[1] == 0.0 && sl.n[2] == 0.0) continue;
+          ++slabbed;
+          for (int v : sv[i]) {
+            const double h = sl.n[0] * (V[v][0] - S[i].c[0]) + sl.n[1] * (V[v][1] - S[i].c[1]) + sl.n[2] * (V[v][2] - S[i].c[2]);
+            ASSERT_GE(h, sl.lo - 1e-12 * D) << "node " << i;
+            ASSERT_LE(h, sl.hi + 1e-12 * D) << "node " << i;
+          }
+        }
+        if (mode == SphereMode::Refit) {
+          EXPECT_EQ(slabbed, 0u);
+        } else if (it < 7) {
+          EXPECT_GT(slabbed, 0u) << "mode C nodes inside groups have slabs";
+        }
       }
     }
   }
@@ -304,8 +322,8 @@ TEST(SphereTree, D14LazyEntriesEqualTheEagerRefit) {
       }
       std::vector<Sphere> S;
       std::vector<TriBlock8> B;
-      std::vector<LeafSlab> L;
-      refit_spheres(t, V.data(), mode, S, &B, &L);
+      std::vector<LeafSlab> L, NS;
+      refit_spheres(t, V.data(), mode, S, &B, &L, &NS);
       std::size_t complete = 0;
       for (int i = 0; i < static_cast<int>(t.nodes.size()); ++i) {
         const bool ready = !g->lazy(i) || g->entry_state(i) == Snapshot::Entry::Used ||
@@ -315,6 +333,9 @@ TEST(SphereTree, D14LazyEntriesEqualTheEagerRefit) {
         if (!(mode == SphereMode::Implicit && !t.nodes[i].is_leaf() && t.nodes[i].anchored())) {  // else: in the query
           for (int d = 0; d < 3; ++d) ASSERT_EQ(g->spheres[i].c[d], S[i].c[d]) << "node " << i;
           ASSERT_EQ(g->spheres[i].r, S[i].r) << "node " << i;
+        }
+        if (!t.nodes[i].is_leaf() && mode != SphereMode::Implicit) {
+          ASSERT_EQ(std::memcmp(&g->node_slabs[i], &NS[i], sizeof(LeafSlab)), 0) << "node " << i;
         }
         if (g->lazy(i) && t.nodes[i].is_leaf()) {
           const int l = t.nodes[i].leaf;

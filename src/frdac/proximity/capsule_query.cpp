@@ -149,17 +149,20 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
   // another reader is completing one right now, computes it into the scratch: never waits).
   LeafScratch scratch;
 
-  // Lower bound of node j: sphere (and slab for leaves); -inf when the node has no valid sphere.
-  auto node_lb = [&](const SegCtx& s, int j) -> double {
+  // Lower bound of node j: sphere, then slab when the sphere does not prune; -inf when the node
+  // has no valid sphere.
+  NodeScratch node_scratch;
+  auto node_lb = [&](const SegCtx& s, int j, double best_axis) -> double {
     const SphereNode& n = topo->nodes[j];
     if (n.is_leaf()) {
       const LeafView v = S.leaf(j, scratch, &res.entries_completed);
-      return std::max(sphere_lb(s, v.sphere->c, v.sphere->r), slab_lb(s, v.sphere->c, *v.slab));
+      const double lb = sphere_lb(s, v.sphere->c, v.sphere->r);
+      return lb >= best_axis ? lb : std::max(lb, slab_lb(s, v.sphere->c, *v.slab));
     }
     if (!implicit || !n.anchored()) {
-      Sphere tmp;
-      const Sphere* sp = S.node_sphere(j, tmp, &res.entries_completed);
-      return sphere_lb(s, sp->c, sp->r);
+      const NodeView v = S.node(j, node_scratch, &res.entries_completed);
+      const double lb = sphere_lb(s, v.sphere->c, v.sphere->r);
+      return lb >= best_axis ? lb : std::max(lb, slab_lb(s, v.sphere->c, *v.slab));
     }
     Sphere sp;
     return implicit_sphere(n, P, stretch, deg_area, sp) ? sphere_lb(s, sp.c, sp.r) : -kInf;
@@ -171,7 +174,7 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
     if (!(best_axis > 0.0)) continue;
     int top = 0;
     {
-      const double lb = node_lb(s, 0);
+      const double lb = node_lb(s, 0, best_axis);
       if (lb < best_axis) stack[top++] = {0, lb};
     }
     while (top > 0) {
@@ -219,8 +222,8 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
         continue;
       }
       const int a = e.node + 1, b = n.right;
-      const double la = node_lb(s, a);
-      const double lb = node_lb(s, b);
+      const double la = node_lb(s, a, best_axis);
+      const double lb = node_lb(s, b, best_axis);
       if (la <= lb) {
         if (lb < best_axis) stack[top++] = {b, lb};
         if (la < best_axis) stack[top++] = {a, la};

@@ -30,13 +30,14 @@ using Stamp = Snapshot::Stamp;
 // The sphere of internal lazy node j into `out`: mode C's exact anchor-centred sphere, or the
 // merge of its children's (mode R, unanchored or degenerate nodes), read through `child`.
 template <class Child>
-void compute_inner(const Snapshot& S, int j, Sphere& out, RefitStats* stats, Child&& child) {
+void compute_inner(const Snapshot& S, int j, Sphere& out, LeafSlab& slab, RefitStats* stats, Child&& child) {
   const SphereTopology& t = *S.topology;
-  if (S.mode == SphereMode::Certified && exact_inside_sphere(t, S.positions.data(), j, out, stats)) return;
+  if (S.mode == SphereMode::Certified && exact_inside_sphere(t, S.positions.data(), j, out, &slab, stats)) return;
   Sphere sa, sb;
   const Sphere* a = child(j + 1, sa);
   const Sphere* b = child(t.nodes[j].right, sb);
   out = merge_spheres(*a, *b);
+  slab = {};
 }
 
 // Leaf j: its own sphere is written only for a leaf strictly inside a group in modes C and R (a
@@ -102,29 +103,31 @@ Snapshot::Entry Snapshot::entry_state(int j) const {
   }
 }
 
-const Sphere* Snapshot::node_sphere_slow(int j, Sphere& scratch, std::uint32_t* completed) const {
-  if (!lazy(j)) return &spheres[j];  // refit_upper's (stamped in reset_lazy; this is a fallback)
+NodeView Snapshot::node_slow(int j, NodeScratch& scratch, std::uint32_t* completed) const {
+  if (!lazy(j)) return {&spheres[j], &node_slabs[j]};  // refit_upper's (stamped in reset_lazy; a fallback)
   auto child = [&](int c, Sphere& tmp) -> const Sphere* {
     if (topology->nodes[c].is_leaf()) {
       LeafScratch ls;
       tmp = *leaf(c, ls, completed).sphere;
-      return &tmp;
+    } else {
+      NodeScratch ns;
+      tmp = *node(c, ns, completed).sphere;
     }
-    return node_sphere(c, tmp, completed);
+    return &tmp;
   };
   bool ready = false;
   if (claim(*this, j, ready)) {
     RefitStats seen;
-    compute_inner(*this, j, spheres[j], mode == SphereMode::Certified ? &seen : nullptr, child);
+    compute_inner(*this, j, spheres[j], node_slabs[j], mode == SphereMode::Certified ? &seen : nullptr, child);
     stamps[j].store(stamp_of(kUsed), std::memory_order_release);
     mark_used(*this, j);
     note_queried(*this, seen);
     if (completed) ++*completed;
-    return &spheres[j];
+    return {&spheres[j], &node_slabs[j]};
   }
-  if (ready) return &spheres[j];
-  compute_inner(*this, j, scratch, nullptr, child);  // another reader is writing it: do not wait
-  return &scratch;
+  if (ready) return {&spheres[j], &node_slabs[j]};
+  compute_inner(*this, j, scratch.sphere, scratch.slab, nullptr, child);  // being written by another reader
+  return {&scratch.sphere, &scratch.slab};
 }
 
 LeafView Snapshot::leaf_slow(int j, LeafScratch& scratch, std::uint32_t* completed) const {
@@ -156,7 +159,7 @@ void Snapshot::carry_entry(int j, RefitStats& stats) {
       if (lazy(c)) carry_entry(c, stats);
       return &spheres[c];
     };
-    compute_inner(*this, j, spheres[j], mode == SphereMode::Certified ? &stats : nullptr, child);
+    compute_inner(*this, j, spheres[j], node_slabs[j], mode == SphereMode::Certified ? &stats : nullptr, child);
   }
   stamps[j].store(stamp_of(kCarried), std::memory_order_relaxed);  // published by the store to current_
 }
@@ -168,6 +171,7 @@ void reset_lazy(Snapshot& s) {
   const SphereTopology& t = *s.topology;
   s.blocks.resize(t.num_leaves());
   s.slabs.resize(t.num_leaves());
+  s.node_slabs.resize(t.nodes.size());
   if (s.stamps.size() != t.nodes.size()) {
     s.stamps = std::vector<std::atomic<Stamp>>(t.nodes.size());  // zero: epoch 0 is never used
     s.epoch = 0;
@@ -187,12 +191,17 @@ void reset_lazy(Snapshot& s) {
   // be a single compare (the nodes above the groups and the internal group roots; in mode I the
   // unanchored internal nodes, the only internal spheres a mode-I query reads).
   const Stamp done = s.stamp_of(kUsed);
+  // Their slabs are neutral (a rebuild may have made a former inside node one of them).
+  auto fixed = [&](int i) {
+    s.stamps[i].store(done, std::memory_order_relaxed);
+    s.node_slabs[i] = {};
+  };
   if (s.mode == SphereMode::Implicit) {  // refit_upper computes no anchored internal sphere in mode I
-    for (int i : t.unanchored) s.stamps[i].store(done, std::memory_order_relaxed);
+    for (int i : t.unanchored) fixed(i);
   } else {
-    for (int i : t.upper) s.stamps[i].store(done, std::memory_order_relaxed);
+    for (int i : t.upper) fixed(i);
     for (const auto& grp : t.groups)
-      if (!t.nodes[grp.root].is_leaf()) s.stamps[grp.root].store(done, std::memory_order_relaxed);
+      if (!t.nodes[grp.root].is_leaf()) fixed(grp.root);
   }
 }
 

@@ -89,6 +89,15 @@ struct LeafView {
   const TriBlock8* block;
   const LeafSlab* slab;
 };
+/// What a query needs of one internal node: its sphere and slab (neutral, n = 0, outside groups).
+struct NodeView {
+  const Sphere* sphere;
+  const LeafSlab* slab;
+};
+struct NodeScratch {
+  Sphere sphere;
+  LeafSlab slab;
+};
 /// Caller-provided storage for an entry computed privately (never touched on the fast path).
 struct LeafScratch {
   Sphere sphere;
@@ -119,6 +128,7 @@ struct Snapshot {
   mutable std::vector<Sphere> spheres;  ///< per-node spheres of this version (see SphereMode)
   mutable std::vector<TriBlock8> blocks;  ///< leaf-contiguous float copies of the leaf triangles
   mutable std::vector<LeafSlab> slabs;  ///< per-leaf normal slabs (second lower bound)
+  mutable std::vector<LeafSlab> node_slabs;  ///< per node: mode-C inside-group slabs, neutral elsewhere
   using Stamp = std::uint8_t;           ///< one byte per node: the stamps add ~1 % to the bytes a query reads
   mutable std::vector<std::atomic<Stamp>> stamps;  ///< per node, see above (internal: sphere; leaf: all three)
   mutable std::vector<std::atomic<std::uint8_t>> group_used;  ///< per refit group: a query used a lazy entry in it
@@ -144,12 +154,12 @@ struct Snapshot {
     const int g = t.node_group[j];
     return g >= 0 && (t.nodes[j].is_leaf() || (mode != SphereMode::Implicit && t.groups[g].root != j));
   }
-  /// Sphere of internal node j, completing it when it is lazy and not yet complete (lock-free,
-  /// never waits, never throws). Returns either &spheres[j] or &scratch. `completed` (optional)
-  /// counts the entries this call completed.
-  [[nodiscard]] const Sphere* node_sphere(int j, Sphere& scratch, std::uint32_t* completed = nullptr) const {
-    if (stamps[j].load(std::memory_order_acquire) == stamp_of(1)) return &spheres[j];
-    return node_sphere_slow(j, scratch, completed);
+  /// Sphere and slab of internal node j, completing them when they are lazy and not yet complete
+  /// (lock-free, never waits, never throws): the snapshot's entries or the scratch. `completed`
+  /// (optional) counts the entries this call completed.
+  [[nodiscard]] NodeView node(int j, NodeScratch& scratch, std::uint32_t* completed = nullptr) const {
+    if (stamps[j].load(std::memory_order_acquire) == stamp_of(1)) return {&spheres[j], &node_slabs[j]};
+    return node_slow(j, scratch, completed);
   }
   /// Sphere, float copy and slab of leaf node j, completed likewise.
   [[nodiscard]] LeafView leaf(int j, LeafScratch& scratch, std::uint32_t* completed = nullptr) const {
@@ -160,7 +170,7 @@ struct Snapshot {
     return leaf_slow(j, scratch, completed);
   }
 
-  [[nodiscard]] const Sphere* node_sphere_slow(int j, Sphere& scratch, std::uint32_t* completed) const;
+  [[nodiscard]] NodeView node_slow(int j, NodeScratch& scratch, std::uint32_t* completed) const;
   [[nodiscard]] LeafView leaf_slow(int j, LeafScratch& scratch, std::uint32_t* completed) const;
   /// Writer side (`update()`, unpublished slot, no readers): completes lazy entry j with code 2,
   /// adding its statistics to `stats`.

@@ -493,6 +493,44 @@ inline double max_sq_dist(const std::int32_t* ids, int count, const Vec3* P, con
 #endif
 }
 
+// max over the (padded) vertex list of |v - c|^2, and the extent [lo, hi] of n.(v - c) (lo, hi
+// start at 0: c is inside the node's hull only approximately, and a wider slab is still valid).
+inline double max_sq_dist_extent(const std::int32_t* ids, int count, const Vec3* P, const double* c,
+                                 const double* n, double& lo, double& hi) {
+#if defined(__AVX2__) && defined(__FMA__)
+  const double* base = P->data();
+  const __m256d cx = _mm256_set1_pd(c[0]), cy = _mm256_set1_pd(c[1]), cz = _mm256_set1_pd(c[2]);
+  const __m256d nx = _mm256_set1_pd(n[0]), ny = _mm256_set1_pd(n[1]), nz = _mm256_set1_pd(n[2]);
+  const __m128i three = _mm_set1_epi32(3);
+  const __m256d zero = _mm256_setzero_pd(), all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+  __m256d best = zero, vlo = zero, vhi = zero;
+  for (int k = 0; k < count; k += 4) {
+    const __m128i id = _mm_mullo_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(ids + k)), three);
+    const __m256d dx = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, base, id, all, 8), cx);
+    const __m256d dy = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, base + 1, id, all, 8), cy);
+    const __m256d dz = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, base + 2, id, all, 8), cz);
+    best = _mm256_max_pd(best, _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dz, dz))));
+    const __m256d h = _mm256_fmadd_pd(nx, dx, _mm256_fmadd_pd(ny, dy, _mm256_mul_pd(nz, dz)));
+    vlo = _mm256_min_pd(vlo, h);
+    vhi = _mm256_max_pd(vhi, h);
+  }
+  lo = std::min(lo, hmin(vlo));
+  hi = std::max(hi, hmax(vhi));
+  return hmax(best);
+#else
+  double best = 0.0;
+  for (int k = 0; k < count; ++k) {
+    const Vec3& p = P[ids[k]];
+    const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
+    best = std::max(best, dx * dx + dy * dy + dz * dz);
+    const double h = n[0] * dx + n[1] * dy + n[2] * dz;
+    lo = std::min(lo, h);
+    hi = std::max(hi, h);
+  }
+  return best;
+#endif
+}
+
 // Mean of the group's real vertices (the padding repeats the first one `pad` times).
 inline void group_mean(const std::int32_t* ids, int padded, int real, const Vec3* P, double* c) {
   double sx = 0, sy = 0, sz = 0;
@@ -631,35 +669,49 @@ Sphere complete_leaf(const SphereTopology& topo, const Vec3* P, std::size_t leaf
 
 Sphere merge_spheres(const Sphere& a, const Sphere& b) { return Builder::merge(a, b); }
 
-bool exact_inside_sphere(const SphereTopology& topo, const Vec3* P, int i, Sphere& out, RefitStats* stats) {
+bool exact_inside_sphere(const SphereTopology& topo, const Vec3* P, int i, Sphere& out, LeafSlab* slab,
+                         RefitStats* stats) {
   const SphereNode& n = topo.nodes[i];
   const double s = topo.config.stretch_factor;
   Sphere imp;
   if (!n.anchored() || !implicit_sphere_impl(n, P, s, topo.config.degenerate_area, imp)) {
     if (stats && n.anchored()) ++stats->degenerate;
+    if (slab) *slab = {};
     return false;
   }
-  // Exact radius about the anchor centre: the node's leaves are contiguous, so are their
-  // distinct-vertex lists.
+  // Exact radius about the anchor centre, and the extent along the anchor triangle's normal: the
+  // node's leaves are contiguous, so are their distinct-vertex lists.
   int first = i, last = i;
   while (!topo.nodes[first].is_leaf()) first = first + 1;
   while (!topo.nodes[last].is_leaf()) last = topo.nodes[last].right;
   const int lo = topo.leaf_vert_first[topo.nodes[first].leaf], hi = topo.leaf_vert_first[topo.nodes[last].leaf + 1];
   const int bulk = (hi - lo) & ~3;
-  double m2 = max_sq_dist(topo.leaf_verts.data() + lo, bulk, P, imp.c);
+  const Vec3& a = P[n.anchor[0]];
+  Vec3 m = (P[n.anchor[1]] - a).cross(P[n.anchor[2]] - a);
+  m /= m.norm();  // > 0: the anchor triangle is not degenerate
+  const double nrm[3] = {m[0], m[1], m[2]};
+  double h_lo = 0.0, h_hi = 0.0;
+  double m2 = max_sq_dist_extent(topo.leaf_verts.data() + lo, bulk, P, imp.c, nrm, h_lo, h_hi);
   for (int k = lo + bulk; k < hi; ++k) {
     const Vec3& p = P[topo.leaf_verts[k]];
     const double dx = p[0] - imp.c[0], dy = p[1] - imp.c[1], dz = p[2] - imp.c[2];
     m2 = std::max(m2, dx * dx + dy * dy + dz * dz);
+    const double h = nrm[0] * dx + nrm[1] * dy + nrm[2] * dz;
+    h_lo = std::min(h_lo, h);
+    h_hi = std::max(h_hi, h);
   }
   const double r = std::sqrt(m2);
   out = {{imp.c[0], imp.c[1], imp.c[2]}, r};
+  if (slab) {
+    const double pad = 1e-12 * r;  // rounding of the dot products (as for the leaf slabs)
+    *slab = {{nrm[0], nrm[1], nrm[2]}, h_lo - pad, h_hi + pad};
+  }
   if (stats) note_certified(n, imp, r, s, *stats);
   return true;
 }
 
 void complete_group(const SphereTopology& topo, const Vec3* P, SphereMode mode, std::size_t g, Sphere* S,
-                    TriBlock8* blocks, LeafSlab* slabs, RefitStats* stats) {
+                    TriBlock8* blocks, LeafSlab* slabs, RefitStats* stats, LeafSlab* node_slabs) {
   const SphereTopology::Group& grp = topo.groups[g];
   const bool own_spheres = mode != SphereMode::Implicit;  // mode I: leaf spheres are refit_upper's
   for (int l = grp.leaf_begin; l < grp.leaf_end; ++l) {
@@ -673,20 +725,25 @@ void complete_group(const SphereTopology& topo, const Vec3* P, SphereMode mode, 
     const SphereNode& n = topo.nodes[i];
     if (n.is_leaf()) continue;
     RefitStats* st = mode == SphereMode::Certified ? stats : nullptr;
-    if (mode == SphereMode::Refit || !exact_inside_sphere(topo, P, i, S[i], st))
+    LeafSlab* sl = node_slabs ? node_slabs + i : nullptr;
+    if (mode == SphereMode::Refit || !exact_inside_sphere(topo, P, i, S[i], sl, st)) {
       S[i] = Builder::merge(S[i + 1], S[n.right]);
+      if (sl) *sl = {};
+    }
   }
 }
 
 RefitStats refit_spheres(const SphereTopology& topo, const Vec3* P, SphereMode mode, std::vector<Sphere>& S,
-                         std::vector<TriBlock8>* blocks, std::vector<LeafSlab>* slabs) {
+                         std::vector<TriBlock8>* blocks, std::vector<LeafSlab>* slabs,
+                         std::vector<LeafSlab>* node_slabs) {
   RefitStats st = refit_upper(topo, P, mode, S);
   if (blocks) blocks->resize(topo.num_leaves());
   if (slabs) slabs->resize(topo.num_leaves());
+  if (node_slabs) node_slabs->assign(topo.nodes.size(), LeafSlab{});
   if (mode == SphereMode::Implicit && !blocks && !slabs) return st;
   for (std::size_t g = 0; g < topo.groups.size(); ++g)
     complete_group(topo, P, mode, g, S.data(), blocks ? blocks->data() : nullptr, slabs ? slabs->data() : nullptr,
-                   &st);
+                   &st, node_slabs ? node_slabs->data() : nullptr);
   return st;
 }
 
