@@ -29,10 +29,10 @@
 ///    exact double-precision kernel, so d_axis equals brute force to rounding.
 ///  - No allocation, no lock, no wait, no exception on the query path; non-finite or
 ///    negative-radius input returns InvalidInput with d_min = +inf, never NaN.
-///  - The first query of a snapshot that enters a refit group completes it in the snapshot
-///    (proximity_model.hpp, Snapshot): a few microseconds once per group and version, usually
-///    already done by the update's carry-over; a group another reader is completing is tested
-///    directly instead of waited for.
+///  - The first query of a snapshot that needs a lazy entry (a leaf's float copy and slab, a
+///    sphere and slab inside a refit group) completes it in the snapshot (proximity_model.hpp,
+///    Snapshot): ~0.1-1 us once per entry and version, usually already done by the update's
+///    carry-over; an entry another reader is completing is computed privately, never waited for.
 
 #include <cstdint>
 #include <limits>

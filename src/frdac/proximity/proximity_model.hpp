@@ -19,8 +19,8 @@
 ///
 /// Two ways to follow the tissue:
 ///  - `update(vertices)`: any deformation; the mode's per-frame refit runs (`refit_upper`: the group
-///    roots and the nodes above them, O(m) in the vertices read once; the groups themselves are
-///    completed lazily by the queries that enter them, see Snapshot and BENCHMARKS.md);
+///    roots and the nodes above them, O(m) in the vertices read once; the rest is completed lazily,
+///    entry by entry, by the queries that need it, see Snapshot and docs/proximity.md);
 ///  - `update_pose(T)`: the mesh is a similarity image x -> s R x + t of the *base* positions (those of
 ///    the last `update()`, the build or a `rebuild()`). This is DIBS's deformation invariance used
 ///    literally: spheres, slabs and the leaf copies are unchanged, the query maps the capsule into the

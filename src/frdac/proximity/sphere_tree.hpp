@@ -17,10 +17,12 @@
 /// exact, centred at its anchor centre (mode C) and reaching its farthest vertex, from one pass over
 /// the group's distinct vertices (phantom, 122,806 triangles, 512 per group: 0.59 vertex reads per
 /// triangle instead of 3 for the 24 lane vertices of every 8-triangle leaf, and 511 of the 15,350
-/// internal nodes). The nodes inside a group (exact too: anchor centre, farthest subtree vertex,
-/// from the group's vertices already in cache), the leaves' float copies and
-/// slabs are completed on demand (`complete_group`) by the first query that enters the group.
-/// `refit_spheres` does both for every group (the eager refit: tests, the affine-map method).
+/// internal nodes). The nodes inside a group (exact too: anchor centre, farthest subtree vertex;
+/// mode C adds a slab), the leaves' float copies and slabs are completed on demand, entry by entry
+/// (`complete_leaf`, `exact_inside_sphere`; ProximityModel's Snapshot), by the first query that
+/// needs them. `complete_group` computes a whole group's entries with the same functions, and
+/// `refit_spheres` does both for every group (the eager refit: tests, the mode-I monitor, the
+/// affine-map method).
 ///
 /// Guarantees (tested): every triangle is in exactly one leaf; leaf spheres are exact (they
 /// contain their vertices, hence their triangles); in mode C every node sphere contains its whole
