@@ -35,6 +35,14 @@ std::vector<std::vector<int>> subtree_vertices(const SphereTopology& t) {
   return sv;
 }
 
+// lam Q p + t for every vertex
+std::vector<Vec3> similarity_of(const std::vector<Vec3>& P, const Mat3& Q, double lam, const Vec3& t) {
+  std::vector<Vec3> V;
+  V.reserve(P.size());
+  for (const auto& p : P) V.push_back(lam * (Q * p) + t);
+  return V;
+}
+
 void expect_contains(const Sphere& s, const std::vector<Vec3>& V, const std::vector<int>& ids, double tol) {
   for (int v : ids) {
     const double d = (V[v] - Vec3(s.c[0], s.c[1], s.c[2])).norm();
@@ -175,10 +183,7 @@ TEST(SphereTree, D11RebuildTrigger) {
   // rigid motion and uniform scale: no node flagged
   for (int it = 0; it < 3; ++it) {
     const Mat3 Q = Eigen::AngleAxisd(1.0 + it, rand_unit(rng)).toRotationMatrix();
-    const double lam = 0.6 + 0.5 * it;
-    std::vector<Vec3> V;
-    for (const auto& p : mesh.vertices) V.push_back(lam * (Q * p) + Vec3(0.1, -0.2, 0.3));
-    const UpdateResult r = model.update(V);
+    const UpdateResult r = model.update(similarity_of(mesh.vertices, Q, 0.6 + 0.5 * it, Vec3(0.1, -0.2, 0.3)));
     ASSERT_EQ(r.status, UpdateStatus::Ok);
     EXPECT_LE(r.max_kappa, 1.0 + 1e-9);
     EXPECT_FALSE(r.rebuild_recommended);
@@ -575,9 +580,7 @@ TEST(SphereTree, D19RebuildTriggerSeesStretchInsideQueriedGroups) {
   std::mt19937_64 rng(19);
   for (int it = 0; it < 4; ++it) {
     const Mat3 Q = Eigen::AngleAxisd(0.7 + it, rand_unit(rng)).toRotationMatrix();
-    const double lam = 0.7 + 0.3 * it;
-    std::vector<Vec3> W;
-    for (const auto& p : mesh.vertices) W.push_back(lam * (Q * p) + Vec3(0.05, -0.1, 0.2));
+    const std::vector<Vec3> W = similarity_of(mesh.vertices, Q, 0.7 + 0.3 * it, Vec3(0.05, -0.1, 0.2));
     const UpdateResult r = model.update(W);
     ASSERT_EQ(r.status, UpdateStatus::Ok);
     EXPECT_LE(r.max_kappa, 1.0 + 1e-9);

@@ -466,43 +466,23 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
 
 namespace {
 
-// max over the (padded) vertex list of |v - c|^2; 4 vertices per step.
-inline double max_sq_dist(const std::int32_t* ids, int count, const Vec3* P, const double* c) {
+// max over the (padded) vertex list of |v - c|^2, 4 vertices per step; with Extent also the
+// extent [lo, hi] of n.(v - c) (lo, hi start at the caller's values, 0 in practice: c is inside
+// the node's hull only approximately, and a wider slab is still valid).
+template <bool Extent>
+inline double max_sq_dist_impl(const std::int32_t* ids, int count, const Vec3* P, const double* c,
+                               const double* n, double* lo, double* hi) {
 #if defined(__AVX2__) && defined(__FMA__)
   const double* base = P->data();
   const __m256d cx = _mm256_set1_pd(c[0]), cy = _mm256_set1_pd(c[1]), cz = _mm256_set1_pd(c[2]);
   const __m128i three = _mm_set1_epi32(3);
   const __m256d zero = _mm256_setzero_pd(), all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
-  __m256d best = zero;
-  for (int k = 0; k < count; k += 4) {
-    const __m128i id = _mm_mullo_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(ids + k)), three);
-    const __m256d dx = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, base, id, all, 8), cx);
-    const __m256d dy = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, base + 1, id, all, 8), cy);
-    const __m256d dz = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, base + 2, id, all, 8), cz);
-    best = _mm256_max_pd(best, _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dz, dz))));
+  __m256d nx = zero, ny = zero, nz = zero;
+  if constexpr (Extent) {
+    nx = _mm256_set1_pd(n[0]);
+    ny = _mm256_set1_pd(n[1]);
+    nz = _mm256_set1_pd(n[2]);
   }
-  return hmax(best);
-#else
-  double best = 0.0;
-  for (int k = 0; k < count; ++k) {
-    const Vec3& p = P[ids[k]];
-    const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
-    best = std::max(best, dx * dx + dy * dy + dz * dz);
-  }
-  return best;
-#endif
-}
-
-// max over the (padded) vertex list of |v - c|^2, and the extent [lo, hi] of n.(v - c) (lo, hi
-// start at 0: c is inside the node's hull only approximately, and a wider slab is still valid).
-inline double max_sq_dist_extent(const std::int32_t* ids, int count, const Vec3* P, const double* c,
-                                 const double* n, double& lo, double& hi) {
-#if defined(__AVX2__) && defined(__FMA__)
-  const double* base = P->data();
-  const __m256d cx = _mm256_set1_pd(c[0]), cy = _mm256_set1_pd(c[1]), cz = _mm256_set1_pd(c[2]);
-  const __m256d nx = _mm256_set1_pd(n[0]), ny = _mm256_set1_pd(n[1]), nz = _mm256_set1_pd(n[2]);
-  const __m128i three = _mm_set1_epi32(3);
-  const __m256d zero = _mm256_setzero_pd(), all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
   __m256d best = zero, vlo = zero, vhi = zero;
   for (int k = 0; k < count; k += 4) {
     const __m128i id = _mm_mullo_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(ids + k)), three);
@@ -510,12 +490,16 @@ inline double max_sq_dist_extent(const std::int32_t* ids, int count, const Vec3*
     const __m256d dy = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, base + 1, id, all, 8), cy);
     const __m256d dz = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, base + 2, id, all, 8), cz);
     best = _mm256_max_pd(best, _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dz, dz))));
-    const __m256d h = _mm256_fmadd_pd(nx, dx, _mm256_fmadd_pd(ny, dy, _mm256_mul_pd(nz, dz)));
-    vlo = _mm256_min_pd(vlo, h);
-    vhi = _mm256_max_pd(vhi, h);
+    if constexpr (Extent) {
+      const __m256d h = _mm256_fmadd_pd(nx, dx, _mm256_fmadd_pd(ny, dy, _mm256_mul_pd(nz, dz)));
+      vlo = _mm256_min_pd(vlo, h);
+      vhi = _mm256_max_pd(vhi, h);
+    }
   }
-  lo = std::min(lo, hmin(vlo));
-  hi = std::max(hi, hmax(vhi));
+  if constexpr (Extent) {
+    *lo = std::min(*lo, hmin(vlo));
+    *hi = std::max(*hi, hmax(vhi));
+  }
   return hmax(best);
 #else
   double best = 0.0;
@@ -523,12 +507,23 @@ inline double max_sq_dist_extent(const std::int32_t* ids, int count, const Vec3*
     const Vec3& p = P[ids[k]];
     const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
     best = std::max(best, dx * dx + dy * dy + dz * dz);
-    const double h = n[0] * dx + n[1] * dy + n[2] * dz;
-    lo = std::min(lo, h);
-    hi = std::max(hi, h);
+    if constexpr (Extent) {
+      const double h = n[0] * dx + n[1] * dy + n[2] * dz;
+      *lo = std::min(*lo, h);
+      *hi = std::max(*hi, h);
+    }
   }
   return best;
 #endif
+}
+
+inline double max_sq_dist(const std::int32_t* ids, int count, const Vec3* P, const double* c) {
+  return max_sq_dist_impl<false>(ids, count, P, c, nullptr, nullptr, nullptr);
+}
+
+inline double max_sq_dist_extent(const std::int32_t* ids, int count, const Vec3* P, const double* c,
+                                 const double* n, double& lo, double& hi) {
+  return max_sq_dist_impl<true>(ids, count, P, c, n, &lo, &hi);
 }
 
 // Mean of the group's real vertices (the padding repeats the first one `pad` times).
