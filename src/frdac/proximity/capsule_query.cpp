@@ -153,19 +153,19 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
   // has no valid sphere.
   NodeScratch node_scratch;
   auto node_lb = [&](const SegCtx& s, int j, double best_axis) -> double {
-    const SphereNode& n = topo->nodes[j];
-    if (n.is_leaf()) {
+    if (topo->links[j].is_leaf()) {
       const LeafView v = S.leaf(j, scratch, &res.entries_completed);
       const double lb = sphere_lb(s, v.sphere->c, v.sphere->r);
       return lb >= best_axis ? lb : std::max(lb, slab_lb(s, v.sphere->c, *v.slab));
     }
-    if (!implicit || !n.anchored()) {
+    const SphereNode* n = implicit ? &topo->nodes[j] : nullptr;  // mode I reads the anchors
+    if (!n || !n->anchored()) {
       const NodeView v = S.node(j, node_scratch, &res.entries_completed);
       const double lb = sphere_lb(s, v.sphere->c, v.sphere->r);
       return lb >= best_axis ? lb : std::max(lb, slab_lb(s, v.sphere->c, *v.slab));
     }
     Sphere sp;
-    return implicit_sphere(n, P, stretch, deg_area, sp) ? sphere_lb(s, sp.c, sp.r) : -kInf;
+    return implicit_sphere(*n, P, stretch, deg_area, sp) ? sphere_lb(s, sp.c, sp.r) : -kInf;
   };
 
   for (std::size_t k = 0; k < capsules.size(); ++k) {
@@ -181,7 +181,7 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
       const Entry e = stack[--top];
       if (e.lb >= best_axis) continue;
       ++res.nodes_visited;
-      const SphereNode& n = topo->nodes[e.node];
+      const SphereTopology::Link n = topo->links[e.node];
       if (n.is_leaf()) {
         ++res.leaves_visited;
         const int leaf = n.leaf;

@@ -164,7 +164,7 @@ struct Snapshot {
   /// Sphere, float copy and slab of leaf node j, completed likewise.
   [[nodiscard]] LeafView leaf(int j, LeafScratch& scratch, std::uint32_t* completed = nullptr) const {
     if (stamps[j].load(std::memory_order_acquire) == stamp_of(1)) {
-      const int l = topology->nodes[j].leaf;
+      const int l = topology->links[j].leaf;
       return {&spheres[j], &blocks[l], &slabs[l]};
     }
     return leaf_slow(j, scratch, completed);

@@ -461,6 +461,8 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
     if (implicit_sphere(n, vertices.data(), config.stretch_factor, 0.0, imp))
       n.rho_C = spheres[i].r / (imp.r / (config.stretch_factor * n.rho_I));  // r^C / L0
   }
+  topo->links.resize(topo->nodes.size());
+  for (std::size_t i = 0; i < topo->nodes.size(); ++i) topo->links[i] = {topo->nodes[i].right, topo->nodes[i].leaf};
   return topo;
 }
 

@@ -90,6 +90,12 @@ struct SphereTopology {
   std::vector<Tri> triangles;            ///< the mesh's triangles (original order and ids)
   std::size_t num_vertices = 0;
   std::vector<SphereNode> nodes;         ///< depth-first
+  /// The part of `nodes` a mode-C/R traversal reads (8 bytes instead of 64 per visit).
+  struct Link {
+    std::int32_t right, leaf;
+    [[nodiscard]] bool is_leaf() const { return right < 0; }
+  };
+  std::vector<Link> links;
   std::vector<std::int32_t> leaf_node;   ///< leaf index -> node index
   std::vector<std::int32_t> leaf_first;  ///< leaf index -> first slot in `tri_order` (size leaves + 1)
   std::vector<std::int32_t> tri_order;   ///< leaf-contiguous triangle ids

@@ -43,6 +43,7 @@ class Method {
   [[nodiscard]] virtual std::uint32_t last_nodes_visited() const { return 0; }
   [[nodiscard]] virtual std::uint32_t last_exact_tests() const { return 0; }
   [[nodiscard]] virtual std::uint32_t last_entries_completed() const { return 0; }
+  [[nodiscard]] virtual std::uint32_t last_leaves_visited() const { return 0; }
 };
 
 std::unique_ptr<Method> make_dibs(SphereMode mode);

@@ -42,6 +42,7 @@ class Dibs final : public Method {
   [[nodiscard]] std::uint32_t last_nodes_visited() const override { return last_.nodes_visited; }
   [[nodiscard]] std::uint32_t last_exact_tests() const override { return last_.exact_tests; }
   [[nodiscard]] std::uint32_t last_entries_completed() const override { return last_.entries_completed; }
+  [[nodiscard]] std::uint32_t last_leaves_visited() const override { return last_.leaves_visited; }
 
  private:
   SphereMode mode_;

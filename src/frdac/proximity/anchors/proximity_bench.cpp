@@ -166,7 +166,7 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOpti
   if (!o.trace_path.empty()) {
     trace.open(o.trace_path);
     if (!trace) throw std::runtime_error("cannot write the trace file " + o.trace_path);
-    trace << "method,frame,query,query_us,nodes_visited,exact_tests,entries_completed\n";
+    trace << "method,frame,query,query_us,nodes_visited,exact_tests,entries_completed,leaves_visited,d_min_m\n";
   }
 
   auto run = [&](Method& m, int frames, bool reference, bool is_exact) {
@@ -204,7 +204,7 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOpti
         tests.push_back(m.last_exact_tests());
         if (trace.is_open())
           trace << m.name() << ',' << f << ',' << j << ',' << q_us << ',' << nodes.back() << ',' << tests.back() << ','
-                << m.last_entries_completed() << '\n';
+                << m.last_entries_completed() << ',' << m.last_leaves_visited() << ',' << r.d_min << '\n';
         const std::size_t k = static_cast<std::size_t>(f * Q + j);
         if (reference) {
           ref[k] = r.d_min;

@@ -35,7 +35,7 @@ struct BenchOptions {
   std::string deformation_name = "built-in radial pulsation + moving bulge";
   std::string mesh_name = "mesh";
   /// Optional CSV of every timed query (method, frame, query, query_us, nodes_visited,
-  /// exact_tests, entries_completed), for tail-latency analysis. Empty = none. Throws std::runtime_error when it
+  /// exact_tests, entries_completed, leaves_visited, d_min_m), for tail-latency analysis. Empty = none. Throws std::runtime_error when it
   /// cannot be written.
   std::string trace_path;
 };
