@@ -170,7 +170,6 @@ inline F8 gt(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
 inline F8 le(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
 inline F8 vand(F8 a, F8 b) { return {_mm256_and_ps(a.v, b.v)}; }
 inline F8 div(F8 a, F8 b) { return {_mm256_div_ps(a.v, b.v)}; }
-inline F8 uu_safe0(float uu) { return {_mm256_set1_ps(uu > 1e-30f ? uu : 1e-30f)}; }
 inline F8 inf0() { return {_mm256_set1_ps(std::numeric_limits<float>::infinity())}; }
 
 struct V3 {
@@ -189,12 +188,6 @@ inline F8 residual2(const V3& w, F8 s, const V3& u, F8 t, const V3& v) {
   const F8 z = fnmadd(t, v.z, fmadd(s, u.z, w.z));
   return dot({x, y, z}, {x, y, z});
 }
-// Squared distance from point w (relative to the edge start) to the edge [0, v], ee = v.v.
-inline F8 point_edge2(const V3& w, const V3& v, F8 ee_safe) {
-  const F8 t = clamp01v(div(dot(w, v), ee_safe));
-  const F8 x = fnmadd(t, v.x, w.x), y = fnmadd(t, v.y, w.y), z = fnmadd(t, v.z, w.z);
-  return dot({x, y, z}, {x, y, z});
-}
 }  // namespace
 
 void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8],
@@ -208,7 +201,7 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
                      (p1[2] - p0[2]) * (p1[2] - p0[2]);
   const F8 tiny = splat(1e-30f);
   const F8 uu = splat(uu_s);
-  const F8 uu_safe = vmax(uu, tiny);
+  const F8 inv_uu = splat(1.f / std::max(uu_s, 1e-30f));  // one scalar division
 
   // Early out on the triangles' bounding spheres (centroid, farthest vertex).
   if (cutoff2 < std::numeric_limits<float>::infinity()) {
@@ -217,7 +210,7 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
     const V3 ga = A - G, gb = B - G, gc = C - G;
     const F8 rt = {_mm256_sqrt_ps(vmax(dot(ga, ga), vmax(dot(gb, gb), dot(gc, gc))).v)};
     const V3 w = G - P0;
-    const F8 t = clamp01v(div(dot(w, U), uu_safe0(uu_s)));
+    const F8 t = clamp01v(dot(w, U) * inv_uu);
     const F8 dx = fnmadd(t, U.x, w.x), dy = fnmadd(t, U.y, w.y), dz = fnmadd(t, U.z, w.z);
     const F8 dc = {_mm256_sqrt_ps(dot({dx, dy, dz}, {dx, dy, dz}).v)};
     const F8 lb = dc - rt * splat(1.0001f);
@@ -245,9 +238,9 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
   const F8 in0 = vand(nondeg, vand(ge(g00, tol), vand(ge(g01, tol), ge(g02, tol))));
   const F8 in1 = vand(nondeg, vand(ge(g10, tol), vand(ge(g11, tol), ge(g12, tol))));
   const F8 inf = splat(std::numeric_limits<float>::infinity());
-  const F8 nn_safe = vmax(nn, tiny);
-  F8 best = sel(in0, div(h0 * h0, nn_safe), inf);
-  best = vmin(best, sel(in1, div(h1 * h1, nn_safe), inf));
+  const F8 inv_nn = div(splat(1.f), vmax(nn, tiny));
+  F8 best = sel(in0, h0 * h0 * inv_nn, inf);
+  best = vmin(best, sel(in1, h1 * h1 * inv_nn, inf));
   // Crossing: endpoints on both sides (or on) the plane and the crossing point inside.
   {
     const F8 straddle = vand(nondeg, le(h0 * h1, splat(0.f)));
@@ -258,9 +251,10 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
     const F8 cross_in = vand(straddle, vand(ge(gx0, tol), vand(ge(gx1, tol), ge(gx2, tol))));
     best = sel(cross_in, splat(0.f), best);
   }
-  // Segment against each edge: clamped two-parameter solution. Within ~6 deg of parallel the float
-  // solution is ill-conditioned, so the term is replaced by a safe lower bound there:
-  // dist(S, edge) >= dist(S, midpoint) - |edge| / 2.
+  // Segment against each edge: clamped two-parameter solution (it covers the endpoint-to-edge and
+  // vertex-to-segment cases too). Within ~6 deg of parallel the float solution is ill-conditioned,
+  // so the term is replaced by a safe lower bound there: dist(S, edge) >= dist(S, midpoint) -
+  // |edge| / 2 (a looser candidate, decided by the exact kernel).
   auto segedge = [&](const V3& w, const V3& v) {
     const F8 e = dot(v, v), b = dot(U, v), c = dot(U, w), f = dot(v, w);
     const F8 e_safe = vmax(e, tiny);
@@ -268,31 +262,21 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
     const F8 ok = gt(denom, splat(1e-2f) * uu * e);
     const F8 s0 = sel(ok, clamp01v(div(fnmadd(c, e, b * f), vmax(denom, tiny))), splat(0.f));
     const F8 t = clamp01v(div(fmadd(b, s0, f), e_safe));
-    const F8 s = clamp01v(div(fnmadd(splat(1.f), c, b * t), uu_safe));
+    const F8 s = clamp01v(fnmadd(splat(1.f), c, b * t) * inv_uu);
     const F8 d2 = residual2(w, s, U, t, v);
     // midpoint M relative to P0 is -(w + v / 2)
     const F8 half = splat(0.5f);
     const V3 m{splat(0.f) - fmadd(half, v.x, w.x), splat(0.f) - fmadd(half, v.y, w.y),
                splat(0.f) - fmadd(half, v.z, w.z)};
-    const F8 dm = {_mm256_sqrt_ps(point_edge2(m, U, uu_safe).v)};
+    const F8 tm = clamp01v(dot(m, U) * inv_uu);  // midpoint against the segment
+    const F8 mx = fnmadd(tm, U.x, m.x), my = fnmadd(tm, U.y, m.y), mz = fnmadd(tm, U.z, m.z);
+    const F8 dm = {_mm256_sqrt_ps(dot({mx, my, mz}, {mx, my, mz}).v)};
     const F8 lbp = vmax(dm - half * F8{_mm256_sqrt_ps(e.v)}, splat(0.f));
     return sel(ok, d2, vmin(d2, lbp * lbp));
   };
   best = vmin(best, segedge(w0, e0));
   best = vmin(best, segedge(w0, e1));
   best = vmin(best, segedge(w0b, e2));
-  // Endpoint-to-edge and vertex-to-segment distances: exact minimisers in the near-parallel case.
-  const F8 ee0 = vmax(dot(e0, e0), tiny), ee1 = vmax(dot(e1, e1), tiny), ee2 = vmax(dot(e2, e2), tiny);
-  best = vmin(best, point_edge2(w0, e0, ee0));
-  best = vmin(best, point_edge2(w0, e1, ee1));
-  best = vmin(best, point_edge2(w0b, e2, ee2));
-  best = vmin(best, point_edge2(w1, e0, ee0));
-  best = vmin(best, point_edge2(w1, e1, ee1));
-  best = vmin(best, point_edge2(w1b, e2, ee2));
-  // vertices against the segment: vertex X relative to P0 is -(P0 - X)
-  best = vmin(best, point_edge2(neg(w0), U, uu_safe));
-  best = vmin(best, point_edge2(neg(w0b), U, uu_safe));
-  best = vmin(best, point_edge2(neg(w0c), U, uu_safe));
   _mm256_storeu_ps(out, best.v);
 }
 #else
