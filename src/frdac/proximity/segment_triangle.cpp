@@ -264,6 +264,7 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
     const F8 t = clamp01v(div(fmadd(b, s0, f), e_safe));
     const F8 s = clamp01v(fnmadd(splat(1.f), c, b * t) * inv_uu);
     const F8 d2 = residual2(w, s, U, t, v);
+    if (_mm256_movemask_ps(ok.v) == 0xFF) return d2;  // no lane near parallel (the usual case)
     // midpoint M relative to P0 is -(w + v / 2)
     const F8 half = splat(0.5f);
     const V3 m{splat(0.f) - fmadd(half, v.x, w.x), splat(0.f) - fmadd(half, v.y, w.y),
