@@ -147,3 +147,49 @@ TEST(SegTri, Float8PrefilterTracksExact) {
   }
   EXPECT_LE(loose, tight_total / 200) << loose << " loose lanes of " << tight_total;
 }
+
+// The float prefilter on the inputs where only the segment-edge terms remain: a zero-length
+// segment, point triangles (A = B = C) and exactly collinear triangles, next to ordinary lanes.
+// Conservative (never above the exact distance beyond the query's margin) and, away from
+// near-parallel edges, tight.
+TEST(SegTri, Float8PrefilterDegenerateInputs) {
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int checked = 0;
+  for (int it = 0; it < 500; ++it) {
+    TriBlock8 blk;
+    Vec3 tri[8][3];
+    for (int l = 0; l < 8; ++l) {
+      const Vec3 a = Vec3(u(rng), u(rng), u(rng)) * 0.01;
+      const Vec3 d = Vec3(std::round(4 * u(rng)), std::round(4 * u(rng)), std::round(4 * u(rng))) * 0.0025;
+      switch (l % 4) {
+        case 0: tri[l][0] = tri[l][1] = tri[l][2] = a; break;              // a point
+        case 1: tri[l][0] = a; tri[l][1] = a + d; tri[l][2] = a + 2.0 * d; break;  // collinear (exact in float: d is a multiple of 1/400)
+        case 2: tri[l][0] = a; tri[l][1] = a; tri[l][2] = a + d; break;    // two equal vertices
+        default:
+          for (int k = 0; k < 3; ++k) tri[l][k] = Vec3(u(rng), u(rng), u(rng)) * 0.01;
+      }
+      for (int k = 0; k < 3; ++k)
+        for (int c = 0; c < 3; ++c) blk.v[3 * k + c][l] = static_cast<float>(tri[l][k][c]);
+    }
+    const Vec3 p0 = Vec3(u(rng), u(rng), u(rng)) * 0.03;
+    const Vec3 p1 = it % 2 == 0 ? p0 : Vec3(p0 + Vec3(u(rng), u(rng), u(rng)) * 0.03);  // zero length every other time
+    const float f0[3] = {float(p0[0]), float(p0[1]), float(p0[2])}, f1[3] = {float(p1[0]), float(p1[1]), float(p1[2])};
+    alignas(32) float out[8];
+    segment_triangle_sq_float8(f0, f1, blk, out);
+    for (int l = 0; l < 8; ++l) {
+      const Vec3 a(blk.v[0][l], blk.v[1][l], blk.v[2][l]), b(blk.v[3][l], blk.v[4][l], blk.v[5][l]),
+          c(blk.v[6][l], blk.v[7][l], blk.v[8][l]);
+      const Vec3 q0(f0[0], f0[1], f0[2]), q1(f1[0], f1[1], f1[2]);
+      const double d = std::sqrt(segment_triangle_sq(q0, q1, a, b, c));
+      ASSERT_FALSE(std::isnan(out[l])) << "lane " << l << " it " << it;
+      const double df = std::sqrt(static_cast<double>(out[l]));
+      ASSERT_LE(df, d + 1e-5 * 0.07 + 1e-9) << "lane " << l << " it " << it;
+      if (it % 2 == 0 && (l % 4 == 0 || l % 4 == 3)) {  // a point against a point or a proper triangle
+        EXPECT_NEAR(df, d, 1e-6) << "a point has no near-parallel edge: lane " << l << " it " << it;
+      }
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 4000);
+}

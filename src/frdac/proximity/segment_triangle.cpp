@@ -202,6 +202,7 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
   const F8 tiny = splat(1e-30f);
   const F8 uu = splat(uu_s);
   const F8 inv_uu = splat(1.f / std::max(uu_s, 1e-30f));  // one scalar division
+  const bool point = !(uu_s > 0.f);
 
   // Early out on the triangles' bounding spheres (centroid, farthest vertex).
   if (cutoff2 < std::numeric_limits<float>::infinity()) {
@@ -259,7 +260,8 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
     const F8 e = dot(v, v), b = dot(U, v), c = dot(U, w), f = dot(v, w);
     const F8 e_safe = vmax(e, tiny);
     const F8 denom = fnmadd(b, b, uu * e);
-    const F8 ok = gt(denom, splat(1e-2f) * uu * e);
+    // a zero-length segment is a point: its clamped solution (s = 0, t = the projection) is exact
+    const F8 ok = point ? F8{_mm256_castsi256_ps(_mm256_set1_epi32(-1))} : gt(denom, splat(1e-2f) * uu * e);
     const F8 s0 = sel(ok, clamp01v(div(fnmadd(c, e, b * f), vmax(denom, tiny))), splat(0.f));
     const F8 t = clamp01v(div(fmadd(b, s0, f), e_safe));
     const F8 s = clamp01v(fnmadd(splat(1.f), c, b * t) * inv_uu);
