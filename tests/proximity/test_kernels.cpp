@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "frdac/proximity/segment_triangle.hpp"
@@ -11,6 +12,28 @@ using namespace frdac::proximity;
 
 namespace {
 const Vec3 A(0, 0, 0), B(1, 0, 0), C(0, 1, 0);
+
+// The float prefilter of segment p0-p1 (rounded to float) against the block, and the exact
+// distance from the same float segment to each lane's triangle.
+struct LaneDistances {
+  double f[8], exact[8];
+  bool nan[8];
+};
+LaneDistances float8_and_exact(const Vec3& p0, const Vec3& p1, const TriBlock8& blk) {
+  const float f0[3] = {float(p0[0]), float(p0[1]), float(p0[2])}, f1[3] = {float(p1[0]), float(p1[1]), float(p1[2])};
+  alignas(32) float out[8];
+  segment_triangle_sq_float8(f0, f1, blk, out);
+  LaneDistances r{};
+  const Vec3 q0(f0[0], f0[1], f0[2]), q1(f1[0], f1[1], f1[2]);
+  for (int l = 0; l < 8; ++l) {
+    const Vec3 a(blk.v[0][l], blk.v[1][l], blk.v[2][l]), b(blk.v[3][l], blk.v[4][l], blk.v[5][l]),
+        c(blk.v[6][l], blk.v[7][l], blk.v[8][l]);
+    r.exact[l] = std::sqrt(segment_triangle_sq(q0, q1, a, b, c));
+    r.nan[l] = std::isnan(out[l]);
+    r.f[l] = std::sqrt(static_cast<double>(out[l]));
+  }
+  return r;
+}
 
 void expect_consistent(const SegTriResult& r, const Vec3& p0, const Vec3& p1, const Vec3& a, const Vec3& b,
                        const Vec3& c) {
@@ -125,15 +148,11 @@ TEST(SegTri, Float8PrefilterTracksExact) {
       p0 = a - 0.5 * (b - a) + off;
       p1 = b + 0.7 * (b - a) + off + 1e-3 * std::abs(u(rng)) * (b - a).norm() * Vec3(u(rng), u(rng), u(rng));
     }
-    const float f0[3] = {float(p0[0]), float(p0[1]), float(p0[2])}, f1[3] = {float(p1[0]), float(p1[1]), float(p1[2])};
-    alignas(32) float out[8];
-    segment_triangle_sq_float8(f0, f1, blk, out);
+    const LaneDistances ld = float8_and_exact(p0, p1, blk);
     for (int l = 0; l < 8; ++l) {
+      const double d = ld.exact[l], df = ld.f[l];
       const Vec3 a(blk.v[0][l], blk.v[1][l], blk.v[2][l]), b(blk.v[3][l], blk.v[4][l], blk.v[5][l]),
           c(blk.v[6][l], blk.v[7][l], blk.v[8][l]);
-      const Vec3 q0(f0[0], f0[1], f0[2]), q1(f1[0], f1[1], f1[2]);
-      const double d = std::sqrt(segment_triangle_sq(q0, q1, a, b, c));
-      const double df = std::sqrt(static_cast<double>(out[l]));
       // conservative: never above the exact distance by more than the query's margin, and tight
       // (within the margin) unless the lane is a near-parallel case that returns a lower bound
       EXPECT_LE(df, d + 1e-5 * 0.07 + 1e-9) << "lane " << l << " it " << it;
@@ -174,16 +193,10 @@ TEST(SegTri, Float8PrefilterDegenerateInputs) {
     }
     const Vec3 p0 = Vec3(u(rng), u(rng), u(rng)) * 0.03;
     const Vec3 p1 = it % 2 == 0 ? p0 : Vec3(p0 + Vec3(u(rng), u(rng), u(rng)) * 0.03);  // zero length every other time
-    const float f0[3] = {float(p0[0]), float(p0[1]), float(p0[2])}, f1[3] = {float(p1[0]), float(p1[1]), float(p1[2])};
-    alignas(32) float out[8];
-    segment_triangle_sq_float8(f0, f1, blk, out);
+    const LaneDistances ld = float8_and_exact(p0, p1, blk);
     for (int l = 0; l < 8; ++l) {
-      const Vec3 a(blk.v[0][l], blk.v[1][l], blk.v[2][l]), b(blk.v[3][l], blk.v[4][l], blk.v[5][l]),
-          c(blk.v[6][l], blk.v[7][l], blk.v[8][l]);
-      const Vec3 q0(f0[0], f0[1], f0[2]), q1(f1[0], f1[1], f1[2]);
-      const double d = std::sqrt(segment_triangle_sq(q0, q1, a, b, c));
-      ASSERT_FALSE(std::isnan(out[l])) << "lane " << l << " it " << it;
-      const double df = std::sqrt(static_cast<double>(out[l]));
+      ASSERT_FALSE(ld.nan[l]) << "lane " << l << " it " << it;
+      const double d = ld.exact[l], df = ld.f[l];
       ASSERT_LE(df, d + 1e-5 * 0.07 + 1e-9) << "lane " << l << " it " << it;
       if (it % 2 == 0 && (l % 4 == 0 || l % 4 == 3)) {  // a point against a point or a proper triangle
         EXPECT_NEAR(df, d, 1e-6) << "a point has no near-parallel edge: lane " << l << " it " << it;
