@@ -16,4 +16,8 @@ if(FRDAC_BUILD_TESTS)
            COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DNM=${CMAKE_NM}
                    -P ${PROJECT_SOURCE_DIR}/tests/cli/bench_registration.cmake)
   set_tests_properties(Cli.BenchRegistrationRunsWithTheOpen3DAnchors PROPERTIES TIMEOUT 300)
+  add_test(NAME Cli.BenchProximityPrintsTheJsonInterfaceAndTheTrace
+           COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/test_bench_proximity
+                   -P ${PROJECT_SOURCE_DIR}/tests/cli/bench_proximity.cmake)
+  set_tests_properties(Cli.BenchProximityPrintsTheJsonInterfaceAndTheTrace PROPERTIES TIMEOUT 300)
 endif()

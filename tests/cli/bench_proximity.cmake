@@ -1,0 +1,66 @@
+# CTest script: `frdac bench proximity --json` prints the issue's JSON interface ("machine",
+# "triangles", "methods" with every method and its query_median_us / query_p99_us / update_ms /
+# max_error_m), our methods agree with brute force, `--trace` writes one CSV row per timed query,
+# and an unwritable trace path is a clear error. Small phantom and few frames (seconds).
+# Run as: cmake -DFRDAC=<exe> -DOUT=<dir> -P bench_proximity.cmake
+file(REMOVE_RECURSE "${OUT}")
+file(MAKE_DIRECTORY "${OUT}")
+execute_process(COMMAND "${FRDAC}" bench proximity --json --triangles 20000 --frames 3 --fcl-frames 1
+                        --trace "${OUT}/trace.csv"
+                RESULT_VARIABLE rc OUTPUT_VARIABLE stdout ERROR_VARIABLE stderr)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "frdac bench proximity failed (${rc}):\n${stderr}")
+endif()
+string(JSON machine ERROR_VARIABLE err GET "${stdout}" machine)
+if(err OR machine STREQUAL "")
+  message(FATAL_ERROR "no machine line: ${err}\n${stdout}")
+endif()
+string(JSON triangles GET "${stdout}" triangles)
+if(NOT triangles EQUAL 20000)
+  message(FATAL_ERROR "triangles = ${triangles}, expected 20000")
+endif()
+set(methods dibs_certified dibs_implicit brute_force affine_map)
+string(JSON has_cgal ERROR_VARIABLE no_cgal GET "${stdout}" methods cgal_aabb)
+if(no_cgal)
+  message(STATUS "built without the library anchors: only our methods and brute force are checked")
+else()
+  list(APPEND methods cgal_aabb embree fcl_obbrss)
+endif()
+foreach(m ${methods})
+  foreach(key query_median_us query_p99_us update_ms max_error_m)
+    string(JSON v ERROR_VARIABLE err GET "${stdout}" methods ${m} ${key})
+    if(err)
+      message(FATAL_ERROR "methods.${m}.${key} missing: ${err}")
+    endif()
+  endforeach()
+endforeach()
+foreach(m dibs_certified dibs_implicit)
+  string(JSON wrong GET "${stdout}" methods ${m} wrong_queries)
+  string(JSON checked GET "${stdout}" methods ${m} checked_queries)
+  if(NOT wrong EQUAL 0 OR checked LESS 5)
+    message(FATAL_ERROR "${m}: ${wrong} wrong of ${checked} checked queries")
+  endif()
+endforeach()
+# the trace: the header, then one row per timed query of every method
+file(STRINGS "${OUT}/trace.csv" rows)
+list(LENGTH rows n)
+list(GET rows 0 header)
+if(NOT header STREQUAL "method,frame,query,query_us,nodes_visited,exact_tests,entries_completed,leaves_visited,d_min_m")
+  message(FATAL_ERROR "unexpected trace header: ${header}")
+endif()
+list(FILTER rows INCLUDE REGEX "^dibs_certified,[0-9]+,[0-9]+,[0-9.e+-]+,[0-9]+,[0-9]+,[0-9]+,[0-9]+,")
+list(LENGTH rows ours)
+if(NOT ours EQUAL 99)  # 3 frames x 33 queries
+  message(FATAL_ERROR "${ours} dibs_certified rows in the trace, expected 99 (of ${n})")
+endif()
+# an unwritable trace path: a clear error, exit code 1
+execute_process(COMMAND "${FRDAC}" bench proximity --json --triangles 2000 --frames 1 --no-libraries
+                        --trace "${OUT}/no/such/dir/trace.csv"
+                RESULT_VARIABLE rc OUTPUT_VARIABLE stdout ERROR_VARIABLE stderr)
+if(rc EQUAL 0)
+  message(FATAL_ERROR "an unwritable trace path was accepted")
+endif()
+string(FIND "${stderr}" "cannot write the trace file" at)
+if(at LESS 0)
+  message(FATAL_ERROR "no clear error for an unwritable trace path:\n${stderr}")
+endif()
