@@ -47,6 +47,13 @@ bool owns_leaf_sphere(const Snapshot& S, int j) {
   return S.mode != SphereMode::Implicit && t.groups[t.node_group[j]].root != j;
 }
 
+// Writes leaf j's float copy and slab (and its sphere when it owns one) into the snapshot.
+void fill_leaf(const Snapshot& S, int j) {
+  const auto l = static_cast<std::size_t>(S.topology->links[j].leaf);
+  const Sphere sp = complete_leaf(*S.topology, S.positions.data(), l, &S.blocks[l], &S.slabs[l]);
+  if (owns_leaf_sphere(S, j)) S.spheres[j] = sp;
+}
+
 void mark_used(const Snapshot& S, int j) {
   std::atomic<std::uint8_t>& u = S.group_used[S.topology->node_group[j]];
   if (!u.load(std::memory_order_relaxed)) u.store(1, std::memory_order_relaxed);
@@ -106,7 +113,7 @@ Snapshot::Entry Snapshot::entry_state(int j) const {
 NodeView Snapshot::node_slow(int j, NodeScratch& scratch, std::uint32_t* completed) const {
   if (!lazy(j)) return {&spheres[j], &node_slabs[j]};  // refit_upper's (stamped in reset_lazy; a fallback)
   auto child = [&](int c, Sphere& tmp) -> const Sphere* {
-    if (topology->nodes[c].is_leaf()) {
+    if (topology->links[c].is_leaf()) {
       LeafScratch ls;
       tmp = *leaf(c, ls, completed).sphere;
     } else {
@@ -131,11 +138,10 @@ NodeView Snapshot::node_slow(int j, NodeScratch& scratch, std::uint32_t* complet
 }
 
 LeafView Snapshot::leaf_slow(int j, LeafScratch& scratch, std::uint32_t* completed) const {
-  const auto l = static_cast<std::size_t>(topology->nodes[j].leaf);
+  const auto l = static_cast<std::size_t>(topology->links[j].leaf);
   bool ready = false;
   if (claim(*this, j, ready)) {
-    const Sphere sp = complete_leaf(*topology, positions.data(), l, &blocks[l], &slabs[l]);
-    if (owns_leaf_sphere(*this, j)) spheres[j] = sp;
+    fill_leaf(*this, j);
     stamps[j].store(stamp_of(kUsed), std::memory_order_release);
     mark_used(*this, j);
     if (completed) ++*completed;
@@ -149,11 +155,8 @@ LeafView Snapshot::leaf_slow(int j, LeafScratch& scratch, std::uint32_t* complet
 void Snapshot::carry_entry(int j, RefitStats& stats) {
   const Stamp now = stamps[j].load(std::memory_order_relaxed);
   if (now == stamp_of(kCarried) || now == stamp_of(kUsed)) return;
-  const SphereNode& n = topology->nodes[j];
-  if (n.is_leaf()) {
-    const auto l = static_cast<std::size_t>(n.leaf);
-    const Sphere sp = complete_leaf(*topology, positions.data(), l, &blocks[l], &slabs[l]);
-    if (owns_leaf_sphere(*this, j)) spheres[j] = sp;
+  if (topology->links[j].is_leaf()) {
+    fill_leaf(*this, j);
   } else {
     auto child = [&](int c, Sphere&) -> const Sphere* {
       if (lazy(c)) carry_entry(c, stats);

@@ -109,8 +109,8 @@ struct LeafScratch {
 ///
 /// What `update()` publishes is immutable: positions, topology, pose and the spheres of the group
 /// roots and of the nodes above them (sphere_tree.hpp, "Refit groups"). The other per-frame
-/// entries, each leaf's float copy and slab and, in modes C and R, the sphere of each node strictly
-/// inside a group (and of each leaf that is not a group root), are *lazy*: completed once per
+/// entries, each leaf's float copy and slab and, in modes C and R, the sphere (mode C: and slab) of
+/// each node strictly inside a group (and the sphere of each leaf that is not a group root), are *lazy*: completed once per
 /// version by the first query that needs that entry. The lazy entries are exactly those of the
 /// eager refit (`complete_group`), bit for bit.
 ///
