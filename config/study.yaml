@@ -8,11 +8,12 @@
 # - An unknown key (a typo) is an error that names the key; a bad value is an error that names
 #   key and value.
 # - [paper] = value from the paper (Sec. III-F unless stated), [A] = testbed assumption
-#   (specs/simulator.md), configurable because the paper does not give it.
+#   (docs/sim.md), configurable because the paper does not give it.
 
 seed: 1                # base seed; each run's seed is derived from (seed, scenario name, run number),
                        # identical for both methods so they see the same phantom/noise realisation
-runs_per_level: 4      # runs per method of every scenario with `runs: 0` [paper: 4 per level]
+runs_per_level: 12     # runs per method of every scenario with `runs: 0` [paper: 4 per level; 12 give each check's
+                       # Welch test over per-run means its power; the Table II/III analogues show the first 4]
 timeout_s: 180         # [s] simulated-time cap of one run [A; the paper's hardware runs took 4-10 min, the simulated arm is ~10x faster]
 noise_scale: 1         # multiplies every camera and robot noise SD (0 = noise-free) [A]
 methods: [ours, ryden] # ours = mesh FRDAC (registration + DIBS); ryden = Rydén's point-cloud proxy
@@ -29,7 +30,8 @@ scenarios:
     d_n_m: 0.01           # [m] circle offset along its plane normal, away from the phantom [paper: 1 cm]
     n_full: 72            # points on the reference circle [paper]
     epsilon_m: 0.008      # [m] target index advances when |P_tar - P_tip| < epsilon [paper: 8 mm static]
-    runs: 1               # runs per method; 0 = runs_per_level [paper: one trial per method]
+    runs: 0               # runs per method; 0 = runs_per_level [paper: one trial per method, tested across its
+                          # ticks; here per-run means, since the ticks of one trial are not independent]
     d_safe_ours_m: 0      # [m] scenario override of ours.d_safe_m; 0 = use ours.d_safe_m
     d_safe_ryden_m: 0     # [m] scenario override of ryden.d_safe_m; 0 = use ryden.d_safe_m
     seeds: []             # explicit per-run seeds (one per run); [] = derived from `seed`
@@ -69,7 +71,7 @@ phantom:
   unit: m                 # unit of coordinates in a mesh file: m | mm
   triangles: 122806       # AC mesh polygon count [paper Table I]; even (closed mesh)
 
-deformation:              # pump-driven phantom deformation (specs/simulator.md 2)
+deformation:              # pump-driven phantom deformation (docs/phantom.md)
   profile: sine           # time profile s(t): sine | breathing | pump [A]
   slow:
     magnitude_m: 0.00243  # [m] measured range of surface distances the amplitude is calibrated to [paper III-E]
@@ -80,7 +82,10 @@ deformation:              # pump-driven phantom deformation (specs/simulator.md 
   super-fast:
     magnitude_m: 0.0048   # [m] [paper]
     frequency_hz: 2       # [Hz] [A]
-  mixed_segment_s: 100    # [s] duration of each slow / fast / super-fast segment of the mixed level [A]
+  mixed_switch: progress  # mixed level: slow -> fast -> super fast at a third and two thirds of the run's targets
+                          # (progress), or every mixed_segment_s (time); each switch waits for the next rest
+                          # phase of the profile, so the surface stays continuous [A; paper Sec. IV-B gives no schedule]
+  mixed_segment_s: 100    # [s] mixed_switch: time: duration of the slow and of the fast segment [A]
 
 registration:             # ours only [paper III-D2, III-F]
   n_m: 8000               # camera cloud uniformly downsampled to N_m points
@@ -90,6 +95,8 @@ registration:             # ours only [paper III-D2, III-F]
   fpfh_first_round_only: true   # extract features once, reuse the correspondences [paper II-A]
   affine_refinement: false      # 12-dof affine after the similarity (beyond the paper); off = TEASER++-style similarity, steadier on a one-sided view [R]
   nonrigid: false               # BCPD++ from the tracked transform every frame; mesh + reference follow the field (beyond the paper) [R]
+  dense_refinement: true        # dense similarity ICP on the whole visible surface after each frame's robust re-solve on
+                                # the reused pairs (beyond the paper); false = the robust solver's answer (the paper)
 
 ours:                     # mesh FRDAC with DIBS proximity queries
   dibs_stretch_factor: 1.2  # DIBS sphere stretch so deformation needs no tree rebuild [paper]
@@ -111,6 +118,10 @@ ryden:                    # Rydén & Chizeck point-cloud proxy baseline
   d_safe_m: 0.008         # [m] safety distance [paper]; the threshold the metrics count violations against
                           # (the proxy itself keeps the tool rf_m from every cloud point)
   cloud_points: 1000      # tissue cloud downsampled to this many points [paper Table I]
+  max_iterations: 200     # proxy iterations per evaluation in the loop: a real-time cap, the proxy carries over to the
+                          # next tick (the paper's evaluation is uncapped) [A]
+  uncapped_sample_every: 10  # every 10th tick the uncapped proxy (own state, same HIP and cloud) is timed beside the
+                             # loop, for the cost table and Fig. 12; it never drives the robot; 0 = never
 
 controller:               # dissipative AC controller + hybrid force-position controller, both methods
   compliance: [1000, 1000, 1000]  # S = diag(s1, s2, s3) in Δx = S·F_AC; units not given [paper]
@@ -139,7 +150,7 @@ camera:                   # depth camera (Acusense-like) [A unless stated]
   min_range_m: 0.3        # [m] nearest valid depth
   max_range_m: 1          # [m] farthest valid depth
   flying_blend_probability: 0.5  # a flying pixel (depth jump > 5 mm to a 4-neighbour, e.g. at the instrument's
-                                 # silhouette) is kept at a blended depth with this probability, else dropped [A, spec 3 (d)]
+                                 # silhouette) is kept at a blended depth with this probability, else dropped [A]
 
 robot:                    # simulated dVRK PSM1, Cartesian level [A]
   latency_s: 0.01         # [s] command delay
@@ -160,3 +171,6 @@ loop:
                                      # stride (stride_max), lasting the period below in simulated time
   single_loop_period_ours_s: 0.023   # [s] ours per iteration: registration 16 ms + AC evaluation 7 ms [paper Table I]
   single_loop_period_ryden_s: 0.028  # [s] Rydén per iteration: AC evaluation 28 ms [paper Table I]
+  single_loop_periods_from: ""       # a study's summary.json: its measured costs set the two periods above (ours:
+                                     # registration + AC evaluation; Rydén: cloud preparation + uncapped AC evaluation)
+  supervisor: true        # safety supervisor: hold / stop / retreat on stale, failed or implausible data (beyond the paper)

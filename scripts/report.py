@@ -7,8 +7,10 @@ Reads (layout in docs/experiment.md):
   DIR/summary.json                                  required
   DIR/runs/<scenario>/<method>/run<k>.csv|.json     per-tick log and per-run summary (optional)
   DIR/runs/<scenario>/reference.csv                 rest-state reference trajectory, frame R (optional)
-  DIR/phantom.ply                                   rest-state phantom mesh, frame R, metres (optional)
+  DIR/runs/<scenario>/phantom.ply, DIR/phantom.ply  rest-state phantom mesh, frame R, metres (optional)
   DIR/config.yaml                                   effective config, linked from the page (optional)
+  DIR/paper-loop/, DIR/paper-loop-paper-periods/    the paper's single loop replayed (optional studies)
+  DIR/ablation/ablation.json + variant dirs         ablation of our method's additions (optional)
 Writes beside summary.json:
   DIR/fig*.png, DIR/extra_*.png, DIR/tables/*.html, DIR/index.html, DIR/report.json (manifest)
 
@@ -509,15 +511,17 @@ def fig8_d_phantom(study, out):
 def fig9_d_traj(study, out):
     notes = _levels_boxplot(study, out, "d_traj_m", "t_test_d_traj", "d_traj [mm]",
                             "d_traj per deformation level (per-tick, pooled over runs; outliers not shown)", False)
-    return ("Fig. 9 analogue: d_traj = |P_i − Q_i|, tip to the current target on the updated reference. Boxes pool "
-            "the ticks of all runs; dots are run means; marks are Welch tests over run means."), notes
+    return ("Fig. 9 analogue: d_traj = |P_i − Q_i|, tip to the current target on the updated reference, over the "
+            "whole run (the approach from the home pose included; the tracking phase alone is in the 'Tracking "
+            "phase vs approach' table). Boxes pool the ticks of all runs; dots are run means; marks are Welch tests "
+            "over run means."), notes
 
 
 def fig11_ac_eval_time(study, out):
     groups = []
     for s in study.dynamic_scenarios() or study.scenarios:
         ks = sorted(set(study.run_numbers(s, "ours")) | set(study.run_numbers(s, "ryden")))
-        for k in ks:
+        for k in ks[:4]:  # the paper's runs 1-4 of each level
             groups.append((s, k))
     if not groups:
         raise Skip("no per-tick CSV under runs/")
@@ -545,6 +549,137 @@ def fig11_ac_eval_time(study, out):
     plt.close(fig)
     return ("Fig. 11 analogue: CPU time of each AC evaluation (ours: DIBS query on the registered mesh; Rydén: "
             "proxy update on the 1,000-point cloud), every dynamic run."), []
+
+
+def fmt_us(us):
+    """A time given in µs, in µs or ms, whichever reads better."""
+    if us is None or not math.isfinite(us):
+        return "—"
+    return f"{us:.3g} µs" if us < 1000 else f"{us / 1e3:.3g} ms"
+
+
+def _surface_panel(ax, phantom, tip, radius, title):
+    """Fig. 12 (b, c): the tip (HIP) and the phantom vertices within `radius` [m] of it, in mm,
+    vertices coloured by their distance to the tip. Returns notes."""
+    notes = []
+    ax.scatter([tip[0] * 1e3], [tip[1] * 1e3], [tip[2] * 1e3], s=60, c="k", marker="*", depthshade=False,
+               label="HIP (tool tip)", zorder=5)
+    lo, hi = tip - radius, tip + radius
+    if phantom is not None and len(phantom):
+        d = np.linalg.norm(phantom - tip, axis=1)
+        near = d <= radius
+        ph, dn = phantom[near], d[near]
+        if len(ph) > 5000:
+            keep = np.random.default_rng(0).choice(len(ph), 5000, replace=False)
+            ph, dn = ph[keep], dn[keep]
+        if len(ph):
+            sc = ax.scatter(ph[:, 0] * 1e3, ph[:, 1] * 1e3, ph[:, 2] * 1e3, s=2.0, c=dn * 1e3, cmap="viridis_r",
+                            alpha=0.6, depthshade=False, label="phantom vertices (rest state)")
+            plt.colorbar(sc, ax=ax, shrink=0.55, pad=0.08, label="distance to the HIP [mm]")
+            lo, hi = np.minimum(lo, ph.min(axis=0)), np.maximum(hi, ph.max(axis=0))
+        else:
+            notes.append(f"no phantom vertex within {radius * 1e3:.0f} mm of the tip in {title.splitlines()[0]}: "
+                         "only the tip is "
+                         "drawn (the phantom must be in frame R, metres)")
+    ext = np.maximum((hi - lo) * 1e3, 1.0)
+    mid = 0.5 * (hi + lo) * 1e3
+    ax.set_xlim(mid[0] - ext[0] / 2, mid[0] + ext[0] / 2)
+    ax.set_ylim(mid[1] - ext[1] / 2, mid[1] + ext[1] / 2)
+    ax.set_zlim(mid[2] - ext[2] / 2, mid[2] + ext[2] / 2)
+    ax.set_box_aspect(tuple(ext))
+    ax.set_xlabel("x [mm]", fontsize=8)
+    ax.set_ylabel("y [mm]", fontsize=8)
+    ax.set_zlabel("z [mm]", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.view_init(elev=28, azim=-62)
+    ax.legend(loc="upper left", fontsize=7)
+    ax.set_title(title, fontsize=9)
+    return notes
+
+
+def fig12_ryden_eval_cost(study, out):
+    """Fig. 12 analogue: the cost of Rydén's uncapped proxy evaluation (the paper's definition), sampled
+    on some ticks (`ac_eval_uncapped_us`, NaN elsewhere), against the capped variant the loop runs."""
+    unc, cap = [], []
+    cheapest = dearest = None  # (time us, scenario, run, tick index)
+    for s in study.scenarios:
+        for k in study.run_numbers(s, "ryden"):
+            c = study.run_csv(s, "ryden", k)
+            if "ac_eval_us" in c:
+                v = finite(c["ac_eval_us"])
+                cap.append(v[v > 0])
+            u = c.get("ac_eval_uncapped_us")
+            if u is None:
+                continue
+            ok = np.flatnonzero(np.isfinite(u) & (u > 0))
+            if not len(ok):
+                continue
+            unc.append(u[ok])
+            i_lo, i_hi = ok[np.argmin(u[ok])], ok[np.argmax(u[ok])]
+            if cheapest is None or u[i_lo] < cheapest[0]:
+                cheapest = (float(u[i_lo]), s, k, int(i_lo))
+            if dearest is None or u[i_hi] > dearest[0]:
+                dearest = (float(u[i_hi]), s, k, int(i_hi))
+    if not unc:
+        raise Skip("no sampled uncapped Rydén evaluation (CSV column ac_eval_uncapped_us) under runs/")
+    unc = np.concatenate(unc)
+    cap = np.concatenate(cap) if cap else np.array([])
+    costs = (study.summary.get("costs") or {}).get("ryden") or {}
+    n_cap, n_unc = costs.get("max_iterations_capped"), costs.get("max_iterations_uncapped")
+    notes = []
+
+    fig = plt.figure(figsize=(11, 9.5))
+    gs = fig.add_gridspec(2, 2, height_ratios=[1.0, 1.35])
+    ax = fig.add_subplot(gs[0, :])
+    allv = np.concatenate([unc, cap]) if len(cap) else unc
+    bins = np.logspace(math.log10(allv.min()) - 0.05, math.log10(allv.max()) + 0.05, 60)
+    lab_u = "uncapped" + (f" (≤ {n_unc} iterations)" if n_unc else "")
+    ax.hist(unc, bins=bins, weights=np.full(len(unc), 1.0 / len(unc)), color=COLOR["ryden"], alpha=0.6,
+            label=f"{lab_u}, sampled ticks: n={len(unc)}, median {fmt_us(float(np.median(unc)))}, "
+                  f"max {fmt_us(float(unc.max()))}")
+    ax.axvline(np.median(unc), color=COLOR["ryden"], lw=1)
+    if len(cap):
+        lab_c = "capped" + (f" at {n_cap} iterations" if n_cap else "") + " (the study's loop)"
+        ax.hist(cap, bins=bins, weights=np.full(len(cap), 1.0 / len(cap)), histtype="step", color="#ff7f0e", lw=1.5,
+                label=f"{lab_c}, every tick: n={len(cap)}, median {fmt_us(float(np.median(cap)))}")
+        ax.axvline(np.median(cap), color="#ff7f0e", lw=1, ls="--")
+    else:
+        notes.append("no ac_eval_us values for Rydén: the capped distribution is not drawn")
+    ax.set_xscale("log")
+    ax.set_xlabel("Rydén proxy evaluation time [µs]")
+    ax.set_ylabel("share of evaluations")
+    ax.set_title("(a) Rydén's AC evaluation time, all Rydén runs pooled", fontsize=10)
+    ax.legend(fontsize=8, loc="upper right")
+    ax.grid(axis="x", which="both", alpha=0.3)
+
+    for col, (label, pick) in enumerate((("(b) cheapest", cheapest), ("(c) most expensive", dearest))):
+        t_us, s, k, i = pick
+        c = study.run_csv(s, "ryden", k)
+        tip = xyz(c, "tip")[i]
+        it = c.get("proxy_iterations_uncapped")
+        it_s = f"{int(it[i])} iterations" if it is not None and np.isfinite(it[i]) else "iterations not logged"
+        clr = c.get("clearance_true_m")
+        clr_s = (f", true clearance {clr[i] * 1e3:.1f} mm" if clr is not None and np.isfinite(clr[i]) else "")
+        title = (f"{label} sampled evaluation: {fmt_us(t_us)}, {it_s}\n"
+                 f"{s} run {k}, t = {c['t_s'][i]:.2f} s{clr_s}")
+        phantom = study.phantom(s)
+        if phantom is None and col == 0:
+            notes.append("phantom.ply missing: panels (b, c) show the tip only")
+        a3 = fig.add_subplot(gs[1, col], projection="3d")
+        notes += _surface_panel(a3, phantom, tip, 0.03, title)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    cap_txt = f"capped at {n_cap} iterations" if n_cap else "capped"
+    unc_txt = f"up to {n_unc} iterations" if n_unc else "no real-time iteration cap"
+    return ("Fig. 12 analogue: (a) CPU time of Rydén's proxy evaluation run uncapped "
+            f"({unc_txt}; the paper's definition of its cost), evaluated beside the loop on a sample of ticks "
+            "and pooled over every Rydén run, with the "
+            f"evaluation {cap_txt} that the study's loop actually runs overlaid (every tick); each histogram sums "
+            "to 1. (b, c) the cheapest and the most expensive sampled uncapped evaluation: the HIP (tool tip) and "
+            "the phantom surface within 30 mm of it, frame R. The downsampled cloud the proxy evaluated is not "
+            "logged, so the rest-state phantom mesh (runs/<scenario>/phantom.ply) stands in for it (in a dynamic "
+            "scenario the tissue was deformed at that tick)."), notes
 
 
 def extra_clearance(study, out):
@@ -732,6 +867,7 @@ FIGURES = [
     ("fig9_d_traj_levels.png", "d_traj per level (Fig. 9)", fig9_d_traj),
     ("fig10_ryden_guidance.png", "Rydén guidance where it stalled (Fig. 10)", fig10_ryden_guidance),
     ("fig11_ac_eval_time.png", "AC evaluation time per run (Fig. 11)", fig11_ac_eval_time),
+    ("fig12_ryden_eval_cost.png", "Rydén's uncapped evaluation cost (Fig. 12)", fig12_ryden_eval_cost),
     ("extra_clearance_true.png", "True-surface clearance (testbed)", extra_clearance),
     ("extra_ac_time_hist.png", "AC evaluation time histogram (testbed)", extra_ac_hist),
     ("extra_timeseries_mixed.png", "Mixed-level time series (testbed)", extra_timeseries_mixed),
@@ -755,21 +891,19 @@ def mean_of(runs, key):
     return float(np.mean(v)) if v else None
 
 
-def table1_cost(study):
-    rows = []
+def _cost_agg_from_runs(study):
+    """Per-method cost figures averaged from the run JSONs (else from summary.json's method objects):
+    the Table I source of older study directories, and the loop-rate rows of every Table I."""
     agg = {}
     for m in METHODS:
         runs = study.all_run_jsons(m)
         if runs:
-            src = "run JSONs"
-            reg = mean_of(runs, "registration_ms_mean")
-            ac = mean_of(runs, "ac_eval_ms_mean")
-            size = runs[0].get("ac_model_size")
-            rs = runs[0].get("registration_size") or [0, 0]
-            agg[m] = dict(fpfh=mean_of(runs, "fpfh_ms"), reg=reg, ac=ac, ac_med=mean_of(runs, "ac_eval_ms_median"),
-                          ac_p99=mean_of(runs, "ac_eval_ms_p99"), size=size, rs=rs,
+            agg[m] = dict(fpfh=mean_of(runs, "fpfh_ms"), reg=mean_of(runs, "registration_ms_mean"),
+                          ac=mean_of(runs, "ac_eval_ms_mean"), ac_med=mean_of(runs, "ac_eval_ms_median"),
+                          ac_p99=mean_of(runs, "ac_eval_ms_p99"), size=runs[0].get("ac_model_size"),
+                          rs=runs[0].get("registration_size") or [0, 0],
                           rate=mean_of(runs, "haptic_rate_hz"), lat=mean_of(runs, "update_latency_ms_median"),
-                          tick=mean_of(runs, "tick_cost_us_p99"), n=len(runs), src=src)
+                          tick=mean_of(runs, "tick_cost_us_p99"), n=len(runs), src="run JSONs")
         else:
             ms = [study.scen(s).get(m) or {} for s in study.scenarios]
             ms = [x for x in ms if x.get("runs")]
@@ -778,6 +912,118 @@ def table1_cost(study):
                           size=ms[0].get("ac_model_size") if ms else None, rs=[0, 0],
                           rate=mean_of(ms, "haptic_rate_hz"), lat=mean_of(ms, "update_latency_ms_median"), tick=None,
                           n=sum(x.get("runs", 0) for x in ms), src="summary.json")
+    return agg
+
+
+def _sec(ms, nd=6):
+    return "—" if ms is None else f"{ms / 1e3:.{nd}f} s"
+
+
+def _sec_ms(ms):
+    return "—" if ms is None else f"{ms / 1e3:.6f} s ({ms:.4g} ms)"
+
+
+def _loop_rows(agg):
+    """Rows measured in the study's loop (not in the paper's Table I)."""
+    return [
+        ["constraint-loop (haptic) rate", fmt(agg["ours"]["rate"], 1, " Hz"), fmt(agg["ryden"]["rate"], 1, " Hz"),
+         "(single loop)", "(single loop)"],
+        ["camera-to-constraint latency (median)", fmt(agg["ours"]["lat"], 3, " ms"),
+         fmt(agg["ryden"]["lat"], 3, " ms"), "—", "—"],
+        ["p99 tick cost", fmt(agg["ours"]["tick"], 1, " µs"), fmt(agg["ryden"]["tick"], 1, " µs"), "—", "—"],
+    ]
+
+
+def table1_cost(study):
+    costs = study.summary.get("costs")
+    if isinstance(costs, dict) and (costs.get("ours") or costs.get("ryden")):
+        return table1_from_costs(study, costs)
+    return table1_from_runs(study)
+
+
+def table1_from_costs(study, costs):
+    """Table I from summary.json `costs` (the study's own cost measurement). Rydén's main column is the
+    uncapped proxy evaluation (the paper's definition); the capped variant the loop runs is its own row."""
+    o, r = costs.get("ours") or {}, costs.get("ryden") or {}
+    P = PAPER_TABLE1
+
+    def none_or(x, f):
+        return "None" if x is None else f(x)
+
+    def size(x, what):
+        return "—" if not x else f"{int(x):,} {what}"
+
+    rs = o.get("registration_size")
+    reg_size_o = "—" if not rs or len(rs) < 2 or not rs[0] else f"({int(rs[0]):,}, {int(rs[1]):,})"
+    rs_r = r.get("registration_size")
+    reg_size_r = "None" if not rs_r or len(rs_r) < 2 or not rs_r[0] else f"({int(rs_r[0]):,}, {int(rs_r[1]):,})"
+
+    def total(x, ac_key):
+        reg, ac = x.get("registration_ms_mean"), x.get(ac_key)
+        return None if ac is None else (reg or 0.0) + ac
+
+    def hz(x, key):
+        v = x.get(key)
+        return "—" if v is None else f"{v:.2f} Hz"
+
+    n_unc, n_cap = r.get("max_iterations_uncapped"), r.get("max_iterations_capped")
+    unc_lbl = "uncapped" + (f", ≤ {n_unc} iterations" if n_unc else "")
+    sampled = r.get("ac_evaluations_sampled")
+    sampled = int(sampled) if isinstance(sampled, (int, float)) and math.isfinite(sampled) else None
+    unc_lbl += "" if sampled is None else f", {sampled:,} sampled evaluations"
+    rows = [
+        ["FPFH extraction time", none_or(o.get("fpfh_ms"), lambda v: f"{v / 1e3:.4f} s (initial round only)"),
+         none_or(r.get("fpfh_ms"), lambda v: f"{v / 1e3:.4f} s"), P["ours"]["fpfh"], P["ryden"]["fpfh"]],
+        *([["FPFH extraction time, model mesh (fpfh_model_ms; initial round only)",
+             _sec(o.get("fpfh_model_ms"), 4), "None", "—", "—"]] if o.get("fpfh_model_ms") is not None else []),
+        ["Registration time", "—" if o.get("registration_ms_mean") is None else _sec(o["registration_ms_mean"], 4),
+         none_or(r.get("registration_ms_mean"), lambda v: _sec(v, 4)), P["ours"]["reg"], P["ryden"]["reg"]],
+        ["Registration size", reg_size_o, reg_size_r, P["ours"]["reg_size"], P["ryden"]["reg_size"]],
+        ["AC evaluation size", size(o.get("ac_model_size"), "polygons"), size(r.get("ac_model_size"), "points"),
+         P["ours"]["ac_size"], P["ryden"]["ac_size"]],
+        [f"mean AC evaluation time (Rydén: {unc_lbl})", _sec_ms(o.get("ac_eval_ms_mean")),
+         _sec_ms(r.get("ac_eval_ms_mean")),
+         P["ours"]["ac"], P["ryden"]["ac"]],
+        ["Total time cost = registration + mean AC", _sec_ms(total(o, "ac_eval_ms_mean")),
+         _sec_ms(total(r, "ac_eval_ms_mean")), P["ours"]["total"], P["ryden"]["total"]],
+        ["Frequency = 1/(registration + mean AC)", hz(o, "frequency_hz"), hz(r, "frequency_hz"),
+         P["ours"]["freq"], P["ryden"]["freq"]],
+        ["median AC evaluation time", fmt(o.get("ac_eval_ms_median"), 4, " ms"),
+         fmt(r.get("ac_eval_ms_median"), 4, " ms"), "—", "—"],
+        ["p99 AC evaluation time", fmt(o.get("ac_eval_ms_p99"), 4, " ms"), fmt(r.get("ac_eval_ms_p99"), 4, " ms"),
+         "—", "—"],
+        ["min / max sampled AC evaluation time", "—",
+         f"{fmt(r.get('ac_eval_ms_min'), 4, ' ms')} / {fmt(r.get('ac_eval_ms_max'), 4, ' ms')}", "—", "—"],
+        [f"<b>Rydén, real-time variant</b>: mean AC evaluation capped at {n_cap if n_cap else '?'} iterations "
+         "(what the study's loop runs)", "n/a", _sec_ms(r.get("ac_eval_capped_ms_mean")), "—", "—"],
+        ["<b>Rydén, real-time variant</b>: frequency = 1/(capped mean AC)", "n/a", hz(r, "frequency_capped_hz"),
+         "—", "—"],
+        ["Rydén cloud preparation per frame (downsample + k-d tree; not in the paper's total)", "n/a",
+         fmt(r.get("cloud_prep_ms_mean"), 4, " ms"), "—", "—"],
+    ]
+    agg = _cost_agg_from_runs(study)
+    if any(a["n"] for a in agg.values()):
+        rows += _loop_rows(agg)
+    runs_o = o.get("runs")
+    rows.append(["measured over", "—" if runs_o is None else f"{runs_o} runs",
+                 "—" if sampled is None else f"{sampled:,} sampled uncapped evaluations", "", ""])
+    head = ["", "Ours (testbed)", "Rydén's (testbed)", "Ours (paper)", "Rydén's (paper)"]
+    note = costs.get("note")
+    cap = ("Table I analogue: computational cost, from summary.json 'costs', on this machine; the "
+           "paper's on an HP EliteDesk 800 G5, ROS, TEASER++. Rydén's column is its proxy evaluation run "
+           "uncapped, the paper's definition of its cost; the capped variant that the study's real-time loop "
+           "runs is a separate row.")
+    if any(a["n"] for a in agg.values()):
+        cap += (" The loop-rate rows (haptic rate, latency, tick cost) are averaged over the runs "
+                f"({agg['ours']['src']}).")
+    if note:
+        cap += " Note from the study: " + str(note)
+    return cap, html_table(head, rows)
+
+
+def table1_from_runs(study):
+    """Table I of older study directories (no `costs` in summary.json): means of the run JSONs."""
+    agg = _cost_agg_from_runs(study)
     if not any(a["n"] for a in agg.values()):
         raise Skip("no runs")
 
@@ -804,31 +1050,30 @@ def table1_cost(study):
     labels = [("fpfh", "FPFH extraction time"), ("reg", "Registration time"), ("reg_size", "Registration size"),
               ("ac_size", "AC evaluation size"), ("ac", "mean AC evaluation time"), ("total", "Total time cost"),
               ("freq", "Frequency = 1/(registration + mean AC)")]
+    rows = []
     for key, label in labels:
         rows.append([label, tb("ours", key), tb("ryden", key), PAPER_TABLE1["ours"][key], PAPER_TABLE1["ryden"][key]])
     rows.append(["median AC evaluation time", fmt(agg["ours"]["ac_med"], 4, " ms"), fmt(agg["ryden"]["ac_med"], 4, " ms"),
                  "—", "—"])
     rows.append(["p99 AC evaluation time", fmt(agg["ours"]["ac_p99"], 4, " ms"), fmt(agg["ryden"]["ac_p99"], 4, " ms"),
                  "—", "—"])
-    rows.append(["constraint-loop (haptic) rate", fmt(agg["ours"]["rate"], 1, " Hz"), fmt(agg["ryden"]["rate"], 1, " Hz"),
-                 "(single loop)", "(single loop)"])
-    rows.append(["camera-to-constraint latency (median)", fmt(agg["ours"]["lat"], 3, " ms"),
-                 fmt(agg["ryden"]["lat"], 3, " ms"), "—", "—"])
-    rows.append(["p99 tick cost", fmt(agg["ours"]["tick"], 1, " µs"), fmt(agg["ryden"]["tick"], 1, " µs"), "—", "—"])
+    rows += _loop_rows(agg)
     rows.append(["runs averaged", f"{agg['ours']['n']} ({agg['ours']['src']})", f"{agg['ryden']['n']} ({agg['ryden']['src']})",
                  "", ""])
     head = ["", "Ours (testbed)", "Rydén's (testbed)", "Ours (paper)", "Rydén's (paper)"]
     return ("Table I analogue: computational cost. Testbed times are means over runs of per-run means, on this "
-            "machine; the paper's on an HP EliteDesk 800 G5, ROS, TEASER++.", html_table(head, rows))
+            "machine (summary.json has no 'costs' object, an older study: Rydén's time is the "
+            "evaluation its loop ran); the paper's on an HP EliteDesk 800 G5, ROS, TEASER++.", html_table(head, rows))
 
 
 def table_times(study, method):
     levels = study.dynamic_scenarios()
     if not levels:
         raise Skip("no dynamic scenario")
-    nrun = max([len(((study.scen(s).get(method) or {}).get("per_run") or {}).get("run", [])) for s in levels] + [0])
-    if nrun == 0:
+    nrun_all = max([len(((study.scen(s).get(method) or {}).get("per_run") or {}).get("run", [])) for s in levels] + [0])
+    if nrun_all == 0:
         raise Skip(f"no {method} runs in the dynamic scenarios")
+    nrun = min(4, nrun_all)  # the paper's four columns; every run is in summary.json and the other tables
     rows = []
     for s in levels:
         pr = (study.scen(s).get(method) or {}).get("per_run") or {}
@@ -849,11 +1094,18 @@ def table_times(study, method):
             trow.append(tt)
             nrow.append(nn)
         rows += [trow, nrow]
+        trk = pr.get("tracking_run_time_s")
+        if trk:  # newer summaries: the tracking phase alone (from the first target reached)
+            rows.append([f"<b>{LEVEL_LABEL.get(s, s)}</b> tracking phase"] +
+                        [min_sec(trk[i]) if i < len(trk) and trk[i] is not None else "—" for i in range(nrun)])
     head = ["Run No."] + [f"{i + 1}{'st' if i == 0 else 'nd' if i == 1 else 'rd' if i == 2 else 'th'}"
                           for i in range(nrun)]
     name = "II" if method == "ours" else "III"
+    shown = f"first {nrun} of {nrun_all} runs per level, " if nrun_all > nrun else ""
     return (f"Table {name} analogue: dynamic trajectory tracking time in Exp_{'ours' if method == 'ours' else 'Rydén'} "
-            "(simulated run time; † = run did not complete). The paper's hardware values are shown below each "
+            f"({shown}simulated run time of the whole run, the approach from the home pose included; † = run did not "
+            "complete; 'tracking phase' rows, where summary.json has them, time the run from the first target "
+            "reached). The paper's hardware values are shown below each "
             "cell; they include ~2–3 s of robot motion per point, the testbed's per-step time is a model parameter.",
             html_table(head, rows))
 
@@ -895,10 +1147,12 @@ def table_tracking_safety(study):
                      "", "", "", f"p={fmt_p(sc.get('p_value_run_time'))}", "", "", ""])
     if not rows:
         raise Skip("no scenarios")
-    head = ["scenario", "method", "completed", "d_traj [mm] (mean ± SD of run means)", "d_phantom [mm]",
+    head = ["scenario", "method", "completed", "d_traj [mm], whole run (mean ± SD of run means)", "d_phantom [mm]",
             "min true clearance [mm]", "ticks below d_safe (true surface)", "d_safe [mm]", "run time [s]",
             "n_points", "1/(reg + AC) [Hz]", "false constraints (of constrained ticks)"]
-    return ("Tracking accuracy and safety per scenario and method. d_phantom is each method's own measure (not "
+    return ("Tracking accuracy and safety per scenario and method, over the whole run: d_traj, d_phantom, the "
+            "clearance and the run time here include the approach from the home pose to the first target (the "
+            "tracking phase alone is in the next table). d_phantom is each method's own measure (not "
             "comparable across methods, as in the paper); the true clearance is measured the same way for both. "
             "t-tests are ours minus Rydén. A false constraint is a constrained tick whose true surface was more "
             "than 3 mm beyond the method's engagement reach (ours: d_safe + margin; Rydén: r_f + r2 from "
@@ -907,11 +1161,62 @@ def table_tracking_safety(study):
             "the paper's Fig. 9; ours: model error).", html_table(head, rows))
 
 
+def _pm(x, key, nd=2):
+    """x[key] with ' ± x[key_sd]' when the SD is there."""
+    v, sd = x.get(key), x.get(key + "_sd")
+    return fmt(v, nd) + ("" if sd is None else f" ± {sd:.{nd}f}")
+
+
+def table_tracking_phase(study):
+    """Tracking phase (from the first target reached) vs the approach from the home pose, per scenario and
+    method, with the model error at the tool and the deformation levels the runs saw."""
+    have = any((study.scen(s).get(m) or {}).get("tracking") is not None for s in study.scenarios for m in METHODS)
+    if not have:
+        raise Skip("summary.json has no 'tracking' object (an older study)")
+    rows = []
+    for s in study.scenarios:
+        for m in METHODS:
+            x = study.scen(s).get(m) or {}
+            if not x.get("runs"):
+                rows.append([s, SHORT_LABEL[m], "0"] + ["—"] * 11)
+                continue
+            tr, ap = x.get("tracking") or {}, x.get("approach") or {}
+            pm = pp = ""
+            if s == "static" and PAPER_STATIC[m]["d_traj_mm"] is not None:
+                pm = f'<br><span class="paper">paper: {PAPER_STATIC[m]["d_traj_mm"]}</span>'
+            if s == "static" and PAPER_STATIC[m]["d_phantom_mm"] is not None:
+                pp = f'<br><span class="paper">paper: {PAPER_STATIC[m]["d_phantom_mm"]}</span>'
+            ticks = tr.get("ticks_below_d_safe_true")
+            ticks_s = "—" if ticks is None else f'<span class="{"bad" if ticks else "good"}">{ticks}</span>'
+            me, me95 = x.get("model_error_at_tool_mm"), x.get("model_error_at_tool_p95_mm")
+            lv = x.get("levels_seen")
+            reached = "" if tr.get("runs") is None else f'<br><small>{tr.get("runs")} reached target 1</small>'
+            rows.append([s, SHORT_LABEL[m], f'{x.get("completed")}/{x.get("runs")}' + reached,
+                         _pm(tr, "d_traj_mm") + pm, _pm(tr, "d_traj_curve_mm"), fmt(tr.get("d_phantom_mm")) + pp,
+                         fmt(tr.get("min_clearance_true_mm")), ticks_s, _pm(tr, "run_time_s", 1),
+                         fmt(ap.get("run_time_s"), 1), fmt(ap.get("d_traj_mm")),
+                         "—" if me is None and me95 is None else f"{fmt(me)} / {fmt(me95)}",
+                         "—" if not lv else html.escape(", ".join(str(v) for v in lv)),
+                         fmt(x.get("d_safe_mm"), 1)])
+    head = ["scenario", "method", "completed", "tracking d_traj [mm] (tip to current target)",
+            "tracking d_traj to the curve [mm]", "tracking d_phantom [mm]", "tracking min true clearance [mm]",
+            "tracking ticks below d_safe (true surface)", "tracking run time [s]", "approach run time [s]",
+            "approach d_traj [mm]", "model error at the tool, mean / p95 [mm]", "levels seen", "d_safe [mm]"]
+    return ("Tracking phase vs approach. The tracking phase starts at the first target reached (ticks with "
+            "target_index >= 1); the approach is the way from the home pose to the first target. Means over runs "
+            "(± SD across runs where summary.json gives it); the minimum clearance is the minimum over runs, the "
+            "tick count the sum. d_traj to the curve is the distance from the tip to the updated reference "
+            "polyline. The model error is |model clearance − true clearance| on the ticks with the tool within "
+            "30 mm of the true surface, the model clearance being the one the method computes from its own "
+            "model of the tissue; mean over runs of the per-run mean and p95. Paper values (grey) where the paper gives them.", html_table(head, rows))
+
+
 TABLES = [
     ("table1_cost.html", "Table I — computational cost", table1_cost),
     ("table2_ours_times.html", "Table II — tracking time, ours", lambda st: table_times(st, "ours")),
     ("table3_ryden_times.html", "Table III — tracking time, Rydén", lambda st: table_times(st, "ryden")),
-    ("table_tracking_safety.html", "Tracking and safety summary", table_tracking_safety),
+    ("table_tracking_safety.html", "Tracking and safety summary (whole run)", table_tracking_safety),
+    ("table_tracking_phase.html", "Tracking phase vs approach", table_tracking_phase),
 ]
 
 
@@ -931,30 +1236,183 @@ def false_guidance_text(m):
 
 
 def findings(study):
+    """The fallback of studies without `checks` in summary.json: the means side by side, as plain
+    statements. A difference of means alone earns no verdict, so nothing here is marked."""
     items = []
     dyn = study.dynamic_scenarios()
     for s in dyn:
         sc = study.scen(s)
         o, r = sc.get("ours") or {}, sc.get("ryden") or {}
         if o.get("runs"):
-            ok = o.get("completed") == o.get("runs") and o.get("violations_true_surface") == 0
-            items.append((ok, f"{s}: ours completed {o.get('completed')}/{o.get('runs')} runs with "
-                              f"{o.get('violations_true_surface')} ticks below d_safe on the true surface "
-                              f"(min clearance {fmt(o.get('min_clearance_true_mm'))} mm)"))
+            items.append(f"{s}: ours completed {o.get('completed')}/{o.get('runs')} runs with "
+                         f"{o.get('violations_true_surface')} ticks below d_safe on the true surface "
+                         f"(min clearance {fmt(o.get('min_clearance_true_mm'))} mm)")
         if o.get("runs") and r.get("runs"):
             p = sc.get("p_value_d_traj")
-            lower = (o.get("d_traj_mm") or 0) < (r.get("d_traj_mm") or 0)
-            items.append((lower, f"{s}: d_traj ours {fmt(o.get('d_traj_mm'))} mm vs Rydén {fmt(r.get('d_traj_mm'))} mm "
-                                 f"(Welch p={fmt_p(p)}, {sig_label(p)})"))
-            faster = (o.get("run_time_s") or 0) < (r.get("run_time_s") or 0)
+            items.append(f"{s}: d_traj ours {fmt(o.get('d_traj_mm'))} mm vs Rydén {fmt(r.get('d_traj_mm'))} mm "
+                         f"(Welch p={fmt_p(p)}, {sig_label(p)})")
             pt = sc.get("p_value_run_time")
             ptxt = f" (Welch p={fmt_p(pt)}, {sig_label(pt)})" if pt is not None else ""
-            items.append((faster, f"{s}: run time ours {fmt(o.get('run_time_s'), 2)} s vs Rydén "
-                                  f"{fmt(r.get('run_time_s'), 2)} s{ptxt}"))
-            items.append((None, f"{s}: Rydén completed {r.get('completed')}/{r.get('runs')} runs, "
-                                f"{r.get('violations_true_surface')} ticks below its d_safe on the true surface"
-                                + false_guidance_text(r)))
+            items.append(f"{s}: run time ours {fmt(o.get('run_time_s'), 2)} s vs Rydén "
+                         f"{fmt(r.get('run_time_s'), 2)} s{ptxt}")
+            items.append(f"{s}: Rydén completed {r.get('completed')}/{r.get('runs')} runs, "
+                         f"{r.get('violations_true_surface')} ticks below its d_safe on the true surface"
+                         + false_guidance_text(r))
     return items
+
+
+STATUS_CLASS = {"reproduced": "good", "passed": "good", "contradicted": "bad", "failed": "bad"}
+STATUS_ORDER = ["reproduced", "not_reproduced", "contradicted", "untestable", "passed", "failed"]
+
+
+def has_checks(study):
+    return any(isinstance(study.scen(s).get("checks"), list) for s in study.scenarios)
+
+
+def _num(x, signed=False):
+    """A number for a sentence: 3 significant digits (integers as they are), '—' when absent."""
+    if x is None or isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+        return "—"
+    if isinstance(x, int) or (float(x).is_integer() and abs(x) >= 100):
+        s = f"{int(x):+d}" if signed else f"{int(x)}"
+    elif abs(x) >= 100:
+        s = f"{x:+.1f}" if signed else f"{x:.1f}"
+    else:
+        s = f"{x:+.3g}" if signed else f"{x:.3g}"
+    return s.replace("-", "−")
+
+
+def status_word(status):
+    st = str(status) if status is not None else "unknown"
+    cls = STATUS_CLASS.get(st, "neutral")
+    return f"<span class='{cls}'>{html.escape(st.replace('_', ' '))}</span>"
+
+
+def check_sentence(c):
+    """One check of summary.json `checks` in words (HTML)."""
+    claim = html.escape(str(c.get("claim") or c.get("metric") or "unnamed check"))
+    unit = str(c.get("unit") or "")
+    u = html.escape(f" {unit}" if unit else "")
+    metric = c.get("metric")
+    safety = c.get("method") is not None or metric == "ticks_below_d_safe_true" or c.get("status") in ("passed",
+                                                                                                       "failed")
+    if safety:
+        m = c.get("method")
+        n = c.get("n_ours") if m == "ours" else c.get("n_ryden") if m == "ryden" else None
+        n = c.get("runs") if n is None else n
+        if metric == "ticks_below_d_safe_true":
+            what = f"{_num(c.get('effect'))} ticks below d_safe on the true surface"
+        else:
+            what = f"{html.escape(str(metric))} = {_num(c.get('effect'))}{u}"
+        if c.get("min_clearance_true_mm") is not None:
+            what += f", min true clearance {_num(c.get('min_clearance_true_mm'))} mm"
+        extra = [f"{_num(n)} runs" if n is not None else "", html.escape(str(c.get("basis") or ""))]
+        extra = ", ".join(x for x in extra if x)
+        tail = f" <small>({extra})</small>" if extra else ""
+        return f"{status_word(c.get('status'))} — {claim}: {what}{tail}."
+    ci = c.get("ci95")
+    ci_s = ("95 % CI —" if not isinstance(ci, (list, tuple)) or len(ci) != 2 else
+            f"95 % CI [{_num(ci[0], True)}, {_num(ci[1], True)}]{u}")
+    p = c.get("p")
+    parts = [f"{status_word(c.get('status'))} — {claim}: "
+             f"ours − Rydén = {_num(c.get('effect'), True)}{u} ({ci_s}), "
+             f"Welch p = {fmt_p(p) if isinstance(p, (int, float)) else '—'}"]
+    if c.get("mean_ours") is not None or c.get("mean_ryden") is not None:
+        parts.append(f"ours {_num(c.get('mean_ours'))}{u} vs Rydén {_num(c.get('mean_ryden'))}{u}")
+    parts.append(f"n = {_num(c.get('n_ours'))} ours, {_num(c.get('n_ryden'))} Rydén")
+    ts = c.get("test_status")
+    ts = f"test {ts}" if ts and ts != "ok" else None
+    extra = ", ".join(html.escape(str(v)) for v in (metric, c.get("basis"), ts) if v)
+    return "; ".join(parts) + (f" <small>({extra})</small>" if extra else "") + "."
+
+
+CHECKS_LEGEND = ("<p><small>Comparison checks: <i>reproduced</i> = Welch p &lt; 0.05 in the direction the paper "
+                 "reports; <i>not reproduced</i> = not significant; <i>contradicted</i> = p &lt; 0.05 the other "
+                 "way; <i>untestable</i> = too few runs for a test. The effect is ours − Rydén with its 95 % "
+                 "confidence interval. Safety checks: <i>passed</i> = no tick below d_safe on the true surface, "
+                 "<i>failed</i> otherwise (the effect is the tick count).</small></p>")
+
+
+def checks_block(study, legend=True):
+    """HTML parts: every scenario's `checks` in words (with the legend of the status words when `legend`);
+    without any `checks`, the old mean-based lines with no verdict marks."""
+    if not has_checks(study):
+        items = findings(study)
+        if not items:
+            return []
+        return ["<p class='note'>summary.json has no 'checks' (an older study): the numbers below are means "
+                "side by side, with no verdict; a difference of means alone is not a finding.</p>",
+                "<ul>" + "\n".join(f"<li>{html.escape(t)}</li>" for t in items) + "</ul>"]
+    counts = {}
+    body = []
+    for s in study.scenarios:
+        cl = study.scen(s).get("checks")
+        if not isinstance(cl, list):
+            continue
+        lis = []
+        for c in cl:
+            if not isinstance(c, dict):
+                continue
+            st = str(c.get("status"))
+            counts[st] = counts.get(st, 0) + 1
+            lis.append(f"<li>{check_sentence(c)}</li>")
+        r = study.scen(s).get("ryden") or {}
+        fg = false_guidance_text(r)
+        if fg and r.get("runs"):
+            lis.append(f"<li><span class='neutral'>information</span> — Rydén was "
+                       f"{html.escape(fg.lstrip('; '))}.</li>")
+        body.append(f"<h3>{html.escape(s)}</h3>" + ("<ul>" + "\n".join(lis) + "</ul>" if lis else
+                                                    "<p class='note'>no checks for this scenario</p>"))
+    order = STATUS_ORDER + sorted(str(k) for k in counts if k not in STATUS_ORDER)
+    tally = ", ".join(f"{counts[k]} {status_word(k)}" for k in order if k in counts)
+    return [f"<p>{tally or 'no checks'}.</p>"] + ([CHECKS_LEGEND] if legend else []) + body
+
+
+def deviations_section(study):
+    """'What differs from the paper': summary.json `deviations` as a table."""
+    parts = ["<h2>What differs from the paper</h2>"]
+    dv = study.summary.get("deviations")
+    if dv is None:
+        parts.append("<p class='note'>summary.json does not list the deviations from the paper's method (an "
+                     "older study); the effective configuration is in config.yaml.</p>")
+        return parts
+    if not isinstance(dv, list) or not dv:
+        parts.append("<p>summary.json lists no deviation of the effective configuration from the paper's "
+                     "method.</p>")
+        return parts
+    rows = []
+    for d in dv:
+        d = d if isinstance(d, dict) else {"key": str(d)}
+        rows.append([f"<code>{html.escape(str(d.get('key', '')))}</code>", html.escape(str(d.get("value", ""))),
+                     f"<span class='paper'>{html.escape(str(d.get('paper', '')))}</span>",
+                     html.escape(str(d.get("note", "")))])
+    parts.append("<p>Every way the effective configuration of this study differs from the paper's method, as "
+                 "the study records it (summary.json <code>deviations</code>).</p>")
+    parts.append(html_table(["setting", "this study", "paper", "note"], rows))
+    return parts
+
+
+def loop_periods_text(lp):
+    """A sentence on which loop periods a single-loop study used (summary.json `loop_periods`)."""
+    if not isinstance(lp, dict):
+        return None
+
+    def per(x):
+        return "—" if not isinstance(x, (int, float)) or x <= 0 else f"{x * 1e3:.2f} ms ({1.0 / x:.2f} Hz)"
+
+    src = lp.get("source")
+    if src == "measured":
+        what = "periods derived from the costs measured on this machine"
+    elif src == "config":
+        what = "periods set in the configuration"
+    else:
+        what = f"periods of source '{src}'"
+    s = f"{what}: ours {per(lp.get('ours_s'))}, Rydén {per(lp.get('ryden_s'))}"
+    if lp.get("from"):
+        s += f", from {lp.get('from')}"
+    if lp.get("note"):
+        s += f". {lp.get('note')}"
+    return s
 
 
 # ------------------------------------------------------------------------------------------------
@@ -967,21 +1425,16 @@ table.t{border-collapse:collapse;margin:.5em 0 1.5em 0;font-size:.88em}
 table.t th,table.t td{border:1px solid #bbb;padding:.3em .55em;text-align:left;vertical-align:top}
 table.t th{background:#f0f0f0}
 .paper{color:#888;font-size:.85em} .note{color:#a05a00} .good{color:#1a7f1a;font-weight:bold}
-.bad{color:#b00020;font-weight:bold} figure{margin:1.5em 0} figure img{max-width:100%;border:1px solid #ddd}
+.bad{color:#b00020;font-weight:bold} .neutral{color:#555;font-weight:bold}
+figure{margin:1.5em 0} figure img{max-width:100%;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#444;max-width:900px} code{background:#f4f4f4;padding:0 .2em}
 """
 
 
-def checks_html(items):
-    """A <ul> of (ok, text) checks: ✓ for True, ✗ for False, no mark for None (information)."""
-    lis = []
-    for ok, text in items:
-        mark = "" if ok is None else ("<span class='good'>✓</span> " if ok else "<span class='bad'>✗</span> ")
-        lis.append(f"<li>{mark}{html.escape(text)}</li>")
-    return "<ul>" + "\n".join(lis) + "</ul>"
-
-
 PAPER_LOOP_DIR = "paper-loop"
+# The replays scripts/study may write beside the study, and the periods each is meant to use.
+PAPER_LOOP_DIRS = [(PAPER_LOOP_DIR, "measured", "periods derived from this machine's measured costs"),
+                   ("paper-loop-paper-periods", "config", "the paper's Table I periods")]
 
 
 def top_level_seed(root):
@@ -998,33 +1451,123 @@ def top_level_seed(root):
 
 
 def paper_loop_section(study):
-    """The paper's loop architecture replayed (scripts/study writes it to DIR/paper-loop with
-    config/study-paper-loop.yaml): its checks, next to this study's, and a link to its own report."""
-    root = os.path.join(study.root, PAPER_LOOP_DIR)
-    if not os.path.exists(os.path.join(root, "summary.json")):
+    """The paper's loop architecture replayed (scripts/study writes DIR/paper-loop with periods from this
+    machine's measured costs and DIR/paper-loop-paper-periods with the paper's Table I periods): which
+    periods each used, its checks, and links to its own report."""
+    present = [d for d in PAPER_LOOP_DIRS if os.path.exists(os.path.join(study.root, d[0], "summary.json"))]
+    if not present:
         return []
-    try:
-        replay = Study(root)
-        items = findings(replay)
-    except Exception as e:  # noqa: BLE001 (a bad replay must not cost the main report)
-        return [f"<p class='note'>paper-loop replay present but unreadable: {html.escape(str(e))}</p>"]
-    mine, theirs = top_level_seed(study.root), top_level_seed(root)
-    parts = ["<h2>The paper's loop replayed: run time follows the loop rate</h2>",
+    parts = ["<h2>The paper's loop replayed: does the run time follow the loop rate?</h2>",
              "<p>The study above runs the constraint at 1 kHz, decoupled from the camera, with one hand speed "
              "for both methods, so the run time cannot favour the cheaper AC evaluation. The paper ran one "
              "sequential loop per method whose period was the registration plus the AC evaluation "
-             "(43.48 Hz ours, 35.71 Hz Rydén, Table I), one step per iteration. "
-             f"<a href='{PAPER_LOOP_DIR}/index.html'>This replay</a> "
-             f"(<a href='{PAPER_LOOP_DIR}/config.yaml'>config</a>: "
-             "<code>loop.paper_faithful_single_loop: true</code>, 1 mm steps free and constrained, the literal "
-             "unit step of Algorithm 1) runs the same scenarios that way:</p>"]
-    if mine != theirs:
-        parts.append(f"<p class='bad'>The replay was run with seed {html.escape(str(theirs))}, this study with seed "
-                     f"{html.escape(str(mine))}: it is not the same realisation (re-run scripts/study).</p>")
-    if not items:
-        parts.append("<p class='note'>The replay has no dynamic scenario with both methods.</p>")
+             "<span class='paper'>(paper Table I: 43.48 Hz ours, 35.71 Hz Rydén)</span>, one step per "
+             "iteration. The replays below run the same scenarios that way "
+             "(<code>loop.paper_faithful_single_loop: true</code>, 1 mm steps free and constrained, the literal "
+             "unit step of Algorithm 1); they differ only in the loop periods.</p>"]
+    mine = top_level_seed(study.root)
+    for name, expected, label in present:
+        root = os.path.join(study.root, name)
+        href = html.escape(name, quote=True)
+        try:
+            replay = Study(root)
+            block = checks_block(replay, legend=False)
+        except Exception as e:  # noqa: BLE001 (a bad replay must not cost the main report)
+            parts.append(f"<h3>{html.escape(name)}</h3><p class='note'>{html.escape(name)} replay present but "
+                         f"unreadable: {html.escape(str(e))}</p>")
+            continue
+        lp = replay.summary.get("loop_periods")
+        src = lp.get("source") if isinstance(lp, dict) else None
+        title = label if src in (None, expected) else ("periods derived from this machine's measured costs"
+                                                       if src == "measured" else
+                                                       "periods from its configuration" if src == "config" else
+                                                       f"periods of source '{src}'")
+        links = [f"<a href='{href}/index.html'>its report</a>"]
+        if os.path.exists(os.path.join(root, "config.yaml")):
+            links.append(f"<a href='{href}/config.yaml'>config</a>")
+        links.append(f"<a href='{href}/summary.json'>summary.json</a>")
+        parts.append(f"<h3>{html.escape(name)}: {html.escape(title)}</h3>")
+        lpt = loop_periods_text(lp)
+        parts.append("<p>" + (html.escape(lpt[0].upper() + lpt[1:]) + ". " if lpt else
+                              "<span class='note'>Its summary.json does not record the loop periods "
+                              "(loop_periods); the label above is what scripts/study writes to this "
+                              "directory.</span> ") + " · ".join(links) + ".</p>")
+        theirs = top_level_seed(root)
+        if mine != theirs:
+            parts.append(f"<p class='bad'>The replay was run with seed {html.escape(str(theirs))}, this study with "
+                         f"seed {html.escape(str(mine))}: it is not the same realisation (re-run scripts/study).</p>")
+        if not block:
+            parts.append("<p class='note'>The replay has no dynamic scenario with both methods.</p>")
+        else:
+            parts.extend(block)
+    return parts
+
+
+def ablation_section(study):
+    """'Ablation: what each addition buys': DIR/ablation/ablation.json lists variants of our method, each a
+    study directory of its own (ours only); one row per variant and scenario."""
+    base = os.path.join(study.root, "ablation")
+    path = os.path.join(base, "ablation.json")
+    if not os.path.exists(path):
+        return []
+    parts = ["<h2>Ablation: what each addition buys</h2>"]
+    try:
+        with open(path, encoding="utf-8") as fh:
+            variants = json.load(fh).get("variants")
+        if not isinstance(variants, list):
+            raise ValueError("no 'variants' list")
+    except Exception as e:  # noqa: BLE001
+        parts.append(f"<p class='note'>ablation/ablation.json present but unreadable: {html.escape(str(e))}</p>")
         return parts
-    parts.append(checks_html(items))
+    rows = []
+    for v in variants:
+        v = v if isinstance(v, dict) else {}
+        name = str(v.get("name", "?"))
+        d = str(v.get("dir", name))
+        href = html.escape("ablation/" + d, quote=True)
+        ov = v.get("overrides") or {}
+        ov_s = "<br>".join(f"<code>{html.escape(str(k))}: {html.escape(json.dumps(x))}</code>"
+                           for k, x in (ov.items() if isinstance(ov, dict) else []))
+        links = []
+        if os.path.exists(os.path.join(base, d, "config.yaml")):
+            links.append(f"<a href='{href}/config.yaml'>config.yaml</a>")
+        if os.path.exists(os.path.join(base, d, "index.html")):
+            links.append(f"<a href='{href}/index.html'>report</a>")
+        head_cell = (f"<b>{html.escape(name)}</b><br><small>{html.escape(str(v.get('description', '')))}</small>"
+                     + (f"<br>{ov_s}" if ov_s else "<br><small>(no overrides)</small>")
+                     + (f"<br>{' · '.join(links)}" if links else ""))
+        try:
+            vs = Study(os.path.join(base, d))
+        except Exception as e:  # noqa: BLE001
+            rows.append([head_cell, "—", f"<span class='note'>no readable summary.json: {html.escape(str(e))}</span>"]
+                        + [""] * 7)
+            continue
+        first = True
+        for s in vs.scenarios:
+            x = vs.scen(s).get("ours") or {}
+            tr = x.get("tracking") or {}
+            viol = x.get("violations_true_surface")
+            viol_s = "—" if viol is None else f'<span class="{"bad" if viol else "good"}">{viol}</span>'
+            me, me95 = x.get("model_error_at_tool_mm"), x.get("model_error_at_tool_p95_mm")
+            rows.append([head_cell if first else "", html.escape(s),
+                         f'{x.get("completed", 0)}/{x.get("runs", 0)}', viol_s, fmt(x.get("min_clearance_true_mm")),
+                         _pm(tr, "d_traj_mm"), _pm(tr, "d_traj_curve_mm"), _pm(tr, "run_time_s", 1),
+                         "—" if me is None and me95 is None else f"{fmt(me)} / {fmt(me95)}",
+                         fmt(x.get("d_safe_mm"), 1)])
+            first = False
+        if first:
+            rows.append([head_cell, "—", "<span class='note'>no scenario in its summary.json</span>"] + [""] * 7)
+    parts.append("<p>Our method with its additions switched off one at a time (or on top of each other, as "
+                 "each variant's description says), on the dynamic scenarios; each variant is a study of its "
+                 "own (ours only) under <a href='ablation/'>ablation/</a>, with the overrides shown applied to "
+                 "this study's configuration. Ticks below d_safe and the minimum clearance are on the true "
+                 "surface over the whole run; d_traj, d_traj to the curve and the run time are the tracking "
+                 "phase (from the first target reached); the model error is |model − true clearance| with the "
+                 "tool within 30 mm of the true surface.</p>")
+    parts.append(html_table(["variant", "scenario", "completed", "ticks below d_safe (true, whole run)",
+                             "min true clearance [mm]", "tracking d_traj [mm]", "tracking d_traj to the curve [mm]",
+                             "tracking run time [s]", "model error at the tool, mean / p95 [mm]", "d_safe [mm]"],
+                            rows))
     return parts
 
 
@@ -1039,17 +1582,25 @@ def write_page(study, figures, tables, out_dir):
         parts.append(", effective configuration <a href='config.yaml'>config.yaml</a>")
     parts.append(", per-run logs under <a href='runs/'>runs/</a>. Scenarios: " +
                  ", ".join(html.escape(s) for s in study.scenarios) + ".</p>")
-    parts.append("<p>All numbers come from the simulated testbed (specs/simulator.md), not from the paper's "
+    parts.append("<p>All numbers come from the simulated testbed (docs/sim.md), not from the paper's "
                  "hardware; the paper's values are shown in grey where it gives them.</p>")
+    lpt = loop_periods_text(study.summary.get("loop_periods"))
+    if lpt:
+        parts.append("<p>This study runs the paper's single loop (one registration + AC evaluation + step per "
+                     f"iteration) with {html.escape(lpt)}.</p>")
 
-    items = findings(study)
-    if items:
+    block = checks_block(study)
+    if block:
         parts.append("<h2>Checks against the paper's findings</h2>")
-        parts.append(checks_html(items))
+        parts.extend(block)
+
+    parts.extend(deviations_section(study))
 
     replay = paper_loop_section(study)
     if replay:
         parts.extend(replay)
+
+    parts.extend(ablation_section(study))
 
     parts.append("<h2>Tables</h2>")
     for t in tables:

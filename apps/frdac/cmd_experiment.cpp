@@ -3,12 +3,16 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <fmt/format.h>
 #include <iostream>
 #include <thread>
 
 #include "command.hpp"
+#include "frdac/experiment/ablation.hpp"
 #include "frdac/experiment/config.hpp"
+#include "frdac/experiment/report.hpp"
 #include "frdac/study/runner.hpp"
 
 #ifndef FRDAC_SOURCE_DIR
@@ -29,6 +33,7 @@ struct Options {
   double timeout = -1.0;
   int jobs = 0;
   bool no_report = false;
+  std::string loop_periods_from;
 };
 
 /// Finds scripts/report.py: $FRDAC_REPORT_SCRIPT, then the source tree, then next to the binary.
@@ -39,10 +44,72 @@ std::string report_script() {
   return "scripts/report.py";
 }
 
+/// The command line's overrides of a config (seed, runs, noise, timeout, method, scenarios). Throws
+/// CLI::RuntimeError(2) for an unknown scenario.
+void apply_overrides(frdac::experiment::StudyConfig& cfg, const Options& o) {
+  using namespace frdac;
+  if (o.seed_set) cfg.seed = o.seed;
+  if (o.runs > 0) {
+    cfg.runs_per_level = o.runs;
+    for (auto& s : cfg.scenarios)
+      if (s.name != "static") s.runs = o.runs;
+  }
+  if (o.noise_scale >= 0) cfg.noise_scale = o.noise_scale;
+  if (o.timeout > 0) cfg.timeout = o.timeout;
+  if (!o.loop_periods_from.empty()) cfg.loop.single_loop_periods_from = o.loop_periods_from;
+  if (o.method != "both") cfg.methods = {*experiment::parse_method(o.method)};
+  if (!o.scenarios.empty()) {
+    std::vector<experiment::ScenarioConfig> keep;
+    for (const auto& name : o.scenarios) {
+      const auto* s = experiment::find_scenario(cfg, name);
+      if (!s) {
+        std::cerr << "frdac experiment: unknown scenario '" << name << "'" << std::endl;
+        throw CLI::RuntimeError(2);
+      }
+      keep.push_back(*s);
+    }
+    cfg.scenarios = keep;
+  }
+  if (auto r = experiment::validate(cfg); !r.empty()) {
+    std::cerr << "frdac experiment: invalid configuration: " << r << std::endl;
+    throw CLI::RuntimeError(2);
+  }
+}
+
+/// Runs one study into `out` and its report; returns the summary. Throws CLI::RuntimeError(1).
+nlohmann::json run_one_study(const frdac::experiment::StudyConfig& cfg, const std::string& out, int jobs, bool report) {
+  using namespace frdac;
+  nlohmann::json summary;
+  try {
+    summary = study::run_study(cfg, out, jobs, [](const std::string& s) { frdac::cli::progress(s); });
+  } catch (const std::exception& e) {
+    std::cerr << "frdac experiment: " << e.what() << std::endl;
+    throw CLI::RuntimeError(1);
+  }
+  if (report) {
+    const auto r = experiment::run_report(out, report_script());
+    if (r.status != experiment::ReportStatus::Ok) {
+      std::cerr << "frdac experiment: the report failed: " << r.reason << " (the results are in " << out << ")" << std::endl;
+      throw CLI::RuntimeError(1);
+    }
+  }
+  return summary;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (!in && !in.eof()) throw frdac::experiment::ConfigError(path + ": cannot read the study config file");
+  return ss.str();
+}
+
 void add(frdac::cli::Parents& p) {
   auto* c = p.root.add_subcommand("experiment", "Run the in-silico study (default: the paper's full study) and write the report");
   auto o = std::make_shared<Options>();
-  c->add_option("--config", o->config, "Study YAML (see config/study.yaml); default: the paper's study")->check(CLI::ExistingFile);
+  c->add_option("--config", o->config,
+                "Study YAML (see config/study.yaml; with a top-level `ablation:` list, every variant is run, see "
+                "config/study-ablation.yaml); default: the paper's study")->check(CLI::ExistingFile);
   c->add_option("--out", o->out, "Output directory (summary.json, runs/, figures, index.html)");
   c->add_option("--seed", o->seed, "Base seed (overrides the config)")->each([o](const std::string&) { o->seed_set = true; });
   c->add_option("--runs", o->runs, "Runs per method of every dynamic scenario (overrides runs_per_level)")->check(CLI::PositiveNumber);
@@ -50,54 +117,60 @@ void add(frdac::cli::Parents& p) {
   c->add_option("--method", o->method, "ours | ryden | both")->check(CLI::IsMember({"ours", "ryden", "both"}));
   c->add_option("--noise-scale", o->noise_scale, "Multiply every sensor / robot noise SD")->check(CLI::NonNegativeNumber);
   c->add_option("--timeout", o->timeout, "Simulated run timeout [s] (overrides the config)")->check(CLI::PositiveNumber);
+  c->add_option("--loop-periods-from", o->loop_periods_from,
+                "A study's summary.json: its measured costs set the single-loop periods (loop.single_loop_periods_from)")
+      ->check(CLI::ExistingFile);
   c->add_option("--jobs", o->jobs, "Worker threads (default: the number of cores)")->check(CLI::PositiveNumber);
   c->add_flag("--no-report", o->no_report, "Do not draw the figures / index.html");
   c->callback([o] {
     using namespace frdac;
-    experiment::StudyConfig cfg = o->config.empty() ? experiment::default_study_config()
-                                                    : experiment::load_study_config(o->config);
-    if (o->seed_set) cfg.seed = o->seed;
-    if (o->runs > 0) {
-      cfg.runs_per_level = o->runs;
-      for (auto& s : cfg.scenarios)
-        if (s.name != "static") s.runs = o->runs;
-    }
-    if (o->noise_scale >= 0) cfg.noise_scale = o->noise_scale;
-    if (o->timeout > 0) cfg.timeout = o->timeout;
-    if (o->method != "both") cfg.methods = {*experiment::parse_method(o->method)};
-    if (!o->scenarios.empty()) {
-      std::vector<experiment::ScenarioConfig> keep;
-      for (const auto& name : o->scenarios) {
-        const auto* s = experiment::find_scenario(cfg, name);
-        if (!s) {
-          std::cerr << "frdac experiment: unknown scenario '" << name << "'" << std::endl;
-          throw CLI::RuntimeError(2);
-        }
-        keep.push_back(*s);
-      }
-      cfg.scenarios = keep;
-    }
-    if (auto r = experiment::validate(cfg); !r.empty()) {
-      std::cerr << "frdac experiment: invalid configuration: " << r << std::endl;
-      throw CLI::RuntimeError(2);
-    }
     const int jobs = o->jobs > 0 ? o->jobs : std::max(1u, std::thread::hardware_concurrency());
-    frdac::cli::progress(fmt::format("frdac experiment: {} scenario(s), writing to {}", cfg.scenarios.size(), o->out));
-    nlohmann::json summary;
+    std::string text;
     try {
-      summary = study::run_study(cfg, o->out, jobs, [](const std::string& s) { frdac::cli::progress(s); });
+      text = o->config.empty() ? std::string() : slurp(o->config);
     } catch (const std::exception& e) {
       std::cerr << "frdac experiment: " << e.what() << std::endl;
-      throw CLI::RuntimeError(1);
+      throw CLI::RuntimeError(2);
     }
-    if (!o->no_report) {
-      const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}' 1>&2", report_script(), o->out);
-      frdac::cli::progress("report: " + cmd);
-      if (std::system(cmd.c_str()) != 0) {
-        std::cerr << "frdac experiment: the report script failed (the results are in " << o->out << ")" << std::endl;
+    if (!o->config.empty() && experiment::has_ablation(text)) {
+      std::vector<experiment::AblationVariant> variants;
+      try {
+        variants = experiment::parse_ablation(text, o->config);
+      } catch (const std::exception& e) {
+        std::cerr << "frdac experiment: " << e.what() << std::endl;
+        throw CLI::RuntimeError(2);
+      }
+      for (auto& v : variants) apply_overrides(v.config, *o);
+      nlohmann::json index = {{"config", o->config}, {"variants", nlohmann::json::array()}};
+      nlohmann::json out = nlohmann::json::object();
+      for (const auto& v : variants) {
+        frdac::cli::progress(fmt::format("frdac experiment: ablation variant '{}': {}", v.name, v.description));
+        const std::string dir = (std::filesystem::path(o->out) / v.name).string();
+        out[v.name] = run_one_study(v.config, dir, jobs, false);
+        index["variants"].push_back({{"name", v.name}, {"description", v.description}, {"dir", v.name},
+                                     {"overrides_yaml", v.overrides_yaml}});
+      }
+      const auto index_path = std::filesystem::path(o->out) / "ablation.json";
+      std::ofstream index_file(index_path);
+      index_file << index.dump(2) << "\n";
+      index_file.close();
+      if (!index_file) {
+        std::cerr << "frdac experiment: cannot write " << index_path.string() << std::endl;
         throw CLI::RuntimeError(1);
       }
+      frdac::cli::print_json(out);
+      return;
     }
+    experiment::StudyConfig cfg;
+    try {
+      cfg = o->config.empty() ? experiment::default_study_config() : experiment::parse_study_config(text, o->config);
+    } catch (const std::exception& e) {
+      std::cerr << "frdac experiment: " << e.what() << std::endl;
+      throw CLI::RuntimeError(2);
+    }
+    apply_overrides(cfg, *o);
+    frdac::cli::progress(fmt::format("frdac experiment: {} scenario(s), writing to {}", cfg.scenarios.size(), o->out));
+    const nlohmann::json summary = run_one_study(cfg, o->out, jobs, !o->no_report);
     frdac::cli::print_json(summary);
     frdac::cli::progress(fmt::format("frdac experiment: report at {}",
                                      (std::filesystem::absolute(o->out) / "index.html").string()));

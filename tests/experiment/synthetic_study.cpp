@@ -137,6 +137,15 @@ RunLog synthetic_run(const std::string& scenario, Method method, int run, int le
       r.update_latency_s = 0.0008 * std::exp(0.3 * n01(rng));
     }
     if (r.violation) r.force_R = Vec3(0.0, 0.0, 8.0 + n01(rng));
+    r.model_clearance_m = ours ? r.d_phantom_m : r.d_phantom_m - 0.005;
+    if (!ours) {  // the capped loop's evaluation; every 10th tick an uncapped one, timed beside it
+      r.proxy_iterations = 1 + static_cast<std::uint32_t>(std::abs(3.0 * n01(rng)));
+      if (log.size() % 10 == 0) {
+        r.ac_eval_uncapped_s = r.ac_eval_s * std::exp(1.5 * std::abs(n01(rng)));
+        r.proxy_iterations_uncapped = r.proxy_iterations + static_cast<std::uint32_t>(std::abs(40.0 * n01(rng)));
+      }
+      if (log.size() % 3 == 0) r.cloud_prep_s = 1e-4 * std::exp(0.2 * n01(rng));
+    }
     r.level = static_cast<std::uint8_t>(level);
     r.deform_s = s;
     r.region = static_cast<std::uint8_t>(target < 24 ? 0 : target < 48 ? 1 : 5);

@@ -1,13 +1,17 @@
 // StudyConfig: defaults = the paper's Sec. III-F, YAML load/save round trip, error messages.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <numbers>
 #include <string>
 
+#include "frdac/experiment/ablation.hpp"
 #include "frdac/experiment/config.hpp"
+#include "frdac/experiment/deviations.hpp"
 #include "frdac_test/temp_dir.hpp"
 
 namespace fe = frdac::experiment;
@@ -56,7 +60,13 @@ TEST(StudyConfig, DefaultsAreThePapersParameters) {
   EXPECT_NEAR(c.controller.min_motion_angle, 80.0 * kDeg, 1e-15);
   EXPECT_NEAR(c.controller.max_motion_angle, 110.0 * kDeg, 1e-15);
   EXPECT_DOUBLE_EQ(c.surgeon.stride_max, 0.002);
-  EXPECT_EQ(c.runs_per_level, 4);
+  EXPECT_EQ(c.runs_per_level, 12);  // the paper's 4, tripled for the checks' Welch tests
+  EXPECT_EQ(c.deformation.mixed_switch, "progress");
+  EXPECT_TRUE(c.registration.dense_refinement);
+  EXPECT_TRUE(c.loop.supervisor);
+  EXPECT_EQ(c.ryden.max_iterations, 200);
+  EXPECT_EQ(c.ryden.uncapped_sample_every, 10);
+  EXPECT_TRUE(c.loop.single_loop_periods_from.empty());
   EXPECT_DOUBLE_EQ(c.timeout, 180.0);
   EXPECT_DOUBLE_EQ(c.loop.haptic_rate_hz, 1000.0);
   EXPECT_DOUBLE_EQ(c.loop.camera_rate_hz, 10.0);
@@ -73,11 +83,11 @@ TEST(StudyConfig, DefaultsAreThePapersParameters) {
   EXPECT_DOUBLE_EQ(st.epsilon, 0.008);
   EXPECT_DOUBLE_EQ(st.d_n, 0.01);
   EXPECT_EQ(st.n_full, 72);
-  EXPECT_EQ(fe::effective_runs(c, st), 1);
+  EXPECT_EQ(fe::effective_runs(c, st), 12);
   for (std::size_t i = 1; i < 4; ++i) {
     EXPECT_DOUBLE_EQ(c.scenarios[i].epsilon, 0.015);
     EXPECT_DOUBLE_EQ(c.scenarios[i].d_n, 0.02);
-    EXPECT_EQ(fe::effective_runs(c, c.scenarios[i]), 4);
+    EXPECT_EQ(fe::effective_runs(c, c.scenarios[i]), 12);
   }
   EXPECT_EQ(c.methods, (std::vector<fe::Method>{fe::Method::Ours, fe::Method::Ryden}));
   EXPECT_EQ(fe::validate(c), "");
@@ -92,7 +102,8 @@ TEST(StudyConfig, ShippedStudyYamlIsExactlyTheDefaults) {
 
 TEST(StudyConfig, ShippedPaperLoopYamlIsTheDefaultsInThePapersLoop) {
   // config/study-paper-loop.yaml (scripts/study runs it): the default study in the paper's single
-  // loop at the Table I periods with 1 mm steps, nothing else changed.
+  // loop at the Table I periods with 1 mm steps and the paper's run counts (4 per level, one static
+  // trial) on a 0.1 ms world step, nothing else changed.
   const std::filesystem::path file = std::filesystem::path(FRDAC_SOURCE_DIR) / "config" / "study-paper-loop.yaml";
   ASSERT_TRUE(std::filesystem::exists(file)) << file;
   const auto c = fe::load_study_config(file.string());
@@ -106,6 +117,9 @@ TEST(StudyConfig, ShippedPaperLoopYamlIsTheDefaultsInThePapersLoop) {
   expected.loop.paper_faithful_single_loop = true;
   expected.surgeon.stride_max = 0.001;
   expected.surgeon.constrained_step = fe::ConstrainedStep::UnitMillimetre;
+  expected.runs_per_level = 4;
+  expected.scenarios[0].runs = 1;
+  expected.loop.world_dt = 0.0001;
   EXPECT_TRUE(c == expected) << "config/study-paper-loop.yaml changes more than the loop and the step";
 }
 
@@ -233,7 +247,7 @@ TEST(StudyConfig, ScenariosReplaceTheListAndCustomNamesUseBase) {
   EXPECT_DOUBLE_EQ(fe::effective_d_safe(c, c.scenarios[1], fe::Method::Ours), 0.015);
   EXPECT_DOUBLE_EQ(fe::effective_d_safe(c, c.scenarios[1], fe::Method::Ryden), 0.008);
   EXPECT_DOUBLE_EQ(fe::effective_d_safe(c, c.scenarios[2], fe::Method::Ours), 0.010);
-  EXPECT_EQ(fe::effective_runs(c, c.scenarios[1]), 4);
+  EXPECT_EQ(fe::effective_runs(c, c.scenarios[1]), 12);  // runs: 0 -> runs_per_level
   EXPECT_NE(fe::find_scenario(c, "mixed-d15"), nullptr);
   EXPECT_EQ(fe::find_scenario(c, "dynamic-slow"), nullptr);
 }
@@ -257,4 +271,128 @@ TEST(StudyConfig, MethodNames) {
   EXPECT_EQ(fe::method_name(fe::Method::Ryden), "ryden");
   EXPECT_EQ(fe::parse_method("ryden"), fe::Method::Ryden);
   EXPECT_FALSE(fe::parse_method("Ryden").has_value());
+}
+
+TEST(StudyConfig, LoopPeriodsComeFromTheMeasuredCosts) {
+  const auto dir = temp_dir("periods");
+  const auto summary = (dir / "summary.json").string();
+  std::ofstream(summary) << R"({"costs": {"ours": {"registration_ms_mean": 1.63, "ac_eval_ms_mean": 0.0071},
+                                         "ryden": {"registration_ms_mean": null, "cloud_prep_ms_mean": 0.117,
+                                                   "ac_eval_ms_mean": 0.156}}})";
+  auto c = fe::default_study_config();
+  c.loop.paper_faithful_single_loop = true;
+  c.loop.world_dt = 0.0001;
+  // Without a source the configured (paper) periods stay, labelled "config".
+  const auto same = fe::resolve_loop_periods(c);
+  EXPECT_EQ(same.source, "config");
+  EXPECT_DOUBLE_EQ(c.loop.single_loop_period_ours, 0.023);
+  c.loop.single_loop_periods_from = summary;
+  const auto p = fe::resolve_loop_periods(c);
+  EXPECT_EQ(p.source, "measured");
+  EXPECT_EQ(p.from, summary);
+  // ours: registration + AC evaluation; Rydén: cloud preparation + AC evaluation, no registration.
+  EXPECT_NEAR(p.ours_measured_s, 1.6371e-3, 1e-12);
+  EXPECT_NEAR(p.ryden_measured_s, 0.273e-3, 1e-12);
+  // Rounded up to whole 0.1 ms world steps, and in force in the config.
+  EXPECT_NEAR(c.loop.single_loop_period_ours, 1.7e-3, 1e-12);
+  EXPECT_NEAR(c.loop.single_loop_period_ryden, 0.3e-3, 1e-12);
+  EXPECT_EQ(fe::validate(c), "");
+  EXPECT_EQ(fe::loop_period(c, fe::Method::Ours), c.loop.single_loop_period_ours);
+  // A missing file, a file without costs, and a non-numeric cost are errors that say so.
+  auto bad = [&](const std::string& text) {
+    const auto f = (dir / "bad.json").string();
+    std::ofstream(f) << text;
+    auto b = c;
+    b.loop.single_loop_periods_from = f;
+    try {
+      (void)fe::resolve_loop_periods(b);
+    } catch (const fe::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(bad("{}").find("has no costs.ours"), std::string::npos);
+  EXPECT_NE(bad("not json").find("not a JSON file"), std::string::npos);
+  EXPECT_NE(bad(R"({"costs": {"ours": {"registration_ms_mean": "x", "ac_eval_ms_mean": 1}, "ryden": {}}})").find("not a number"),
+            std::string::npos);
+  EXPECT_NE(bad(R"({"costs": {"ours": {"registration_ms_mean": 1, "ac_eval_ms_mean": 1}, "ryden": {}}})")
+                .find("costs.ryden.ac_eval_ms_mean is missing"),
+            std::string::npos);
+  auto missing = c;
+  missing.loop.single_loop_periods_from = (dir / "nope.json").string();
+  EXPECT_THROW((void)fe::resolve_loop_periods(missing), fe::ConfigError);
+}
+
+TEST(StudyConfig, AblationVariantsMergeOntoTheBase) {
+  const std::string text = R"(methods: [ours]
+runs_per_level: 2
+ours: {engage_margin_m: 0.004}
+ablation:
+  - name: paper
+    description: the paper
+    set: {ours: {engage_margin_m: 0, predict_motion: false}, loop: {supervisor: false}}
+  - name: all
+    set: {}
+)";
+  EXPECT_TRUE(fe::has_ablation(text));
+  EXPECT_FALSE(fe::has_ablation("methods: [ours]\n"));
+  const auto v = fe::parse_ablation(text, "abl.yaml");
+  ASSERT_EQ(v.size(), 2u);
+  EXPECT_EQ(v[0].name, "paper");
+  EXPECT_EQ(v[0].description, "the paper");
+  EXPECT_EQ(v[0].config.ours.engage_margin, 0.0);
+  EXPECT_FALSE(v[0].config.ours.predict_motion);
+  EXPECT_FALSE(v[0].config.loop.supervisor);
+  EXPECT_EQ(v[0].config.runs_per_level, 2);  // the base's keys stay
+  EXPECT_EQ(v[1].config.ours.engage_margin, 0.004);
+  EXPECT_TRUE(v[1].config.ours.predict_motion);
+  EXPECT_EQ(v[1].config.methods, (std::vector<fe::Method>{fe::Method::Ours}));
+  auto error = [](const std::string& t) {
+    try {
+      (void)fe::parse_ablation(t, "abl.yaml");
+    } catch (const fe::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("ablation: []\n").find("non-empty list"), std::string::npos);
+  EXPECT_NE(error("ablation:\n  - {name: a}\n  - {name: a}\n").find("duplicate name 'a'"), std::string::npos);
+  EXPECT_NE(error("ablation:\n  - {name: 'A b'}\n").find("[a-z0-9_-]"), std::string::npos);
+  EXPECT_NE(error("ablation:\n  - {name: a, sett: {}}\n").find("unknown key 'sett'"), std::string::npos);
+  EXPECT_NE(error("ablation:\n  - {name: a, set: {ours: {d_saf_m: 1}}}\n").find("ours.d_saf_m"), std::string::npos);
+}
+
+TEST(StudyConfig, ShippedAblationRunsThePapersMethodThenEachAddition) {
+  const std::filesystem::path file = std::filesystem::path(FRDAC_SOURCE_DIR) / "config" / "study-ablation.yaml";
+  ASSERT_TRUE(std::filesystem::exists(file)) << file;
+  std::ifstream in(file);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto v = fe::parse_ablation(text, file.string());
+  ASSERT_GE(v.size(), 3u);
+  EXPECT_EQ(v.front().name, "paper");
+  EXPECT_EQ(v.back().name, "all");
+  const auto& paper = v.front().config;
+  EXPECT_EQ(paper.ours.engage_margin, 0.0);
+  EXPECT_FALSE(paper.ours.predict_motion);
+  EXPECT_FALSE(paper.loop.supervisor);
+  EXPECT_FALSE(paper.registration.dense_refinement);
+  // "all" is the default ours.
+  auto expected = fe::default_study_config();
+  const auto& all = v.back().config;
+  EXPECT_EQ(all.ours.engage_margin, expected.ours.engage_margin);
+  EXPECT_EQ(all.ours.predict_motion, expected.ours.predict_motion);
+  EXPECT_EQ(all.loop.supervisor, expected.loop.supervisor);
+  EXPECT_EQ(all.registration.dense_refinement, expected.registration.dense_refinement);
+  // The paper's method lists none of our additions as a deviation; the default lists each of them.
+  auto keys = [](const fe::StudyConfig& c) {
+    std::vector<std::string> k;
+    for (const auto& d : fe::deviations(c)) k.push_back(d["key"].get<std::string>());
+    return k;
+  };
+  const auto kp = keys(paper), kd = keys(fe::default_study_config());
+  for (const char* addition : {"ours.engage_margin_m", "ours.predict_motion", "loop.supervisor", "registration.dense_refinement"}) {
+    EXPECT_EQ(std::count(kp.begin(), kp.end(), addition), 0) << addition;
+    EXPECT_EQ(std::count(kd.begin(), kd.end(), addition), 1) << addition;
+  }
+  EXPECT_EQ(std::count(kd.begin(), kd.end(), "ryden.max_iterations"), 1);
 }

@@ -1,4 +1,4 @@
-// Per-run metrics on a scripted three-step run vs hand-computed values (specs/simulator.md 9),
+// Per-run metrics on a scripted three-step run vs hand-computed values,
 // CSV/JSON files, and the summary.json shape.
 #include <gtest/gtest.h>
 
@@ -431,4 +431,222 @@ TEST(StudySummary, ResultDoesNotDependOnTheOrderRunsAreAdded) {
   const auto j = single.to_json();
   EXPECT_EQ(j["scenarios"]["static"]["t_test_d_traj"]["basis"], "per_tick_samples_first_run");
   EXPECT_EQ(j["scenarios"]["static"]["t_test_d_traj"]["n_ours"], 3);
+}
+
+namespace {
+
+/// A hand-made run: 2 approach ticks (target 0), then 3 tracking ticks; run ends at 0.5 s.
+fe::RunLog phased_run() {
+  fe::RunInfo info;
+  info.scenario = "dynamic-mixed";
+  info.method = fe::Method::Ours;
+  info.d_safe = 0.010;
+  fe::RunLog log(info, 8);
+  struct Row {
+    double t;
+    int target;
+    double d_traj, curve, clear, model;
+    std::uint8_t level;
+  };
+  const Row rows[] = {{0.0, 0, 0.040, 0.030, 0.045, 0.047, 1},   // approach, outside the 30 mm window
+                      {0.1, 0, 0.030, 0.020, 0.025, 0.026, 1},   // approach, error 1 mm
+                      {0.2, 1, 0.004, 0.001, 0.012, 0.014, 2},   // tracking, error 2 mm
+                      {0.3, 2, 0.006, 0.002, 0.009, 0.009, 2},   // tracking, below d_safe, error 0
+                      {0.4, 3, 0.008, 0.003, 0.011, 0.008, 3}};  // tracking, error 3 mm
+  for (const auto& r : rows) {
+    fe::TickRecord t;
+    t.t_s = r.t;
+    t.target_index = r.target;
+    t.tip_R = Vec3::Zero();
+    t.target_R = Vec3(r.d_traj, 0, 0);
+    t.d_traj_polyline_m = r.curve;
+    t.clearance_true_m = r.clear;
+    t.model_clearance_m = r.model;
+    t.d_phantom_m = r.model;
+    t.level = r.level;
+    log.add(t);
+  }
+  fe::RunEnd end;
+  end.termination = fe::Termination::Completed;
+  end.run_time_s = 0.5;
+  log.finish(end);
+  return log;
+}
+
+/// Metrics of a run whose tracking-phase d_traj, curve distance and run time are given.
+fe::RunMetrics tracked(const std::string& scenario, fe::Method m, int run, double d_traj, double run_time,
+                       std::size_t below = 0) {
+  fe::RunMetrics r;
+  r.info.scenario = scenario;
+  r.info.method = m;
+  r.info.run = run;
+  r.info.d_safe = m == fe::Method::Ours ? 0.010 : 0.008;
+  r.end.termination = fe::Termination::Completed;
+  r.completed = true;
+  r.reached_first_target = true;
+  r.levels_seen = {scenario == "static" ? "static" : "fast"};
+  const std::vector<double> v{d_traj};
+  r.tracking.d_traj = fe::describe(v);
+  r.tracking.d_traj_curve = fe::describe(v);
+  r.tracking.d_phantom = fe::describe(v);
+  r.tracking.run_time_s = run_time;
+  r.violations_true_surface = below;
+  const std::vector<double> c{below ? 0.007 : 0.012};
+  r.clearance_true = fe::describe(c);
+  return r;
+}
+
+const json* find_check(const json& checks, const std::string& metric, const std::string& method = "") {
+  for (const auto& c : checks)
+    if (c["metric"] == metric && (method.empty() || c["method"] == method)) return &c;
+  return nullptr;
+}
+
+}  // namespace
+
+TEST(Metrics, ApproachAndTrackingSplitAtTheFirstTargetReached) {
+  const auto m = phased_run().metrics();
+  EXPECT_TRUE(m.reached_first_target);
+  EXPECT_EQ(m.approach.n_points, 2u);
+  EXPECT_NEAR(m.approach.start_s, 0.0, 1e-15);
+  EXPECT_NEAR(m.approach.run_time_s, 0.2, 1e-15);
+  EXPECT_NEAR(m.approach.d_traj.mean, 0.035, 1e-12);
+  EXPECT_EQ(m.tracking.n_points, 3u);
+  EXPECT_NEAR(m.tracking.start_s, 0.2, 1e-15);
+  EXPECT_NEAR(m.tracking.run_time_s, 0.3, 1e-12);
+  EXPECT_NEAR(m.tracking.d_traj.mean, 0.006, 1e-12);
+  EXPECT_NEAR(m.tracking.d_traj_curve.mean, 0.002, 1e-12);
+  EXPECT_NEAR(m.tracking.clearance_true.min, 0.009, 1e-15);
+  EXPECT_EQ(m.tracking.ticks_below_d_safe_true, 1u);
+  EXPECT_EQ(m.approach.ticks_below_d_safe_true, 0u);
+  // Model error over the 4 ticks within 30 mm of the true surface: 1, 2, 0, 3 mm.
+  EXPECT_EQ(m.model_error.n, 4u);
+  EXPECT_NEAR(m.model_error.mean, 0.0015, 1e-12);
+  EXPECT_NEAR(m.model_error.max, 0.003, 1e-12);
+  EXPECT_NEAR(m.model_error.p95, 0.002 + 0.85 * 0.001, 1e-12);  // type 7 at 0.95 * 3 = 2.85
+  EXPECT_EQ(m.levels_seen, (std::vector<std::string>{"slow", "fast", "super-fast"}));
+  const json j = m.to_json();
+  EXPECT_NEAR(j["tracking"]["d_traj_mm"].get<double>(), 6.0, 1e-9);
+  EXPECT_NEAR(j["approach"]["run_time_s"].get<double>(), 0.2, 1e-12);
+  EXPECT_NEAR(j["model_error_at_tool_mm"].get<double>(), 1.5, 1e-9);
+  EXPECT_EQ(j["levels_seen"].size(), 3u);
+
+  // A run that never reaches its first target is all approach.
+  const fe::RunLog full = phased_run();
+  fe::RunLog stuck(full.info());
+  for (const auto& t : full.ticks())
+    if (t.target_index == 0) stuck.add(t);
+  fe::RunEnd end;
+  end.termination = fe::Termination::Timeout;
+  end.run_time_s = 9.0;
+  stuck.finish(end);
+  const auto s = stuck.metrics();
+  EXPECT_FALSE(s.reached_first_target);
+  EXPECT_EQ(s.tracking.n_points, 0u);
+  EXPECT_NEAR(s.approach.run_time_s, 9.0, 1e-12);
+  EXPECT_TRUE(s.to_json()["tracking"]["d_traj_mm"].is_null());
+}
+
+TEST(StudySummary, ChecksSayReproducedNotReproducedOrContradicted) {
+  fe::StudySummary summary({"dynamic-slow", "dynamic-fast", "dynamic-mixed"});
+  // slow: ours 1 mm lower (reproduced); fast: the same up to noise (not reproduced); mixed: ours
+  // 1 mm higher (contradicted). Run times: ours 1 s shorter everywhere.
+  const double jitter[] = {0.0002, -0.0001, 0.0003, -0.0002, 0.0001, -0.0003};
+  for (int run = 1; run <= 6; ++run) {
+    const double j = jitter[run - 1];
+    summary.add(tracked("dynamic-slow", fe::Method::Ours, run, 0.015 + j, 10.0 + j * 1e3));
+    summary.add(tracked("dynamic-slow", fe::Method::Ryden, run, 0.016 - j, 11.0 - j * 1e3));
+    summary.add(tracked("dynamic-fast", fe::Method::Ours, run, 0.016 + j, 10.0 + j * 1e3));
+    summary.add(tracked("dynamic-fast", fe::Method::Ryden, run, 0.016 + jitter[(run + 2) % 6], 11.0 - j * 1e3));
+    summary.add(tracked("dynamic-mixed", fe::Method::Ours, run, 0.017 + j, 10.0 + j * 1e3, run == 2 ? 5 : 0));
+    summary.add(tracked("dynamic-mixed", fe::Method::Ryden, run, 0.016 - j, 11.0 - j * 1e3));
+  }
+  const json j = summary.to_json();
+  const auto& sc = j["scenarios"];
+  const json* slow = find_check(sc["dynamic-slow"]["checks"], "d_traj");
+  const json* fast = find_check(sc["dynamic-fast"]["checks"], "d_traj");
+  const json* mixed = find_check(sc["dynamic-mixed"]["checks"], "d_traj");
+  ASSERT_TRUE(slow && fast && mixed);
+  EXPECT_EQ((*slow)["status"], "reproduced");
+  EXPECT_EQ((*fast)["status"], "not_reproduced");
+  EXPECT_EQ((*mixed)["status"], "contradicted");
+  for (const json* c : {slow, fast, mixed}) {
+    for (const char* key : {"claim", "status", "effect", "ci95", "p"}) EXPECT_TRUE(c->contains(key)) << key;
+    const double effect = (*c)["effect"].get<double>();
+    const auto ci = (*c)["ci95"];
+    ASSERT_EQ(ci.size(), 2u);
+    EXPECT_LT(ci[0].get<double>(), effect);
+    EXPECT_GT(ci[1].get<double>(), effect);
+    EXPECT_EQ((*c)["n_ours"], 6);
+  }
+  EXPECT_NEAR((*slow)["effect"].get<double>(), -1.0, 1e-9);  // mm
+  EXPECT_LT((*slow)["p"].get<double>(), 0.05);
+  EXPECT_LT((*slow)["ci95"][1].get<double>(), 0.0);  // the interval excludes 0 exactly when p < 0.05
+  EXPECT_GE((*fast)["p"].get<double>(), 0.05);
+  EXPECT_LT((*fast)["ci95"][0].get<double>(), 0.0);
+  EXPECT_GT((*fast)["ci95"][1].get<double>(), 0.0);
+  EXPECT_GT((*mixed)["effect"].get<double>(), 0.0);
+  // Dynamic scenarios check the run time (ours 1 s shorter: reproduced), not d_phantom.
+  const json* time = find_check(sc["dynamic-slow"]["checks"], "run_time");
+  ASSERT_TRUE(time);
+  EXPECT_EQ((*time)["status"], "reproduced");
+  EXPECT_EQ((*time)["unit"], "s");
+  EXPECT_EQ(find_check(sc["dynamic-slow"]["checks"], "d_phantom"), nullptr);
+  // Safety: a tick below d_safe on the true surface is a failed check, never an omitted one.
+  const json* safe_mixed = find_check(sc["dynamic-mixed"]["checks"], "ticks_below_d_safe_true", "ours");
+  const json* safe_slow = find_check(sc["dynamic-slow"]["checks"], "ticks_below_d_safe_true", "ryden");
+  ASSERT_TRUE(safe_mixed && safe_slow);
+  EXPECT_EQ((*safe_mixed)["status"], "failed");
+  EXPECT_EQ((*safe_mixed)["effect"], 5);
+  EXPECT_EQ((*safe_slow)["status"], "passed");
+  // One run per method cannot be tested across runs: untestable, with no effect or p.
+  fe::StudySummary one;
+  one.add(tracked("static", fe::Method::Ours, 1, 0.008, 5.0));
+  one.add(tracked("static", fe::Method::Ryden, 1, 0.009, 6.0));
+  const json o = one.to_json()["scenarios"]["static"]["checks"];
+  const json* st = find_check(o, "d_traj");
+  ASSERT_TRUE(st);
+  EXPECT_EQ((*st)["status"], "untestable");
+  EXPECT_TRUE((*st)["p"].is_null());
+  EXPECT_NE(find_check(o, "d_phantom"), nullptr);  // static checks d_phantom (Sec. IV-A) ...
+  EXPECT_EQ(find_check(o, "run_time"), nullptr);   // ... and not the run time
+}
+
+TEST(StudySummary, RydenIsChargedNoRegistrationAndItsUncappedCost) {
+  fe::StudySummary summary;
+  for (auto m : {fe::Method::Ours, fe::Method::Ryden}) {
+    fe::RunInfo info;
+    info.scenario = "dynamic-fast";
+    info.method = m;
+    info.fpfh_s = m == fe::Method::Ours ? 0.010 : fe::kNotMeasured;
+    fe::RunLog log(info);
+    for (int k = 0; k < 4; ++k) {
+      fe::TickRecord t;
+      t.t_s = 0.001 * k;
+      t.ac_eval_s = m == fe::Method::Ours ? 5e-6 : 2e-6;  // Rydén: the loop's capped evaluation
+      t.registration_s = k == 0 ? 0.002 : fe::kNotMeasured;  // Rydén's runs register too (the reference)
+      if (m == fe::Method::Ryden && k % 2 == 0) t.ac_eval_uncapped_s = k == 0 ? 1e-4 : 3e-4;
+      if (m == fe::Method::Ryden && k == 0) t.cloud_prep_s = 5e-5;
+      log.add(t);
+    }
+    fe::RunEnd end;
+    end.termination = fe::Termination::Completed;
+    end.run_time_s = 0.004;
+    log.finish(end);
+    summary.add(log);
+  }
+  const json c = summary.to_json()["costs"];
+  EXPECT_NEAR(c["ours"]["registration_ms_mean"].get<double>(), 2.0, 1e-12);
+  EXPECT_NEAR(c["ours"]["fpfh_ms"].get<double>(), 10.0, 1e-12);
+  EXPECT_NEAR(c["ours"]["frequency_hz"].get<double>(), 1.0 / (0.002 + 5e-6), 1e-6);
+  EXPECT_TRUE(c["ryden"]["registration_ms_mean"].is_null());
+  EXPECT_TRUE(c["ryden"]["fpfh_ms"].is_null());
+  EXPECT_NEAR(c["ryden"]["ac_eval_ms_mean"].get<double>(), 0.2, 1e-12);  // the uncapped samples
+  EXPECT_NEAR(c["ryden"]["ac_eval_capped_ms_mean"].get<double>(), 0.002, 1e-12);
+  EXPECT_NEAR(c["ryden"]["cloud_prep_ms_mean"].get<double>(), 0.05, 1e-12);
+  EXPECT_NEAR(c["ryden"]["ac_eval_ms_max"].get<double>(), 0.3, 1e-12);
+  EXPECT_EQ(c["ryden"]["ac_evaluations_sampled"], 2);
+  // The paper's frequency with the uncapped evaluation and no registration: 1 / 0.2 ms.
+  EXPECT_NEAR(c["ryden"]["frequency_hz"].get<double>(), 5000.0, 1e-6);
+  EXPECT_NEAR(c["ryden"]["frequency_capped_hz"].get<double>(), 5e5, 1e-3);
 }

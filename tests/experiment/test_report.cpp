@@ -49,9 +49,10 @@ fs::path fresh_dir(const std::string& name) {
 const std::vector<std::string> kFigures{
     "fig5_static_trajectories.png", "fig6_static_boxplots.png",   "fig7_mixed_run4_trajectories.png",
     "fig8_d_phantom_levels.png",    "fig9_d_traj_levels.png",     "fig10_ryden_guidance.png",   "fig11_ac_eval_time.png",
-    "extra_clearance_true.png",     "extra_ac_time_hist.png",     "extra_timeseries_mixed.png"};
+    "extra_clearance_true.png",     "extra_ac_time_hist.png",     "extra_timeseries_mixed.png",
+    "fig12_ryden_eval_cost.png"};
 const std::vector<std::string> kTables{"table1_cost.html", "table2_ours_times.html", "table3_ryden_times.html",
-                                       "table_tracking_safety.html"};
+                                       "table_tracking_safety.html", "table_tracking_phase.html"};
 
 }  // namespace
 
@@ -159,7 +160,7 @@ TEST(Report, PaperLoopReplayBesideTheStudyIsShownWithItsChecks) {
   const auto at = index.find("The paper's loop replayed");
   ASSERT_NE(at, std::string::npos);
   EXPECT_NE(index.find("href='paper-loop/index.html'"), std::string::npos);
-  EXPECT_NE(index.find("run time ours", at), std::string::npos);   // the replay's own checks follow
+  EXPECT_NE(index.find("tracking run time", at), std::string::npos);   // the replay's own checks follow
   EXPECT_EQ(index.find("not the same realisation"), std::string::npos);
   // A replay run with another seed is flagged.
   std::ofstream(dir / "paper-loop" / "config.yaml") << "seed: 7\n";

@@ -184,3 +184,44 @@ TEST(Statistics, SignificanceLabelsFollowThePaper) {
   EXPECT_EQ(fe::significance_label(0.05), "n.s.");
   EXPECT_EQ(fe::significance_label(std::numeric_limits<double>::quiet_NaN()), "n/a");
 }
+
+TEST(Statistics, CriticalValuesIntervalsAndCheckStatus) {
+  // Student t critical values (two-sided 5 %), textbook tables / scipy.stats.t.ppf(0.975, df).
+  EXPECT_NEAR(fe::student_t_critical(1.0), 12.706204736, 1e-6);
+  EXPECT_NEAR(fe::student_t_critical(10.0), 2.228138852, 1e-8);
+  EXPECT_NEAR(fe::student_t_critical(30.0), 2.042272456, 1e-8);
+  EXPECT_NEAR(fe::student_t_critical(1e7), 1.959964, 1e-5);
+  EXPECT_NEAR(fe::student_t_critical(10.0, 0.01), 3.169272667, 1e-7);
+  EXPECT_TRUE(std::isnan(fe::student_t_critical(0.0)));
+  EXPECT_TRUE(std::isnan(fe::student_t_critical(5.0, 1.5)));
+  // The interval is diff +/- t* se, and excludes 0 exactly when p < 0.05.
+  const std::vector<double> a{1.0, 1.2, 0.9, 1.1, 1.0}, b{1.5, 1.6, 1.4, 1.7, 1.5};
+  const auto r = fe::welch_t_test(a, b);
+  ASSERT_TRUE(r.ok());
+  const auto ci = fe::mean_difference_ci(r);
+  const double half = fe::student_t_critical(r.df) * r.se;
+  EXPECT_NEAR(ci.lo, r.mean1 - r.mean2 - half, 1e-12);
+  EXPECT_NEAR(ci.hi, r.mean1 - r.mean2 + half, 1e-12);
+  EXPECT_LT(ci.hi, 0.0);
+  EXPECT_LT(r.p, 0.05);
+  // The claim "a < b" is reproduced, "a > b" contradicted; noise alone is not reproduced.
+  EXPECT_EQ(fe::check_status(r, -1), fe::CheckStatus::Reproduced);
+  EXPECT_EQ(fe::check_status(r, +1), fe::CheckStatus::Contradicted);
+  const std::vector<double> c{1.0, 1.3, 0.8, 1.2, 1.05};
+  const auto n = fe::welch_t_test(a, c);
+  EXPECT_GE(n.p, 0.05);
+  EXPECT_EQ(fe::check_status(n, -1), fe::CheckStatus::NotReproduced);
+  const auto nci = fe::mean_difference_ci(n);
+  EXPECT_LT(nci.lo, 0.0);
+  EXPECT_GT(nci.hi, 0.0);
+  const std::vector<double> one{1.0};
+  const auto u = fe::welch_t_test(one, b);
+  EXPECT_EQ(fe::check_status(u, -1), fe::CheckStatus::Untestable);
+  EXPECT_TRUE(std::isnan(fe::mean_difference_ci(u).lo));
+  EXPECT_EQ(fe::to_string(fe::CheckStatus::NotReproduced), "not_reproduced");
+  // The paired test has a standard error too.
+  const auto pr = fe::paired_t_test(a, b);
+  ASSERT_TRUE(pr.ok());
+  EXPECT_GT(pr.se, 0.0);
+  EXPECT_NEAR(pr.t, (pr.mean1 - pr.mean2) / pr.se, 1e-9);
+}

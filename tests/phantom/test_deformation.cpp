@@ -1,6 +1,8 @@
 // Tests of the respiratory deformation model and the deformation-range measurement.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -179,6 +181,43 @@ TEST(Deformation, MixedScheduleStepsSlowFastSuperFast) {
   const double mixed_sf = measure_deformation_range(d, mc).range;
   const double sf = measure_deformation_range(Deformation(rest, level_config(Level::SuperFast))).range;
   EXPECT_NEAR(mixed_sf, sf, 1e-9);
+}
+
+TEST(Deformation, MixedOnRequestSwitchesAtTheNextRestPhaseAndStaysContinuous) {
+  const auto& rest = test::phantom(20000);
+  DeformationConfig c = level_config(Level::Mixed);
+  c.mixed_segment_s = 0.0;  // switches only on request (the study: by progress along the trajectory)
+  Deformation d(rest, c);
+  EXPECT_EQ(d.level_at(1000.0), Level::Slow);  // nothing requested: slow for ever
+  EXPECT_EQ(d.switch_times()[0], std::numeric_limits<double>::infinity());
+  // Slow is 1 Hz: a request at 3.3 s takes effect at the rest phase at 4 s.
+  EXPECT_NEAR(d.request_level(Level::Fast, 3.3), 4.0, 1e-12);
+  EXPECT_NEAR(d.request_level(Level::Fast, 3.9), 4.0, 1e-12);  // already scheduled: unchanged
+  EXPECT_EQ(d.level_at(3.999), Level::Slow);
+  EXPECT_EQ(d.level_at(4.0), Level::Fast);
+  // Fast is 1.5 Hz from 4 s: at 7.2 s it has run 4.8 cycles, so the next rest is 0.2 / 1.5 s later.
+  const double t2 = d.request_level(Level::SuperFast, 7.2);
+  EXPECT_NEAR(t2, 7.2 + 0.2 / 1.5, 1e-12);
+  EXPECT_EQ(d.level_at(t2 - 1e-6), Level::Fast);
+  EXPECT_EQ(d.level_at(t2), Level::SuperFast);
+  // Continuous surface at both switches (the profile is 0 there), and every level's amplitude reached.
+  for (const double ts : {4.0, t2}) {
+    EXPECT_NEAR(d.scale_at(ts - 1e-9), d.scale_at(ts + 1e-9), 1e-9);
+    EXPECT_NEAR(d.scale_at(ts), 0.0, 1e-12);
+  }
+  double peak_fast = 0.0, peak_super = 0.0;
+  for (double t = 4.0; t < t2; t += 1e-4) peak_fast = std::max(peak_fast, d.scale_at(t));
+  for (double t = t2; t < t2 + 1.0; t += 1e-4) peak_super = std::max(peak_super, d.scale_at(t));
+  EXPECT_NEAR(peak_fast, kAmplitudeFast, 1e-5 * kAmplitudeFast);
+  EXPECT_NEAR(peak_super, kAmplitudeSuperFast, 1e-5 * kAmplitudeSuperFast);
+  // Super fast asked first schedules both, fast for one cycle; only the mixed level takes requests.
+  Deformation e(rest, c);
+  const double te = e.request_level(Level::SuperFast, 2.5);
+  EXPECT_NEAR(e.switch_times()[0], 3.0, 1e-12);
+  EXPECT_NEAR(te, 3.0 + 1.0 / 1.5, 1e-12);  // one whole fast cycle
+  EXPECT_THROW((void)e.request_level(Level::Slow, 5.0), std::invalid_argument);
+  Deformation f(rest, level_config(Level::Fast));
+  EXPECT_THROW((void)f.request_level(Level::SuperFast, 1.0), std::invalid_argument);
 }
 
 TEST(Deformation, InspirationAndExpirationAreStaticOppositeStates) {

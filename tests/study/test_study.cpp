@@ -279,3 +279,62 @@ TEST_F(StudyTest, MotionPredictionReducesTheModelError) {
   EXPECT_LT(e_pred, 0.85 * e_stale);
   EXPECT_EQ(pred.log->metrics().violations_true_surface, 0u);
 }
+
+// The mixed level by progress: every run goes slow -> fast -> super fast, at a third and two thirds
+// of its targets, whatever its speed; the switch waits for a rest phase of the pump.
+TEST_F(StudyTest, MixedRunsGoSlowFastSuperFastByProgress) {
+  for (const auto m : {experiment::Method::Ours, experiment::Method::Ryden}) {
+    const auto o = run("dynamic-mixed", m);
+    const auto& ticks = o.log->ticks();
+    ASSERT_GT(ticks.size(), 100u);
+    const auto metrics = o.log->metrics();
+    ASSERT_EQ(metrics.end.termination, experiment::Termination::Completed) << metrics.end.reason;
+    EXPECT_EQ(metrics.levels_seen, (std::vector<std::string>{"slow", "fast", "super-fast"}));
+    int first_fast = -1, first_super = -1;
+    for (std::size_t i = 0; i < ticks.size(); ++i) {
+      if (i > 0) {
+        ASSERT_GE(ticks[i].level, ticks[i - 1].level) << "levels out of order at tick " << i;
+      }
+      if (ticks[i].level == 2 && first_fast < 0) first_fast = static_cast<int>(i);
+      if (ticks[i].level == 3 && first_super < 0) first_super = static_cast<int>(i);
+    }
+    ASSERT_GE(first_fast, 0);
+    ASSERT_GT(first_super, first_fast);
+    // Never before a third (two thirds) of the 72 targets, and at most one slow (fast) cycle later.
+    EXPECT_GE(ticks[first_fast].target_index, 24);
+    EXPECT_GE(ticks[first_super].target_index, 48);
+    auto first_at = [&](int target) {
+      for (const auto& t : ticks)
+        if (t.target_index >= target) return t.t_s;
+      return -1.0;
+    };
+    EXPECT_LE(ticks[first_fast].t_s - first_at(24), 1.0 + 1e-9);          // slow: 1 Hz
+    EXPECT_LE(ticks[first_super].t_s - first_at(48), 1.0 / 1.5 + 1e-9);  // fast: 1.5 Hz
+    // The surface is at rest at each switch (the profile starts a cycle): no jump in the truth.
+    EXPECT_LT(ticks[first_fast].deform_s, 0.01);
+    EXPECT_LT(ticks[first_super].deform_s, 0.01);
+  }
+}
+
+// Rydén's uncapped cost is sampled beside the loop and charged in the cost table; ours is not.
+TEST_F(StudyTest, RydenUncappedEvaluationsAreSampledBesideTheLoop) {
+  study::RunOptions opt;
+  opt.max_sim_time = 3.0;
+  const auto r = run("dynamic-fast", experiment::Method::Ryden, opt);
+  std::size_t sampled = 0, prep = 0, ticks = 0;
+  for (const auto& t : r.log->ticks()) {
+    ++ticks;
+    if (std::isfinite(t.ac_eval_uncapped_s)) {
+      ++sampled;
+      EXPECT_GE(t.proxy_iterations_uncapped, 1u);
+    }
+    if (std::isfinite(t.cloud_prep_s)) ++prep;
+    EXPECT_LE(t.proxy_iterations, 200u);
+  }
+  EXPECT_NEAR(static_cast<double>(sampled), static_cast<double>(ticks) / 10.0, 2.0);
+  EXPECT_GT(prep, 10u);  // one per camera frame
+  EXPECT_EQ(r.log->info().proxy_max_iterations, 200u);
+  const auto o = run("dynamic-fast", experiment::Method::Ours, opt);
+  for (const auto& t : o.log->ticks()) ASSERT_FALSE(std::isfinite(t.ac_eval_uncapped_s));
+  EXPECT_GT(o.log->info().fpfh_s, 0.0) << "the initial round's FPFH time is recorded";
+}

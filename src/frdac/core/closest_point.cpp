@@ -76,6 +76,19 @@ double closest_point_segment_param(const Vec3& p, const Vec3& p0, const Vec3& p1
   return segment_param(p, p0, d, d.squaredNorm());
 }
 
+double distance_to_closed_polyline(const Vec3& p, std::span<const Vec3> ring) {
+  if (ring.empty()) return std::numeric_limits<double>::infinity();
+  if (ring.size() == 1) return (p - ring[0]).norm();
+  double best2 = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < ring.size(); ++k) {
+    const Vec3& a = ring[k];
+    const Vec3& b = ring[(k + 1) % ring.size()];
+    const double s = closest_point_segment_param(p, a, b);
+    best2 = std::min(best2, (p - (a + s * (b - a))).squaredNorm());
+  }
+  return std::sqrt(best2);
+}
+
 PointTriangleResult closest_point_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 ab = b - a, ac = c - a, bc = c - b;
   const TriangleShape shape = triangle_shape(ab, ac, bc);

@@ -15,6 +15,8 @@
 
 #include <Eigen/Geometry>  // cross(): declared by Eigen/Core but defined here (link error otherwise)
 
+#include <span>
+
 #include "frdac/core/types.hpp"
 
 namespace frdac {
@@ -52,5 +54,9 @@ struct SegmentTriangleResult {
 
 /// Closest point on segment [p0, p1] to p; returns the parameter in [0, 1].
 [[nodiscard]] double closest_point_segment_param(const Vec3& p, const Vec3& p0, const Vec3& p1);
+
+/// Distance [m] from p to the closed polygon through `ring` (segments ring[k] -> ring[k+1] and
+/// last -> first). O(n), no allocation. Empty -> +inf; one point -> the point distance.
+[[nodiscard]] double distance_to_closed_polyline(const Vec3& p, std::span<const Vec3> ring);
 
 }  // namespace frdac

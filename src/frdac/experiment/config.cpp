@@ -1,5 +1,6 @@
 #include "frdac/experiment/config.hpp"
 
+#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -285,6 +286,7 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
     read_level(s, "slow", c.deformation.slow);
     read_level(s, "fast", c.deformation.fast);
     read_level(s, "super-fast", c.deformation.super_fast);
+    s.read_choice("mixed_switch", c.deformation.mixed_switch, {"progress", "time"});
     s.read("mixed_segment_s", c.deformation.mixed_segment_s);
   });
   section(r, "registration", [&](MapReader& s) {
@@ -295,6 +297,7 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
     s.read("fpfh_first_round_only", c.registration.fpfh_first_round_only);
     s.read("affine_refinement", c.registration.affine_refinement);
     s.read("nonrigid", c.registration.nonrigid);
+    s.read("dense_refinement", c.registration.dense_refinement);
   });
   section(r, "ours", [&](MapReader& s) {
     s.read("dibs_stretch_factor", c.ours.dibs_stretch_factor);
@@ -313,6 +316,8 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
     s.read("stiffness_n_per_m", c.ryden.stiffness);
     s.read("d_safe_m", c.ryden.d_safe);
     s.read("cloud_points", c.ryden.cloud_points);
+    s.read("max_iterations", c.ryden.max_iterations);
+    s.read("uncapped_sample_every", c.ryden.uncapped_sample_every);
   });
   section(r, "controller", [&](MapReader& s) {
     s.read("compliance", c.controller.compliance);
@@ -359,6 +364,8 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
     s.read("paper_faithful_single_loop", c.loop.paper_faithful_single_loop);
     s.read("single_loop_period_ours_s", c.loop.single_loop_period_ours);
     s.read("single_loop_period_ryden_s", c.loop.single_loop_period_ryden);
+    s.read("single_loop_periods_from", c.loop.single_loop_periods_from);
+    s.read("supervisor", c.loop.supervisor);
   });
   r.finish();
   if (std::string why = validate(c); !why.empty()) throw ConfigError(origin + ": " + why);
@@ -467,7 +474,7 @@ std::optional<ScenarioConfig> builtin_scenario(std::string_view name) {
     s.reference = "ref1";
     s.d_n = 0.01;
     s.epsilon = 0.008;
-    s.runs = 1;
+    s.runs = 0;  // runs_per_level: per-run means make the static checks testable (the paper: one trial)
     return s;
   }
   s.reference = "ref2";
@@ -551,6 +558,8 @@ std::string validate(const StudyConfig& c) {
     k.non_negative(std::string("deformation.") + name + ".magnitude_m", lv->magnitude);
     k.positive(std::string("deformation.") + name + ".frequency_hz", lv->frequency_hz);
   }
+  k.require(c.deformation.mixed_switch == "progress" || c.deformation.mixed_switch == "time", "deformation.mixed_switch",
+            c.deformation.mixed_switch, "is not one of: progress, time");
   k.positive("deformation.mixed_segment_s", c.deformation.mixed_segment_s);
   k.positive("registration.n_m", c.registration.n_m);
   k.positive("registration.n_s", c.registration.n_s);
@@ -570,6 +579,9 @@ std::string validate(const StudyConfig& c) {
   k.positive("ryden.stiffness_n_per_m", c.ryden.stiffness);
   k.positive("ryden.d_safe_m", c.ryden.d_safe);
   k.positive("ryden.cloud_points", c.ryden.cloud_points);
+  k.positive("ryden.max_iterations", c.ryden.max_iterations);
+  k.require(c.ryden.uncapped_sample_every >= 0, "ryden.uncapped_sample_every", std::to_string(c.ryden.uncapped_sample_every),
+            "must be >= 0");
   for (std::size_t i = 0; i < 3; ++i) {
     k.positive("controller.compliance[" + std::to_string(i) + "]", c.controller.compliance[i]);
   }
@@ -657,7 +669,8 @@ std::string to_yaml(const StudyConfig& c) {
     w.num(2, "magnitude_m", lv->magnitude, "[m] measured surface-distance range");
     w.num(2, "frequency_hz", lv->frequency_hz, "[Hz] pump rate");
   }
-  w.num(1, "mixed_segment_s", c.deformation.mixed_segment_s, "[s] per slow/fast/super-fast segment");
+  w.str(1, "mixed_switch", c.deformation.mixed_switch, "progress (thirds of the targets) | time (mixed_segment_s)");
+  w.num(1, "mixed_segment_s", c.deformation.mixed_segment_s, "[s] mixed_switch: time: per slow / fast segment");
   w.line(0, "registration", "", "");
   w.num(1, "n_m", c.registration.n_m, "camera cloud downsample count");
   w.num(1, "n_s", c.registration.n_s, "model cloud downsample count");
@@ -666,6 +679,7 @@ std::string to_yaml(const StudyConfig& c) {
   w.flag(1, "fpfh_first_round_only", c.registration.fpfh_first_round_only, "reuse correspondences");
   w.flag(1, "affine_refinement", c.registration.affine_refinement, "12-dof affine after the similarity (beyond the paper)");
   w.flag(1, "nonrigid", c.registration.nonrigid, "BCPD++ non-rigid field per frame (beyond the paper)");
+  w.flag(1, "dense_refinement", c.registration.dense_refinement, "dense similarity ICP after each frame's robust solve (beyond the paper)");
   w.line(0, "ours", "", "");
   w.num(1, "dibs_stretch_factor", c.ours.dibs_stretch_factor, "");
   w.num(1, "ctg_radius_m", c.ours.ctg_radius, "[m]");
@@ -682,6 +696,8 @@ std::string to_yaml(const StudyConfig& c) {
   w.num(1, "stiffness_n_per_m", c.ryden.stiffness, "[N/m]");
   w.num(1, "d_safe_m", c.ryden.d_safe, "[m]");
   w.num(1, "cloud_points", c.ryden.cloud_points, "downsampled cloud size");
+  w.num(1, "max_iterations", c.ryden.max_iterations, "proxy iterations per evaluation in the loop (real-time cap)");
+  w.num(1, "uncapped_sample_every", c.ryden.uncapped_sample_every, "ticks between timed uncapped evaluations; 0 = never");
   w.line(0, "controller", "", "");
   w.line(1, "compliance",
          "[" + fmt_double(c.controller.compliance[0]) + ", " + fmt_double(c.controller.compliance[1]) + ", " +
@@ -725,6 +741,8 @@ std::string to_yaml(const StudyConfig& c) {
   w.flag(1, "paper_faithful_single_loop", c.loop.paper_faithful_single_loop, "");
   w.num(1, "single_loop_period_ours_s", c.loop.single_loop_period_ours, "[s]");
   w.num(1, "single_loop_period_ryden_s", c.loop.single_loop_period_ryden, "[s]");
+  w.str(1, "single_loop_periods_from", c.loop.single_loop_periods_from, "summary.json whose measured costs set the periods; empty = as above");
+  w.flag(1, "supervisor", c.loop.supervisor, "safety supervisor (hold / stop / retreat; beyond the paper)");
   return w.text();
 }
 
@@ -733,6 +751,50 @@ void save_yaml(const StudyConfig& config, const std::string& path) {
   if (!out) throw ConfigError(path + ": cannot write the study config file");
   out << to_yaml(config);
   if (!out) throw ConfigError(path + ": write failed");
+}
+
+LoopPeriods resolve_loop_periods(StudyConfig& c) {
+  LoopPeriods lp;
+  lp.ours_s = lp.ours_measured_s = c.loop.single_loop_period_ours;
+  lp.ryden_s = lp.ryden_measured_s = c.loop.single_loop_period_ryden;
+  const std::string& path = c.loop.single_loop_periods_from;
+  if (path.empty()) return lp;
+  const std::string where = "loop.single_loop_periods_from '" + path + "'";
+  std::ifstream in(path);
+  if (!in) throw ConfigError(where + ": cannot open the file");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    throw ConfigError(where + ": not a JSON file: " + e.what());
+  }
+  auto number = [&](const char* method, const char* key, bool optional) -> double {
+    const auto* costs = j.contains("costs") && j["costs"].is_object() ? &j["costs"] : nullptr;
+    if (!costs || !costs->contains(method) || !(*costs)[method].is_object())
+      throw ConfigError(where + ": has no costs." + method + " (run the study first)");
+    const auto& m = (*costs)[method];
+    if (!m.contains(key) || m[key].is_null()) {
+      if (optional) return 0.0;
+      throw ConfigError(where + ": costs." + method + "." + key + " is missing");
+    }
+    if (!m[key].is_number()) throw ConfigError(where + ": costs." + method + "." + key + " is not a number");
+    const double v = m[key].get<double>();
+    if (!std::isfinite(v) || v < 0.0)
+      throw ConfigError(where + ": costs." + method + "." + key + " = " + fmt_double(v) + " is not a finite cost >= 0");
+    return v;
+  };
+  // Each method's loop iteration costs what it really does: ours registers and evaluates the mesh;
+  // Rydén prepares the cloud (downsample + k-d tree) and runs the uncapped proxy.
+  lp.ours_measured_s = 1e-3 * (number("ours", "registration_ms_mean", false) + number("ours", "ac_eval_ms_mean", false));
+  lp.ryden_measured_s = 1e-3 * (number("ryden", "cloud_prep_ms_mean", true) + number("ryden", "ac_eval_ms_mean", false));
+  const double dt = c.loop.world_dt;
+  if (!(dt > 0.0)) throw ConfigError("loop.world_dt_s must be > 0");
+  auto whole_steps = [&](double period) { return dt * std::max(1.0, std::ceil(period / dt - 1e-9)); };
+  lp.ours_s = c.loop.single_loop_period_ours = whole_steps(lp.ours_measured_s);
+  lp.ryden_s = c.loop.single_loop_period_ryden = whole_steps(lp.ryden_measured_s);
+  lp.source = "measured";
+  lp.from = path;
+  return lp;
 }
 
 const ScenarioConfig* find_scenario(const StudyConfig& config, std::string_view name) {
@@ -791,7 +853,11 @@ bool operator==(const StudyConfig& a, const StudyConfig& b) {
          a.phantom.triangles == b.phantom.triangles && a.deformation.profile == b.deformation.profile &&
          lv_eq(a.deformation.slow, b.deformation.slow) && lv_eq(a.deformation.fast, b.deformation.fast) &&
          lv_eq(a.deformation.super_fast, b.deformation.super_fast) &&
-         a.deformation.mixed_segment_s == b.deformation.mixed_segment_s && r1.n_m == r2.n_m && r1.n_s == r2.n_s &&
+         a.deformation.mixed_segment_s == b.deformation.mixed_segment_s &&
+         a.deformation.mixed_switch == b.deformation.mixed_switch && r1.n_m == r2.n_m && r1.n_s == r2.n_s &&
+         r1.dense_refinement == r2.dense_refinement && a.ryden.max_iterations == b.ryden.max_iterations &&
+         a.ryden.uncapped_sample_every == b.ryden.uncapped_sample_every &&
+         a.loop.single_loop_periods_from == b.loop.single_loop_periods_from && a.loop.supervisor == b.loop.supervisor &&
          r1.fpfh_search_radius == r2.fpfh_search_radius && r1.fpfh_normal_radius == r2.fpfh_normal_radius &&
          r1.fpfh_first_round_only == r2.fpfh_first_round_only && r1.affine_refinement == r2.affine_refinement &&
          r1.nonrigid == r2.nonrigid &&

@@ -60,6 +60,9 @@ struct RegistrationConfig {
   bool affine_refinement = false;     ///< 12-dof affine after the similarity (beyond the paper; off: the paper's
                                       ///< TEASER++ similarity, steadier frame to frame on a one-sided view) [R]
   bool nonrigid = false;              ///< BCPD++ field per frame after the tracker; the mesh and the reference follow it [R]
+  /// true (beyond the paper): every frame's robust re-solve on the reused pairs is refined by dense
+  /// similarity ICP on the whole visible surface; false: the robust solver's answer is the model (the paper).
+  bool dense_refinement = true;
 };
 
 /// Mesh FRDAC ("ours", paper Sec. II, III-F).
@@ -83,6 +86,13 @@ struct RydenConfig {
   double stiffness = 600.0;     ///< [N/m] K [paper]
   double d_safe = 0.008;        ///< [m] safety distance [paper]: the threshold the metrics count against (the proxy keeps rf from every point)
   int cloud_points = 1000;      ///< downsampled tissue cloud size for the proxy [paper Table I]
+  /// Proxy iterations per evaluation in the study's loop (a real-time cap; the proxy carries over to
+  /// the next tick). The paper's evaluation is uncapped; see uncapped_sample_every.
+  int max_iterations = 200;
+  /// Every this many ticks of a Rydén run, the uncapped proxy (its own persistent state, the same
+  /// HIP and cloud) is evaluated beside the loop and timed: the cost the paper's Rydén has (Table I,
+  /// Fig. 12). It never drives the robot. 0 = never.
+  int uncapped_sample_every = 10;
 };
 
 /// Dissipative AC controller and hybrid force-position controller, shared by both methods
@@ -145,6 +155,14 @@ struct LoopConfig {
   bool paper_faithful_single_loop = false;
   double single_loop_period_ours = 0.023;   ///< [s] ours: registration 16 ms + AC evaluation 7 ms [paper Table I] (43.48 Hz)
   double single_loop_period_ryden = 0.028;  ///< [s] Rydén: AC evaluation 28 ms [paper Table I] (35.71 Hz)
+  /// Non-empty: a study's summary.json whose measured `costs` set the two periods above (ours:
+  /// registration + AC evaluation; Rydén: cloud preparation + uncapped AC evaluation), each rounded
+  /// up to whole world steps. Resolved by `resolve_loop_periods` before the study runs.
+  std::string single_loop_periods_from;
+  /// The safety supervisor (hold / stop / retreat on stale, failed or implausible data; beyond the
+  /// paper). false: every tick uses the newest model whatever its age (non-finite data still gives
+  /// zero force and no motion).
+  bool supervisor = true;
 };
 
 /// One deformation level of the pump (paper Sec. III-E magnitudes; rates [A]).
@@ -159,7 +177,11 @@ struct DeformationConfig {
   DeformationLevelConfig slow{0.00243, 1.0};        ///< [paper 2.43 mm; rate A]
   DeformationLevelConfig fast{0.00364, 1.5};        ///< [paper 3.64 mm; rate A]
   DeformationLevelConfig super_fast{0.00480, 2.0};  ///< [paper 4.80 mm; rate A]
-  double mixed_segment_s = 100.0;  ///< [s] duration of each slow -> fast -> super-fast segment [A]
+  /// How the mixed level moves slow -> fast -> super fast: "progress" (at a third and two thirds of
+  /// the run's targets, so every run shows all three at any speed) or "time" (mixed_segment_s each).
+  /// Either way the switch waits for the next rest phase of the profile, so the surface is continuous.
+  std::string mixed_switch = "progress";
+  double mixed_segment_s = 100.0;  ///< [s] mixed_switch: time: duration of the slow and the fast segment [A]
 };
 
 /// The phantom whose surface is protected.
@@ -178,7 +200,7 @@ struct ScenarioConfig {
   double d_n = 0.01;       ///< [m] offset of the fitted circle along its normal [paper: 1 cm / 2 cm]
   int n_full = 72;         ///< reference points [paper]
   double epsilon = 0.008;  ///< [m] target-reached radius [paper: 8 mm static / 15 mm dynamic]
-  int runs = 1;            ///< runs per method; 0 = StudyConfig::runs_per_level [paper: static 1, dynamic 4]
+  int runs = 0;            ///< runs per method; 0 = StudyConfig::runs_per_level [paper: static 1, dynamic 4]
   double d_safe_ours = 0.0;   ///< [m] override of ours.d_safe for this scenario; 0 = use ours.d_safe
   double d_safe_ryden = 0.0;  ///< [m] override of ryden.d_safe; 0 = use ryden.d_safe
   std::vector<std::uint64_t> seeds;  ///< explicit per-run seeds (size == runs); empty = derived from seed
@@ -187,7 +209,8 @@ struct ScenarioConfig {
 /// The whole study.
 struct StudyConfig {
   std::uint64_t seed = 1;     ///< base seed; per-run seeds are derived (run_seed) unless listed
-  int runs_per_level = 4;     ///< runs per method of each scenario whose `runs` is 0 [paper]
+  int runs_per_level = 12;    ///< runs per method of each scenario whose `runs` is 0 [paper: 4; 12 give the
+                              ///< Welch tests of the checks their power]
   double timeout = 180.0;     ///< [s] simulated run timeout (a run ends when all targets are reached); the simulated arm is ~10x faster than the paper's hardware runs (4-10 min) [A]
   double noise_scale = 1.0;   ///< [-] multiplies every sensor/robot noise SD [A]
   std::vector<Method> methods{Method::Ours, Method::Ryden};
@@ -240,6 +263,18 @@ void save_yaml(const StudyConfig& config, const std::string& path);
 /// Seed of run `run` (1-based) of a scenario: the listed seed, else derive_seed(seed, hash(name), run).
 /// The same for both methods, so each method sees the same phantom / noise realisation.
 [[nodiscard]] std::uint64_t run_seed(const StudyConfig& config, const ScenarioConfig& scenario, int run);
+
+/// Sets loop.single_loop_period_ours / _ryden from the `costs` of the summary.json named by
+/// loop.single_loop_periods_from (no-op when it is empty), rounded up to whole multiples of
+/// loop.world_dt. Returns a JSON-ready note of what it did. Throws ConfigError when the file is
+/// missing, unreadable or lacks the costs.
+struct LoopPeriods {
+  std::string source = "config";  ///< "config" | "measured"
+  std::string from;               ///< the summary.json used (measured)
+  double ours_s = 0.0, ryden_s = 0.0;           ///< the periods in force [s]
+  double ours_measured_s = 0.0, ryden_measured_s = 0.0;  ///< before rounding to world steps [s]
+};
+LoopPeriods resolve_loop_periods(StudyConfig& config);
 
 /// Equality of every field (exact for doubles); used by the round-trip tests.
 [[nodiscard]] bool operator==(const StudyConfig& a, const StudyConfig& b);

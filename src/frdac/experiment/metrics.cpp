@@ -1,4 +1,5 @@
 #include "frdac/experiment/metrics.hpp"
+#include "frdac/core/closest_point.hpp"
 
 #include <fmt/format.h>
 
@@ -6,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <limits>
 
@@ -34,12 +36,28 @@ std::vector<double> finite_values(const std::vector<TickRecord>& ticks, double T
   return v;
 }
 
-double point_segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
-  const Vec3 ab = b - a;
-  const double len2 = ab.squaredNorm();
-  double s = len2 > 0.0 ? (p - a).dot(ab) / len2 : 0.0;
-  s = std::clamp(s, 0.0, 1.0);
-  return (p - (a + s * ab)).norm();
+/// d_traj, the curve distance, d_phantom, the true clearance and the d_safe count over ticks [b, e).
+PhaseMetrics phase_metrics(std::span<const TickRecord> ticks, double d_safe, double start_s, double end_s) {
+  PhaseMetrics p;
+  p.n_points = ticks.size();
+  p.start_s = start_s;
+  p.run_time_s = std::max(0.0, end_s - start_s);
+  std::vector<double> traj, curve, phantom, clear;
+  traj.reserve(ticks.size());
+  for (const auto& t : ticks) {
+    traj.push_back((t.tip_R - t.target_R).norm());
+    if (std::isfinite(t.d_traj_polyline_m)) curve.push_back(t.d_traj_polyline_m);
+    if (std::isfinite(t.d_phantom_m)) phantom.push_back(t.d_phantom_m);
+    if (std::isfinite(t.clearance_true_m)) {
+      clear.push_back(t.clearance_true_m);
+      if (t.clearance_true_m < d_safe) ++p.ticks_below_d_safe_true;
+    }
+  }
+  p.d_traj = describe(traj);
+  p.d_traj_curve = describe(curve);
+  p.d_phantom = describe(phantom);
+  p.clearance_true = describe(clear);
+  return p;
 }
 
 void ensure_parent(const std::string& path) {
@@ -59,6 +77,16 @@ void write_text(const std::string& path, const std::string& text) {
 }
 
 }  // namespace
+
+std::string_view level_code_name(std::uint8_t level) {
+  switch (level) {
+    case 0: return "static";
+    case 1: return "slow";
+    case 2: return "fast";
+    case 3: return "super-fast";
+    default: return "unknown";
+  }
+}
 
 std::string_view tick_state_name(TickState s) {
   switch (s) {
@@ -108,13 +136,7 @@ double paper_frequency_hz(double mean_registration_s, double mean_ac_eval_s) {
 }
 
 double distance_to_closed_polyline(const Vec3& p, std::span<const Vec3> ref) {
-  if (ref.empty()) return kInf;
-  if (ref.size() == 1) return (p - ref[0]).norm();
-  double best = kInf;
-  for (std::size_t k = 0; k < ref.size(); ++k) {
-    best = std::min(best, point_segment_distance(p, ref[k], ref[(k + 1) % ref.size()]));
-  }
-  return best;
+  return frdac::distance_to_closed_polyline(p, ref);
 }
 
 double nearest_point_distance(const Vec3& p, std::span<const Vec3> cloud) {
@@ -189,7 +211,43 @@ RunMetrics RunLog::metrics() const {
     if (t.state == TickState::Stopped) ++m.stopped_ticks;
   }
   m.tick_interval = describe(dt);
-  m.frequency_hz = paper_frequency_hz(m.registration.n ? m.registration.mean : 0.0, m.ac_eval.n ? m.ac_eval.mean : 0.0);
+
+  // Approach (target 0) and tracking (from the first target reached on): target_index never
+  // decreases, so the first tick with index >= 1 splits the run.
+  const auto split = std::find_if(ticks_.begin(), ticks_.end(), [](const TickRecord& t) { return t.target_index >= 1; });
+  const std::size_t k = static_cast<std::size_t>(split - ticks_.begin());
+  const double t_split = split != ticks_.end() ? split->t_s : m.end.run_time_s;
+  const std::span<const TickRecord> all(ticks_);
+  m.approach = phase_metrics(all.subspan(0, k), info_.d_safe, 0.0, t_split);
+  m.tracking = phase_metrics(all.subspan(k), info_.d_safe, t_split, m.end.run_time_s);
+  m.reached_first_target = split != ticks_.end();
+
+  std::vector<double> err, unc, prep, it, it_unc;
+  for (const auto& t : ticks_) {
+    if (std::isfinite(t.clearance_true_m) && t.clearance_true_m < kModelErrorWindow && std::isfinite(t.model_clearance_m))
+      err.push_back(std::abs(t.model_clearance_m - t.clearance_true_m));
+    if (std::isfinite(t.ac_eval_uncapped_s)) {
+      unc.push_back(t.ac_eval_uncapped_s);
+      it_unc.push_back(static_cast<double>(t.proxy_iterations_uncapped));
+    }
+    if (std::isfinite(t.cloud_prep_s)) prep.push_back(t.cloud_prep_s);
+    if (info_.method == Method::Ryden && std::isfinite(t.ac_eval_s)) it.push_back(static_cast<double>(t.proxy_iterations));
+    const std::string_view level = level_code_name(t.level);
+    if (std::find(m.levels_seen.begin(), m.levels_seen.end(), level) == m.levels_seen.end())
+      m.levels_seen.emplace_back(level);
+  }
+  m.model_error = describe(err);
+  m.ac_eval_uncapped = describe(unc);
+  m.cloud_prep = describe(prep);
+  m.proxy_iterations = describe(it);
+  m.proxy_iterations_uncapped = describe(it_unc);
+
+  // Each method is charged what it does (Table I): Rydén registers nothing of its own.
+  const bool ours = info_.method == Method::Ours;
+  const double ac_mean = m.ac_eval.n ? m.ac_eval.mean : 0.0;
+  const double reg_mean = ours && m.registration.n ? m.registration.mean : 0.0;
+  m.frequency_capped_hz = paper_frequency_hz(reg_mean, ac_mean);
+  m.frequency_hz = !ours && m.ac_eval_uncapped.n ? paper_frequency_hz(0.0, m.ac_eval_uncapped.mean) : m.frequency_capped_hz;
   if (std::isfinite(m.end.haptic_rate_hz) && m.end.haptic_rate_hz > 0.0) {
     m.haptic_rate_hz = m.end.haptic_rate_hz;
   } else if (ticks_.size() >= 2) {
@@ -198,6 +256,20 @@ RunMetrics RunLog::metrics() const {
   }
   if (m.n_points > 0) m.time_per_point_s = m.end.run_time_s / static_cast<double>(m.n_points);
   return m;
+}
+
+nlohmann::json PhaseMetrics::to_json() const {
+  constexpr double mm = 1e3;
+  json j;
+  j["n_points"] = n_points;
+  j["start_s"] = start_s;
+  j["run_time_s"] = run_time_s;
+  j["d_traj_mm"] = stat(d_traj, &Description::mean, mm);
+  j["d_traj_curve_mm"] = stat(d_traj_curve, &Description::mean, mm);
+  j["d_phantom_mm"] = stat(d_phantom, &Description::mean, mm);
+  j["min_clearance_true_mm"] = stat(clearance_true, &Description::min, mm);
+  j["ticks_below_d_safe_true"] = ticks_below_d_safe_true;
+  return j;
 }
 
 nlohmann::json RunMetrics::to_json() const {
@@ -271,6 +343,32 @@ nlohmann::json RunMetrics::to_json() const {
   j["update_latency_ms_median"] = stat(update_latency, &Description::median, ms);
   j["update_latency_ms_p99"] = stat(update_latency, &Description::p99, ms);
   j["updates"] = update_latency.n;
+
+  j["approach"] = approach.to_json();
+  j["tracking"] = tracking.to_json();
+  j["reached_first_target"] = reached_first_target;
+  j["model_error_at_tool_mm"] = stat(model_error, &Description::mean, mm);
+  j["model_error_at_tool_p95_mm"] = stat(model_error, &Description::p95, mm);
+  j["model_error_at_tool_max_mm"] = stat(model_error, &Description::max, mm);
+  j["model_error_n"] = model_error.n;
+  j["levels_seen"] = levels_seen;
+  j["fpfh_model_ms"] = finite_or_null(info.fpfh_model_s * ms);
+  j["frequency_capped_hz"] = frequency_capped_hz;
+  if (info.method == Method::Ryden) {
+    j["ac_eval_uncapped_ms_mean"] = stat(ac_eval_uncapped, &Description::mean, ms);
+    j["ac_eval_uncapped_ms_median"] = stat(ac_eval_uncapped, &Description::median, ms);
+    j["ac_eval_uncapped_ms_p99"] = stat(ac_eval_uncapped, &Description::p99, ms);
+    j["ac_eval_uncapped_ms_max"] = stat(ac_eval_uncapped, &Description::max, ms);
+    j["ac_eval_uncapped_ms_min"] = stat(ac_eval_uncapped, &Description::min, ms);
+    j["ac_eval_uncapped_n"] = ac_eval_uncapped.n;
+    j["cloud_prep_ms_mean"] = stat(cloud_prep, &Description::mean, ms);
+    j["proxy_iterations_mean"] = stat(proxy_iterations, &Description::mean, 1.0);
+    j["proxy_iterations_max"] = stat(proxy_iterations, &Description::max, 1.0);
+    j["proxy_iterations_uncapped_mean"] = stat(proxy_iterations_uncapped, &Description::mean, 1.0);
+    j["proxy_iterations_uncapped_max"] = stat(proxy_iterations_uncapped, &Description::max, 1.0);
+    j["proxy_max_iterations"] = info.proxy_max_iterations;
+    j["proxy_max_iterations_uncapped"] = info.proxy_max_iterations_uncapped;
+  }
   return j;
 }
 
@@ -281,7 +379,8 @@ const std::vector<std::string_view>& csv_columns() {
       "d_traj_polyline_m", "d_phantom_m", "clearance_true_m", "below_d_safe_true", "violation",
       "ac_eval_us",   "registration_ms", "update_latency_ms", "tick_cost_us",  "force_x_n",
       "force_y_n",    "force_z_n",       "state",             "level",         "deform_s",
-      "region"};
+      "region",       "model_clearance_m", "ac_eval_uncapped_us", "proxy_iterations", "proxy_iterations_uncapped",
+      "cloud_prep_ms"};
   return cols;
 }
 
@@ -300,8 +399,10 @@ void RunLog::write_csv(const std::string& path) const {
     fmt::format_to(out, "{:.10g},{:.10g},{:.10g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},", t.d_traj_polyline_m,
                    t.d_phantom_m, t.clearance_true_m, below, t.violation ? 1 : 0, t.ac_eval_s * 1e6,
                    t.registration_s * 1e3, t.update_latency_s * 1e3, t.tick_cost_s * 1e6);
-    fmt::format_to(out, "{:.8g},{:.8g},{:.8g},{},{},{:.6g},{}\n", t.force_R.x(), t.force_R.y(), t.force_R.z(),
+    fmt::format_to(out, "{:.8g},{:.8g},{:.8g},{},{},{:.6g},{},", t.force_R.x(), t.force_R.y(), t.force_R.z(),
                    tick_state_name(t.state), static_cast<int>(t.level), t.deform_s, static_cast<int>(t.region));
+    fmt::format_to(out, "{:.10g},{:.6g},{},{},{:.6g}\n", t.model_clearance_m, t.ac_eval_uncapped_s * 1e6,
+                   t.proxy_iterations, t.proxy_iterations_uncapped, t.cloud_prep_s * 1e3);
   }
   write_text(path, std::string(buf.data(), buf.size()));
 }
@@ -391,6 +492,223 @@ json test_json(const TTestResult& r, std::string_view basis, double scale) {
 
 json p_or_null(const TTestResult& r) {
   return r.status == TestStatus::Ok || r.status == TestStatus::ZeroVariance ? json(r.p) : json(nullptr);
+}
+
+json mean_json(const std::vector<double>& v, double scale) { return v.empty() ? json(nullptr) : json(mean(v) * scale); }
+json sd_json(const std::vector<double>& v, double scale) { return v.size() < 2 ? json(nullptr) : json(sd(v) * scale); }
+
+/// Values of one per-run statistic over runs (runs where it is empty are skipped).
+std::vector<double> over_runs(const std::vector<const RunMetrics*>& runs,
+                              const std::function<const Description&(const RunMetrics&)>& d,
+                              double Description::*field = &Description::mean) {
+  std::vector<double> v;
+  for (const RunMetrics* m : runs)
+    if (const Description& x = d(*m); x.n) v.push_back(x.*field);
+  return v;
+}
+
+/// The tracking / approach split, the model error at the tool and the levels seen, per method.
+void add_phase_fields(json& mj, json& per_run, const std::vector<const RunMetrics*>& runs) {
+  constexpr double mm = 1e3;
+  const auto trk = [](const RunMetrics& m) -> const PhaseMetrics& { return m.tracking; };
+  const auto app = [](const RunMetrics& m) -> const PhaseMetrics& { return m.approach; };
+  auto phase_stat = [&](auto phase, Description PhaseMetrics::*d, double Description::*field) {
+    return over_runs(runs, [&](const RunMetrics& m) -> const Description& { return phase(m).*d; }, field);
+  };
+  std::vector<double> trk_time, app_time;
+  std::size_t below = 0, reached = 0;
+  std::vector<std::string> levels;
+  for (const RunMetrics* m : runs) {
+    if (m->reached_first_target) {
+      ++reached;
+      trk_time.push_back(m->tracking.run_time_s);
+    }
+    app_time.push_back(m->approach.run_time_s);
+    below += m->tracking.ticks_below_d_safe_true;
+    for (const auto& l : m->levels_seen)
+      if (std::find(levels.begin(), levels.end(), l) == levels.end()) levels.push_back(l);
+    per_run["tracking_d_traj_mm"].push_back(stat(m->tracking.d_traj, &Description::mean, mm));
+    per_run["tracking_d_traj_curve_mm"].push_back(stat(m->tracking.d_traj_curve, &Description::mean, mm));
+    per_run["tracking_run_time_s"].push_back(m->reached_first_target ? json(m->tracking.run_time_s) : json(nullptr));
+    per_run["approach_run_time_s"].push_back(m->approach.run_time_s);
+    per_run["model_error_at_tool_mm"].push_back(stat(m->model_error, &Description::mean, mm));
+    per_run["levels_seen"].push_back(m->levels_seen);
+  }
+  const auto trk_min = phase_stat(trk, &PhaseMetrics::clearance_true, &Description::min);
+  json t;
+  t["runs"] = reached;
+  t["d_traj_mm"] = mean_json(phase_stat(trk, &PhaseMetrics::d_traj, &Description::mean), mm);
+  t["d_traj_mm_sd"] = sd_json(phase_stat(trk, &PhaseMetrics::d_traj, &Description::mean), mm);
+  t["d_traj_curve_mm"] = mean_json(phase_stat(trk, &PhaseMetrics::d_traj_curve, &Description::mean), mm);
+  t["d_traj_curve_mm_sd"] = sd_json(phase_stat(trk, &PhaseMetrics::d_traj_curve, &Description::mean), mm);
+  t["d_phantom_mm"] = mean_json(phase_stat(trk, &PhaseMetrics::d_phantom, &Description::mean), mm);
+  t["min_clearance_true_mm"] = trk_min.empty() ? json(nullptr) : json(*std::min_element(trk_min.begin(), trk_min.end()) * mm);
+  t["ticks_below_d_safe_true"] = below;
+  t["run_time_s"] = mean_json(trk_time, 1.0);
+  t["run_time_s_sd"] = sd_json(trk_time, 1.0);
+  mj["tracking"] = std::move(t);
+  json a;
+  a["run_time_s"] = mean_json(app_time, 1.0);
+  a["d_traj_mm"] = mean_json(phase_stat(app, &PhaseMetrics::d_traj, &Description::mean), mm);
+  mj["approach"] = std::move(a);
+  const auto err = [](const RunMetrics& m) -> const Description& { return m.model_error; };
+  mj["model_error_at_tool_mm"] = mean_json(over_runs(runs, err), mm);
+  mj["model_error_at_tool_p95_mm"] = mean_json(over_runs(runs, err, &Description::p95), mm);
+  mj["levels_seen"] = levels;
+}
+
+/// A comparison of the paper: ours - Rydén over per-run values, Welch, against the claimed sign.
+json comparison_check(const std::string& claim, const std::string& metric, const std::string& unit,
+                      const std::vector<double>& ours, const std::vector<double>& ryden, int claimed_sign,
+                      double scale) {
+  const TTestResult r = welch_t_test(ours, ryden);
+  const CheckStatus status = check_status(r, claimed_sign);
+  const Interval ci = mean_difference_ci(r);
+  json j;
+  j["claim"] = claim;
+  j["metric"] = metric;
+  j["unit"] = unit;
+  j["method"] = nullptr;
+  j["status"] = std::string(to_string(status));
+  j["basis"] = "per_run_means";
+  j["n_ours"] = ours.size();
+  j["n_ryden"] = ryden.size();
+  j["mean_ours"] = ours.empty() ? json(nullptr) : json(mean(ours) * scale);
+  j["mean_ryden"] = ryden.empty() ? json(nullptr) : json(mean(ryden) * scale);
+  const bool tested = status != CheckStatus::Untestable;
+  j["effect"] = tested ? json((r.mean1 - r.mean2) * scale) : json(nullptr);
+  j["ci95"] = tested && std::isfinite(ci.lo) ? json::array({ci.lo * scale, ci.hi * scale}) : json(nullptr);
+  j["p"] = tested ? json(r.p) : json(nullptr);
+  j["test_status"] = std::string(to_string(r.status));
+  return j;
+}
+
+/// Safety on the true surface over every tick of every run: a failed check, never an omitted one.
+json safety_check(Method method, const std::vector<const RunMetrics*>& runs) {
+  std::size_t below = 0;
+  double min_clear = kInf, d_safe = 0.0;
+  for (const RunMetrics* m : runs) {
+    below += m->violations_true_surface;
+    if (m->clearance_true.n) min_clear = std::min(min_clear, m->clearance_true.min);
+    d_safe = m->info.d_safe;
+  }
+  json j;
+  j["claim"] = fmt::format("{} keeps the true clearance >= its d_safe ({:.1f} mm) on every tick", method_name(method),
+                           d_safe * 1e3);
+  j["metric"] = "ticks_below_d_safe_true";
+  j["unit"] = "ticks";
+  j["method"] = std::string(method_name(method));
+  j["status"] = runs.empty() ? "untestable" : (below == 0 ? "passed" : "failed");
+  j["basis"] = "every tick of every run";
+  j["effect"] = below;
+  j["ci95"] = nullptr;
+  j["p"] = nullptr;
+  j["runs"] = runs.size();
+  j["min_clearance_true_mm"] = std::isfinite(min_clear) ? json(min_clear * 1e3) : json(nullptr);
+  return j;
+}
+
+/// The paper's claims, per scenario (Sec. IV): tracking-phase d_traj lower for ours (static and
+/// dynamic); d_phantom lower for ours (static); run time shorter for ours (dynamic); both methods
+/// keep d_safe. The curve distance (beyond the paper) is checked in d_traj's direction.
+json scenario_checks(const std::string& scenario, const std::vector<const RunMetrics*>& ours,
+                     const std::vector<const RunMetrics*>& ryden) {
+  (void)scenario;
+  auto deforming = [](const RunMetrics* m) {
+    return std::any_of(m->levels_seen.begin(), m->levels_seen.end(), [](const std::string& l) { return l != "static"; });
+  };
+  const bool dynamic = std::any_of(ours.begin(), ours.end(), deforming) || std::any_of(ryden.begin(), ryden.end(), deforming);
+  auto trk = [](Description PhaseMetrics::*d) {
+    return [d](const RunMetrics& m) -> const Description& { return m.tracking.*d; };
+  };
+  auto trk_time = [](const std::vector<const RunMetrics*>& runs) {
+    std::vector<double> v;
+    for (const RunMetrics* m : runs)
+      if (m->reached_first_target) v.push_back(m->tracking.run_time_s);
+    return v;
+  };
+  json checks = json::array();
+  checks.push_back(comparison_check("tracking d_traj (tip to its current target): ours < Rydén", "d_traj", "mm",
+                                    over_runs(ours, trk(&PhaseMetrics::d_traj)),
+                                    over_runs(ryden, trk(&PhaseMetrics::d_traj)), -1, 1e3));
+  checks.push_back(comparison_check("tracking tip-to-reference-curve distance (beyond the paper): ours < Rydén",
+                                    "d_traj_curve", "mm", over_runs(ours, trk(&PhaseMetrics::d_traj_curve)),
+                                    over_runs(ryden, trk(&PhaseMetrics::d_traj_curve)), -1, 1e3));
+  if (!dynamic)
+    checks.push_back(comparison_check("tracking d_phantom: ours < Rydén (static, Sec. IV-A)", "d_phantom", "mm",
+                                      over_runs(ours, trk(&PhaseMetrics::d_phantom)),
+                                      over_runs(ryden, trk(&PhaseMetrics::d_phantom)), -1, 1e3));
+  else
+    checks.push_back(comparison_check("tracking run time: ours < Rydén (Tables II-III)", "run_time", "s", trk_time(ours),
+                                      trk_time(ryden), -1, 1.0));
+  if (!ours.empty()) checks.push_back(safety_check(Method::Ours, ours));
+  if (!ryden.empty()) checks.push_back(safety_check(Method::Ryden, ryden));
+  return checks;
+}
+
+/// Table I like for like, over every run of the study: each method charged what it really does.
+json costs_json(const std::vector<const RunMetrics*>& ours, const std::vector<const RunMetrics*>& ryden) {
+  constexpr double ms = 1e3;
+  const auto reg = [](const RunMetrics& m) -> const Description& { return m.registration; };
+  const auto ac = [](const RunMetrics& m) -> const Description& { return m.ac_eval; };
+  const auto unc = [](const RunMetrics& m) -> const Description& { return m.ac_eval_uncapped; };
+  const auto prep = [](const RunMetrics& m) -> const Description& { return m.cloud_prep; };
+  auto fpfh = [](const std::vector<const RunMetrics*>& runs, double RunInfo::*f) {
+    std::vector<double> v;
+    for (const RunMetrics* m : runs)
+      if (std::isfinite(m->info.*f)) v.push_back(m->info.*f);
+    return v;
+  };
+  auto max_of = [](const std::vector<double>& v) { return v.empty() ? json(nullptr) : json(*std::max_element(v.begin(), v.end()) * 1e3); };
+  auto min_of = [](const std::vector<double>& v) { return v.empty() ? json(nullptr) : json(*std::min_element(v.begin(), v.end()) * 1e3); };
+  json j;
+  {
+    json o;
+    const auto r = over_runs(ours, reg), a = over_runs(ours, ac);
+    o["runs"] = ours.size();
+    o["registration_ms_mean"] = mean_json(r, ms);
+    o["fpfh_ms"] = mean_json(fpfh(ours, &RunInfo::fpfh_s), ms);
+    o["fpfh_model_ms"] = mean_json(fpfh(ours, &RunInfo::fpfh_model_s), ms);
+    o["ac_eval_ms_mean"] = mean_json(a, ms);
+    o["ac_eval_ms_median"] = mean_json(over_runs(ours, ac, &Description::median), ms);
+    o["ac_eval_ms_p99"] = mean_json(over_runs(ours, ac, &Description::p99), ms);
+    o["frequency_hz"] = r.empty() && a.empty() ? json(nullptr)
+                                               : json(paper_frequency_hz(r.empty() ? 0.0 : mean(r), a.empty() ? 0.0 : mean(a)));
+    o["ac_model_size"] = ours.empty() ? 0 : ours.front()->info.ac_model_size;
+    o["registration_size"] = ours.empty() ? json::array({0, 0})
+                                          : json::array({ours.front()->info.registration_source,
+                                                         ours.front()->info.registration_target});
+    j["ours"] = std::move(o);
+  }
+  {
+    json y;
+    const auto u = over_runs(ryden, unc), a = over_runs(ryden, ac), p = over_runs(ryden, prep);
+    std::size_t sampled = 0;
+    for (const RunMetrics* m : ryden) sampled += m->ac_eval_uncapped.n;
+    y["runs"] = ryden.size();
+    y["registration_ms_mean"] = nullptr;
+    y["fpfh_ms"] = nullptr;
+    y["ac_eval_ms_mean"] = mean_json(u, ms);
+    y["ac_eval_ms_median"] = mean_json(over_runs(ryden, unc, &Description::median), ms);
+    y["ac_eval_ms_p99"] = mean_json(over_runs(ryden, unc, &Description::p99), ms);
+    y["ac_eval_ms_max"] = max_of(over_runs(ryden, unc, &Description::max));
+    y["ac_eval_ms_min"] = min_of(over_runs(ryden, unc, &Description::min));
+    y["ac_evaluations_sampled"] = sampled;
+    y["ac_eval_capped_ms_mean"] = mean_json(a, ms);
+    y["max_iterations_capped"] = ryden.empty() ? 0 : ryden.front()->info.proxy_max_iterations;
+    y["max_iterations_uncapped"] = ryden.empty() ? 0 : ryden.front()->info.proxy_max_iterations_uncapped;
+    y["cloud_prep_ms_mean"] = mean_json(p, ms);
+    y["frequency_hz"] = u.empty() ? json(nullptr) : json(paper_frequency_hz(0.0, mean(u)));
+    y["frequency_capped_hz"] = a.empty() ? json(nullptr) : json(paper_frequency_hz(0.0, mean(a)));
+    y["ac_model_size"] = ryden.empty() ? 0 : ryden.front()->info.ac_model_size;
+    j["ryden"] = std::move(y);
+  }
+  j["note"] = "Means over runs of per-run means, every scenario. Ours: registration (downsample + tracker) + DIBS "
+              "query. Rydén: no registration (its runs register the mesh only to move the reference, the virtual "
+              "surgeon's harness) and the uncapped proxy, sampled beside the loop; the loop itself runs the capped "
+              "variant (ac_eval_capped_ms_mean). frequency_hz = 1 / (registration + mean AC evaluation), the paper's "
+              "definition; cloud_prep_ms_mean (downsample to 1,000 points + k-d tree, once per frame) is listed apart.";
+  return j;
 }
 
 }  // namespace
@@ -498,6 +816,13 @@ nlohmann::json StudySummary::to_json() const {
       mj["haptic_rate_hz_min"] = rate.empty() ? json(nullptr) : json(*std::min_element(rate.begin(), rate.end()));
       mj["update_latency_ms_median"] = median_or_null(lat_med, ms);
       mj["d_safe_mm"] = mean_or_null(d_safe, mm);
+      std::vector<const RunMetrics*> rm;
+      for (const Entry* e : p.runs) rm.push_back(&e->metrics);
+      add_phase_fields(mj, per_run, rm);
+      if (mi == 1) {
+        const auto unc = over_runs(rm, [](const RunMetrics& m) -> const Description& { return m.ac_eval_uncapped; });
+        mj["ac_eval_uncapped_ms_mean"] = mean_or_null(unc, ms);
+      }
       mj["per_run"] = std::move(per_run);
       sj[std::string(method_name(mi == 0 ? Method::Ours : Method::Ryden))] = std::move(mj);
     }
@@ -533,10 +858,24 @@ nlohmann::json StudySummary::to_json() const {
     const TTestResult time_test = welch_t_test(pm[0].run_time, pm[1].run_time);
     sj["p_value_run_time"] = p_or_null(time_test);
     sj["t_test_run_time"] = test_json(time_test, "per_run", 1.0);
+    std::vector<const RunMetrics*> rm[2];
+    for (int mi = 0; mi < 2; ++mi)
+      for (const Entry* e : pm[mi].runs) rm[mi].push_back(&e->metrics);
+    sj["checks"] = scenario_checks(name, rm[0], rm[1]);
     scenarios[name] = std::move(sj);
   }
+  std::vector<const RunMetrics*> all[2];
+  for (const auto& e : runs_) all[e.metrics.info.method == Method::Ours ? 0 : 1].push_back(&e.metrics);
+  for (auto& v : all)  // report order, then run: the same sums whatever order the runs were added in
+    std::sort(v.begin(), v.end(), [&](const RunMetrics* a, const RunMetrics* b) {
+      const auto ia = std::find(order_.begin(), order_.end(), a->info.scenario) - order_.begin();
+      const auto ib = std::find(order_.begin(), order_.end(), b->info.scenario) - order_.begin();
+      return ia != ib ? ia < ib : a->info.run < b->info.run;
+    });
   json j;
   j["scenarios"] = std::move(scenarios);
+  j["costs"] = costs_json(all[0], all[1]);
+  for (const auto& [k, v] : extra_.items()) j[k] = v;
   return j;
 }
 

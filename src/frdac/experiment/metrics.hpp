@@ -54,7 +54,8 @@ struct TickRecord {
   Vec3 tip_R = Vec3::Zero();               ///< [m] reported tip P_tip (from joint values) in R
   Vec3 target_R = Vec3::Zero();            ///< [m] current target Q_i = P_tar on the updated reference in R
   double d_phantom_m = kNotMeasured;       ///< [m] method's own distance (ours: DIBS d_min; Rydén: tip-to-cloud)
-  double d_traj_polyline_m = kNotMeasured; ///< [m] optional: tip to the closed updated reference polygon
+  double d_traj_polyline_m = kNotMeasured; ///< [m] tip to the closed polygon of the updated reference (the curve the
+                                           ///< method tracked this tick); JSON `d_traj_curve_mm`
   double clearance_true_m = kNotMeasured;  ///< [m] signed distance true tool -> true deformed surface (< 0 inside)
   bool violation = false;                  ///< the method's own violation flag (ours d_min <= d_safe; Rydén HIP != proxy)
   double ac_eval_s = kNotMeasured;         ///< [s] CPU time of this tick's AC evaluation (proximity query / proxy update)
@@ -66,7 +67,20 @@ struct TickRecord {
   std::uint8_t level = 0;                  ///< deformation level: 0 static, 1 slow, 2 fast, 3 super-fast
   double deform_s = kNotMeasured;          ///< deformation phase s(t) in [0, 1] (ground truth)
   std::uint8_t region = 255;               ///< phantom::Region of the true surface point nearest the tool, 255 unknown
+  /// [m] the method's own clearance of the tool, comparable with clearance_true_m: ours the DIBS
+  /// capsule-to-model d_min (the query cut-off when nothing was in range); Rydén the tip's distance
+  /// to the nearest cloud point minus the CTG radius (the clearance its proxy acts on).
+  double model_clearance_m = kNotMeasured;
+  double ac_eval_uncapped_s = kNotMeasured;  ///< [s] Rydén: a sampled uncapped proxy evaluation (NaN elsewhere)
+  std::uint32_t proxy_iterations = 0;        ///< Rydén: iterations of the loop's (capped) evaluation
+  std::uint32_t proxy_iterations_uncapped = 0;  ///< Rydén: iterations of the sampled uncapped evaluation
+  double cloud_prep_s = kNotMeasured;        ///< [s] Rydén: downsample + k-d tree of the cloud first used on this tick
 };
+
+/// Ticks count towards the model error at the tool while the true clearance is below this [m].
+inline constexpr double kModelErrorWindow = 0.030;
+/// The name of a TickRecord::level code ("static", "slow", "fast", "super-fast"; "unknown" else).
+[[nodiscard]] std::string_view level_code_name(std::uint8_t level);
 
 /// Fixed facts of a run, set by the caller before it starts.
 struct RunInfo {
@@ -79,7 +93,10 @@ struct RunInfo {
   double epsilon = 0.008;               ///< [m] target-reached radius
   std::string clock = "simulated";      ///< "simulated" | "wall": what t_s measures
   std::string loop_mode = "multi-rate"; ///< "multi-rate" | "single-loop"
-  double fpfh_s = kNotMeasured;         ///< [s] first-round FPFH extraction time (ours only)
+  double fpfh_s = kNotMeasured;         ///< [s] first-round FPFH extraction time, camera side (ours only)
+  double fpfh_model_s = kNotMeasured;   ///< [s] model-side FPFH, once before the run (ours only, offline)
+  std::size_t proxy_max_iterations = 0;           ///< Rydén: the loop's cap
+  std::size_t proxy_max_iterations_uncapped = 0;  ///< Rydén: the sampled uncapped evaluation's limit
   std::size_t ac_model_size = 0;        ///< AC evaluation size: mesh polygons (ours) / cloud points (Rydén)
   std::size_t registration_source = 0;  ///< registration size (source points), 0 = none
   std::size_t registration_target = 0;  ///< registration size (target points), 0 = none
@@ -118,6 +135,17 @@ struct RunEnd {
   std::size_t haptic_ticks = 0;   ///< constraint-loop iterations run (0 = the logged ticks)
 };
 
+/// The metrics of one phase of a run: `approach` (home pose until the first target is reached:
+/// ticks with target_index 0) or `tracking` (the rest, target_index >= 1).
+struct PhaseMetrics {
+  std::size_t n_points = 0;        ///< ticks in the phase
+  double start_s = 0.0;            ///< [s] run clock at the phase start
+  double run_time_s = 0.0;         ///< [s] phase duration (tracking: until the run ended)
+  Description d_traj, d_traj_curve, d_phantom, clearance_true;  ///< [m]
+  std::size_t ticks_below_d_safe_true = 0;
+  [[nodiscard]] nlohmann::json to_json() const;
+};
+
 /// Per-run metrics (SI). Built by RunLog::metrics(); written by to_json in mm / ms.
 struct RunMetrics {
   RunInfo info;
@@ -141,9 +169,23 @@ struct RunMetrics {
   Description update_latency;      ///< [s] frame arrival -> constraint use
   Description tick_interval;       ///< [s] successive t_s differences (jitter = sd, p99)
   Description tick_cost;           ///< [s] wall time per tick
-  double frequency_hz = 0.0;       ///< paper Table I: 1 / (mean registration + mean AC evaluation); 0 if neither
+  /// paper Table I: 1 / (mean registration + mean AC evaluation), each method charged what it does:
+  /// ours registration + DIBS; Rydén no registration (its runs register only to move the reference,
+  /// the virtual surgeon's harness) + the uncapped proxy when sampled, else the capped one; 0 if neither
+  double frequency_hz = 0.0;
   double haptic_rate_hz = 0.0;     ///< RunEnd::haptic_rate_hz if given, else (n - 1) / (t_last - t_first) on the run clock
   double time_per_point_s = 0.0;   ///< run_time / n_points (paper: ~2.2 s ours, ~2.7 s Rydén on hardware)
+  PhaseMetrics approach, tracking;
+  bool reached_first_target = false;  ///< tracking is non-empty
+  /// [m] |model_clearance - clearance_true| over the ticks with clearance_true < kModelErrorWindow:
+  /// how far the constraint's own picture of the tool's clearance can be trusted.
+  Description model_error;
+  Description ac_eval_uncapped;    ///< [s] Rydén: sampled uncapped evaluations
+  Description cloud_prep;          ///< [s] Rydén: per new cloud
+  Description proxy_iterations, proxy_iterations_uncapped;
+  std::vector<std::string> levels_seen;  ///< level names in order of first appearance in the ticks
+  /// Rydén: 1 / mean capped AC evaluation (the study loop's evaluation); ours: = frequency_hz.
+  double frequency_capped_hz = 0.0;
 
   [[nodiscard]] nlohmann::json to_json() const;
 };
@@ -174,6 +216,8 @@ class RunLog {
   void finish(const RunEnd& end) { end_ = end; finished_ = true; }
 
   [[nodiscard]] const RunInfo& info() const { return info_; }
+  /// Replaces the run's facts (e.g. timings known only once the run has started).
+  void set_info(RunInfo info) { info_ = std::move(info); }
   [[nodiscard]] const RunEnd& end() const { return end_; }
   [[nodiscard]] bool finished() const { return finished_; }
   [[nodiscard]] const std::vector<TickRecord>& ticks() const { return ticks_; }
@@ -231,6 +275,8 @@ class StudySummary {
            std::span<const double> d_phantom_samples = {});
 
   [[nodiscard]] nlohmann::json to_json() const;
+  /// Adds a top-level key to the summary (e.g. "deviations", "loop_periods"); replaces an earlier one.
+  void set_extra(const std::string& key, nlohmann::json value) { extra_[key] = std::move(value); }
   /// Writes DIR/summary.json (creates DIR). Throws MetricsError.
   void write(const std::string& study_dir) const;
 
@@ -246,6 +292,7 @@ class StudySummary {
   };
   std::vector<std::string> order_;
   std::vector<Entry> runs_;
+  nlohmann::json extra_ = nlohmann::json::object();
 };
 
 }  // namespace frdac::experiment

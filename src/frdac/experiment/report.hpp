@@ -3,7 +3,8 @@
 /// Runs scripts/report.py (Debian's /usr/bin/python3 + python3-matplotlib) on a study directory.
 ///
 /// Contract: never throws; the result says whether the report was produced and why not. The
-/// script's stdout/stderr go to DIR/report.log. The script path is, in order: the `script`
+/// script runs from argv (no shell, so any path is safe); its stdout/stderr go to DIR/report.log.
+/// The script path is, in order: the `script`
 /// argument, $FRDAC_REPORT_SCRIPT, then <source dir>/scripts/report.py fixed at build time.
 
 #include <string>

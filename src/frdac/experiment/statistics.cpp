@@ -119,6 +119,7 @@ Description describe(std::span<const double> x) {
   d.median = quantile_sorted(s, 0.5);
   d.p25 = quantile_sorted(s, 0.25);
   d.p75 = quantile_sorted(s, 0.75);
+  d.p95 = quantile_sorted(s, 0.95);
   d.p99 = quantile_sorted(s, 0.99);
   return d;
 }
@@ -168,6 +169,7 @@ TTestResult welch_t_test(std::span<const double> a, std::span<const double> b) {
   const double v2 = variance(b) / static_cast<double>(r.n2);
   const double se2 = v1 + v2;
   const double diff = r.mean1 - r.mean2;
+  r.se = std::sqrt(se2);
   if (!(se2 > 0.0)) {
     r.status = TestStatus::ZeroVariance;
     r.df = static_cast<double>(r.n1 + r.n2 - 2);
@@ -186,6 +188,44 @@ TTestResult welch_t_test(std::span<const double> a, std::span<const double> b) {
   r.p = student_t_two_sided_p(r.t, r.df);
   r.status = TestStatus::Ok;
   return r;
+}
+
+double student_t_critical(double df, double alpha) {
+  if (!(df > 0.0) || !(alpha > 0.0 && alpha < 1.0)) return std::numeric_limits<double>::quiet_NaN();
+  // p(t) decreases monotonically from 1 at t = 0: bracket, then bisect.
+  double lo = 0.0, hi = 1.0;
+  while (student_t_two_sided_p(hi, df) > alpha && hi < 1e12) hi *= 2.0;
+  for (int i = 0; i < 200 && hi - lo > 1e-10 * hi; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (student_t_two_sided_p(mid, df) > alpha ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+Interval mean_difference_ci(const TTestResult& r, double level) {
+  const double diff = r.mean1 - r.mean2;
+  if (r.status == TestStatus::ZeroVariance) return {diff, diff};
+  if (r.status != TestStatus::Ok || !(level > 0.0 && level < 1.0))
+    return {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  const double half = student_t_critical(r.df, 1.0 - level) * r.se;
+  return {diff - half, diff + half};
+}
+
+std::string_view to_string(CheckStatus s) {
+  switch (s) {
+    case CheckStatus::Reproduced: return "reproduced";
+    case CheckStatus::NotReproduced: return "not_reproduced";
+    case CheckStatus::Contradicted: return "contradicted";
+    case CheckStatus::Untestable: return "untestable";
+  }
+  return "untestable";
+}
+
+CheckStatus check_status(const TTestResult& r, int claimed_sign, double alpha) {
+  if (r.status != TestStatus::Ok && r.status != TestStatus::ZeroVariance) return CheckStatus::Untestable;
+  const double diff = r.mean1 - r.mean2;
+  if (!(r.p < alpha) || diff == 0.0) return CheckStatus::NotReproduced;
+  return (diff < 0.0) == (claimed_sign < 0) ? CheckStatus::Reproduced : CheckStatus::Contradicted;
 }
 
 TTestResult paired_t_test(std::span<const double> a, std::span<const double> b) {
@@ -210,7 +250,8 @@ TTestResult paired_t_test(std::span<const double> a, std::span<const double> b) 
     r.p = md == 0.0 ? 1.0 : 0.0;
     return r;
   }
-  r.t = md / (sdd / std::sqrt(static_cast<double>(d.size())));
+  r.se = sdd / std::sqrt(static_cast<double>(d.size()));
+  r.t = md / r.se;
   r.p = student_t_two_sided_p(r.t, r.df);
   r.status = TestStatus::Ok;
   return r;

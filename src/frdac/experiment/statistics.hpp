@@ -30,6 +30,7 @@ struct Description {
   double median = 0.0;
   double p25 = 0.0;
   double p75 = 0.0;
+  double p95 = 0.0;
   double p99 = 0.0;
 };
 
@@ -73,6 +74,7 @@ struct TTestResult {
   std::size_t n1 = 0, n2 = 0;
   double mean1 = 0.0, mean2 = 0.0;
   double sd1 = 0.0, sd2 = 0.0;  ///< sample SDs (paired: sd1 is the SD of the differences)
+  double se = 0.0;              ///< standard error of the mean difference (0 unless Ok or ZeroVariance)
   [[nodiscard]] bool ok() const { return status == TestStatus::Ok; }
 };
 
@@ -83,6 +85,25 @@ struct TTestResult {
 
 /// Paired t-test on d_i = a_i - b_i: t = mean(d) / (sd(d)/sqrt(n)), df = n - 1.
 [[nodiscard]] TTestResult paired_t_test(std::span<const double> a, std::span<const double> b);
+
+/// Critical value t* with P(|T| > t*) = alpha for Student's t with `df` > 0 degrees of freedom
+/// (bisection on student_t_two_sided_p to 1e-10 relative); NaN for df <= 0 or alpha outside (0, 1).
+[[nodiscard]] double student_t_critical(double df, double alpha = 0.05);
+
+/// Two-sided confidence interval of the mean difference (sample 1 - sample 2) of a test result:
+/// diff +/- t*(df) se. {NaN, NaN} unless the status is Ok (ZeroVariance: the degenerate {diff, diff}).
+struct Interval {
+  double lo = 0.0, hi = 0.0;
+};
+[[nodiscard]] Interval mean_difference_ci(const TTestResult& r, double level = 0.95);
+
+/// How a test result stands against a claimed direction of the difference (sample 1 - sample 2):
+/// reproduced = p < alpha with the claimed sign; contradicted = p < alpha with the other sign;
+/// not_reproduced = not significant; untestable = the test could not be run (too few samples, ...).
+enum class CheckStatus { Reproduced, NotReproduced, Contradicted, Untestable };
+[[nodiscard]] std::string_view to_string(CheckStatus s);
+/// `claimed_sign`: -1 when the claim is "sample 1 < sample 2", +1 for "sample 1 > sample 2".
+[[nodiscard]] CheckStatus check_status(const TTestResult& r, int claimed_sign, double alpha = 0.05);
 
 /// The paper's notation (Fig. 6 caption): "p<<0.05" when p < 0.005, "p<0.05", else "n.s.".
 [[nodiscard]] std::string_view significance_label(double p);

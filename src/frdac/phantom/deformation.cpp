@@ -196,46 +196,83 @@ Deformation::Deformation(TriangleMesh rest, DeformationConfig config, std::vecto
   if (const std::string why = validate(rest_); !why.empty()) throw std::invalid_argument("Deformation: " + why);
   if (weights_.size() != rest_.vertices.size())
     throw std::invalid_argument(fmt::format("Deformation: {} weights for {} vertices", weights_.size(), rest_.vertices.size()));
-  if (config_.level == Level::Mixed && !(config_.mixed_segment_s > 0.0))
-    throw std::invalid_argument("Deformation: mixed_segment_s must be > 0");
+  if (config_.level == Level::Mixed && !(config_.mixed_segment_s >= 0.0 && std::isfinite(config_.mixed_segment_s)))
+    throw std::invalid_argument("Deformation: mixed_segment_s must be finite and >= 0 (0 = switch on request)");
   if (!(config_.breathing_n >= 1.0) || !(config_.pump_rise > 0.0 && config_.pump_rise < 1.0) || !(config_.pump_tau > 0.0))
     throw std::invalid_argument("Deformation: invalid profile parameters");
   normals_ = displacement_directions(rest_, config_.direction_blend, config_.anatomy_seed);
+  if (config_.level == Level::Mixed && config_.mixed_segment_s > 0.0) {  // clock-driven switches
+    schedule_.t_fast = next_rest(config_.mixed_segment_s);
+    schedule_.t_super = next_rest(schedule_.t_fast.load() + config_.mixed_segment_s);
+  }
 }
 
 Level Deformation::level_at(double t) const {
   if (config_.level != Level::Mixed) return config_.level;
-  const double seg = config_.mixed_segment_s;
-  if (t < seg) return Level::Slow;
-  if (t < 2.0 * seg) return Level::Fast;
+  if (t < schedule_.t_fast.load(std::memory_order_acquire)) return Level::Slow;
+  if (t < schedule_.t_super.load(std::memory_order_acquire)) return Level::Fast;
   return Level::SuperFast;
 }
+
+double Deformation::cycles_at(double t, double* frequency) const {
+  double cycles = 0.0, f = 0.0;
+  if (config_.level == Level::Mixed) {
+    const double f1 = nominal_frequency(Level::Slow), f2 = nominal_frequency(Level::Fast),
+                 f3 = nominal_frequency(Level::SuperFast);
+    const double t1 = schedule_.t_fast.load(std::memory_order_acquire);
+    const double t2 = std::max(t1, schedule_.t_super.load(std::memory_order_acquire));
+    if (t < t1) {
+      cycles = f1 * t;
+      f = f1;
+    } else if (t < t2) {
+      cycles = f1 * t1 + f2 * (t - t1);
+      f = f2;
+    } else {
+      cycles = f1 * t1 + f2 * (t2 - t1) + f3 * (t - t2);
+      f = f3;
+    }
+  } else {
+    f = config_.frequency > 0.0 ? config_.frequency : nominal_frequency(config_.level);
+    cycles = f * t;
+  }
+  if (frequency) *frequency = f;
+  return cycles + config_.phase / (2.0 * kPi);
+}
+
+double Deformation::next_rest(double t) const {
+  double f = 0.0;
+  const double c = cycles_at(t, &f);
+  if (!(f > 0.0)) return t;
+  const double frac = c - std::floor(c);
+  if (frac < 1e-9 || frac > 1.0 - 1e-9) return t;  // at a rest phase now (up to rounding)
+  return t + (1.0 - frac) / f;
+}
+
+double Deformation::request_level(Level next, double t) {
+  if (config_.level != Level::Mixed) throw std::invalid_argument("Deformation::request_level: the level is not mixed");
+  if (next != Level::Fast && next != Level::SuperFast)
+    throw std::invalid_argument("Deformation::request_level: only fast or super-fast can be requested");
+  if (!std::isfinite(t)) throw std::invalid_argument("Deformation::request_level: non-finite time");
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (schedule_.t_fast.load() == kInf) schedule_.t_fast.store(next_rest(t), std::memory_order_release);
+  if (next == Level::Fast) return schedule_.t_fast.load();
+  if (schedule_.t_super.load() == kInf) {
+    // Fast lasts at least one whole cycle, also when super fast is asked for before fast began.
+    const double t1 = schedule_.t_fast.load();
+    const double ts = t > t1 ? next_rest(t) : t1 + 1.0 / nominal_frequency(Level::Fast);
+    schedule_.t_super.store(ts, std::memory_order_release);
+  }
+  return schedule_.t_super.load();
+}
+
+std::array<double, 2> Deformation::switch_times() const { return {schedule_.t_fast.load(), schedule_.t_super.load()}; }
 
 double Deformation::profile_at(double t) const {
   const Level level = config_.level;
   if (level == Level::Static) return 0.0;
   if (level == Level::Inspiration || level == Level::Expiration) return 1.0;
-  // Cycles elapsed (continuous across the Mixed switches).
-  double cycles = 0.0;
   double f = 0.0;
-  if (level == Level::Mixed) {
-    const double seg = config_.mixed_segment_s;
-    const double f1 = nominal_frequency(Level::Slow), f2 = nominal_frequency(Level::Fast), f3 = nominal_frequency(Level::SuperFast);
-    if (t < seg) {
-      cycles = f1 * t;
-      f = f1;
-    } else if (t < 2.0 * seg) {
-      cycles = f1 * seg + f2 * (t - seg);
-      f = f2;
-    } else {
-      cycles = (f1 + f2) * seg + f3 * (t - 2.0 * seg);
-      f = f3;
-    }
-  } else {
-    f = config_.frequency > 0.0 ? config_.frequency : nominal_frequency(level);
-    cycles = f * t;
-  }
-  cycles += config_.phase / (2.0 * kPi);
+  const double cycles = cycles_at(t, &f);  // continuous across the Mixed switches
   switch (config_.profile) {
     case Profile::Sine: return 0.5 * (1.0 - std::cos(2.0 * kPi * cycles));
     case Profile::Breathing: return std::pow(std::sin(kPi * cycles), 2.0 * config_.breathing_n);

@@ -10,14 +10,21 @@
 ///  - Slow / Fast / SuperFast: sine (default) at 1.0 / 1.5 / 2.0 Hz with the amplitudes
 ///    kAmplitudeSlow/Fast/SuperFast, calibrated so that `measure_deformation_range` (measure.hpp)
 ///    gives the paper's 2.43 / 3.64 / 4.80 mm on the default phantom.
-///  - Mixed: slow -> fast -> super fast, each for `mixed_segment_s`, with a continuous phase.
+///  - Mixed: slow -> fast -> super fast. Each switch happens at a rest phase (s = 0) of the
+///    profile, so the surface, and for the sine its velocity, are continuous across it. The
+///    switches come either from the clock (`mixed_segment_s` > 0: at the first rest phase at or
+///    after seg and after the fast segment's own seg) or, with `mixed_segment_s` = 0, from the
+///    caller (`request_level`, e.g. at a third and two thirds of a run's progress).
 ///  - Inspiration / Expiration: static states (time-independent) for the registration study:
 ///    +kAmplitudeRespiratory (inflation) and -kAmplitudeRespiratory (deflation) along the rest
 ///    normals with the same Sailer weights.
 ///  - Static: no displacement.
 /// Units: metres, seconds; the mesh's frame is kept.
 
+#include <array>
+#include <atomic>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -77,7 +84,9 @@ struct DeformationConfig {
   Profile profile = Profile::Sine;
   double amplitude = -1.0;     ///< [m] A_level; < 0 = the calibrated value of `level`
   double frequency = -1.0;     ///< [Hz]; < 0 = the level's default (slow 1.0, fast 1.5, super fast 2.0)
-  double mixed_segment_s = 100.0; ///< [s] duration of each of slow -> fast -> super fast in Mixed
+  /// [s] Mixed: duration of the slow and of the fast segment (each switch waits for the next rest
+  /// phase); 0 = the level changes only when `Deformation::request_level` asks for it.
+  double mixed_segment_s = 100.0;
   double phase = 0.0;          ///< [rad]
   double breathing_n = 2.0;    ///< Breathing profile exponent: s = sin^{2n}(pi f t)
   double pump_rise = 0.35;     ///< Pump profile: fraction of the period of the half-sine rise
@@ -90,7 +99,8 @@ struct DeformationConfig {
   double direction_blend = 0.040;
 };
 
-/// A deforming tissue: rest mesh + model. Thread-safe for concurrent `vertices_at` calls.
+/// A deforming tissue: rest mesh + model. Thread-safe for concurrent `vertices_at` calls, also
+/// while one thread calls `request_level` (the schedule is two atomic switch times).
 class Deformation {
  public:
   /// Throws std::invalid_argument for an invalid mesh (see validate) or config.
@@ -103,6 +113,15 @@ class Deformation {
   [[nodiscard]] TriangleMesh mesh_at(double t) const;
   /// The level active at time t (differs from config().level only for Mixed).
   [[nodiscard]] Level level_at(double t) const;
+  /// Mixed only: asks for `next` (Fast or SuperFast) from time t on. The switch happens at the first
+  /// rest phase (s = 0) at or after t, and after any earlier switch, so the surface never jumps;
+  /// returns that time [s]. Asking for a level already scheduled returns its time unchanged;
+  /// SuperFast before Fast schedules both (fast then lasts one whole cycle). Call it with
+  /// the current time, never one before a time already evaluated. Throws std::invalid_argument for
+  /// another level or when config().level is not Mixed.
+  double request_level(Level next, double t);
+  /// Mixed: the times [s] at which fast and super fast begin (+inf while not scheduled).
+  [[nodiscard]] std::array<double, 2> switch_times() const;
   /// Profile value s(t) in [0, 1] (1 for the static inspiration/expiration states).
   [[nodiscard]] double profile_at(double t) const;
   /// Signed displacement scale c(t) = +-A * s(t) [m]: vertex i moves by c * w_i * n_i.
@@ -121,6 +140,22 @@ class Deformation {
   DeformationConfig config_;
   std::vector<double> weights_;
   std::vector<Vec3> normals_;
+  /// Mixed: start of fast and of super fast [s] (+inf = not yet scheduled).
+  struct Schedule {
+    std::atomic<double> t_fast{std::numeric_limits<double>::infinity()};
+    std::atomic<double> t_super{std::numeric_limits<double>::infinity()};
+    Schedule() = default;
+    Schedule(const Schedule& o) : t_fast(o.t_fast.load()), t_super(o.t_super.load()) {}
+    Schedule& operator=(const Schedule& o) {
+      t_fast = o.t_fast.load();
+      t_super = o.t_super.load();
+      return *this;
+    }
+  } schedule_;
+  /// Profile cycles elapsed at t, phase included (integer = rest phase), and the active frequency.
+  [[nodiscard]] double cycles_at(double t, double* frequency) const;
+  /// The first rest phase at or after t [s], under the current schedule.
+  [[nodiscard]] double next_rest(double t) const;
 };
 
 }  // namespace frdac::phantom

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <stdexcept>
 
+#include "frdac/core/closest_point.hpp"
 #include "frdac/core/downsample.hpp"
 #include "frdac/registration/spatial_grid.hpp"
 #include "frdac/core/timer.hpp"
@@ -48,6 +49,7 @@ std::string PipelineConfig::validate() const {
   if (!(query_margin >= 0.0)) return "query_margin must be >= 0";
   if (!(max_command_lead > 0.0) || !std::isfinite(max_command_lead)) return "max_command_lead must be > 0";
   if (ryden_cloud_points < 1) return "ryden_cloud_points must be >= 1";
+  if (ryden_uncapped_max_iterations < 1) return "ryden_uncapped_max_iterations must be >= 1";
   if (!(plausibility.min_singular > 0.0 && plausibility.min_singular < plausibility.max_singular))
     return "plausibility band must satisfy 0 < min_singular < max_singular";
   if (auto r = control::validate(controller); !r.empty()) return "controller: " + r;
@@ -130,6 +132,11 @@ FrdacPipeline::FrdacPipeline(const PipelineConfig& config, PipelineInputs inputs
     if (auto r = validate(inputs_.mesh_model); !r.empty()) throw std::invalid_argument("pipeline: model mesh: " + r);
   }
   config_.surgeon = surgeon_config(config_);
+  if (config_.method == Method::Ryden && config_.ryden_uncapped_every > 0) {
+    control::RydenConfig uc = config_.ryden;
+    uc.max_iterations = config_.ryden_uncapped_max_iterations;
+    uncapped_ = std::make_unique<control::RydenProxy>(uc);
+  }
   config_.controller = controller_config(config_);
   tracker_ = std::make_unique<registration::RegistrationTracker>(inputs_.cloud_model, config_.registration);
   if (config_.method == Method::Ours) {
@@ -179,6 +186,8 @@ void FrdacPipeline::reset(double t0) {
   surgeon_.reset();
   controller_.reset();
   proxy_.reset();
+  if (uncapped_) uncapped_->reset();
+  ticks_ = 0;
   query_.reset();
   supervisor_.reset(t0);
   have_prev_tip_ = false;
@@ -405,6 +414,9 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
 TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
   TickOutput out;
   const auto t_start = std::chrono::steady_clock::now();
+  double measurement_s = 0.0;             // the uncapped proxy's time: not part of this tick's cost
+  std::span<const Vec3> used_reference;   // the reference this tick tracked (for d_reference_curve)
+  const bool sample_uncapped = uncapped_ && (ticks_++ % config_.ryden_uncapped_every == 0);
   out.command = in.setpoint;  // default: hold the setpoint
 
   // 1. Newest frame event -> supervisor; newest model -> this tick.
@@ -419,7 +431,14 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
     out.registration_ms = current_->registration_ms;
     out.model_wall_age_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - current_->published).count();
-    if (config_.method == Method::Ryden) proxy_.set_cloud(std::span<const Vec3>(current_->cloud_R));
+    if (config_.method == Method::Ryden) {
+      out.cloud_build_s = proxy_.set_cloud(std::span<const Vec3>(current_->cloud_R)).build_time_s;
+      if (uncapped_) {
+        const auto t_m = std::chrono::steady_clock::now();
+        uncapped_->set_cloud(std::span<const Vec3>(current_->cloud_R));
+        measurement_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_m).count();
+      }
+    }
   }
   out.have_model = current_ != nullptr;
   out.model_version = current_ ? current_->version : 0;
@@ -451,6 +470,7 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
       use_prediction = false;
     }
     tu = surgeon_.update_target(reference, in.tip);
+    used_reference = reference;
     out.target_index = tu.index;
     out.target = tu.target;
     out.finished = tu.finished;
@@ -519,6 +539,14 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
     } else {
       const auto pr = proxy_.evaluate(in.tip);
       out.ac_eval_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ac).count();
+      if (sample_uncapped) {
+        const auto t_m = std::chrono::steady_clock::now();
+        const auto upr = uncapped_->evaluate(in.tip);
+        const double dt_m = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_m).count();
+        out.ac_eval_uncapped_s = dt_m;
+        out.proxy_iterations_uncapped = upr.iterations;
+        measurement_s += dt_m;
+      }
       out.proxy_iterations = pr.iterations;
       out.d_phantom = proxy_.nearest_point_distance(in.tip);
       out.p_tool = pr.hip;
@@ -575,7 +603,9 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
     if (lead.norm() > config_.max_command_lead) command_ = in.setpoint + lead * (config_.max_command_lead / lead.norm());
     out.command = command_;
   }
-  out.tick_cost_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  out.tick_cost_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() - measurement_s;
+  if (!used_reference.empty()) out.d_reference_curve = distance_to_closed_polyline(in.tip, used_reference);
   return out;
 }
 

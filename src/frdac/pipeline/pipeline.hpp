@@ -94,6 +94,13 @@ struct PipelineConfig {
   // AC evaluation (Rydén)
   control::RydenConfig ryden = control::RydenConfig::realtime();
   std::size_t ryden_cloud_points = 1000;  ///< [paper Table I]
+  /// Rydén, cost measurement (> 0): every this many ticks a second, uncapped proxy (its own
+  /// persistent state, `ryden_uncapped.max_iterations`) is evaluated on the same HIP and cloud and
+  /// timed into TickOutput::ac_eval_uncapped_s. It never changes the output; its time is not in
+  /// tick_cost_s; its k-d tree is rebuilt beside the loop's on each new cloud. 0 = off.
+  std::size_t ryden_uncapped_every = 0;
+  /// The uncapped proxy's iteration limit (its other parameters are `ryden`'s): the reproduction default.
+  std::size_t ryden_uncapped_max_iterations = control::RydenConfig{}.max_iterations;
   // AC enforcement (both methods share it) [paper III-C, III-F]
   control::DissipativeConfig controller;
   control::VirtualSurgeonConfig surgeon;  ///< epsilon; `stride_max` is overwritten from surgeon_speed
@@ -164,6 +171,14 @@ struct TickOutput {
   bool new_model = false;             ///< first tick using `model_version`
   bool predicted = false;             ///< ours: the AC and the reference used the motion prediction this tick
   double registration_ms = std::numeric_limits<double>::quiet_NaN();  ///< of the new model (when new_model)
+  /// [m] tip to the closed polygon of the reference this tick tracked (the registered, or predicted,
+  /// reference in R); NaN without a model. Computed after tick_cost_s is taken.
+  double d_reference_curve = std::numeric_limits<double>::quiet_NaN();
+  /// Rydén: [s] time of the uncapped evaluation on a sampled tick (NaN otherwise), and its iterations.
+  double ac_eval_uncapped_s = std::numeric_limits<double>::quiet_NaN();
+  std::size_t proxy_iterations_uncapped = 0;
+  /// Rydén: [s] k-d tree build of the cloud first used on this tick (NaN otherwise).
+  double cloud_build_s = std::numeric_limits<double>::quiet_NaN();
   double model_wall_age_s = std::numeric_limits<double>::quiet_NaN(); ///< wall time since the new model was published
   std::size_t proxy_iterations = 0;   ///< Rydén
 };
@@ -241,6 +256,8 @@ class FrdacPipeline {
   proximity::CapsuleQuery query_;
   control::DissipativeController controller_;
   control::RydenProxy proxy_;
+  std::unique_ptr<control::RydenProxy> uncapped_;  ///< cost measurement only (ryden_uncapped_every > 0)
+  std::size_t ticks_ = 0;
   control::VirtualSurgeon surgeon_;
   SafetySupervisor supervisor_;
   std::shared_ptr<const ModelState> current_;

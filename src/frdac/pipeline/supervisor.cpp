@@ -78,6 +78,10 @@ void SafetySupervisor::transition(double t, SafetyState to, FaultCause cause, co
 }
 
 SafetyDecision SafetySupervisor::on_tick(double t, bool finite_inputs, double clearance) {
+  if (!config_.enabled) {
+    if (!any_good_frame_ || !finite_inputs) return {SafetyState::Nominal, false, false, 0.0};
+    return {SafetyState::Nominal, true, true, 1.0};
+  }
   // 1. Latched stop: only good data resumes it (and only with auto_resume).
   if (state_ == SafetyState::Stopped) {
     const bool fresh = any_good_frame_ && !last_frame_failed_ && model_age(t) <= config_.stale_frame_s;

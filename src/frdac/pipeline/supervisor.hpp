@@ -43,6 +43,9 @@ enum class FaultCause : std::uint8_t {
 [[nodiscard]] const char* to_string(FaultCause c);
 
 struct SupervisorConfig {
+  /// false: no hold, stop or retreat (the paper has no supervisor): every tick with a model and
+  /// finite inputs may move; without a model or with non-finite inputs a tick still does nothing.
+  bool enabled = true;
   double missing_frame_s = 1.0;      ///< [s] no frame at all this long after start -> Stop
   double stale_frame_s = 0.35;       ///< [s] newest frame older than this -> Holding (10 Hz + 60 ms latency + margin)
   double hold_max_s = 1.0;           ///< [s] Holding longer than this -> Stopped

@@ -179,8 +179,12 @@ SimScene::SimScene(const std::string& study_config, const std::string& scenario,
   const auto& sc = m.world.scenario();
   m.assets = std::make_unique<study::StudyAssets>(study::prepare_assets(m.world.study));
   m.setup = &m.assets->setup(sc.reference);
+  // The simulated camera node does not see the run's progress, so a progress-driven mixed level
+  // switches by the clock here (deformation.mixed_segment_s).
+  experiment::StudyConfig world_config = m.world.study;
+  world_config.deformation.mixed_switch = "time";
   m.deform = std::make_shared<phantom::Deformation>(m.assets->phantom,
-                                                    study::mapping::deformation_config(m.world.study, sc, m.assets->phantom));
+                                                    study::mapping::deformation_config(world_config, sc, m.assets->phantom));
   m.camera = std::make_unique<sim::DepthCamera>(study::mapping::camera_config(m.world.study, derive_seed(m.world.seed, 1)),
                                                 m.world.scene.T_world_camera);
   if (auto r = m.camera->set_tissue(m.assets->phantom); !r.empty()) throw std::runtime_error("camera: " + r);

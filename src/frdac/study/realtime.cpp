@@ -72,6 +72,7 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   const Rigid3 T_psmbase_world = scene.T_world_psmbase.inverse();
 
   phantom::Deformation deform(assets.phantom, mapping::deformation_config(config, *sc, assets.phantom));
+  const bool mixed_by_progress = deform.config().level == phantom::Level::Mixed && deform.config().mixed_segment_s == 0.0;
   const auto ref = sim::make_reference_trajectory(assets.phantom, mapping::trajectory_config(config, *sc));
   if (!ref.ok()) throw std::runtime_error("run_realtime: reference trajectory: " + ref.reason);
   sim::DepthCamera camera(mapping::camera_config(config, derive_seed(seed, 1)), scene.T_world_camera);
@@ -145,6 +146,11 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
         if (d >= 0) latencies.push_back(secs(end) - d);
       }
       reached = out.target_index + (out.finished ? 1 : 0);
+      if (mixed_by_progress) {  // as in the simulated-time runner: a third, two thirds of the targets
+        const auto n = static_cast<std::size_t>(sc->n_full);
+        if (3 * reached >= 2 * n) (void)deform.request_level(phantom::Level::SuperFast, t);
+        else if (3 * reached >= n) (void)deform.request_level(phantom::Level::Fast, t);
+      }
       if (out.finished) {
         pipe.reset(t);  // keep going: a second lap, so the measurement lasts the whole duration
       }

@@ -18,6 +18,7 @@
 #include "frdac/core/mesh_ops.hpp"
 #include "frdac/core/rng.hpp"
 #include "frdac/core/timer.hpp"
+#include "frdac/experiment/deviations.hpp"
 #include "frdac/nonrigid/phantom_study.hpp"
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/measure.hpp"
@@ -100,6 +101,8 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.registration.auto_reextract = true;
   p.registration.reuse_correspondences = c.registration.fpfh_first_round_only;
   p.registration.refine_affine = c.registration.affine_refinement;
+  p.registration.refine_similarity = c.registration.dense_refinement;
+  p.supervisor.enabled = c.loop.supervisor;
   p.nonrigid.enabled = c.registration.nonrigid;
   // Latency compensation belongs to our method, not to the loop: it runs in the paper's single loop
   // too (each iteration uses the model predicted at its own time); ours.predict_motion: false is
@@ -132,7 +135,9 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.ryden.rf = c.ryden.rf;
   p.ryden.theta = c.ryden.theta;
   p.ryden.stiffness = c.ryden.stiffness;
+  p.ryden.max_iterations = static_cast<std::size_t>(c.ryden.max_iterations);
   p.ryden_cloud_points = static_cast<std::size_t>(c.ryden.cloud_points);
+  p.ryden_uncapped_every = static_cast<std::size_t>(c.ryden.uncapped_sample_every);
   p.surgeon.epsilon = s.epsilon;
   p.surgeon.hybrid.compliance = Vec3(c.controller.compliance[0], c.controller.compliance[1], c.controller.compliance[2]);
   p.surgeon.hybrid.constrained_step = constrained_step(c.surgeon.constrained_step);
@@ -155,7 +160,8 @@ phantom::DeformationConfig deformation_config(const experiment::StudyConfig& c, 
   d.profile = prof == "breathing" ? phantom::Profile::Breathing
               : prof == "pump"    ? phantom::Profile::Pump
                                   : phantom::Profile::Sine;
-  d.mixed_segment_s = c.deformation.mixed_segment_s;
+  // Progress-driven: the runner asks for each level (Deformation::request_level); time-driven: the clock.
+  d.mixed_segment_s = c.deformation.mixed_switch == "progress" ? 0.0 : c.deformation.mixed_segment_s;
   const experiment::DeformationLevelConfig* lc = nullptr;
   double paper = 0.0;
   switch (d.level) {
@@ -331,6 +337,18 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
     return fail(std::string("pipeline: ") + e.what());
   }
   outcome.fpfh_ms = pipe->model_features_ms();
+  if (spec.method == Method::Ours) {
+    info.fpfh_model_s = outcome.fpfh_ms * 1e-3;
+    log->set_info(info);
+  } else {
+    info.proxy_max_iterations = pipe->config().ryden.max_iterations;
+    info.proxy_max_iterations_uncapped =
+        pipe->config().ryden_uncapped_every > 0 ? pipe->config().ryden_uncapped_max_iterations : 0;
+    log->set_info(info);
+  }
+  // Mixed by progress: fast from a third of the targets on, super fast from two thirds.
+  const bool mixed_by_progress = deform->config().level == phantom::Level::Mixed && deform->config().mixed_segment_s == 0.0;
+  bool first_frame_features = false;
 
   // ---- Ground truth clearance: certified DIBS on the true mesh, refreshed lazily (exact near d_safe).
   proximity::ProximityModel truth(assets.phantom);
@@ -345,7 +363,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   };
   std::deque<Pending> pending;
   std::int64_t next_frame = 0;
-  double last_delivery = 0.0, last_frame_ms = 0.0;
+  double last_delivery = 0.0, last_frame_ms = 0.0, last_model_update_ms = 0.0;
   int targets_reached = 0;
   double stopped_since = -1.0;
   experiment::RunEnd end;
@@ -400,8 +418,15 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
           outcome.frame_failures.push_back(fmt::format("{:.3f}: {}: {} [tracker: {}]", t, pipeline::to_string(rep.cause),
                                                        rep.reason, registration::to_string(rep.registration.status)));
       }
+      if (spec.method == Method::Ours && !first_frame_features && rep.registration.timings.features_ms > 0.0) {
+        // The initial round's camera-side FPFH (the paper's "FPFH extraction time, initial round only").
+        first_frame_features = true;
+        info.fpfh_s = rep.registration.timings.features_ms * 1e-3;
+        log->set_info(info);
+      }
       last_delivery = t;
       last_frame_ms = rep.total_ms;
+      last_model_update_ms = rep.model_update_ms;
       pending.pop_front();
     }
     // Haptic tick (single loop: the rest of the iteration).
@@ -452,6 +477,13 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
       rec.tip_R = in.tip;
       rec.target_R = out.target;
       rec.d_phantom_m = std::isfinite(out.d_phantom) ? out.d_phantom : experiment::kNotMeasured;
+      rec.d_traj_polyline_m = out.d_reference_curve;
+      if (std::isfinite(out.d_phantom))
+        rec.model_clearance_m = spec.method == Method::Ours ? out.d_phantom : out.d_phantom - config.ours.ctg_radius;
+      rec.ac_eval_uncapped_s = out.ac_eval_uncapped_s;
+      rec.proxy_iterations = static_cast<std::uint32_t>(out.proxy_iterations);
+      rec.proxy_iterations_uncapped = static_cast<std::uint32_t>(out.proxy_iterations_uncapped);
+      if (std::isfinite(out.cloud_build_s)) rec.cloud_prep_s = last_model_update_ms * 1e-3 + out.cloud_build_s;
       rec.clearance_true_m = res.status == proximity::QueryStatus::Ok ? res.d_min : experiment::kNotMeasured;
       rec.violation = out.violation;
       rec.ac_eval_s = out.have_model ? out.ac_eval_s : experiment::kNotMeasured;
@@ -468,6 +500,10 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
         rec.region = assets.phantom.labels[static_cast<std::size_t>(assets.phantom.triangles[res.triangle][0])];
       if (out.have_model) log->add(rec);  // n_points: iterations of the constraint loop with a model
       targets_reached = static_cast<int>(out.target_index) + (out.finished ? 1 : 0);
+      if (mixed_by_progress) {
+        if (3 * targets_reached >= 2 * sc.n_full) (void)deform->request_level(phantom::Level::SuperFast, t);
+        else if (3 * targets_reached >= sc.n_full) (void)deform->request_level(phantom::Level::Fast, t);
+      }
       if (out.finished) {
         end.termination = experiment::Termination::Completed;
         end.reason.clear();
@@ -498,10 +534,20 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   return outcome;
 }
 
-nlohmann::json run_study(const experiment::StudyConfig& config, const std::string& out_dir, int jobs,
+nlohmann::json run_study(const experiment::StudyConfig& study_config, const std::string& out_dir, int jobs,
                          const Progress& progress) {
   namespace fs = std::filesystem;
+  experiment::StudyConfig config = study_config;
+  const experiment::LoopPeriods periods = experiment::resolve_loop_periods(config);
+  if (auto r = experiment::validate(config); !r.empty()) throw std::runtime_error("invalid configuration: " + r);
   fs::create_directories(out_dir);
+  // Never mix runs: a study directory's old runs/ goes before the new ones are written.
+  const fs::path runs_dir = fs::path(out_dir) / "runs";
+  if (fs::exists(runs_dir)) {
+    if (!fs::exists(fs::path(out_dir) / "summary.json") && !fs::exists(fs::path(out_dir) / "config.yaml"))
+      throw std::runtime_error(out_dir + " holds a runs/ folder but no study (summary.json, config.yaml): not overwriting it");
+    fs::remove_all(runs_dir);
+  }
   experiment::save_yaml(config, (fs::path(out_dir) / "config.yaml").string());
   const StudyAssets assets = prepare_assets(config, progress);
   // The report draws the phantom next to tips and references logged in frame R, whose placement
@@ -534,6 +580,14 @@ nlohmann::json run_study(const experiment::StudyConfig& config, const std::strin
   }
 
   experiment::StudySummary summary(order);
+  summary.set_extra("deviations", experiment::deviations(config));
+  if (config.loop.paper_faithful_single_loop)
+    summary.set_extra("loop_periods", {{"source", periods.source},
+                                       {"from", periods.from.empty() ? nlohmann::json(nullptr) : nlohmann::json(periods.from)},
+                                       {"ours_s", periods.ours_s}, {"ryden_s", periods.ryden_s},
+                                       {"ours_measured_s", periods.ours_measured_s},
+                                       {"ryden_measured_s", periods.ryden_measured_s},
+                                       {"world_dt_s", config.loop.world_dt}});
   std::mutex mu;
   std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done{0};
