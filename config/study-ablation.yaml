@@ -14,37 +14,47 @@ scenarios:
 
 ablation:
   - name: paper
-    description: "ours as in the paper: engage at d_safe, no motion prediction, no supervisor, the robust solver's
+    description: "ours as in the paper: engage at d_safe (no error bound, no margin), no motion prediction, no supervisor, the robust solver's
       answer on every frame (no dense refinement); the TEASER++-style similarity with scale, which the paper
       calls its affine registration"
     set:
-      ours: {engage_margin_m: 0, predict_motion: false}
+      ours: {error_bound: false, engage_margin_m: 0, predict_motion: false}
       loop: {supervisor: false}
       registration: {dense_refinement: false, affine_refinement: false}
   - name: paper-plus-margin
     description: "the paper's method + the 6.5 mm engagement margin"
     set:
-      ours: {engage_margin_m: 0.0065, predict_motion: false}
+      ours: {error_bound: false, engage_margin_m: 0.0065, predict_motion: false}
       loop: {supervisor: false}
       registration: {dense_refinement: false, affine_refinement: false}
   - name: paper-plus-prediction
     description: "the paper's method + motion prediction (latency compensation)"
     set:
-      ours: {engage_margin_m: 0, predict_motion: true}
+      ours: {error_bound: false, engage_margin_m: 0, predict_motion: true}
       loop: {supervisor: false}
       registration: {dense_refinement: false, affine_refinement: false}
   - name: paper-plus-supervisor
     description: "the paper's method + the safety supervisor"
     set:
-      ours: {engage_margin_m: 0, predict_motion: false}
+      ours: {error_bound: false, engage_margin_m: 0, predict_motion: false}
       loop: {supervisor: true}
       registration: {dense_refinement: false, affine_refinement: false}
   - name: paper-plus-dense-refinement
     description: "the paper's method + dense similarity ICP after each frame's robust solve"
     set:
-      ours: {engage_margin_m: 0, predict_motion: false}
+      ours: {error_bound: false, engage_margin_m: 0, predict_motion: false}
       loop: {supervisor: false}
       registration: {dense_refinement: true, affine_refinement: false}
+  - name: paper-plus-error-bound
+    description: "the paper's method + the online error bound m(t) (engage at d_safe + m(t))"
+    set:
+      ours: {error_bound: true, predict_motion: false}
+      loop: {supervisor: false}
+      registration: {dense_refinement: false, affine_refinement: false}
+  - name: all-fixed-margin
+    description: "all our additions, with the fixed 6.5 mm margin instead of the error bound"
+    set:
+      ours: {error_bound: false, engage_margin_m: 0.0065}
   - name: all
-    description: "all our additions together (the default 'ours' of config/study.yaml)"
+    description: "all our additions together (the default 'ours' of config/study.yaml: the error bound)"
     set: {}

@@ -106,6 +106,16 @@ ours:                     # mesh FRDAC with DIBS proximity queries
                             # from the recent registrations (AR predictor), similarity models only; false = the paper [R]
   engage_margin_m: 0.0065   # [m] dynamic scenarios: the constraint engages at d_safe + margin (16.5 mm; the paper quotes
                             # "d_safe = 15 mm" for its dynamic runs) so the true clearance stays >= d_safe [R]
+  error_bound: true         # the constraint engages at d_safe + m(t), an online bound on the model's clearance error at
+                            # the tool from what the system observes (registration residual near the tool, hand-eye TRE,
+                            # model age x tissue speed or the prediction's error, the robot's tip error), in the deforming
+                            # scenarios (static: error_bound_static); false = the fixed engage_margin_m above [R]
+  error_bound_static: false # the bound in the static scenario too: off, since the static reference (10 mm off the tissue,
+                            # targets reached within 8 mm) then lies inside the engaged distance and no target is reached
+  error_bound_sigma: 3      # coverage k: m = |registration offset| + k sqrt(sum of the terms' sigma^2) [R]
+  robot_tip_rms_m: 0        # [m] the robot's tip error RMS (its spec); 0 = robot.bias_rms_m x noise_scale [R]
+  error_bound_max_m: 0.015  # [m] a larger bound is a fault: the supervisor holds, then stops [R]
+  residual_radius_m: 0.03   # [m] camera points within this of the tool give the registration term [R]
   d_safe_m: 0.01            # [m] violation when d_min <= d_safe [paper]
 
 ryden:                    # Rydén & Chizeck point-cloud proxy baseline

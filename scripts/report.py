@@ -859,6 +859,52 @@ def fig10_ryden_guidance(study, out):
             "show the false guidance the paper describes."), []
 
 
+def extra_error_bound(study, out):
+    """Ours' margin m(t) (the online error bound, or the fixed margin) against the model error at the
+    tool |model clearance - true clearance|, run 1 of every scenario, ticks within 30 mm of the true
+    surface; the share of those ticks where the error exceeded the margin is in the title."""
+    scen = [s for s in study.scenarios if 1 in study.run_numbers(s, "ours")]
+    if not scen:
+        raise Skip("no ours run 1 under runs/")
+    rows = []
+    for s in scen:
+        c = study.run_csv(s, "ours", 1)
+        need = ("t_s", "clearance_true_m", "model_clearance_m", "margin_m")
+        if not all(k in c for k in need):
+            continue
+        rows.append((s, c))
+    if not rows:
+        raise Skip("the per-tick CSVs have no margin_m / model_clearance_m columns")
+    fig, axes = plt.subplots(len(rows), 1, figsize=(11, 2.5 * len(rows) + 0.6), squeeze=False)
+    for ax, (s, c) in zip(axes[:, 0], rows):
+        t = c["t_s"]
+        w = np.isfinite(c["clearance_true_m"]) & (c["clearance_true_m"] < 0.03) & np.isfinite(c["model_clearance_m"])
+        err = np.abs(c["model_clearance_m"] - c["clearance_true_m"]) * 1e3
+        m = c["margin_m"] * 1e3
+        ax.plot(t[w], err[w], ".", ms=1.5, color="#d62728", label="|model − true| clearance at the tool")
+        ax.plot(t, m, "-", lw=1.0, color="k", label="margin m(t)")
+        terms = [("margin_robot_m", "robot"), ("margin_cal_m", "calibration"), ("margin_motion_m", "motion"),
+                 ("margin_reg_m", "registration")]
+        for key, label in terms:
+            if key in c and np.isfinite(c[key]).any():
+                ax.plot(t, c[key] * 1e3, "-", lw=0.6, alpha=0.7, label=f"{label} σ")
+        mw = w & np.isfinite(c["margin_m"])
+        miss = float(np.mean(err[mw] > m[mw])) if mw.any() else float("nan")
+        ax.set_title(f"{s}, ours run 1: margin missed on {miss:.4f} of {int(mw.sum())} ticks within 30 mm",
+                     fontsize=9)
+        ax.set_ylabel("[mm]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7, ncol=3, loc="upper right")
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return ("Ours' engagement margin beyond d_safe against its model's clearance error at the tool (run 1 of each "
+            "scenario, ticks within 30 mm of the true surface). With ours.error_bound the margin is the online "
+            "bound m(t) = |registration offset| + k·sqrt(sum of the term sigmas²), its terms drawn thin; without "
+            "it, the fixed margin. summary.json margin_coverage_miss_fraction pools every run."), []
+
+
 FIGURES = [
     ("fig5_static_trajectories.png", "Static trajectories (Fig. 5)", fig5_static_trajectories),
     ("fig6_static_boxplots.png", "Static d_phantom and d_traj (Fig. 6)", fig6_static_boxplots),
@@ -871,6 +917,7 @@ FIGURES = [
     ("extra_clearance_true.png", "True-surface clearance (testbed)", extra_clearance),
     ("extra_ac_time_hist.png", "AC evaluation time histogram (testbed)", extra_ac_hist),
     ("extra_timeseries_mixed.png", "Mixed-level time series (testbed)", extra_timeseries_mixed),
+    ("extra_error_bound.png", "Error bound m(t) against the true model error (testbed)", extra_error_bound),
 ]
 
 

@@ -138,6 +138,15 @@ RunLog synthetic_run(const std::string& scenario, Method method, int run, int le
     }
     if (r.violation) r.force_R = Vec3(0.0, 0.0, 8.0 + n01(rng));
     r.model_clearance_m = ours ? r.d_phantom_m : r.d_phantom_m - 0.005;
+    if (ours) {  // the online error bound and its terms
+      r.margin_robot_m = 0.00115;
+      r.margin_calibration_m = 0.0002;
+      r.margin_motion_m = 0.0004 + 0.0002 * std::abs(n01(rng));
+      r.margin_registration_m = 0.0006;
+      r.margin_registration_bias_m = 0.0003;
+      r.margin_m = 0.0003 + 3.0 * std::sqrt(0.00115 * 0.00115 + 0.0002 * 0.0002 + r.margin_motion_m * r.margin_motion_m +
+                                            0.0006 * 0.0006);
+    }
     if (!ours) {  // the capped loop's evaluation; every 10th tick an uncapped one, timed beside it
       r.proxy_iterations = 1 + static_cast<std::uint32_t>(std::abs(3.0 * n01(rng)));
       if (log.size() % 10 == 0) {

@@ -372,6 +372,7 @@ TEST(StudyConfig, ShippedAblationRunsThePapersMethodThenEachAddition) {
   EXPECT_EQ(v.front().name, "paper");
   EXPECT_EQ(v.back().name, "all");
   const auto& paper = v.front().config;
+  EXPECT_FALSE(paper.ours.error_bound);
   EXPECT_EQ(paper.ours.engage_margin, 0.0);
   EXPECT_FALSE(paper.ours.predict_motion);
   EXPECT_FALSE(paper.loop.supervisor);
@@ -379,6 +380,7 @@ TEST(StudyConfig, ShippedAblationRunsThePapersMethodThenEachAddition) {
   // "all" is the default ours.
   auto expected = fe::default_study_config();
   const auto& all = v.back().config;
+  EXPECT_EQ(all.ours.error_bound, expected.ours.error_bound);
   EXPECT_EQ(all.ours.engage_margin, expected.ours.engage_margin);
   EXPECT_EQ(all.ours.predict_motion, expected.ours.predict_motion);
   EXPECT_EQ(all.loop.supervisor, expected.loop.supervisor);
@@ -390,9 +392,10 @@ TEST(StudyConfig, ShippedAblationRunsThePapersMethodThenEachAddition) {
     return k;
   };
   const auto kp = keys(paper), kd = keys(fe::default_study_config());
-  for (const char* addition : {"ours.engage_margin_m", "ours.predict_motion", "loop.supervisor", "registration.dense_refinement"}) {
+  for (const char* addition : {"ours.error_bound", "ours.predict_motion", "loop.supervisor", "registration.dense_refinement"}) {
     EXPECT_EQ(std::count(kp.begin(), kp.end(), addition), 0) << addition;
     EXPECT_EQ(std::count(kd.begin(), kd.end(), addition), 1) << addition;
   }
   EXPECT_EQ(std::count(kd.begin(), kd.end(), "ryden.max_iterations"), 1);
+  EXPECT_EQ(std::count(kp.begin(), kp.end(), "ours.engage_margin_m"), 0);
 }

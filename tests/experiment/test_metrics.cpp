@@ -152,12 +152,17 @@ TEST(Metrics, FalseConstraintsAreConstrainedTicksWithTheSurfaceOutOfReach) {
   unknown.add(t);
   unknown.finish(end);
   EXPECT_EQ(unknown.metrics().false_constraint_ticks, 0u);
-  // make_run_info: ours d_safe (+ margin when deforming), Rydén r_f + r2 - CTG radius (8.01 mm).
+  // make_run_info: ours d_safe (+ the largest error bound when deforming; with the fixed margin,
+  // + the margin), Rydén r_f + r2 - CTG radius (8.01 mm).
   const auto c = fe::default_study_config();
   for (const auto& s : c.scenarios) {
     const auto ours = fe::make_run_info(c, s, fe::Method::Ours, 1);
     const auto ryden = fe::make_run_info(c, s, fe::Method::Ryden, 1);
-    EXPECT_DOUBLE_EQ(ours.engage_clearance, ours.d_safe + (s.deformation == "static" ? 0.0 : c.ours.engage_margin)) << s.name;
+    EXPECT_DOUBLE_EQ(ours.engage_clearance, ours.d_safe + (s.deformation == "static" ? 0.0 : c.ours.error_bound_max)) << s.name;
+    auto fixed = c;
+    fixed.ours.error_bound = false;
+    EXPECT_DOUBLE_EQ(fe::make_run_info(fixed, s, fe::Method::Ours, 1).engage_clearance,
+                     ours.d_safe + (s.deformation == "static" ? 0.0 : c.ours.engage_margin)) << s.name;
     EXPECT_DOUBLE_EQ(ryden.engage_clearance, c.ryden.rf + c.ryden.r2 - c.ours.ctg_radius) << s.name;
     EXPECT_NEAR(ryden.engage_clearance, 0.00801, 1e-12) << s.name;
   }
@@ -649,4 +654,52 @@ TEST(StudySummary, RydenIsChargedNoRegistrationAndItsUncappedCost) {
   // The paper's frequency with the uncapped evaluation and no registration: 1 / 0.2 ms.
   EXPECT_NEAR(c["ryden"]["frequency_hz"].get<double>(), 5000.0, 1e-6);
   EXPECT_NEAR(c["ryden"]["frequency_capped_hz"].get<double>(), 5e5, 1e-3);
+}
+
+TEST(Metrics, MarginCoverageCountsTheTicksWhoseModelErrorExceededTheMargin) {
+  fe::RunInfo info;
+  info.scenario = "dynamic-fast";
+  info.d_safe = 0.010;
+  fe::RunLog log(info);
+  struct Row {
+    double clear, model, margin;
+  };
+  // Within 30 mm: errors 1, 3, 5, 2 mm against margins 4, 4, 4, 1.5 mm -> 2 misses of 4; the tick
+  // at 40 mm and the one without a margin do not count.
+  const Row rows[] = {{0.015, 0.016, 0.004}, {0.012, 0.015, 0.004}, {0.020, 0.015, 0.004},
+                      {0.011, 0.013, 0.0015}, {0.040, 0.050, 0.004}, {0.012, 0.020, fe::kNotMeasured}};
+  double t = 0.0;
+  for (const auto& r : rows) {
+    fe::TickRecord k;
+    k.t_s = (t += 0.001);
+    k.clearance_true_m = r.clear;
+    k.model_clearance_m = r.model;
+    k.margin_m = r.margin;
+    log.add(k);
+  }
+  fe::RunEnd end;
+  end.termination = fe::Termination::Completed;
+  end.run_time_s = t;
+  log.finish(end);
+  const auto m = log.metrics();
+  EXPECT_EQ(m.margin_ticks, 4u);
+  EXPECT_EQ(m.margin_miss_ticks, 2u);
+  const json j = m.to_json();
+  EXPECT_NEAR(j["margin_coverage_miss_fraction"].get<double>(), 0.5, 1e-15);
+  // Per scenario, pooled over the ticks of every run.
+  fe::StudySummary summary;
+  summary.add(log);
+  fe::RunInfo info2 = info;
+  info2.run = 2;
+  fe::RunLog clean(info2);
+  for (const auto& k : log.ticks()) {
+    fe::TickRecord c = k;
+    c.margin_m = 0.01;  // covers every error, and gives the 6th tick (8 mm error) a margin too
+    clean.add(c);
+  }
+  clean.finish(end);
+  summary.add(clean);
+  const json s = summary.to_json()["scenarios"]["dynamic-fast"]["ours"];
+  EXPECT_NEAR(s["margin_coverage_miss_fraction"].get<double>(), 2.0 / 9.0, 1e-15);
+  EXPECT_EQ(s["per_run"]["margin_coverage_miss_fraction"].size(), 2u);
 }

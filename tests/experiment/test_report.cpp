@@ -50,7 +50,7 @@ const std::vector<std::string> kFigures{
     "fig5_static_trajectories.png", "fig6_static_boxplots.png",   "fig7_mixed_run4_trajectories.png",
     "fig8_d_phantom_levels.png",    "fig9_d_traj_levels.png",     "fig10_ryden_guidance.png",   "fig11_ac_eval_time.png",
     "extra_clearance_true.png",     "extra_ac_time_hist.png",     "extra_timeseries_mixed.png",
-    "fig12_ryden_eval_cost.png"};
+    "fig12_ryden_eval_cost.png",   "extra_error_bound.png"};
 const std::vector<std::string> kTables{"table1_cost.html", "table2_ours_times.html", "table3_ryden_times.html",
                                        "table_tracking_safety.html", "table_tracking_phase.html"};
 

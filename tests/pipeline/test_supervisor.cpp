@@ -160,3 +160,45 @@ TEST(Supervisor, StopIsLatchedWithoutAutoResume) {
   run_good(s, 3.0, 3.5, &d);
   EXPECT_EQ(d.state, SafetyState::Nominal);
 }
+
+TEST(Supervisor, AnExplodingErrorBoundHoldsThenStopsThenResumes) {
+  SupervisorConfig c;
+  c.max_error_bound = 0.015;
+  SafetySupervisor s(c);
+  s.reset(0.0);
+  double t = 0.0;
+  auto feed = [&](double until, double bound) {
+    SafetyDecision d;
+    for (; t < until; t += 0.001) {
+      if (std::fmod(t + 1e-9, 0.1) < 0.001) s.on_frame(t - 0.06, t, true);
+      d = s.on_tick(t, true, 0.02, bound);
+    }
+    return d;
+  };
+  EXPECT_EQ(feed(0.5, 0.004).state, SafetyState::Nominal);
+  // Registration lost or calibration poor: the bound exceeds its maximum -> hold ...
+  auto d = feed(0.6, 0.030);
+  EXPECT_EQ(d.state, SafetyState::Holding);
+  EXPECT_LT(d.speed_scale, 1.0);
+  ASSERT_FALSE(s.events().empty());
+  EXPECT_EQ(s.events().back().cause, FaultCause::ErrorBoundExceeded);
+  EXPECT_NE(s.events().back().detail.find("error bound 30.0 mm > max 15.0 mm"), std::string::npos);
+  EXPECT_STREQ(to_string(FaultCause::ErrorBoundExceeded), "error_bound_exceeded");
+  // ... then stop once it has held for hold_max_s (1 s): no motion, no force.
+  d = feed(1.7, 0.030);
+  EXPECT_EQ(d.state, SafetyState::Stopped);
+  EXPECT_FALSE(d.allow_target_motion);
+  EXPECT_FALSE(d.allow_constraint);
+  // A NaN bound is exceeded too (never taken as fine).
+  SafetySupervisor n(c);
+  n.reset(0.0);
+  n.on_frame(0.0, 0.06, true);
+  EXPECT_EQ(n.on_tick(0.07, true, 0.02, std::numeric_limits<double>::quiet_NaN()).state, SafetyState::Holding);
+  // Good frames and a small bound again: it resumes.
+  EXPECT_EQ(feed(2.5, 0.004).state, SafetyState::Nominal);
+  // 0 = not checked.
+  SafetySupervisor off;
+  off.reset(0.0);
+  off.on_frame(0.0, 0.06, true);
+  EXPECT_EQ(off.on_tick(0.07, true, 0.02, 1.0).state, SafetyState::Nominal);
+}

@@ -338,3 +338,41 @@ TEST_F(StudyTest, RydenUncappedEvaluationsAreSampledBesideTheLoop) {
   for (const auto& t : o.log->ticks()) ASSERT_FALSE(std::isfinite(t.ac_eval_uncapped_s));
   EXPECT_GT(o.log->info().fpfh_s, 0.0) << "the initial round's FPFH time is recorded";
 }
+
+// The online error bound: the constraint engages at d_safe + m(t), every term is logged, and the
+// terms are what the system observes (the robot's spec, the calibration's TRE at the tool, ...).
+TEST_F(StudyTest, ErrorBoundEngagesAtDsafePlusTheBoundAndLogsItsTerms) {
+  ASSERT_TRUE(config_->ours.error_bound);
+  study::RunOptions opt;
+  opt.max_sim_time = 4.0;
+  const auto o = run("dynamic-fast", experiment::Method::Ours, opt);
+  std::size_t n = 0, engaged = 0;
+  for (const auto& t : o.log->ticks()) {
+    ASSERT_TRUE(std::isfinite(t.margin_m));
+    EXPECT_GT(t.margin_m, 0.0);
+    EXPECT_LE(t.margin_m, config_->ours.error_bound_max);
+    EXPECT_NEAR(t.margin_robot_m, config_->robot.bias_rms * config_->noise_scale / std::sqrt(3.0), 1e-12);
+    EXPECT_GT(t.margin_calibration_m, 0.0);
+    EXPECT_GE(t.margin_motion_m, 0.0);
+    EXPECT_TRUE(std::isfinite(t.margin_registration_m));
+    if (std::isfinite(t.d_phantom_m) && t.d_phantom_m < 0.03) {
+      ++n;
+      EXPECT_NEAR(t.margin_give_m, config_->controller.transition, 1e-15);
+      EXPECT_EQ(t.violation, t.d_phantom_m <= config_->ours.d_safe + t.margin_give_m + t.margin_m + 1e-12) << "at t = " << t.t_s;
+      engaged += t.violation ? 1 : 0;
+    }
+  }
+  EXPECT_GT(n, 100u);
+  EXPECT_GT(engaged, 0u);
+  const auto m = o.log->metrics();
+  EXPECT_GT(m.margin_ticks, 0u);
+  // The fixed margin stays available for comparison: a constant 6.5 mm in the deforming scenarios.
+  experiment::StudyConfig fixed = *config_;
+  fixed.ours.error_bound = false;
+  const auto* sc = experiment::find_scenario(fixed, "dynamic-fast");
+  const auto f = study::run_one(fixed, *assets_, {sc, experiment::Method::Ours, 1, experiment::run_seed(fixed, *sc, 1)}, opt);
+  for (const auto& t : f.log->ticks()) {
+    ASSERT_NEAR(t.margin_m, fixed.ours.engage_margin, 1e-15);
+    ASSERT_TRUE(std::isnan(t.margin_calibration_m));
+  }
+}

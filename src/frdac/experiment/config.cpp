@@ -305,6 +305,12 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
     s.read("ctg_length_m", c.ours.ctg_length);
     s.read("engage_margin_m", c.ours.engage_margin);
     s.read("predict_motion", c.ours.predict_motion);
+    s.read("error_bound", c.ours.error_bound);
+    s.read("error_bound_static", c.ours.error_bound_static);
+    s.read("error_bound_sigma", c.ours.error_bound_sigma);
+    s.read("robot_tip_rms_m", c.ours.robot_tip_rms);
+    s.read("error_bound_max_m", c.ours.error_bound_max);
+    s.read("residual_radius_m", c.ours.residual_radius);
     s.read("d_safe_m", c.ours.d_safe);
   });
   section(r, "ryden", [&](MapReader& s) {
@@ -570,6 +576,10 @@ std::string validate(const StudyConfig& c) {
   k.positive("ours.ctg_radius_m", c.ours.ctg_radius);
   k.non_negative("ours.ctg_length_m", c.ours.ctg_length);
   k.non_negative("ours.engage_margin_m", c.ours.engage_margin);
+  k.positive("ours.error_bound_sigma", c.ours.error_bound_sigma);
+  k.non_negative("ours.robot_tip_rms_m", c.ours.robot_tip_rms);
+  k.positive("ours.error_bound_max_m", c.ours.error_bound_max);
+  k.positive("ours.residual_radius_m", c.ours.residual_radius);
   k.positive("ours.d_safe_m", c.ours.d_safe);
   k.positive("ryden.r1_m", c.ryden.r1);
   k.require(c.ryden.r2 > c.ryden.r1, "ryden.r2_m", fmt_double(c.ryden.r2), "must be > ryden.r1_m");
@@ -686,6 +696,12 @@ std::string to_yaml(const StudyConfig& c) {
   w.num(1, "ctg_length_m", c.ours.ctg_length, "[m]");
   w.num(1, "engage_margin_m", c.ours.engage_margin, "[m] engage at d_safe + margin (true clearance >= d_safe)");
   w.flag(1, "predict_motion", c.ours.predict_motion, "latency compensation: each tick uses the model predicted at its time");
+  w.flag(1, "error_bound", c.ours.error_bound, "engage at d_safe + m(t), the online error bound; false = engage_margin_m");
+  w.flag(1, "error_bound_static", c.ours.error_bound_static, "the bound in the static scenario too");
+  w.num(1, "error_bound_sigma", c.ours.error_bound_sigma, "coverage k (sigmas)");
+  w.num(1, "robot_tip_rms_m", c.ours.robot_tip_rms, "[m] robot tip error RMS; 0 = robot.bias_rms_m x noise_scale");
+  w.num(1, "error_bound_max_m", c.ours.error_bound_max, "[m] larger: supervisor holds, then stops");
+  w.num(1, "residual_radius_m", c.ours.residual_radius, "[m] camera points near the tool for the registration term");
   w.num(1, "d_safe_m", c.ours.d_safe, "[m]");
   w.line(0, "ryden", "", "");
   w.num(1, "r1_m", c.ryden.r1, "[m]");
@@ -818,8 +834,13 @@ double effective_d_safe(const StudyConfig& config, const ScenarioConfig& scenari
   return scenario.d_safe_ryden > 0.0 ? scenario.d_safe_ryden : config.ryden.d_safe;
 }
 
+bool error_bound_on(const StudyConfig& config, const ScenarioConfig& scenario) {
+  return config.ours.error_bound && (scenario.deformation != "static" || config.ours.error_bound_static);
+}
+
 double engage_distance(const StudyConfig& config, const ScenarioConfig& scenario, Method m) {
   const bool deforming = scenario.deformation != "static";
+  if (m == Method::Ours && error_bound_on(config, scenario)) return effective_d_safe(config, scenario, m);  // + m(t)
   return effective_d_safe(config, scenario, m) + (m == Method::Ours && deforming ? config.ours.engage_margin : 0.0);
 }
 
@@ -864,7 +885,11 @@ bool operator==(const StudyConfig& a, const StudyConfig& b) {
          a.ours.dibs_stretch_factor == b.ours.dibs_stretch_factor && a.ours.ctg_radius == b.ours.ctg_radius &&
          a.ours.ctg_length == b.ours.ctg_length && a.ours.d_safe == b.ours.d_safe &&
          a.ours.engage_margin == b.ours.engage_margin &&
-         a.ours.predict_motion == b.ours.predict_motion && a.ryden.r1 == b.ryden.r1 &&
+         a.ours.predict_motion == b.ours.predict_motion && a.ours.error_bound == b.ours.error_bound &&
+         a.ours.error_bound_static == b.ours.error_bound_static &&
+         a.ours.error_bound_sigma == b.ours.error_bound_sigma && a.ours.robot_tip_rms == b.ours.robot_tip_rms &&
+         a.ours.error_bound_max == b.ours.error_bound_max && a.ours.residual_radius == b.ours.residual_radius &&
+         a.ryden.r1 == b.ryden.r1 &&
          a.ryden.r2 == b.ryden.r2 && a.ryden.r3 == b.ryden.r3 && a.ryden.rf == b.ryden.rf &&
          angle_eq(a.ryden.theta, b.ryden.theta) && a.ryden.stiffness == b.ryden.stiffness &&
          a.ryden.d_safe == b.ryden.d_safe && a.ryden.cloud_points == b.ryden.cloud_points &&

@@ -74,6 +74,18 @@ struct OursConfig {
   double engage_margin = 0.0065;      ///< [m] the constraint engages at d_safe + margin, so the true clearance
                                      ///< stays >= d_safe under registration/calibration/tracking error [R]
   bool predict_motion = true;        ///< latency compensation: each tick uses the model predicted at its time (AR on the registrations) [R]
+  /// The online error bound m(t) (pipeline/error_bound.hpp): the constraint engages at d_safe + m(t)
+  /// in every scenario, static included; false: the fixed engage_margin (deforming scenarios only) [R].
+  bool error_bound = true;
+  /// The bound in the static scenario too. Off by default: the static reference (Ref1, 10 mm off the
+  /// tissue, targets reached within 8 mm) lies inside d_safe + m(t) of the tool, so no target is
+  /// ever reached (docs/pipeline.md); the static trials then engage at d_safe, as in the paper [R].
+  bool error_bound_static = false;
+  double error_bound_sigma = 3.0;    ///< coverage k of m = b_reg + k sqrt(sum sigma^2) [R]
+  double robot_tip_rms = 0.0;        ///< [m] 3-D RMS of the robot's tip error (its spec); 0 = robot.bias_rms x noise_scale,
+                                     ///< the simulated arm's documented bias [R]
+  double error_bound_max = 0.015;    ///< [m] a larger m(t) is a fault: the supervisor holds, then stops [R]
+  double residual_radius = 0.030;    ///< [m] camera points this close to the tool give the registration term [R]
 };
 
 /// Rydén & Chizeck proxy baseline (paper Sec. III-F, Table I).
@@ -257,9 +269,13 @@ void save_yaml(const StudyConfig& config, const std::string& path);
 /// method's single-loop iteration period when `loop.paper_faithful_single_loop` is set.
 [[nodiscard]] double loop_period(const StudyConfig& config, Method m);
 [[nodiscard]] double effective_d_safe(const StudyConfig& config, const ScenarioConfig& scenario, Method m);
-/// [m] The distance at which the method's controller engages: effective_d_safe, plus
-/// `ours.engage_margin` for ours in a deforming scenario (the static trials engage at d_safe).
+/// [m] The distance at which the method's controller engages: effective_d_safe; for ours with
+/// `ours.error_bound` the pipeline adds the online bound m(t) on top of it, and without it
+/// `ours.engage_margin` in a deforming scenario (the static trials then engage at d_safe).
 [[nodiscard]] double engage_distance(const StudyConfig& config, const ScenarioConfig& scenario, Method m);
+/// Whether ours uses the online error bound in this scenario (ours.error_bound, and
+/// ours.error_bound_static for the static scenario).
+[[nodiscard]] bool error_bound_on(const StudyConfig& config, const ScenarioConfig& scenario);
 /// Seed of run `run` (1-based) of a scenario: the listed seed, else derive_seed(seed, hash(name), run).
 /// The same for both methods, so each method sees the same phantom / noise realisation.
 [[nodiscard]] std::uint64_t run_seed(const StudyConfig& config, const ScenarioConfig& scenario, int run);

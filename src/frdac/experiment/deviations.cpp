@@ -15,7 +15,12 @@ nlohmann::json deviations(const StudyConfig& c) {
   const bool ryden = std::find(c.methods.begin(), c.methods.end(), Method::Ryden) != c.methods.end();
   const bool single = c.loop.paper_faithful_single_loop;
   if (ours) {
-    if (c.ours.engage_margin > 0.0)
+    if (c.ours.error_bound)
+      add("ours.error_bound", fmt::format("engage at d_safe + m(t), {:g} sigma{}", c.ours.error_bound_sigma,
+                                          c.ours.error_bound_static ? ", static included" : " (deforming scenarios)"),
+          "engage at d_safe (Sec. IV-B quotes d_safe = 15 mm for the dynamic runs)",
+          "an online bound on the model's clearance error at the tool keeps d_safe on the true surface");
+    else if (c.ours.engage_margin > 0.0)
       add("ours.engage_margin_m", fmt::format("{:.1f} mm (deforming scenarios: engage at {:.1f} mm)", c.ours.engage_margin * 1e3,
                                                (c.ours.d_safe + c.ours.engage_margin) * 1e3),
           "0 (engage at d_safe; Sec. IV-B quotes d_safe = 15 mm for the dynamic runs)",

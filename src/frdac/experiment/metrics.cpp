@@ -119,8 +119,9 @@ RunInfo make_run_info(const StudyConfig& config, const ScenarioConfig& scenario,
   info.epsilon = scenario.epsilon;
   info.clock = "simulated";  // the study runs in simulated time; wall-clock runs: bench pipeline, the ROS node
   info.loop_mode = config.loop.paper_faithful_single_loop ? "single-loop" : "multi-rate";
+  // Ours with the error bound engages at d_safe + m(t) <= d_safe + error_bound_max: its widest reach.
   info.engage_clearance = method == Method::Ours
-                              ? engage_distance(config, scenario, method)
+                              ? engage_distance(config, scenario, method) + (error_bound_on(config, scenario) ? config.ours.error_bound_max : 0.0)
                               : config.ryden.rf + std::max(config.ryden.r1, config.ryden.r2) - config.ours.ctg_radius;
   if (method == Method::Ours) {
     info.registration_source = static_cast<std::size_t>(config.registration.n_s);
@@ -224,8 +225,14 @@ RunMetrics RunLog::metrics() const {
 
   std::vector<double> err, unc, prep, it, it_unc;
   for (const auto& t : ticks_) {
-    if (std::isfinite(t.clearance_true_m) && t.clearance_true_m < kModelErrorWindow && std::isfinite(t.model_clearance_m))
-      err.push_back(std::abs(t.model_clearance_m - t.clearance_true_m));
+    if (std::isfinite(t.clearance_true_m) && t.clearance_true_m < kModelErrorWindow && std::isfinite(t.model_clearance_m)) {
+      const double e = std::abs(t.model_clearance_m - t.clearance_true_m);
+      err.push_back(e);
+      if (std::isfinite(t.margin_m)) {
+        ++m.margin_ticks;
+        if (e > t.margin_m) ++m.margin_miss_ticks;
+      }
+    }
     if (std::isfinite(t.ac_eval_uncapped_s)) {
       unc.push_back(t.ac_eval_uncapped_s);
       it_unc.push_back(static_cast<double>(t.proxy_iterations_uncapped));
@@ -237,6 +244,7 @@ RunMetrics RunLog::metrics() const {
       m.levels_seen.emplace_back(level);
   }
   m.model_error = describe(err);
+  m.margin = describe(finite_values(ticks_, &TickRecord::margin_m));
   m.ac_eval_uncapped = describe(unc);
   m.cloud_prep = describe(prep);
   m.proxy_iterations = describe(it);
@@ -354,6 +362,11 @@ nlohmann::json RunMetrics::to_json() const {
   j["levels_seen"] = levels_seen;
   j["fpfh_model_ms"] = finite_or_null(info.fpfh_model_s * ms);
   j["frequency_capped_hz"] = frequency_capped_hz;
+  j["margin_coverage_miss_fraction"] =
+      margin_ticks ? json(static_cast<double>(margin_miss_ticks) / static_cast<double>(margin_ticks)) : json(nullptr);
+  j["margin_ticks"] = margin_ticks;
+  j["margin_mm_mean"] = stat(margin, &Description::mean, mm);
+  j["margin_mm_max"] = stat(margin, &Description::max, mm);
   if (info.method == Method::Ryden) {
     j["ac_eval_uncapped_ms_mean"] = stat(ac_eval_uncapped, &Description::mean, ms);
     j["ac_eval_uncapped_ms_median"] = stat(ac_eval_uncapped, &Description::median, ms);
@@ -380,7 +393,8 @@ const std::vector<std::string_view>& csv_columns() {
       "ac_eval_us",   "registration_ms", "update_latency_ms", "tick_cost_us",  "force_x_n",
       "force_y_n",    "force_z_n",       "state",             "level",         "deform_s",
       "region",       "model_clearance_m", "ac_eval_uncapped_us", "proxy_iterations", "proxy_iterations_uncapped",
-      "cloud_prep_ms"};
+      "cloud_prep_ms", "margin_m", "margin_reg_bias_m", "margin_reg_m", "margin_cal_m", "margin_motion_m",
+      "margin_robot_m", "margin_give_m"};
   return cols;
 }
 
@@ -401,8 +415,10 @@ void RunLog::write_csv(const std::string& path) const {
                    t.registration_s * 1e3, t.update_latency_s * 1e3, t.tick_cost_s * 1e6);
     fmt::format_to(out, "{:.8g},{:.8g},{:.8g},{},{},{:.6g},{},", t.force_R.x(), t.force_R.y(), t.force_R.z(),
                    tick_state_name(t.state), static_cast<int>(t.level), t.deform_s, static_cast<int>(t.region));
-    fmt::format_to(out, "{:.10g},{:.6g},{},{},{:.6g}\n", t.model_clearance_m, t.ac_eval_uncapped_s * 1e6,
+    fmt::format_to(out, "{:.10g},{:.6g},{},{},{:.6g},", t.model_clearance_m, t.ac_eval_uncapped_s * 1e6,
                    t.proxy_iterations, t.proxy_iterations_uncapped, t.cloud_prep_s * 1e3);
+    fmt::format_to(out, "{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", t.margin_m, t.margin_registration_bias_m,
+                   t.margin_registration_m, t.margin_calibration_m, t.margin_motion_m, t.margin_robot_m, t.margin_give_m);
   }
   write_text(path, std::string(buf.data(), buf.size()));
 }
@@ -516,7 +532,7 @@ void add_phase_fields(json& mj, json& per_run, const std::vector<const RunMetric
     return over_runs(runs, [&](const RunMetrics& m) -> const Description& { return phase(m).*d; }, field);
   };
   std::vector<double> trk_time, app_time;
-  std::size_t below = 0, reached = 0;
+  std::size_t below = 0, reached = 0, miss = 0, margin_ticks = 0;
   std::vector<std::string> levels;
   for (const RunMetrics* m : runs) {
     if (m->reached_first_target) {
@@ -524,6 +540,10 @@ void add_phase_fields(json& mj, json& per_run, const std::vector<const RunMetric
       trk_time.push_back(m->tracking.run_time_s);
     }
     app_time.push_back(m->approach.run_time_s);
+    miss += m->margin_miss_ticks;
+    margin_ticks += m->margin_ticks;
+    per_run["margin_coverage_miss_fraction"].push_back(
+        m->margin_ticks ? json(static_cast<double>(m->margin_miss_ticks) / static_cast<double>(m->margin_ticks)) : json(nullptr));
     below += m->tracking.ticks_below_d_safe_true;
     for (const auto& l : m->levels_seen)
       if (std::find(levels.begin(), levels.end(), l) == levels.end()) levels.push_back(l);
@@ -555,6 +575,10 @@ void add_phase_fields(json& mj, json& per_run, const std::vector<const RunMetric
   mj["model_error_at_tool_mm"] = mean_json(over_runs(runs, err), mm);
   mj["model_error_at_tool_p95_mm"] = mean_json(over_runs(runs, err, &Description::p95), mm);
   mj["levels_seen"] = levels;
+  // Pooled over the ticks of every run: the share where the model error exceeded the margin.
+  mj["margin_coverage_miss_fraction"] =
+      margin_ticks ? json(static_cast<double>(miss) / static_cast<double>(margin_ticks)) : json(nullptr);
+  mj["margin_mm_mean"] = mean_json(over_runs(runs, [](const RunMetrics& m) -> const Description& { return m.margin; }), mm);
 }
 
 /// A comparison of the paper: ours - Rydén over per-run values, Welch, against the claimed sign.
@@ -642,6 +666,26 @@ json scenario_checks(const std::string& scenario, const std::vector<const RunMet
     checks.push_back(comparison_check("tracking run time: ours < Rydén (Tables II-III)", "run_time", "s", trk_time(ours),
                                       trk_time(ryden), -1, 1.0));
   if (!ours.empty()) checks.push_back(safety_check(Method::Ours, ours));
+  std::size_t miss = 0, ticks = 0;
+  for (const RunMetrics* m : ours) {
+    miss += m->margin_miss_ticks;
+    ticks += m->margin_ticks;
+  }
+  if (ticks > 0) {  // beyond the paper: does ours' margin cover its own model error at the tool?
+    const double f = static_cast<double>(miss) / static_cast<double>(ticks);
+    json c;
+    c["claim"] = "ours' margin covers its model error at the tool on >= 99.9 % of the ticks within 30 mm (beyond the paper)";
+    c["metric"] = "margin_coverage_miss_fraction";
+    c["unit"] = "fraction";
+    c["method"] = "ours";
+    c["status"] = f <= 0.001 ? "passed" : "failed";
+    c["basis"] = "every tick within 30 mm of the true surface, every run";
+    c["effect"] = f;
+    c["ci95"] = nullptr;
+    c["p"] = nullptr;
+    c["ticks"] = ticks;
+    checks.push_back(std::move(c));
+  }
   if (!ryden.empty()) checks.push_back(safety_check(Method::Ryden, ryden));
   return checks;
 }

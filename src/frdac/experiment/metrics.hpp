@@ -75,6 +75,12 @@ struct TickRecord {
   std::uint32_t proxy_iterations = 0;        ///< Rydén: iterations of the loop's (capped) evaluation
   std::uint32_t proxy_iterations_uncapped = 0;  ///< Rydén: iterations of the sampled uncapped evaluation
   double cloud_prep_s = kNotMeasured;        ///< [s] Rydén: downsample + k-d tree of the cloud first used on this tick
+  /// [m] ours: the margin the constraint engaged with beyond d_safe on this tick: the online error
+  /// bound m(t), or the fixed engage margin; and the bound's terms (1-D sigmas, NaN when fixed).
+  double margin_m = kNotMeasured;
+  double margin_registration_bias_m = kNotMeasured, margin_registration_m = kNotMeasured;
+  double margin_calibration_m = kNotMeasured, margin_motion_m = kNotMeasured, margin_robot_m = kNotMeasured;
+  double margin_give_m = kNotMeasured;  ///< the controller's give: engaged at d_safe + give + margin_m (bound only)
 };
 
 /// Ticks count towards the model error at the tool while the true clearance is below this [m].
@@ -186,6 +192,10 @@ struct RunMetrics {
   std::vector<std::string> levels_seen;  ///< level names in order of first appearance in the ticks
   /// Rydén: 1 / mean capped AC evaluation (the study loop's evaluation); ours: = frequency_hz.
   double frequency_capped_hz = 0.0;
+  /// Ours: of the ticks within kModelErrorWindow of the true surface with a margin, those whose
+  /// model error |model_clearance - clearance_true| exceeded the margin (the bound missed), and all.
+  std::size_t margin_miss_ticks = 0, margin_ticks = 0;
+  Description margin;              ///< [m] margin_m over the run
 
   [[nodiscard]] nlohmann::json to_json() const;
 };

@@ -28,6 +28,10 @@ struct FrdacPipeline::ModelState {
   std::vector<Vec3> cloud_R;  // Rydén: downsampled camera cloud in R
   std::shared_ptr<const Prediction> prediction;  // ours, similarity models, prediction enabled
   std::uint64_t dibs_version = 0;  // ours: the DIBS snapshot this state goes with (0 = not checked)
+  // Error bound inputs measured on this frame (ours, bound.enabled).
+  ResidualStats residual;                 // camera points near the tool vs the registered model [m]
+  double motion_speed = 0.0;              // [m/s] fastest control point between the last two frames
+  double prediction_error_rms = std::numeric_limits<double>::quiet_NaN();  // [m] recent one-frame-ahead errors
 };
 
 /// Outcome of the newest frame, good or bad, for the supervisor on the haptic side.
@@ -113,6 +117,12 @@ void bind_to_nearest(const std::vector<Vec3>& queries, int k, const registration
   }
 }
 
+SupervisorConfig supervisor_config(const PipelineConfig& c) {
+  SupervisorConfig s = c.supervisor;
+  if (c.method == Method::Ours && c.bound.enabled && s.max_error_bound <= 0.0) s.max_error_bound = c.bound.max_bound;
+  return s;
+}
+
 }  // namespace
 
 FrdacPipeline::FrdacPipeline(const PipelineConfig& config, PipelineInputs inputs)
@@ -121,7 +131,7 @@ FrdacPipeline::FrdacPipeline(const PipelineConfig& config, PipelineInputs inputs
       controller_(controller_config(config)),
       proxy_(config.ryden),
       surgeon_(surgeon_config(config)),
-      supervisor_(config.supervisor) {
+      supervisor_(supervisor_config(config)) {
   if (auto r = config_.validate(); !r.empty()) throw std::invalid_argument("pipeline config: " + r);
   if (inputs_.reference_model.empty()) throw std::invalid_argument("pipeline: empty reference trajectory");
   if (!all_finite(inputs_.reference_model)) throw std::invalid_argument("pipeline: non-finite reference trajectory");
@@ -155,9 +165,15 @@ FrdacPipeline::FrdacPipeline(const PipelineConfig& config, PipelineInputs inputs
     Vec3 c = Vec3::Zero();
     for (const auto& v : inputs_.mesh_model.vertices) c += v;
     model_centroid_ = c / static_cast<double>(inputs_.mesh_model.vertices.size());
+    control_points_ = MotionPredictor::control_points_of(inputs_.mesh_model.vertices);
+    if (config_.bound.enabled) {
+      if (!inputs_.cloud_model.has_normals())
+        throw std::invalid_argument("pipeline: the error bound needs the model cloud's normals");
+      model_grid_.build(inputs_.cloud_model.points, 0.005);
+      tre_ = CalibrationTre(inputs_.calibration_fiducials_R, inputs_.calibration_fre);
+    }
     if (config_.prediction.enabled) {
-      predictor_ = std::make_unique<MotionPredictor>(config_.prediction,
-                                                     MotionPredictor::control_points_of(inputs_.mesh_model.vertices));
+      predictor_ = std::make_unique<MotionPredictor>(config_.prediction, control_points_);
       predicted_reference_.resize(inputs_.reference_model.size());
     }
   } else {
@@ -240,6 +256,75 @@ void FrdacPipeline::drain_retired() noexcept {
     retired_.slot[h % RetiredRing::kSlots].reset();
     retired_.head.store(h + 1, std::memory_order_release);
   }
+}
+
+void FrdacPipeline::measure_motion(double t_capture, const Affine3& T, ModelState& state) {
+  std::array<Vec3, 4> cps;
+  for (std::size_t j = 0; j < 4; ++j) cps[j] = T * control_points_[j];
+  const double dt = t_capture - prev_capture_;
+  if (std::isfinite(dt) && dt > 1e-6) {
+    double speed = 0.0, err = 0.0;
+    bool predicted = false;
+    Similarity3 dT;
+    if (prev_prediction_ && prev_prediction_->ok()) dT = prev_prediction_->correction(t_capture, &predicted);
+    for (std::size_t j = 0; j < 4; ++j) {
+      speed = std::max(speed, (cps[j] - prev_cps_R_[j]).norm() / dt);
+      if (predicted) err = std::max(err, (dT * prev_cps_R_[j] - cps[j]).norm());
+    }
+    state.motion_speed = speed;
+    if (predicted) {
+      prediction_errors_.push_back(err);
+      while (prediction_errors_.size() > 10) prediction_errors_.pop_front();
+    }
+  }
+  if (!prediction_errors_.empty() && prev_prediction_) {
+    double s2 = 0.0;
+    for (double e : prediction_errors_) s2 += e * e;
+    state.prediction_error_rms = std::sqrt(s2 / static_cast<double>(prediction_errors_.size()));
+  }
+  prev_cps_R_ = cps;
+  prev_capture_ = t_capture;
+}
+
+ResidualStats FrdacPipeline::residual_near_tool(const PointCloud& cloud_ds, const Affine3& T_psmbase_model) {
+  const Vec3 tool(tool_x_.load(std::memory_order_relaxed), tool_y_.load(std::memory_order_relaxed),
+                  tool_z_.load(std::memory_order_relaxed));
+  residual_scratch_.clear();
+  if (!tool.allFinite()) return {};
+  const Affine3 T_model_psmbase = T_psmbase_model.inverse();
+  const double det = T_psmbase_model.linear().determinant();
+  const double s = det > 0.0 ? std::cbrt(det) : 1.0;
+  const double r2 = config_.bound.residual_radius * config_.bound.residual_radius;
+  const auto& P = inputs_.cloud_model.points;
+  const auto& N = inputs_.cloud_model.normals;
+  for (const auto& p : cloud_ds.points) {
+    const Vec3 pR = inputs_.T_psmbase_camera * p;
+    if ((pR - tool).squaredNorm() > r2) continue;
+    const Vec3 pm = T_model_psmbase * pR;
+    const int i = model_grid_.nearest(pm, 0.010 / s);
+    if (i < 0) continue;  // no model surface within 10 mm: not this model's tissue (tool, clutter)
+    residual_scratch_.push_back(s * N[static_cast<std::size_t>(i)].dot(pm - P[static_cast<std::size_t>(i)]));
+  }
+  return robust_residual_stats(residual_scratch_);
+}
+
+ErrorBoundTerms FrdacPipeline::error_bound(const TickInput& in, bool predicted) const noexcept {
+  const auto& b = config_.bound;
+  ErrorBoundTerms t;
+  const double inv_sqrt3 = 1.0 / std::sqrt(3.0);
+  if (current_->residual.count >= b.residual_min_points) {
+    t.registration_bias = current_->residual.bias;
+    t.registration = current_->residual.sigma;
+  } else {
+    t.registration = b.residual_fallback;
+  }
+  t.calibration = tre_.tre(in.tip, b.calibration_fallback) * inv_sqrt3;
+  const double age = std::max(0.0, in.t - current_->t_capture);
+  t.motion = predicted && std::isfinite(current_->prediction_error_rms) ? current_->prediction_error_rms
+                                                                          : current_->motion_speed * age;
+  t.robot = b.robot_tip_rms * inv_sqrt3;
+  t.total = combine(t, b.coverage_sigma);
+  return t;
 }
 
 FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, double t_delivered) noexcept {
@@ -365,9 +450,24 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
           up = dibs_->update_pose({scale, L / scale, t});
         }
         rep.dibs_posed = true;
+        if (config_.bound.enabled) measure_motion(cloud_camera.stamp, T_psmbase_model, *state);
         if (predictor_) state->prediction = predictor_->push(cloud_camera.stamp, T_psmbase_model);
-      } else if (predictor_) {
-        predictor_->reset();  // the prediction models similarity motion only
+        if (config_.bound.enabled) prev_prediction_ = state->prediction;
+      } else {
+        if (predictor_) predictor_->reset();  // the prediction models similarity motion only
+        if (config_.bound.enabled) {
+          measure_motion(cloud_camera.stamp, T_psmbase_model, *state);
+          prev_prediction_.reset();
+        }
+      }
+      if (config_.bound.enabled) {
+        state->residual = residual_near_tool(cloud_ds, T_psmbase_model);
+        // The largest local offset over the last breath bounds the one the coming ticks will see.
+        if (state->residual.count >= config_.bound.residual_min_points)
+          residual_history_.emplace_back(cloud_camera.stamp, state->residual.bias);
+        while (!residual_history_.empty() && residual_history_.front().first < cloud_camera.stamp - config_.bound.residual_history_s)
+          residual_history_.pop_front();
+        for (const auto& [t_frame, offset] : residual_history_) state->residual.bias = std::max(state->residual.bias, offset);
       }
       if (!similarity) {  // affine or non-rigid: transform the vertices and refit
         for (std::size_t i = 0; i < V.size(); ++i)
@@ -485,7 +585,9 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
       ctg.p1 = len > 1e-9 ? Vec3(in.tip + back * (std::min(config_.ctg_length, len) / len)) : in.tip;
       ctg.radius = config_.ctg_radius;
       proximity::QueryOptions opt;
-      opt.max_clearance = config_.controller.d_safe + config_.query_margin;
+      const bool bounded = config_.bound.enabled;
+      opt.max_clearance =
+          config_.controller.d_safe + (bounded ? config_.bound.max_bound + config_.bound.give : 0.0) + config_.query_margin;
       opt.v_pen_points_to = proximity::VPenPointsTo::Tissue;
       // Under the predicted correction dT (a similarity, scale s) the mesh is dT(mesh): query the
       // published mesh with dT^-1(capsule) (radius / s) and map the answer back (distances x s).
@@ -516,6 +618,9 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
         q.direction = dT.R * q.direction;
       }
       out.ac_eval_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ac).count();
+      // The constraint engages at d_safe + m(t): the controller sees the clearance less the bound.
+      if (bounded) out.bound = error_bound(in, use_prediction);
+      const double m = bounded ? out.bound.total + config_.bound.give : 0.0;
       din.v_mov = tu.v_mov;
       din.target_distance = tu.distance;
       din.dx = dx_tool;
@@ -525,11 +630,11 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
         out.d_phantom = q.d_min;
         out.p_tool = q.p_tool;
         out.p_tissue = q.p_tissue;
-        din.d_min = q.d_min;
+        din.d_min = q.d_min - m;
         din.v_pen = q.v_pen;
         clearance = q.d_min;
         outward = -q.direction;
-        out.violation = q.d_min <= config_.controller.d_safe;
+        out.violation = q.d_min <= config_.controller.d_safe + m;
       } else if (q.status == proximity::QueryStatus::NoneInRange) {
         din.none_in_range = true;
         out.d_phantom = opt.max_clearance;  // at least this far: logged as the cut-off
@@ -571,7 +676,7 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
   if (outward.allFinite() && outward.squaredNorm() > 0.5) last_outward_ = outward;
 
   // 5. Supervisor decides what the robot may do.
-  const SafetyDecision dec = supervisor_.on_tick(in.t, finite_all, clearance);
+  const SafetyDecision dec = supervisor_.on_tick(in.t, finite_all, clearance, out.bound.total);
   out.safety = dec.state;
   if (!dec.allow_constraint) out.force.setZero();
 
@@ -602,6 +707,11 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
     const Vec3 lead = command_ - in.setpoint;
     if (lead.norm() > config_.max_command_lead) command_ = in.setpoint + lead * (config_.max_command_lead / lead.norm());
     out.command = command_;
+  }
+  if (config_.bound.enabled && inputs_finite) {  // the tool the camera half measures the residual around
+    tool_x_.store(in.tip.x(), std::memory_order_relaxed);
+    tool_y_.store(in.tip.y(), std::memory_order_relaxed);
+    tool_z_.store(in.tip.z(), std::memory_order_relaxed);
   }
   out.tick_cost_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() - measurement_s;

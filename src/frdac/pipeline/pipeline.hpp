@@ -28,6 +28,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <limits>
 #include <memory>
 #include <string>
@@ -40,10 +41,12 @@
 #include "frdac/core/transforms.hpp"
 #include "frdac/core/types.hpp"
 #include "frdac/nonrigid/bcpd.hpp"
+#include "frdac/pipeline/error_bound.hpp"
 #include "frdac/pipeline/motion_predictor.hpp"
 #include "frdac/pipeline/supervisor.hpp"
 #include "frdac/proximity/capsule_query.hpp"
 #include "frdac/proximity/proximity_model.hpp"
+#include "frdac/registration/spatial_grid.hpp"
 #include "frdac/registration/tracker.hpp"
 
 namespace frdac::pipeline {
@@ -108,6 +111,9 @@ struct PipelineConfig {
   double tick_period = 1e-3;          ///< [s] haptic period
   double max_command_lead = 0.003;    ///< [m] the commanded position may lead the robot's setpoint by at most this
   SupervisorConfig supervisor;
+  /// Ours: the online error bound m(t) (error_bound.hpp). On: the constraint engages at
+  /// controller.d_safe + m(t), and an m(t) above bound.max_bound is a data fault for the supervisor.
+  ErrorBoundConfig bound;
 
   /// Empty when usable, otherwise a one-line reason.
   [[nodiscard]] std::string validate() const;
@@ -119,6 +125,10 @@ struct PipelineInputs {
   PointCloud cloud_model;             ///< registration model cloud (N_s points, normals), model frame
   std::vector<Vec3> reference_model;  ///< reference trajectory (N_full points), model frame
   Rigid3 T_psmbase_camera = Rigid3::Identity();  ///< hand-eye estimate
+  /// The hand-eye calibration's point pairs in R and their RMS residual (FRE) [m], for the error
+  /// bound's calibration term; empty / NaN: the term takes its fallback.
+  std::vector<Vec3> calibration_fiducials_R;
+  double calibration_fre = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// What one camera frame did (returned to the camera thread; also published to the haptic side).
@@ -179,6 +189,9 @@ struct TickOutput {
   std::size_t proxy_iterations_uncapped = 0;
   /// Rydén: [s] k-d tree build of the cloud first used on this tick (NaN otherwise).
   double cloud_build_s = std::numeric_limits<double>::quiet_NaN();
+  /// Ours with the error bound on: its terms and m(t) this tick [m] (all 0 when off); the
+  /// constraint engaged at controller.d_safe + bound.total.
+  ErrorBoundTerms bound;
   double model_wall_age_s = std::numeric_limits<double>::quiet_NaN(); ///< wall time since the new model was published
   std::size_t proxy_iterations = 0;   ///< Rydén
 };
@@ -227,6 +240,12 @@ class FrdacPipeline {
   void drain_retired() noexcept;
   /// BCPD++ from the tracked transform; fills nr_displacement_ and returns true when usable.
   bool refine_nonrigid(const PointCloud& cloud_ds, const Affine3& T_camera_model, FrameReport& rep);
+  /// Error bound, camera side: the tissue's speed and the prediction's recent error (into `state`).
+  void measure_motion(double t_capture, const Affine3& T_psmbase_model, ModelState& state);
+  /// Error bound, camera side: the camera points near the newest tool tip against the model.
+  ResidualStats residual_near_tool(const PointCloud& cloud_ds, const Affine3& T_psmbase_model);
+  /// Error bound, haptic side: the terms and m(t) at this tick (no allocation).
+  [[nodiscard]] ErrorBoundTerms error_bound(const TickInput& in, bool predicted) const noexcept;
 
   PipelineConfig config_;
   PipelineInputs inputs_;
@@ -250,6 +269,19 @@ class FrdacPipeline {
   } nr_;
   std::vector<Vec3> nr_displacement_;  ///< per registered point, camera frame [m]
   std::unique_ptr<MotionPredictor> predictor_;  ///< camera side (prediction.enabled)
+  // Error bound (ours, bound.enabled): calibration TRE field; the model cloud in the model frame for
+  // the residual near the tool; the newest tool tip (written by tick, read by the camera half: a
+  // torn read only mixes two tips 1 ms apart); the camera side's motion history.
+  CalibrationTre tre_;
+  registration::SpatialGrid model_grid_;
+  std::atomic<double> tool_x_{std::numeric_limits<double>::quiet_NaN()}, tool_y_{0.0}, tool_z_{0.0};
+  std::array<Vec3, 4> control_points_{};
+  std::array<Vec3, 4> prev_cps_R_{};
+  double prev_capture_ = std::numeric_limits<double>::quiet_NaN();
+  std::shared_ptr<const Prediction> prev_prediction_;
+  std::deque<double> prediction_errors_;
+  std::vector<double> residual_scratch_;
+  std::deque<std::pair<double, double>> residual_history_;  ///< (capture time, local offset) of recent frames
   std::vector<Vec3> predicted_reference_;        ///< haptic side scratch: the reference under the prediction
 
   // haptic side (touched only by tick/reset)

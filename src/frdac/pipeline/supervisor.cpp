@@ -24,6 +24,7 @@ const char* to_string(FaultCause c) {
     case FaultCause::RegistrationImplausible: return "registration_implausible";
     case FaultCause::NonFiniteInput: return "non_finite_input";
     case FaultCause::ForbiddenRegionEntered: return "forbidden_region_entered";
+    case FaultCause::ErrorBoundExceeded: return "error_bound_exceeded";
   }
   return "?";
 }
@@ -77,7 +78,7 @@ void SafetySupervisor::transition(double t, SafetyState to, FaultCause cause, co
   active_cause_ = cause;
 }
 
-SafetyDecision SafetySupervisor::on_tick(double t, bool finite_inputs, double clearance) {
+SafetyDecision SafetySupervisor::on_tick(double t, bool finite_inputs, double clearance, double error_bound) {
   if (!config_.enabled) {
     if (!any_good_frame_ || !finite_inputs) return {SafetyState::Nominal, false, false, 0.0};
     return {SafetyState::Nominal, true, true, 1.0};
@@ -113,6 +114,9 @@ SafetyDecision SafetySupervisor::on_tick(double t, bool finite_inputs, double cl
   } else if (model_age(t) > config_.stale_frame_s) {
     data_fault = FaultCause::StaleCamera;
     detail = fmt::format("newest good frame is {:.3f} s old", model_age(t));
+  } else if (config_.max_error_bound > 0.0 && !(error_bound <= config_.max_error_bound)) {
+    data_fault = FaultCause::ErrorBoundExceeded;
+    detail = fmt::format("error bound {:.1f} mm > max {:.1f} mm", error_bound * 1e3, config_.max_error_bound * 1e3);
   }
 
   if (data_fault != FaultCause::None) {

@@ -37,6 +37,7 @@ enum class FaultCause : std::uint8_t {
   RegistrationImplausible,
   NonFiniteInput,
   ForbiddenRegionEntered,
+  ErrorBoundExceeded,  ///< the online error bound m(t) is above its maximum (registration lost, calibration poor, ...)
 };
 
 [[nodiscard]] const char* to_string(SafetyState s);
@@ -52,6 +53,9 @@ struct SupervisorConfig {
   double hold_speed_scale = 0.25;    ///< surgeon speed factor while Holding
   double breach_clearance = 0.0;     ///< [m] estimated tool clearance below this -> Retreat
   double breach_max_s = 0.5;         ///< [s] Retreat longer than this -> Stopped
+  /// [m] > 0: an error bound m(t) above this is a data fault (hold, then stop after hold_max_s);
+  /// 0 = not checked. The pipeline sets it from ErrorBoundConfig::max_bound when the bound is on.
+  double max_error_bound = 0.0;
   bool auto_resume = true;           ///< leave Stopped after `resume_good_frames` good frames
   int resume_good_frames = 3;
 };
@@ -86,8 +90,9 @@ class SafetySupervisor {
                 const std::string& reason = {});
 
   /// Decides the tick at time t. `finite_inputs` false when anything the tick read is non-finite;
-  /// `clearance` is the estimated tool clearance (d_min; +inf when not available).
-  SafetyDecision on_tick(double t, bool finite_inputs, double clearance);
+  /// `clearance` is the estimated tool clearance (d_min; +inf when not available); `error_bound` the
+  /// online bound m(t) [m] (0 when not computed), checked against max_error_bound.
+  SafetyDecision on_tick(double t, bool finite_inputs, double clearance, double error_bound = 0.0);
 
   [[nodiscard]] SafetyState state() const { return state_; }
   [[nodiscard]] const std::vector<SafetyEvent>& events() const { return events_; }

@@ -50,8 +50,10 @@ SceneConfig SceneConfig::around(const Vec3& roi, double standoff) {
   T.linear().col(2) = z;
   T.translation() = rcm;
   s.T_world_psmbase = T;
-  // Home: 0.10 m down the shaft from the RCM (0.03 m above the ROI wall).
-  s.home_tip_world = rcm - 0.100 * dir;
+  // Home: 0.09 m down the shaft from the RCM (0.04 m above the ROI wall), so that a run starts with
+  // the tool outside every forbidden region (at 0.03 m the tool began 7.3 mm from the ascending
+  // aorta, inside d_safe, before any constraint could act).
+  s.home_tip_world = rcm - 0.090 * dir;
   return s;
 }
 

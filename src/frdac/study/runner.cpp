@@ -129,6 +129,12 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   // (docs/experiment.md). 10 mm remains the safety distance the metrics check.
   // The margin applies to the deforming scenarios (the static trials are paper-faithful: engage at d_safe).
   p.controller.d_safe = experiment::engage_distance(c, s, m);
+  p.bound.enabled = m == Method::Ours && experiment::error_bound_on(c, s);
+  p.bound.coverage_sigma = c.ours.error_bound_sigma;
+  p.bound.robot_tip_rms = c.ours.robot_tip_rms > 0.0 ? c.ours.robot_tip_rms : c.robot.bias_rms * c.noise_scale;
+  p.bound.max_bound = c.ours.error_bound_max;
+  p.bound.residual_radius = c.ours.residual_radius;
+  p.bound.give = c.controller.transition;  // the dissipative controller reaches full force over its transition region
   p.ryden.r1 = c.ryden.r1;
   p.ryden.r2 = c.ryden.r2;
   p.ryden.r3 = c.ryden.r3;
@@ -329,6 +335,9 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   inputs.cloud_model = assets.model_cloud;
   inputs.reference_model = ref.points_model;
   inputs.T_psmbase_camera = setup.calibration.estimate.T_psmbase_camera;
+  for (const auto& pose : setup.calibration.poses)
+    if (pose.used) inputs.calibration_fiducials_R.push_back(pose.tip_psmbase_reported);
+  inputs.calibration_fre = setup.calibration.estimate.rms_residual;
   std::unique_ptr<pipeline::FrdacPipeline> pipe;
   try {
     const auto pc = pipeline_config(config, sc, spec.method);
@@ -481,6 +490,19 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
       if (std::isfinite(out.d_phantom))
         rec.model_clearance_m = spec.method == Method::Ours ? out.d_phantom : out.d_phantom - config.ours.ctg_radius;
       rec.ac_eval_uncapped_s = out.ac_eval_uncapped_s;
+      if (spec.method == Method::Ours) {
+        if (pipe->config().bound.enabled) {
+          rec.margin_m = out.bound.total;
+          rec.margin_registration_bias_m = out.bound.registration_bias;
+          rec.margin_registration_m = out.bound.registration;
+          rec.margin_calibration_m = out.bound.calibration;
+          rec.margin_motion_m = out.bound.motion;
+          rec.margin_robot_m = out.bound.robot;
+          rec.margin_give_m = pipe->config().bound.give;
+        } else {
+          rec.margin_m = experiment::engage_distance(config, sc, Method::Ours) - info.d_safe;  // the fixed margin
+        }
+      }
       rec.proxy_iterations = static_cast<std::uint32_t>(out.proxy_iterations);
       rec.proxy_iterations_uncapped = static_cast<std::uint32_t>(out.proxy_iterations_uncapped);
       if (std::isfinite(out.cloud_build_s)) rec.cloud_prep_s = last_model_update_ms * 1e-3 + out.cloud_build_s;

@@ -1,0 +1,92 @@
+#pragma once
+/// @file error_bound.hpp
+/// An online bound m(t) on how wrong the constraint's clearance can be at the tool, from what the
+/// system can observe (never from a simulator's truth), so that the constraint engages at
+/// d_safe + m(t) and keeps d_safe on the real tissue, not only on its model (beyond the paper).
+///
+/// Terms, each a 1-D error along the surface normal at the tool [m]:
+///  - registration: the camera points within `residual_radius` of the tool, point-to-plane against
+///    the registered model (nearest model-cloud point, its normal): their |median| is the local
+///    offset of the model; b_reg, added linearly, is the largest such offset over the frames of the
+///    last `residual_history_s` (a breathing cycle: a similarity lags the tissue's local pulsation by
+///    an amount that follows the breath, so the current frame alone can be the best one); s_reg =
+///    1.4826 MAD (their spread);
+///  - calibration: the hand-eye target registration error at the tool, TRE(p)^2 = FLE^2 / N
+///    (1 + 1/3 sum_k d_k^2 / f_k^2) (Fitzpatrick, West & Maurer, IEEE TMI 1998), with
+///    FLE^2 = FRE^2 N / (N - 2) from the calibration's residuals, d_k the distance of p from the
+///    fiducials' principal axis k and f_k the fiducials' RMS distance from it; s_cal = TRE / sqrt(3);
+///  - motion: with the motion prediction, the RMS of its recent one-frame-ahead errors; without,
+///    the model's age times the tissue speed seen between the last two registrations;
+///  - robot: the robot's tip error model, a configured 3-D RMS; s_rob = rms / sqrt(3).
+/// m = b_reg + k sqrt(s_reg^2 + s_cal^2 + s_mot^2 + s_rob^2), k the configured coverage (3 sigma).
+/// The constraint engages at d_safe + give + m: `give` is the depth the controller needs to reach
+/// full force once engaged (the dissipative controller's transition region), during which the
+/// surgeon can still press in, so it is not an error but belongs to the engagement distance.
+///
+/// Contract: every function is noexcept-safe on finite input and returns finite values; a missing
+/// term (no calibration fiducials, too few points near the tool) takes its configured fallback.
+
+#include <array>
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include "frdac/core/types.hpp"
+
+namespace frdac::pipeline {
+
+struct ErrorBoundConfig {
+  bool enabled = false;               ///< false: the fixed engagement margin of the controller's d_safe
+  double coverage_sigma = 3.0;        ///< k
+  double robot_tip_rms = 0.002;       ///< [m] 3-D RMS of the robot's reported-tip error (its spec)
+  double residual_radius = 0.030;     ///< [m] camera points this close to the tool count
+  std::size_t residual_min_points = 20;  ///< fewer: the registration term takes the fallback
+  double residual_history_s = 1.2;    ///< [s] b_reg is the largest local offset over this long (> one breath at 1 Hz)
+  double residual_fallback = 0.002;   ///< [m] registration sigma without enough points near the tool
+  double calibration_fallback = 0.001;  ///< [m] TRE without calibration fiducials (e.g. a hand-set T)
+  double max_bound = 0.015;           ///< [m] a larger m(t) is a fault: the supervisor holds, then stops
+  double give = 0.0;                  ///< [m] the controller's give, added to the engagement distance (not to m)
+};
+
+/// The terms of one bound [m].
+struct ErrorBoundTerms {
+  double registration_bias = 0.0;    ///< b_reg
+  double registration = 0.0;         ///< s_reg
+  double calibration = 0.0;          ///< s_cal
+  double motion = 0.0;               ///< s_mot
+  double robot = 0.0;                ///< s_rob
+  double total = 0.0;                ///< m
+};
+
+/// m from the terms (see the file comment).
+[[nodiscard]] double combine(const ErrorBoundTerms& t, double coverage_sigma);
+
+/// The hand-eye calibration's TRE field (point-based registration, Fitzpatrick et al. 1998).
+class CalibrationTre {
+ public:
+  CalibrationTre() = default;
+  /// `fiducials_R`: the calibration's point pairs in R; `fre`: their RMS residual [m]. Fewer than 4
+  /// fiducials or a non-finite input: not available (tre() returns `fallback`).
+  CalibrationTre(std::span<const Vec3> fiducials_R, double fre);
+  [[nodiscard]] bool available() const { return ok_; }
+  /// RMS 3-D TRE at p [m]; `fallback` when not available.
+  [[nodiscard]] double tre(const Vec3& p, double fallback) const noexcept;
+
+ private:
+  bool ok_ = false;
+  Vec3 centroid_ = Vec3::Zero();
+  std::array<Vec3, 3> axes_{};
+  std::array<double, 3> f2_{};   ///< RMS squared distance of the fiducials from each axis
+  double fle2_over_n_ = 0.0;
+};
+
+/// Registration residual near the tool: point-to-plane distances [m] of the (R-frame) camera points
+/// to the model, signed along the model normal. Returns {|median|, 1.4826 MAD, count}; count below
+/// `min_points` is reported as is (the caller applies the fallback).
+struct ResidualStats {
+  double bias = 0.0, sigma = 0.0;
+  std::size_t count = 0;
+};
+[[nodiscard]] ResidualStats robust_residual_stats(std::vector<double>& signed_residuals);
+
+}  // namespace frdac::pipeline

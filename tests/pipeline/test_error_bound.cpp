@@ -1,0 +1,80 @@
+// The online error bound's terms on constructed cases (pipeline/error_bound.hpp).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "frdac/pipeline/error_bound.hpp"
+
+using namespace frdac;
+using namespace frdac::pipeline;
+
+TEST(ErrorBound, CalibrationTreFollowsTheFiducialFormula) {
+  // Eight fiducials at the corners of a cube of half-edge a: every principal axis has f^2 = 2 a^2,
+  // so TRE^2(p) = FRE^2 / (N - 2) (1 + (1/3) sum_k d_k^2 / (2 a^2)) (Fitzpatrick, West & Maurer 1998).
+  const double a = 0.02, fre = 0.0015;
+  std::vector<Vec3> f;
+  for (int i = 0; i < 8; ++i) f.emplace_back((i & 1 ? a : -a), (i & 2 ? a : -a), (i & 4 ? a : -a));
+  const Vec3 c(0.1, -0.05, 0.2);
+  for (auto& p : f) p += c;
+  const CalibrationTre tre(f, fre);
+  ASSERT_TRUE(tre.available());
+  const double at_centroid = fre / std::sqrt(6.0);
+  EXPECT_NEAR(tre.tre(c, -1.0), at_centroid, 1e-12);
+  // 50 mm off along x: d_x = 0, d_y = d_z = 50 mm.
+  const double d = 0.05;
+  const double expected = std::sqrt(fre * fre / 6.0 * (1.0 + (2.0 * d * d / (2.0 * a * a)) / 3.0));
+  EXPECT_NEAR(tre.tre(c + Vec3(d, 0, 0), -1.0), expected, 1e-12);
+  // A known calibration perturbation (the fiducial residual doubles) doubles the term everywhere.
+  const CalibrationTre worse(f, 2.0 * fre);
+  EXPECT_NEAR(worse.tre(c + Vec3(0.03, 0.01, -0.02), -1.0), 2.0 * tre.tre(c + Vec3(0.03, 0.01, -0.02), -1.0), 1e-12);
+  // ... and raises the bound by the propagated amount.
+  ErrorBoundTerms t;
+  t.robot = 0.001;
+  t.calibration = tre.tre(c, -1.0) / std::sqrt(3.0);
+  const double m1 = combine(t, 3.0);
+  t.calibration *= 2.0;
+  const double m2 = combine(t, 3.0);
+  EXPECT_NEAR(m2, 3.0 * std::sqrt(0.001 * 0.001 + 4.0 * at_centroid * at_centroid / 3.0), 1e-12);
+  EXPECT_GT(m2, m1);
+  // Too few, collinear or non-finite fiducials: no field, the fallback.
+  EXPECT_FALSE(CalibrationTre(std::vector<Vec3>(f.begin(), f.begin() + 3), fre).available());
+  std::vector<Vec3> line{{0, 0, 0}, {0.01, 0, 0}, {0.02, 0, 0}, {0.03, 0, 0}, {0.04, 0, 0}};
+  EXPECT_FALSE(CalibrationTre(line, fre).available());
+  EXPECT_EQ(CalibrationTre(line, fre).tre(c, 0.0042), 0.0042);
+  EXPECT_FALSE(CalibrationTre(f, std::nan("")).available());
+}
+
+TEST(ErrorBound, CombineAddsTheRegistrationOffsetAndTheSigmasInQuadrature) {
+  ErrorBoundTerms t;
+  t.registration_bias = -0.0005;  // its size counts, whichever side
+  t.registration = 0.0003;
+  t.calibration = 0.0004;
+  t.motion = 0.0012;
+  t.robot = 0.0009;
+  const double s = std::sqrt(0.3 * 0.3 + 0.4 * 0.4 + 1.2 * 1.2 + 0.9 * 0.9) * 1e-3;
+  EXPECT_NEAR(combine(t, 3.0), 0.0005 + 3.0 * s, 1e-15);
+  EXPECT_NEAR(combine(t, 2.0), 0.0005 + 2.0 * s, 1e-15);
+  EXPECT_EQ(combine(ErrorBoundTerms{}, 3.0), 0.0);
+  t.motion = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(combine(t, 3.0), 0.0) << "never a non-finite bound (the supervisor checks NaN separately)";
+}
+
+TEST(ErrorBound, ResidualStatsAreRobustToOutliers) {
+  // The model sits 1.2 mm off the surface near the tool; 0.25 mm camera noise; 15 % flying pixels.
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.00025);
+  std::uniform_real_distribution<double> fly(-0.01, 0.01);
+  std::vector<double> r;
+  for (int i = 0; i < 400; ++i) r.push_back(i % 7 == 0 ? fly(rng) : 0.0012 + noise(rng));
+  const auto s = robust_residual_stats(r);
+  EXPECT_EQ(s.count, 400u);
+  EXPECT_NEAR(s.bias, 0.0012, 0.0001);
+  EXPECT_NEAR(s.sigma, 0.00025, 0.0001);
+  std::vector<double> none;
+  EXPECT_EQ(robust_residual_stats(none).count, 0u);
+  std::vector<double> neg{-0.002, -0.002, -0.0021};
+  EXPECT_NEAR(robust_residual_stats(neg).bias, 0.002, 1e-15);  // the size of the offset
+}
