@@ -548,7 +548,8 @@ def fig11_ac_eval_time(study, out):
     fig.savefig(out, dpi=130)
     plt.close(fig)
     return ("Fig. 11 analogue: CPU time of each AC evaluation (ours: DIBS query on the registered mesh; Rydén: "
-            "proxy update on the 1,000-point cloud), every dynamic run."), []
+            "proxy update on the 1,000-point cloud, the capped evaluation the loop runs), runs 1-4 of every dynamic "
+            "level."), []
 
 
 def fmt_us(us):
@@ -1575,6 +1576,9 @@ def ablation_section(study):
         ov = v.get("overrides") or {}
         ov_s = "<br>".join(f"<code>{html.escape(str(k))}: {html.escape(json.dumps(x))}</code>"
                            for k, x in (ov.items() if isinstance(ov, dict) else []))
+        ov_yaml = v.get("overrides_yaml")  # what `frdac experiment` writes: the variant's `set:` as YAML
+        if not ov_s and isinstance(ov_yaml, str) and ov_yaml.strip() not in ("", "{}"):
+            ov_s = f"<pre style='margin:0'>{html.escape(ov_yaml)}</pre>"
         links = []
         if os.path.exists(os.path.join(base, d, "config.yaml")):
             links.append(f"<a href='{href}/config.yaml'>config.yaml</a>")

@@ -112,7 +112,7 @@ void add(frdac::cli::Parents& p) {
                 "config/study-ablation.yaml); default: the paper's study")->check(CLI::ExistingFile);
   c->add_option("--out", o->out, "Output directory (summary.json, runs/, figures, index.html)");
   c->add_option("--seed", o->seed, "Base seed (overrides the config)")->each([o](const std::string&) { o->seed_set = true; });
-  c->add_option("--runs", o->runs, "Runs per method of every dynamic scenario (overrides runs_per_level)")->check(CLI::PositiveNumber);
+  c->add_option("--runs", o->runs, "Runs per method of every scenario but a listed static one (overrides runs_per_level)")->check(CLI::PositiveNumber);
   c->add_option("--scenario", o->scenarios, "Scenario(s) to run: static, dynamic-slow, dynamic-fast, dynamic-mixed (repeatable)");
   c->add_option("--method", o->method, "ours | ryden | both")->check(CLI::IsMember({"ours", "ryden", "both"}));
   c->add_option("--noise-scale", o->noise_scale, "Multiply every sensor / robot noise SD")->check(CLI::NonNegativeNumber);

@@ -59,7 +59,9 @@ TEST(ErrorBound, CombineAddsTheRegistrationOffsetAndTheSigmasInQuadrature) {
   EXPECT_NEAR(combine(t, 2.0), 0.0005 + 2.0 * s, 1e-15);
   EXPECT_EQ(combine(ErrorBoundTerms{}, 3.0), 0.0);
   t.motion = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(combine(t, 3.0), 0.0) << "never a non-finite bound (the supervisor checks NaN separately)";
+  EXPECT_EQ(combine(t, 3.0), std::numeric_limits<double>::infinity()) << "an unknown error is unbounded, never 0";
+  t.motion = std::nan("");
+  EXPECT_EQ(combine(t, 3.0), std::numeric_limits<double>::infinity());
 }
 
 TEST(ErrorBound, ResidualStatsAreRobustToOutliers) {

@@ -13,10 +13,12 @@ mkdir -p "$out"
 t0=$(date +%s)
 case "$mode" in
   closed_loop)
-    bash "$root/scripts/ros-sim" --port "$port" --duration 40 --out "$out" --bag "$out/run.bag" --build-dir "$build"
+    # Like for like: the same study config (the fixed margin, tests/ros/fixed-margin.yaml) in ROS and in-process.
+    bash "$root/scripts/ros-sim" --port "$port" --duration 40 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
+      --config "$here/fixed-margin.yaml"
     t1=$(date +%s)
-    "$build/apps/frdac/frdac" experiment --scenario dynamic-fast --method ours --runs 1 --jobs 1 --no-report \
-      --out "$out/inprocess" > "$out/inprocess.json" 2> "$out/inprocess.log"
+    "$build/apps/frdac/frdac" experiment --config "$here/fixed-margin.yaml" --scenario dynamic-fast --method ours --runs 1 \
+      --jobs 1 --no-report --out "$out/inprocess" > "$out/inprocess.json" 2> "$out/inprocess.log"
     t2=$(date +%s)
     echo "ros test: ros-sim $((t1 - t0)) s, in-process run $((t2 - t1)) s" >&2
     /usr/bin/python3 "$here/check_run.py" closed_loop --bag "$out/run.bag" --summary "$out/sim_summary.json" --stats "$out/frdac_node_stats.json" \

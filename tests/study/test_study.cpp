@@ -350,7 +350,9 @@ TEST_F(StudyTest, ErrorBoundEngagesAtDsafePlusTheBoundAndLogsItsTerms) {
   for (const auto& t : o.log->ticks()) {
     ASSERT_TRUE(std::isfinite(t.margin_m));
     EXPECT_GT(t.margin_m, 0.0);
-    EXPECT_LE(t.margin_m, config_->ours.error_bound_max);
+    if (t.margin_m > config_->ours.error_bound_max) {  // a bound above its maximum is a fault: held or stopped
+      EXPECT_TRUE(t.state == experiment::TickState::Holding || t.state == experiment::TickState::Stopped) << "at t = " << t.t_s;
+    }
     EXPECT_NEAR(t.margin_robot_m, config_->robot.bias_rms * config_->noise_scale / std::sqrt(3.0), 1e-12);
     EXPECT_GT(t.margin_calibration_m, 0.0);
     EXPECT_GE(t.margin_motion_m, 0.0);

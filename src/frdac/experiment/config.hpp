@@ -74,8 +74,9 @@ struct OursConfig {
   double engage_margin = 0.0065;      ///< [m] the constraint engages at d_safe + margin, so the true clearance
                                      ///< stays >= d_safe under registration/calibration/tracking error [R]
   bool predict_motion = true;        ///< latency compensation: each tick uses the model predicted at its time (AR on the registrations) [R]
-  /// The online error bound m(t) (pipeline/error_bound.hpp): the constraint engages at d_safe + m(t)
-  /// in every scenario, static included; false: the fixed engage_margin (deforming scenarios only) [R].
+  /// The online error bound m(t) (pipeline/error_bound.hpp): the constraint engages at d_safe + the
+  /// controller's give + m(t) in the deforming scenarios (static: error_bound_static); false: the
+  /// fixed engage_margin (deforming scenarios only) [R].
   bool error_bound = true;
   /// The bound in the static scenario too. Off by default: the static reference (Ref1, 10 mm off the
   /// tissue, targets reached within 8 mm) lies inside d_safe + m(t) of the tool, so no target is

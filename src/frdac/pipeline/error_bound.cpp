@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace frdac::pipeline {
 
@@ -11,7 +12,7 @@ double combine(const ErrorBoundTerms& t, double k) {
   const double s2 = t.registration * t.registration + t.calibration * t.calibration + t.motion * t.motion +
                     t.robot * t.robot;
   const double m = std::abs(t.registration_bias) + k * std::sqrt(s2);
-  return std::isfinite(m) ? m : 0.0;
+  return std::isnan(m) ? std::numeric_limits<double>::infinity() : m;  // unknown is unbounded, never 0
 }
 
 CalibrationTre::CalibrationTre(std::span<const Vec3> fiducials_R, double fre) {

@@ -58,7 +58,8 @@ struct ErrorBoundTerms {
   double total = 0.0;                ///< m
 };
 
-/// m from the terms (see the file comment).
+/// m from the terms (see the file comment); +inf when a term is NaN or infinite (an unknown error is
+/// unbounded: the supervisor then holds).
 [[nodiscard]] double combine(const ErrorBoundTerms& t, double coverage_sigma);
 
 /// The hand-eye calibration's TRE field (point-based registration, Fitzpatrick et al. 1998).

@@ -312,12 +312,10 @@ ErrorBoundTerms FrdacPipeline::error_bound(const TickInput& in, bool predicted) 
   const auto& b = config_.bound;
   ErrorBoundTerms t;
   const double inv_sqrt3 = 1.0 / std::sqrt(3.0);
-  if (current_->residual.count >= b.residual_min_points) {
-    t.registration_bias = current_->residual.bias;
-    t.registration = current_->residual.sigma;
-  } else {
-    t.registration = b.residual_fallback;
-  }
+  // The offset is the largest over the last breath (also when the tool hides the tissue now); the
+  // spread needs enough points of this frame.
+  t.registration_bias = current_->residual.bias;
+  t.registration = current_->residual.count >= b.residual_min_points ? current_->residual.sigma : b.residual_fallback;
   t.calibration = tre_.tre(in.tip, b.calibration_fallback) * inv_sqrt3;
   const double age = std::max(0.0, in.t - current_->t_capture);
   t.motion = predicted && std::isfinite(current_->prediction_error_rms) ? current_->prediction_error_rms
@@ -455,6 +453,7 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
         if (config_.bound.enabled) prev_prediction_ = state->prediction;
       } else {
         if (predictor_) predictor_->reset();  // the prediction models similarity motion only
+        prediction_errors_.clear();
         if (config_.bound.enabled) {
           measure_motion(cloud_camera.stamp, T_psmbase_model, *state);
           prev_prediction_.reset();
@@ -585,9 +584,13 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
       ctg.p1 = len > 1e-9 ? Vec3(in.tip + back * (std::min(config_.ctg_length, len) / len)) : in.tip;
       ctg.radius = config_.ctg_radius;
       proximity::QueryOptions opt;
+      // The constraint engages at d_safe + give + m(t): the query must see that far (m as it is now,
+      // not capped), and the controller sees the clearance less give + m.
       const bool bounded = config_.bound.enabled;
-      opt.max_clearance =
-          config_.controller.d_safe + (bounded ? config_.bound.max_bound + config_.bound.give : 0.0) + config_.query_margin;
+      if (bounded) out.bound = error_bound(in, use_prediction);
+      const double m = bounded ? out.bound.total + config_.bound.give : 0.0;
+      if (!std::isfinite(m)) finite_all = false;  // unknown error: the supervisor holds, zero force
+      opt.max_clearance = config_.controller.d_safe + (std::isfinite(m) ? m : 0.0) + config_.query_margin;
       opt.v_pen_points_to = proximity::VPenPointsTo::Tissue;
       // Under the predicted correction dT (a similarity, scale s) the mesh is dT(mesh): query the
       // published mesh with dT^-1(capsule) (radius / s) and map the answer back (distances x s).
@@ -618,9 +621,6 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
         q.direction = dT.R * q.direction;
       }
       out.ac_eval_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ac).count();
-      // The constraint engages at d_safe + m(t): the controller sees the clearance less the bound.
-      if (bounded) out.bound = error_bound(in, use_prediction);
-      const double m = bounded ? out.bound.total + config_.bound.give : 0.0;
       din.v_mov = tu.v_mov;
       din.target_distance = tu.distance;
       din.dx = dx_tool;
@@ -642,6 +642,12 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
         finite_all = false;  // invalid query input or empty model: safe output
       }
     } else {
+      // The uncapped proxy starts from the loop proxy's state, so a sample times this one evaluation
+      // without the cap (not the motion of every tick since the last sample).
+      if (sample_uncapped) {
+        if (proxy_.has_proxy()) uncapped_->set_proxy(proxy_.proxy());
+        else uncapped_->reset();
+      }
       const auto pr = proxy_.evaluate(in.tip);
       out.ac_eval_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ac).count();
       if (sample_uncapped) {

@@ -86,8 +86,9 @@ SafetyDecision SafetySupervisor::on_tick(double t, bool finite_inputs, double cl
   // 1. Latched stop: only good data resumes it (and only with auto_resume).
   if (state_ == SafetyState::Stopped) {
     const bool fresh = any_good_frame_ && !last_frame_failed_ && model_age(t) <= config_.stale_frame_s;
+    const bool bound_ok = !(config_.max_error_bound > 0.0) || error_bound <= config_.max_error_bound;
     if (config_.auto_resume && fresh && good_frames_in_row_ >= config_.resume_good_frames &&
-        finite_inputs && !(clearance < config_.breach_clearance)) {
+        finite_inputs && !(clearance < config_.breach_clearance) && bound_ok) {
       transition(t, SafetyState::Nominal, FaultCause::None,
                  fmt::format("resumed after {} good frames", good_frames_in_row_));
     } else {

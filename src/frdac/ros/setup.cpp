@@ -51,6 +51,7 @@ NodeSetup make_node_setup(const NodeSetupSpec& spec) {
   s.study.loop.haptic_rate_hz = spec.haptic_rate_hz;
   s.study.loop.paper_faithful_single_loop = false;  // the node is the multi-rate design: its own timer ticks
   s.pipeline = study::mapping::pipeline_config(s.study, sc, *method);
+  s.pipeline.ryden_uncapped_every = 0;  // the uncapped cost sampler is for the simulated study only
   s.d_safe_m = experiment::effective_d_safe(s.study, sc, *method);
   if (spec.d_safe_m) s.pipeline.controller.d_safe = *spec.d_safe_m;
   if (spec.epsilon_m) s.pipeline.surgeon.epsilon = *spec.epsilon_m;

@@ -85,11 +85,15 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   multi_rate.loop.paper_faithful_single_loop = false;
   multi_rate.loop.haptic_rate_hz = opt.haptic_rate_hz;
   auto pcfg = mapping::pipeline_config(multi_rate, *sc, opt.method);
+  pcfg.ryden_uncapped_every = 0;  // the uncapped cost sampler is for the simulated study, not a real-time loop
   pipeline::PipelineInputs inputs;
   inputs.mesh_model = assets.phantom;
   inputs.cloud_model = assets.model_cloud;
   inputs.reference_model = ref.points_model;
   inputs.T_psmbase_camera = setup.calibration.estimate.T_psmbase_camera;
+  for (const auto& pose : setup.calibration.poses)
+    if (pose.used) inputs.calibration_fiducials_R.push_back(pose.tip_psmbase_reported);
+  inputs.calibration_fre = setup.calibration.estimate.rms_residual;
   pipeline::FrdacPipeline pipe(pcfg, std::move(inputs));
 
   const double period = 1.0 / opt.haptic_rate_hz;

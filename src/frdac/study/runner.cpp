@@ -500,7 +500,8 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
           rec.margin_robot_m = out.bound.robot;
           rec.margin_give_m = pipe->config().bound.give;
         } else {
-          rec.margin_m = experiment::engage_distance(config, sc, Method::Ours) - info.d_safe;  // the fixed margin
+          const double fixed = experiment::engage_distance(config, sc, Method::Ours) - info.d_safe;  // the fixed margin
+          rec.margin_m = fixed > 0.0 ? fixed : experiment::kNotMeasured;  // none in force: nothing to cover
         }
       }
       rec.proxy_iterations = static_cast<std::uint32_t>(out.proxy_iterations);
