@@ -20,4 +20,8 @@ if(FRDAC_BUILD_TESTS)
            COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/test_bench_proximity
                    -P ${PROJECT_SOURCE_DIR}/tests/cli/bench_proximity.cmake)
   set_tests_properties(Cli.BenchProximityPrintsTheJsonInterfaceAndTheTrace PROPERTIES TIMEOUT 300)
+  add_test(NAME Cli.BadInputGivesAClearErrorANonZeroExitAndLosesNothing
+           COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/hardening
+                   -P ${PROJECT_SOURCE_DIR}/tests/cli/hardening.cmake)
+  set_tests_properties(Cli.BadInputGivesAClearErrorANonZeroExitAndLosesNothing PROPERTIES TIMEOUT 300)
 endif()

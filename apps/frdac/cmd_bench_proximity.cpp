@@ -1,5 +1,6 @@
 /// `frdac bench proximity`: DIBS query vs brute force, CGAL, Embree, FCL and the affine-map
 /// variant on the deforming phantom (or any mesh), single-threaded, JSON on stdout.
+#include <filesystem>
 #include <memory>
 
 #include "command.hpp"
@@ -44,6 +45,15 @@ void add(frdac::cli::Parents& p) {
     bo.run_libraries = !o->no_libraries;
     bo.fcl_frames = o->fcl_frames;
     bo.trace_path = o->trace;
+    if (!o->trace.empty() && !o->mesh.empty()) {  // the trace must never replace the input mesh
+      std::error_code ec;
+      const auto a = std::filesystem::weakly_canonical(o->trace, ec);
+      const auto b = std::filesystem::weakly_canonical(o->mesh, ec);
+      if (a == b) {
+        cli::progress("bench proximity: --trace " + o->trace + " is the --mesh file; refusing to overwrite the input");
+        throw CLI::RuntimeError(2);
+      }
+    }
     std::unique_ptr<phantom::Deformation> def;
     if (!o->mesh.empty()) {
       try {

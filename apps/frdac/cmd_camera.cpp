@@ -1,6 +1,7 @@
 /// `frdac camera`: one simulated depth frame of the (deformed) phantom with the instrument at the
 /// PSM home pose, in the camera optical frame (specs/simulator.md section 3). Writes the cloud
 /// (PLY/PCD, metres) and prints JSON on stdout.
+#include <cmath>
 #include <memory>
 
 #include "command.hpp"
@@ -44,6 +45,10 @@ void add(frdac::cli::Parents& p) {
   c->callback([o] {
     using namespace frdac;
     using namespace frdac::sim;
+    if (!std::isfinite(o->time) || o->time < 0.0) {
+      frdac::cli::progress("camera: --time must be a finite time >= 0 [s]");
+      throw CLI::RuntimeError(1);
+    }
     const SceneConfig scene = SceneConfig::default_scene();
     CameraConfig cfg;
     cfg.width = o->width;
@@ -86,7 +91,10 @@ void add(frdac::cli::Parents& p) {
     if (!o->no_tool) cam.set_tool(ToolPose{scene.rcm_world(), scene.home_tip_world});
     const auto vertices = deformation.vertices_at(o->time);
     Stopwatch sw;
-    (void)cam.update_tissue(vertices);
+    if (!cam.update_tissue(vertices)) {  // never a silent rest frame
+      frdac::cli::progress("camera: the deformed tissue could not be set (non-finite vertices?)");
+      throw CLI::RuntimeError(1);
+    }
     CameraFrame frame;
     cam.capture(o->time, frame_index, frame);
     const double ms = sw.elapsed_ms();

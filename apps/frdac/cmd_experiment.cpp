@@ -86,6 +86,11 @@ nlohmann::json run_one_study(const frdac::experiment::StudyConfig& cfg, const st
     std::cerr << "frdac experiment: " << e.what() << std::endl;
     throw CLI::RuntimeError(1);
   }
+  if (summary.contains("failures") && !summary["failures"].empty()) {
+    for (const auto& f : summary["failures"])
+      std::cerr << "frdac experiment: run failed: " << f.value("scenario", "?") << " " << f.value("method", "?") << " run "
+                << f.value("run", 0) << ": " << f.value("reason", "") << std::endl;
+  }
   if (report) {
     const auto r = experiment::run_report(out, report_script());
     if (r.status != experiment::ReportStatus::Ok) {
@@ -94,6 +99,15 @@ nlohmann::json run_one_study(const frdac::experiment::StudyConfig& cfg, const st
     }
   }
   return summary;
+}
+
+/// Exit code 1 after the output is written when any run of the summary failed.
+void fail_if_runs_failed(const nlohmann::json& summary, const std::string& what) {
+  if (summary.contains("failures") && !summary["failures"].empty()) {
+    std::cerr << "frdac experiment: " << summary["failures"].size() << " run(s) of " << what
+              << " failed (listed in summary.json 'failures')" << std::endl;
+    throw CLI::RuntimeError(1);
+  }
 }
 
 std::string slurp(const std::string& path) {
@@ -159,6 +173,7 @@ void add(frdac::cli::Parents& p) {
         throw CLI::RuntimeError(1);
       }
       frdac::cli::print_json(out);
+      for (const auto& v : variants) fail_if_runs_failed(out[v.name], "ablation variant " + v.name);
       return;
     }
     experiment::StudyConfig cfg;
@@ -174,6 +189,7 @@ void add(frdac::cli::Parents& p) {
     frdac::cli::print_json(summary);
     frdac::cli::progress(fmt::format("frdac experiment: report at {}",
                                      (std::filesystem::absolute(o->out) / "index.html").string()));
+    fail_if_runs_failed(summary, "the study");
   });
 }
 

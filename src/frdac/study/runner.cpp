@@ -659,8 +659,20 @@ nlohmann::json run_study(const experiment::StudyConfig& study_config, const std:
   for (int j = 0; j < n; ++j) pool.emplace_back(worker);
   for (auto& th : pool) th.join();
   // Aggregate in the work-list order, whatever order the workers finished in (deterministic).
-  for (const auto& l : logs)
-    if (l) summary.add(*l);
+  nlohmann::json failures = nlohmann::json::array();  // runs that could not proceed: the study failed
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    const auto& l = logs[i];
+    if (!l) {
+      failures.push_back({{"scenario", specs[i].scenario->name}, {"method", std::string(experiment::method_name(specs[i].method))},
+                          {"run", specs[i].run}, {"reason", "the run threw (see errors in study_extra.json)"}});
+      continue;
+    }
+    summary.add(*l);
+    if (l->end().termination == experiment::Termination::Error)
+      failures.push_back({{"scenario", l->info().scenario}, {"method", std::string(experiment::method_name(l->info().method))},
+                          {"run", l->info().run}, {"reason", l->end().reason}});
+  }
+  summary.set_extra("failures", failures);
   summary.write(out_dir);
   nlohmann::json j = summary.to_json();
   nlohmann::json extra;

@@ -101,7 +101,8 @@ struct RunOutcome {
 
 /// Runs the whole study into `out_dir` (runs/..., summary.json, config.yaml, reference CSVs,
 /// phantom.ply), using up to `jobs` worker threads (each run is single-threaded and deterministic).
-/// Returns the summary JSON.
+/// Returns the summary JSON; its `failures` lists every run that could not proceed (termination
+/// error, or an exception), which the caller must treat as a failed study.
 nlohmann::json run_study(const experiment::StudyConfig& config, const std::string& out_dir, int jobs,
                          const Progress& progress = {});
 
