@@ -721,7 +721,8 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
   }
   out.tick_cost_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() - measurement_s;
-  if (!used_reference.empty()) out.d_reference_curve = distance_to_closed_polyline(in.tip, used_reference);
+  if (config_.measure_reference_curve && !used_reference.empty())
+    out.d_reference_curve = distance_to_closed_polyline(in.tip, used_reference);
   return out;
 }
 

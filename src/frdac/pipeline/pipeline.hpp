@@ -102,6 +102,9 @@ struct PipelineConfig {
   /// timed into TickOutput::ac_eval_uncapped_s. It never changes the output; its time is not in
   /// tick_cost_s; its k-d tree is rebuilt beside the loop's on each new cloud. 0 = off.
   std::size_t ryden_uncapped_every = 0;
+  /// Fill TickOutput::d_reference_curve every tick (the study's tip-to-curve metric); off in the
+  /// real-time loops, where nothing reads it.
+  bool measure_reference_curve = false;
   /// The uncapped proxy's iteration limit (its other parameters are `ryden`'s): the reproduction default.
   std::size_t ryden_uncapped_max_iterations = control::RydenConfig{}.max_iterations;
   // AC enforcement (both methods share it) [paper III-C, III-F]
@@ -182,7 +185,8 @@ struct TickOutput {
   bool predicted = false;             ///< ours: the AC and the reference used the motion prediction this tick
   double registration_ms = std::numeric_limits<double>::quiet_NaN();  ///< of the new model (when new_model)
   /// [m] tip to the closed polygon of the reference this tick tracked (the registered, or predicted,
-  /// reference in R); NaN without a model. Computed after tick_cost_s is taken.
+  /// reference in R); NaN without a model or with measure_reference_curve off. Computed after
+  /// tick_cost_s is taken.
   double d_reference_curve = std::numeric_limits<double>::quiet_NaN();
   /// Rydén: [s] time of the uncapped evaluation on a sampled tick (NaN otherwise), and its iterations.
   double ac_eval_uncapped_s = std::numeric_limits<double>::quiet_NaN();

@@ -340,7 +340,8 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   inputs.calibration_fre = setup.calibration.estimate.rms_residual;
   std::unique_ptr<pipeline::FrdacPipeline> pipe;
   try {
-    const auto pc = pipeline_config(config, sc, spec.method);
+    auto pc = pipeline_config(config, sc, spec.method);
+    pc.measure_reference_curve = true;  // the study's tip-to-curve metric (d_traj_polyline_m)
     pipe = std::make_unique<pipeline::FrdacPipeline>(pc, std::move(inputs));
   } catch (const std::exception& e) {
     return fail(std::string("pipeline: ") + e.what());
