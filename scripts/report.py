@@ -35,6 +35,45 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
+import tempfile  # noqa: E402
+
+
+# ------------------------------------------------------------------------------------------------
+# Atomic outputs: every file is written to a temporary in its directory, flushed and renamed, so a
+# full disk or a crash never leaves a truncated figure or page in place of a good one.
+
+def atomic_write(path, text):
+    """Writes `text` (str) to `path` atomically; raises OSError and leaves `path` unchanged on failure."""
+    d = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".tmp-")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def save_figure(fig, path, dpi):
+    """fig.savefig(path) atomically (PNG)."""
+    d = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".tmp-", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=dpi, format="png")
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
 
 # ------------------------------------------------------------------------------------------------
 # Constants: names, colours (paper Fig. 5: green = ours, blue = Rydén), the paper's own numbers.
@@ -355,7 +394,7 @@ def fig5_static_trajectories(study, out):
     notes += plot_3d(ax, phantom, ref, paths)
     ax.set_title("Static tracking of Ref1 (frame R)")
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    save_figure(fig, out, dpi=130)
     plt.close(fig)
     return ("Fig. 5 analogue: phantom (red), reference Ref1 (black), tip path of Exp_ours (green) and "
             "Exp_Rydén (blue), static scenario, PSM base frame R."), notes
@@ -399,7 +438,7 @@ def fig6_static_boxplots(study, out):
             ax.set_ylim(top=top + 0.25 * span)
     fig.suptitle("Static tracking: per-tick distributions, one trial per method (outliers not shown)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    save_figure(fig, out, dpi=130)
     plt.close(fig)
     basis = (sc.get("t_test_d_traj") or {}).get("basis", "?")
     return (f"Fig. 6 analogue: d_phantom (method's own distance) and d_traj, Welch t-tests ({basis}); "
@@ -436,7 +475,7 @@ def fig7_mixed_run4(study, out):
     notes += plot_3d(ax, phantom, ref, paths, ref_color="#2ca02c", phantom_color="#999999")
     ax.set_title("Dynamic tracking, mixed level, run 4 (frame R)")
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    save_figure(fig, out, dpi=130)
     plt.close(fig)
     return ("Fig. 7 analogue: reference Ref2 (green, rest state), tip paths of Exp_ours (blue) and Exp_Rydén "
             "(red), mixed deformation run 4; phantom at rest in grey."), notes
@@ -495,7 +534,7 @@ def _levels_boxplot(study, out, column, test_key, ylabel, title, d_safe_lines):
         handles.append(plt.Line2D([], [], ls="--", color="grey", label="d_safe (method colour)"))
     ax.legend(handles=handles, fontsize=8, loc="lower left")
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    save_figure(fig, out, dpi=130)
     plt.close(fig)
     return []
 
@@ -545,7 +584,7 @@ def fig11_ac_eval_time(study, out):
     ax.legend(handles=[Patch(facecolor=COLOR[m], alpha=0.55, label=SHORT_LABEL[m]) for m in METHODS], fontsize=8)
     ax.grid(axis="y", which="both", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    save_figure(fig, out, dpi=130)
     plt.close(fig)
     return ("Fig. 11 analogue: CPU time of each AC evaluation (ours: DIBS query on the registered mesh; Rydén: "
             "proxy update on the 1,000-point cloud, the capped evaluation the loop runs), runs 1-4 of every dynamic "
@@ -669,7 +708,7 @@ def fig12_ryden_eval_cost(study, out):
         a3 = fig.add_subplot(gs[1, col], projection="3d")
         notes += _surface_panel(a3, phantom, tip, 0.03, title)
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out, dpi=120)
     plt.close(fig)
     cap_txt = f"capped at {n_cap} iterations" if n_cap else "capped"
     unc_txt = f"up to {n_unc} iterations" if n_unc else "no real-time iteration cap"
@@ -713,7 +752,7 @@ def extra_clearance(study, out):
             ax.text(0.5, 0.5, "clearance_true_m not logged", transform=ax.transAxes, ha="center")
     axes[-1, 0].set_xlabel("run time t [s]")
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out, dpi=120)
     plt.close(fig)
     return ("Testbed extra: signed clearance of the true tool to the true deformed phantom at every tick (the "
             "safety metric the paper could not measure), all runs; dashed lines: d_safe of each method."), []
@@ -742,7 +781,7 @@ def extra_ac_hist(study, out):
     ax.set_title("Distribution of AC evaluation time, all runs", fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    save_figure(fig, out, dpi=130)
     plt.close(fig)
     return "Testbed extra: histogram of AC evaluation times over all ticks of all runs (log scale).", []
 
@@ -784,7 +823,7 @@ def extra_timeseries_mixed(study, out):
     axes[0].legend(fontsize=8, loc="upper right")
     axes[0].set_title("Mixed level (slow → fast → super fast): d_traj and d_phantom over time", fontsize=10, pad=16)
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out, dpi=120)
     plt.close(fig)
     return ("Testbed extra: d_traj and d_phantom against time in the mixed scenario (run 4); background shade = "
             "deformation level of the longer run."), notes
@@ -850,7 +889,7 @@ def fig10_ryden_guidance(study, out):
                  f"{int(cons[i])} constrained)",
                  fontsize=10)
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    save_figure(fig, out, dpi=130)
     plt.close(fig)
     n_c = int(viol.sum())
     return (f"Fig. 10 analogue: the Rydén run that struggled most ({s} run {k}, chosen by incompleteness, then run "
@@ -898,7 +937,7 @@ def extra_error_bound(study, out):
     axes[0, 0].legend(fontsize=7, ncol=3, loc="upper right")
     axes[-1, 0].set_xlabel("t [s]")
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out, dpi=120)
     plt.close(fig)
     return ("Ours' engagement margin beyond d_safe against its model's clearance error at the tool (run 1 of each "
             "scenario, ticks within 30 mm of the true surface). With ours.error_bound the margin is the online "
@@ -1672,8 +1711,7 @@ def write_page(study, figures, tables, out_dir):
             parts.append(f"<figure><figcaption><b>{html.escape(f['title'])}</b> — "
                          f"<span class='note'>skipped: {html.escape(f['note'])}</span></figcaption></figure>")
     parts.append("</body></html>")
-    with open(os.path.join(out_dir, "index.html"), "w", encoding="utf-8") as fh:
-        fh.write("\n".join(parts))
+    atomic_write(os.path.join(out_dir, "index.html"), "\n".join(parts))
 
 
 def main(argv=None):
@@ -1720,8 +1758,8 @@ def main(argv=None):
         entry = {"file": file, "title": title, "status": "ok", "caption": "", "html": "", "note": ""}
         try:
             entry["caption"], entry["html"] = fn(study)
-            with open(os.path.join(args.dir, "tables", file), "w", encoding="utf-8") as fh:
-                fh.write(f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+            atomic_write(os.path.join(args.dir, "tables", file),
+                         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
                          f"<style>{CSS}</style></head><body><h3>{html.escape(title)}</h3>"
                          f"<p>{html.escape(entry['caption'])}</p>{entry['html']}</body></html>")
             say(f"wrote tables/{file}")
@@ -1730,6 +1768,9 @@ def main(argv=None):
         except Exception as e:  # noqa: BLE001
             entry.update(status="skipped", note=f"error: {type(e).__name__}: {e}")
             say(f"failed {file}:\n{traceback.format_exc()}")
+        stale = os.path.join(args.dir, "tables", file)
+        if entry["status"] != "ok" and os.path.exists(stale):
+            os.remove(stale)  # never leave a stale table from an earlier report
         tables.append(entry)
 
     write_page(study, figures, tables, args.dir)
@@ -1737,8 +1778,7 @@ def main(argv=None):
                 "tables": ["tables/" + t["file"] for t in tables if t["status"] == "ok"],
                 "skipped": [{"file": x["file"], "reason": x["note"]} for x in figures + tables if x["status"] != "ok"],
                 "index": "index.html"}
-    with open(os.path.join(args.dir, "report.json"), "w", encoding="utf-8") as fh:
-        json.dump(manifest, fh, indent=2)
+    atomic_write(os.path.join(args.dir, "report.json"), json.dumps(manifest, indent=2))
     say(f"wrote {os.path.join(args.dir, 'index.html')}")
     return 0
 

@@ -24,4 +24,8 @@ if(FRDAC_BUILD_TESTS)
            COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/hardening
                    -P ${PROJECT_SOURCE_DIR}/tests/cli/hardening.cmake)
   set_tests_properties(Cli.BadInputGivesAClearErrorANonZeroExitAndLosesNothing PROPERTIES TIMEOUT 300)
+  add_test(NAME Cli.AFailedWriteNeverReplacesAGoodFileAndExitsNonZero
+           COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/full_disk
+                   -P ${PROJECT_SOURCE_DIR}/tests/cli/full_disk.cmake)
+  set_tests_properties(Cli.AFailedWriteNeverReplacesAGoodFileAndExitsNonZero PROPERTIES TIMEOUT 300)
 endif()

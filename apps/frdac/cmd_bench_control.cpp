@@ -305,12 +305,12 @@ void add(frdac::cli::Parents& p) {
   auto* c = p.bench.add_subcommand("control", "Controller tick cost, Rydén proxy evaluation times, passivity");
   auto o = std::make_shared<Options>();
   c->add_flag("--json", o->json, "JSON on stdout (the only output format)");
-  c->add_option("--seed", o->seed, "base seed");
-  c->add_option("--passivity-runs", o->passivity_runs, "random passivity runs (default 10000)");
-  c->add_option("--frames", o->frames, "cloud frames for the proxy benchmark (default 120)");
-  c->add_option("--proxy-cap", o->max_iterations, "proxy iteration cap N_max (default 50000)");
-  c->add_option("--triangles", o->triangles, "phantom triangles for the simulated camera (default 40000)");
-  c->add_option("--roi-radius", o->roi_radius, "[m] crop the camera frame around the ROI before downsampling (0 = whole frame)");
+  c->add_option("--seed", o->seed, "base seed")->check(frdac::cli::seed_range());
+  c->add_option("--passivity-runs", o->passivity_runs, "random passivity runs (default 10000)")->check(frdac::cli::in_range<std::size_t>(1, 10000000));
+  c->add_option("--frames", o->frames, "cloud frames for the proxy benchmark (default 120)")->check(frdac::cli::in_range<std::size_t>(1, 100000));
+  c->add_option("--proxy-cap", o->max_iterations, "proxy iteration cap N_max (default 50000)")->check(frdac::cli::in_range<std::size_t>(1, 1000000000));
+  c->add_option("--triangles", o->triangles, "phantom triangles for the simulated camera (default 40000)")->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
+  c->add_option("--roi-radius", o->roi_radius, "[m] crop the camera frame around the ROI before downsampling (0 = whole frame)")->check(frdac::cli::in_range<double>(0.0, 10.0));
   c->callback([o] {
     nlohmann::json j;
     j["machine"] = frdac::cli::machine_description();

@@ -123,9 +123,9 @@ void add(cli::Parents& p) {
   auto* c = p.bench.add_subcommand("nonrigid", "BCPD++ non-rigid registration vs our affine pipeline on the phantom");
   auto o = std::make_shared<Options>();
   c->add_flag("--json", o->json, "print one JSON object (always on; accepted for uniformity)");
-  c->add_option("--seed", o->seed, "seed of the vertex subsets and the rigid motion");
-  c->add_option("--repeats", o->repeats, "timed BCPD++ runs per case (median)")->check(CLI::Range(1, 100));
-  c->add_option("--triangles", o->triangles, "phantom triangle count (even)");
+  c->add_option("--seed", o->seed, "seed of the vertex subsets and the rigid motion")->check(frdac::cli::seed_range());
+  c->add_option("--repeats", o->repeats, "timed BCPD++ runs per case (median)")->check(frdac::cli::in_range<int>(1, 100));
+  c->add_option("--triangles", o->triangles, "phantom triangle count (even)")->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
   c->callback([o] { run(*o); });  // main() reports any exception and exits 1
 }
 

@@ -25,15 +25,14 @@ struct Options {
 void add(frdac::cli::Parents& p) {
   auto* c = p.bench.add_subcommand("pipeline", "Multi-rate mode in wall-clock time: haptic rate, jitter, tick cost, latency");
   auto o = std::make_shared<Options>();
-  c->add_option("--duration", o->duration, "Wall seconds to run")->check(CLI::PositiveNumber);
-  c->add_option("--rate", o->rate, "Haptic rate [Hz]")->check(CLI::PositiveNumber);
+  c->add_option("--duration", o->duration, "Wall seconds to run")->check(frdac::cli::in_range<double>(0.001, 86400.0));
+  c->add_option("--rate", o->rate, "Haptic rate [Hz]")->check(frdac::cli::in_range<double>(1.0, 100000.0));
   c->add_option("--scenario", o->scenario, "static | dynamic-slow | dynamic-fast | dynamic-mixed");
   c->add_option("--method", o->method, "ours | ryden")->check(CLI::IsMember({"ours", "ryden"}));
-  c->add_option("--triangles", o->triangles, "Phantom triangles (even)")->check(CLI::PositiveNumber);
+  c->add_option("--triangles", o->triangles, "Phantom triangles (even)")->check(frdac::cli::in_range<int>(1000, static_cast<int>(frdac::cli::kMaxTriangles)));
   c->add_option("--config", o->config, "Study YAML (default: the built-in study config); --triangles still applies")
       ->check(CLI::ExistingFile);
-  c->add_option("--spin-us", o->spin_us, "Spin this long before each haptic deadline instead of sleeping [us]; 0 = sleep only")
-      ->check(CLI::NonNegativeNumber);
+  c->add_option("--spin-us", o->spin_us, "Spin this long before each haptic deadline instead of sleeping [us]; 0 = sleep only")->check(frdac::cli::in_range<double>(0.0, 1000000.0));
   c->add_flag("--json", o->json, "JSON output (always; accepted for uniformity with the other bench commands)");
   c->callback([o] {
     using namespace frdac;

@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <memory>
 
+#include <unistd.h>
+
 #include "command.hpp"
 #include "frdac/core/io.hpp"
 #include "frdac/phantom/deformation.hpp"
@@ -28,12 +30,12 @@ void add(frdac::cli::Parents& p) {
   auto* c = p.bench.add_subcommand("proximity",
                                    "DIBS capsule-mesh proximity query vs brute force, CGAL, Embree, FCL, affine map");
   auto o = std::make_shared<Options>();
-  c->add_option("--triangles", o->triangles, "phantom triangle count (122806; 500000 for the DIBS-paper size)");
-  c->add_option("--seed", o->seed, "seed of the tool path and phantom jitter");
+  c->add_option("--triangles", o->triangles, "phantom triangle count (122806; 500000 for the DIBS-paper size)")->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
+  c->add_option("--seed", o->seed, "seed of the tool path and phantom jitter")->check(frdac::cli::seed_range());
   c->add_option("--mesh", o->mesh, "benchmark this mesh file instead of the phantom (.stl/.ply/.obj)");
   c->add_option("--units", o->units, "units of --mesh: mm|m")->check(CLI::IsMember({"mm", "m"}));
-  c->add_option("--frames", o->frames, "camera frames per method (default 60, 30 at >= 300k triangles)");
-  c->add_option("--fcl-frames", o->fcl_frames, "frames for FCL (its correct top-down refit is slow)");
+  c->add_option("--frames", o->frames, "camera frames per method (default 60, 30 at >= 300k triangles)")->check(frdac::cli::in_range<int>(0, 100000));
+  c->add_option("--fcl-frames", o->fcl_frames, "frames for FCL (its correct top-down refit is slow)")->check(frdac::cli::in_range<int>(0, 100000));
   c->add_flag("--no-libraries", o->no_libraries, "skip CGAL, Embree and FCL");
   c->add_option("--trace", o->trace, "write every timed query to this CSV (method,frame,query,query_us,...)");
   c->add_flag("--json", o->json, "JSON on stdout (always on; accepted for symmetry with the other benches)");
@@ -52,6 +54,15 @@ void add(frdac::cli::Parents& p) {
       if (a == b) {
         cli::progress("bench proximity: --trace " + o->trace + " is the --mesh file; refusing to overwrite the input");
         throw CLI::RuntimeError(2);
+      }
+    }
+    if (!o->trace.empty()) {  // fail before the benchmark runs, not after minutes of work
+      const std::filesystem::path dir = std::filesystem::absolute(o->trace).parent_path();
+      std::error_code ec;
+      if (!std::filesystem::is_directory(dir, ec) || ::access(dir.c_str(), W_OK) != 0) {
+        cli::progress("bench proximity: cannot write the trace file " + o->trace + ": " + dir.string() +
+                      " is not a writable directory");
+        throw CLI::RuntimeError(1);
       }
     }
     std::unique_ptr<phantom::Deformation> def;

@@ -345,19 +345,18 @@ void add(cli::Parents& p) {
                                    "FPFH + TEASER-style registration with correspondence reuse vs Open3D RANSAC/FGR");
   auto o = std::make_shared<Options>();
   c->add_flag("--json", o->json, "print one JSON object (always on; accepted for uniformity)");
-  c->add_option("--seed", o->seed, "seed of the camera pose, noise and model sampling");
-  c->add_option("--noise-scale", o->noise_scale, "multiplies every camera noise term (0 = exact geometry)");
+  c->add_option("--seed", o->seed, "seed of the camera pose, noise and model sampling")->check(frdac::cli::seed_range());
+  c->add_option("--noise-scale", o->noise_scale, "multiplies every camera noise term (0 = exact geometry)")->check(frdac::cli::in_range<double>(0.0, 100.0));
   c->add_option("--level", o->level, "deformation level: static|slow|fast|super-fast|inspiration|expiration");
-  c->add_option("--frames", o->frames, "frames of the breathing sequence at 10 Hz (first = global round)")->check(CLI::Range(2, 10000));
-  c->add_option("--model-points", o->model_points, "N_s");
-  c->add_option("--camera-points", o->camera_points, "N_m");
-  c->add_option("--triangles", o->triangles, "phantom triangle count");
+  c->add_option("--frames", o->frames, "frames of the breathing sequence at 10 Hz (first = global round)")->check(frdac::cli::in_range<int>(2, 10000));
+  c->add_option("--model-points", o->model_points, "N_s")->check(frdac::cli::in_range<std::size_t>(3, 10000000));
+  c->add_option("--camera-points", o->camera_points, "N_m")->check(frdac::cli::in_range<std::size_t>(3, 10000000));
+  c->add_option("--triangles", o->triangles, "phantom triangle count")->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
   c->add_flag("--paper-literal-radii", o->paper_literal_radii, "normals 0.06 m / features 0.02 m (paper's labels)");
   c->add_flag("--similarity-only", o->similarity_only, "paper-faithful: no 12-dof affine refinement");
   c->add_flag("!--no-open3d", o->open3d, "skip the Open3D anchors");
   c->add_option("--flying-blend", o->flying_blend,
-                "probability that a flying pixel is kept at a blended depth (mixed pixel) instead of dropped")
-      ->check(CLI::Range(0.0, 1.0));
+                "probability that a flying pixel is kept at a blended depth (mixed pixel) instead of dropped")->check(frdac::cli::in_range<double>(0.0, 1.0));
   c->callback([o] { run(*o); });  // main() reports any exception and exits 1
 }
 

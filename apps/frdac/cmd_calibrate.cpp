@@ -20,14 +20,13 @@ struct Options {
 void add(frdac::cli::Parents& p) {
   auto* c = p.root.add_subcommand("calibrate", "Simulated hand-eye calibration T_psmbase_camera from fiducial spheres");
   auto o = std::make_shared<Options>();
-  c->add_option("--pairs", o->pairs, "robot poses / point pairs (paper: 50)")->check(CLI::NonNegativeNumber);
-  c->add_option("--seed", o->seed, "seed for poses, camera noise and robot error");
-  c->add_option("--noise-scale", o->noise_scale, "multiplies camera noise and robot bias/jitter (0 = exact)")
-      ->check(CLI::NonNegativeNumber);
+  c->add_option("--pairs", o->pairs, "robot poses / point pairs (paper: 50)")->check(frdac::cli::in_range<int>(3, 100000));
+  c->add_option("--seed", o->seed, "seed for poses, camera noise and robot error")->check(frdac::cli::seed_range());
+  c->add_option("--noise-scale", o->noise_scale, "multiplies camera noise and robot bias/jitter (0 = exact)")->check(frdac::cli::in_range<double>(0.0, 100.0));
   c->add_option("--refine", o->refine, "refinement after Kabsch: none|lsq|huber")
       ->check(CLI::IsMember({"none", "lsq", "huber"}));
-  c->add_option("--width", o->width, "calibration render width [px]");
-  c->add_option("--height", o->height, "calibration render height [px]");
+  c->add_option("--width", o->width, "calibration render width [px]")->check(frdac::cli::in_range<int>(16, 8192));
+  c->add_option("--height", o->height, "calibration render height [px]")->check(frdac::cli::in_range<int>(16, 8192));
   c->callback([o] {
     using namespace frdac::sim;
     const SceneConfig scene = SceneConfig::default_scene();

@@ -30,14 +30,13 @@ struct Options {
 void add(frdac::cli::Parents& p) {
   auto* c = p.root.add_subcommand("camera", "Render one simulated depth-camera frame of the phantom");
   auto o = std::make_shared<Options>();
-  c->add_option("--seed", o->seed, "noise seed (frame k uses derive_seed(seed, k))");
-  c->add_option("--time", o->time, "capture time [s] (selects the deformation phase and the frame index)");
+  c->add_option("--seed", o->seed, "noise seed (frame k uses derive_seed(seed, k))")->check(frdac::cli::seed_range());
+  c->add_option("--time", o->time, "capture time [s] (selects the deformation phase and the frame index)")->check(frdac::cli::in_range<double>(0.0, 10000000.0));
   c->add_option("--level", o->level, "deformation level: static|slow|fast|super-fast|mixed|inspiration|expiration");
-  c->add_option("--width", o->width, "render width [px] (sensor 1280; experiment default 640)");
-  c->add_option("--height", o->height, "render height [px] (sensor 800; experiment default 400)");
-  c->add_option("--triangles", o->triangles, "phantom triangle count (paper: 122806)");
-  c->add_option("--noise-scale", o->noise_scale, "multiplies the camera noise terms (0 = exact depths)")
-      ->check(CLI::NonNegativeNumber);
+  c->add_option("--width", o->width, "render width [px] (sensor 1280; experiment default 640)")->check(frdac::cli::in_range<int>(16, 8192));
+  c->add_option("--height", o->height, "render height [px] (sensor 800; experiment default 400)")->check(frdac::cli::in_range<int>(16, 8192));
+  c->add_option("--triangles", o->triangles, "phantom triangle count (paper: 122806)")->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
+  c->add_option("--noise-scale", o->noise_scale, "multiplies the camera noise terms (0 = exact depths)")->check(frdac::cli::in_range<double>(0.0, 100.0));
   c->add_flag("--no-tool", o->no_tool, "leave the instrument out of the scene");
   c->add_flag("--keep-tool-points", o->keep_tool, "keep points on the instrument (default: dropped)");
   c->add_flag("--no-shadow", o->no_shadow, "disable the projector shadow");

@@ -39,12 +39,12 @@ void add(frdac::cli::Parents& p) {
   auto o = std::make_shared<Options>();
   c->add_option("--level", o->level, "static|slow|fast|super-fast|mixed|inspiration|expiration")->required();
   c->add_option("--profile", o->profile, "sine|breathing|pump");
-  c->add_option("--seed", o->seed, "phantom anatomy seed (0 = nominal)");
-  c->add_option("--triangles", o->triangles, "phantom triangle count");
-  c->add_option("--rate", o->rate, "camera rate [Hz]");
-  c->add_option("--duration", o->duration, "capture window [s]");
-  c->add_option("--start", o->start, "time of the first frame [s] (mixed: 100 = fast, 200 = super fast)");
-  c->add_option("--amplitude", o->amplitude, "override A [m] (default: the calibrated value)");
+  c->add_option("--seed", o->seed, "phantom anatomy seed (0 = nominal)")->check(frdac::cli::seed_range());
+  c->add_option("--triangles", o->triangles, "phantom triangle count")->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
+  c->add_option("--rate", o->rate, "camera rate [Hz]")->check(frdac::cli::in_range<double>(0.01, 10000.0));
+  c->add_option("--duration", o->duration, "capture window [s]")->check(frdac::cli::in_range<double>(0.0, 100000.0));
+  c->add_option("--start", o->start, "time of the first frame [s] (mixed: 100 = fast, 200 = super fast)")->check(frdac::cli::in_range<double>(0.0, 10000000.0));
+  c->add_option("--amplitude", o->amplitude, "override A [m] (default: the calibrated value)")->check(frdac::cli::in_range<double>(0.0, 0.1));
   c->add_flag("--calibrate", o->calibrate, "re-run the bisection calibration of A against the paper's range");
   c->callback([o] {
     using namespace frdac;

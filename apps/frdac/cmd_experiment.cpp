@@ -3,13 +3,13 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <fmt/format.h>
 #include <iostream>
 #include <thread>
 
 #include "command.hpp"
+#include "frdac/core/io.hpp"
 #include "frdac/experiment/ablation.hpp"
 #include "frdac/experiment/config.hpp"
 #include "frdac/experiment/report.hpp"
@@ -33,6 +33,7 @@ struct Options {
   double timeout = -1.0;
   int jobs = 0;
   bool no_report = false;
+  bool force = false;
   std::string loop_periods_from;
 };
 
@@ -77,11 +78,12 @@ void apply_overrides(frdac::experiment::StudyConfig& cfg, const Options& o) {
 }
 
 /// Runs one study into `out` and its report; returns the summary. Throws CLI::RuntimeError(1).
-nlohmann::json run_one_study(const frdac::experiment::StudyConfig& cfg, const std::string& out, int jobs, bool report) {
+nlohmann::json run_one_study(const frdac::experiment::StudyConfig& cfg, const std::string& out, int jobs, bool report,
+                             bool force) {
   using namespace frdac;
   nlohmann::json summary;
   try {
-    summary = study::run_study(cfg, out, jobs, [](const std::string& s) { frdac::cli::progress(s); });
+    summary = study::run_study(cfg, out, jobs, [](const std::string& s) { frdac::cli::progress(s); }, force);
   } catch (const std::exception& e) {
     std::cerr << "frdac experiment: " << e.what() << std::endl;
     throw CLI::RuntimeError(1);
@@ -110,14 +112,6 @@ void fail_if_runs_failed(const nlohmann::json& summary, const std::string& what)
   }
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (!in && !in.eof()) throw frdac::experiment::ConfigError(path + ": cannot read the study config file");
-  return ss.str();
-}
-
 void add(frdac::cli::Parents& p) {
   auto* c = p.root.add_subcommand("experiment", "Run the in-silico study (default: the paper's full study) and write the report");
   auto o = std::make_shared<Options>();
@@ -125,23 +119,26 @@ void add(frdac::cli::Parents& p) {
                 "Study YAML (see config/study.yaml; with a top-level `ablation:` list, every variant is run, see "
                 "config/study-ablation.yaml); default: the paper's study")->check(CLI::ExistingFile);
   c->add_option("--out", o->out, "Output directory (summary.json, runs/, figures, index.html)");
-  c->add_option("--seed", o->seed, "Base seed (overrides the config)")->each([o](const std::string&) { o->seed_set = true; });
-  c->add_option("--runs", o->runs, "Runs per method of every scenario but a listed static one (overrides runs_per_level)")->check(CLI::PositiveNumber);
+  c->add_option("--seed", o->seed, "Base seed (overrides the config)")->each([o](const std::string&) { o->seed_set = true; })->check(frdac::cli::seed_range());
+  c->add_option("--runs", o->runs, "Runs per method of every scenario but a listed static one (overrides runs_per_level)")->check(frdac::cli::in_range<int>(1, 100000));
   c->add_option("--scenario", o->scenarios, "Scenario(s) to run: static, dynamic-slow, dynamic-fast, dynamic-mixed (repeatable)");
   c->add_option("--method", o->method, "ours | ryden | both")->check(CLI::IsMember({"ours", "ryden", "both"}));
-  c->add_option("--noise-scale", o->noise_scale, "Multiply every sensor / robot noise SD")->check(CLI::NonNegativeNumber);
-  c->add_option("--timeout", o->timeout, "Simulated run timeout [s] (overrides the config)")->check(CLI::PositiveNumber);
+  c->add_option("--noise-scale", o->noise_scale, "Multiply every sensor / robot noise SD")->check(frdac::cli::in_range<double>(0.0, 100.0));
+  c->add_option("--timeout", o->timeout, "Simulated run timeout [s] (overrides the config)")->check(frdac::cli::in_range<double>(0.001, 10000000.0));
   c->add_option("--loop-periods-from", o->loop_periods_from,
                 "A study's summary.json: its measured costs set the single-loop periods (loop.single_loop_periods_from)")
       ->check(CLI::ExistingFile);
-  c->add_option("--jobs", o->jobs, "Worker threads (default: the number of cores)")->check(CLI::PositiveNumber);
+  c->add_option("--jobs", o->jobs, "Worker threads (default: the number of cores)")->check(frdac::cli::in_range<int>(1, 4096));
   c->add_flag("--no-report", o->no_report, "Do not draw the figures / index.html");
+  c->add_flag("--force", o->force,
+              "Replace the results in a non-empty --out that holds a study (without it a non-empty --out is refused: "
+              "old and new results are never mixed)");
   c->callback([o] {
     using namespace frdac;
     const int jobs = o->jobs > 0 ? o->jobs : std::max(1u, std::thread::hardware_concurrency());
     std::string text;
     try {
-      text = o->config.empty() ? std::string() : slurp(o->config);
+      text = o->config.empty() ? std::string() : experiment::read_config_text(o->config);
     } catch (const std::exception& e) {
       std::cerr << "frdac experiment: " << e.what() << std::endl;
       throw CLI::RuntimeError(2);
@@ -155,21 +152,25 @@ void add(frdac::cli::Parents& p) {
         throw CLI::RuntimeError(2);
       }
       for (auto& v : variants) apply_overrides(v.config, *o);
+      try {
+        study::prepare_study_dir(o->out, o->force);  // the variants then go into fresh sub-directories
+      } catch (const std::exception& e) {
+        std::cerr << "frdac experiment: " << e.what() << std::endl;
+        throw CLI::RuntimeError(1);
+      }
       nlohmann::json index = {{"config", o->config}, {"variants", nlohmann::json::array()}};
       nlohmann::json out = nlohmann::json::object();
       for (const auto& v : variants) {
         frdac::cli::progress(fmt::format("frdac experiment: ablation variant '{}': {}", v.name, v.description));
         const std::string dir = (std::filesystem::path(o->out) / v.name).string();
-        out[v.name] = run_one_study(v.config, dir, jobs, false);
+        out[v.name] = run_one_study(v.config, dir, jobs, false, false);
         index["variants"].push_back({{"name", v.name}, {"description", v.description}, {"dir", v.name},
                                      {"overrides_yaml", v.overrides_yaml}});
       }
-      const auto index_path = std::filesystem::path(o->out) / "ablation.json";
-      std::ofstream index_file(index_path);
-      index_file << index.dump(2) << "\n";
-      index_file.close();
-      if (!index_file) {
-        std::cerr << "frdac experiment: cannot write " << index_path.string() << std::endl;
+      try {
+        write_file_atomic((std::filesystem::path(o->out) / "ablation.json").string(), index.dump(2) + "\n");
+      } catch (const std::exception& e) {
+        std::cerr << "frdac experiment: " << e.what() << std::endl;
         throw CLI::RuntimeError(1);
       }
       frdac::cli::print_json(out);
@@ -185,7 +186,7 @@ void add(frdac::cli::Parents& p) {
     }
     apply_overrides(cfg, *o);
     frdac::cli::progress(fmt::format("frdac experiment: {} scenario(s), writing to {}", cfg.scenarios.size(), o->out));
-    const nlohmann::json summary = run_one_study(cfg, o->out, jobs, !o->no_report);
+    const nlohmann::json summary = run_one_study(cfg, o->out, jobs, !o->no_report, o->force);
     frdac::cli::print_json(summary);
     frdac::cli::progress(fmt::format("frdac experiment: report at {}",
                                      (std::filesystem::absolute(o->out) / "index.html").string()));

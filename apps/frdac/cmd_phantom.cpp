@@ -32,12 +32,12 @@ struct Options {
 void add(frdac::cli::Parents& p) {
   auto* c = p.root.add_subcommand("phantom", "Generate the procedural aorta phantom (exact triangle count), optionally deformed");
   auto o = std::make_shared<Options>();
-  c->add_option("--triangles", o->triangles, "exact triangle count, even, >= 1000 (paper 122806; 23996 = 12,000 vertices)");
-  c->add_option("--seed", o->seed, "anatomy jitter seed (0 = nominal anatomy)");
+  c->add_option("--triangles", o->triangles, "exact triangle count, even, >= 1000 (paper 122806; 23996 = 12,000 vertices)")->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
+  c->add_option("--seed", o->seed, "anatomy jitter seed (0 = nominal anatomy)")->check(frdac::cli::seed_range());
   c->add_option("--level", o->level, "deformation: static|slow|fast|super-fast|mixed|inspiration|expiration");
   c->add_option("--profile", o->profile, "time profile of the dynamic levels: sine|breathing|pump");
-  c->add_option("--time", o->time, "time [s] of the deformed state (default: the first peak of the level)");
-  c->add_option("--fillet", o->fillet, "smooth-min blend at the branch origins [m]");
+  c->add_option("--time", o->time, "time [s] of the deformed state (default: the first peak of the level)")->check(frdac::cli::in_range<double>(0.0, 10000000.0));
+  c->add_option("--fillet", o->fillet, "smooth-min blend at the branch origins [m]")->check(frdac::cli::in_range<double>(0.0, 0.05));
   c->add_option("--out", o->out, "output mesh (.ply/.stl/.obj, metres; PLY carries the region labels)");
   c->add_flag("--ascii", o->ascii, "write ASCII PLY/STL instead of binary");
   c->add_flag("--no-check", o->no_check, "skip the self-intersection check");
@@ -97,7 +97,11 @@ void add(frdac::cli::Parents& p) {
     nlohmann::json j;
     j["triangles"] = mesh.num_triangles();
     j["vertices"] = mesh.num_vertices();
-    j["watertight"] = topo.watertight();
+    // "watertight" = a closed, edge-manifold surface that does not pass through itself; it is
+    // unknown (null) when the self-intersection check was skipped. closed_manifold is the topology alone.
+    j["closed_manifold"] = topo.watertight();
+    if (self_intersections >= 0) j["watertight"] = topo.watertight() && self_intersections == 0;
+    else j["watertight"] = nullptr;
     j["edge_manifold"] = topo.edge_manifold();
     j["vertex_manifold"] = topo.vertex_manifold();
     j["oriented_outward"] = topo.consistently_oriented() && volume > 0.0;

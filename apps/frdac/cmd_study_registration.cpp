@@ -13,10 +13,12 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
+#include <sstream>
 #include <memory>
 
 #include "command.hpp"
+#include "frdac/core/io.hpp"
+#include "frdac/core/process.hpp"
 #include "frdac/core/timer.hpp"
 #include "frdac/experiment/statistics.hpp"
 #include "frdac/nonrigid/bcpd.hpp"
@@ -182,18 +184,19 @@ void run(const Options& o) {
 
   std::filesystem::create_directories(o.out);
   const std::string json_path = (std::filesystem::path(o.out) / "registration_study.json").string();
-  {
-    std::ofstream f(json_path);
-    f << j.dump(2) << "\n";
-    if (!f) {
-      cli::progress("study registration: cannot write " + json_path);
+  auto write = [](const std::string& path, const std::string& text) {
+    try {
+      write_file_atomic(path, text);
+    } catch (const std::exception& e) {
+      cli::progress(std::string("study registration: ") + e.what());
       throw CLI::RuntimeError(1);
     }
-  }
+  };
+  write(json_path, j.dump(2) + "\n");
   // The paper's Sec. II-A table (affine vs non-rigid), ours beside the paper's, as Markdown.
   const std::string table_path = (std::filesystem::path(o.out) / "table_affine_vs_nonrigid.md").string();
   {
-    std::ofstream f(table_path);
+    std::ostringstream f;
     auto cell = [](const nlohmann::json& d) {
       return d.value("n", 0) > 0 ? fmt::format("{:.2f} ± {:.2f}", d["mean"].get<double>(), d["sd"].get<double>())
                                  : std::string("n/a");
@@ -209,17 +212,14 @@ void run(const Options& o) {
         << cell(row["affine_error_mm"]) << " | " << cell(row["nonrigid_error_mm"]) << " | "
         << cell(row["affine_online_ms"]) << " | " << cell(row["nonrigid_ms"]) << " | "
         << row["failures"].get<std::size_t>() << " |\n";
-    if (!f) {
-      cli::progress("study registration: cannot write " + table_path);
-      throw CLI::RuntimeError(1);
-    }
+    write(table_path, f.str());
   }
   j["table"] = table_path;
   if (o.plot) {
     const std::string script = std::string(FRDAC_SOURCE_DIR) + "/scripts/plot_registration_study.py";
     const std::string png = (std::filesystem::path(o.out) / "fig2_fpfh_reuse.png").string();
-    const std::string cmd = "/usr/bin/python3 '" + script + "' '" + json_path + "' '" + png + "' 1>&2";
-    const int rc = std::system(cmd.c_str());
+    std::filesystem::remove(png);  // a failed plot must not leave an older figure beside the new JSON
+    const int rc = run_process({"/usr/bin/python3", script, json_path, png});
     j["figure"] = rc == 0 ? png : std::string("plot failed (exit ") + std::to_string(rc) + ")";
   }
   j["json"] = json_path;
@@ -231,11 +231,11 @@ void add(cli::Parents& p) {
                                    "paper Sec. II-A / Fig. 2: affine vs non-rigid error, FPFH_old vs FPFH_new reuse");
   auto o = std::make_shared<Options>();
   c->add_option("--out", o->out, "output directory (registration_study.json, table_affine_vs_nonrigid.md, fig2_fpfh_reuse.png)");
-  c->add_option("--seed", o->seed, "first seed");
-  c->add_option("--seeds", o->seeds, "seeds per size in the reuse comparison")->check(CLI::Range(2, 1000));
-  c->add_option("--table-seeds", o->table_seeds, "seeds per cell of the affine/non-rigid table")->check(CLI::Range(1, 1000));
-  c->add_option("--sizes", o->sizes, "registration sizes of the reuse comparison")->delimiter(',');
-  c->add_option("--triangles", o->triangles, "phantom triangle count (23,996 = 12,000 vertices)");
+  c->add_option("--seed", o->seed, "first seed")->check(frdac::cli::seed_range());
+  c->add_option("--seeds", o->seeds, "seeds per size in the reuse comparison")->check(frdac::cli::in_range<int>(2, 1000));
+  c->add_option("--table-seeds", o->table_seeds, "seeds per cell of the affine/non-rigid table")->check(frdac::cli::in_range<int>(1, 1000));
+  c->add_option("--sizes", o->sizes, "registration sizes of the reuse comparison")->delimiter(',')->check(frdac::cli::in_range<std::size_t>(3, 10000000));
+  c->add_option("--triangles", o->triangles, "phantom triangle count (23,996 = 12,000 vertices)")->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
   c->add_flag("!--no-plot", o->plot, "skip the figure");
   c->callback([o] { run(*o); });  // main() reports any exception and exits 1
 }

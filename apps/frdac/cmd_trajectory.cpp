@@ -1,11 +1,13 @@
 /// `frdac trajectory`: the paper's reference trajectory Ref1 (static, d_n = 10 mm) or Ref2
 /// (dynamic, d_n = 20 mm) on the phantom at rest, in the model frame (paper Sec. III-D1,
 /// specs/simulator.md 5). Optional CSV with the 72 points in metres.
-#include <fstream>
+#include <fmt/format.h>
+
 #include <memory>
 #include <numbers>
 
 #include "command.hpp"
+#include "frdac/core/io.hpp"
 #include "frdac/phantom/phantom.hpp"
 #include "frdac/phantom/regions.hpp"
 #include "frdac/sim/trajectory.hpp"
@@ -25,8 +27,8 @@ void add(frdac::cli::Parents& p) {
   auto o = std::make_shared<Options>();
   c->add_option("--ref", o->ref, "1 (static, d_n = 10 mm) or 2 (dynamic, d_n = 20 mm)")->check(CLI::IsMember({1, 2}));
   c->add_option("--out", o->out, "CSV output: index,x,y,z in metres (model frame)");
-  c->add_option("--triangles", o->triangles, "phantom triangle count (paper: 122806)");
-  auto* s = c->add_option("--seed", o->seed, "vertex-selection jitter seed (default: the reference's own)");
+  c->add_option("--triangles", o->triangles, "phantom triangle count (paper: 122806)")->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
+  auto* s = c->add_option("--seed", o->seed, "vertex-selection jitter seed (default: the reference's own)")->check(frdac::cli::seed_range());
   c->callback([o, s] {
     using namespace frdac;
     using namespace frdac::sim;
@@ -51,15 +53,15 @@ void add(frdac::cli::Parents& p) {
     frdac::cli::progress("trajectory: surface distances");
     const SurfaceDistance sd = surface_distance(t.points_model, mesh);
     if (!o->out.empty()) {
-      std::ofstream f(o->out);
-      if (!f) {
-        frdac::cli::progress("trajectory: cannot write " + o->out);
+      std::string csv = "index,x,y,z\n";
+      for (std::size_t k = 0; k < t.points_model.size(); ++k)
+        csv += fmt::format("{},{},{},{}\n", k, t.points_model[k].x(), t.points_model[k].y(), t.points_model[k].z());
+      try {
+        frdac::write_file_atomic(o->out, csv);
+      } catch (const std::exception& e) {
+        frdac::cli::progress(std::string("trajectory: ") + e.what());
         throw CLI::RuntimeError(1);
       }
-      f.precision(17);
-      f << "index,x,y,z\n";
-      for (std::size_t k = 0; k < t.points_model.size(); ++k)
-        f << k << ',' << t.points_model[k].x() << ',' << t.points_model[k].y() << ',' << t.points_model[k].z() << '\n';
     }
     nlohmann::json regions = nlohmann::json::array();
     for (auto l : t.raw_labels) regions.push_back(std::string(phantom::region_name(static_cast<phantom::Region>(l))));

@@ -1,6 +1,7 @@
 /// `frdac`: the command-line tool of the frdac library. Every sub-command registers itself (see
 /// command.hpp); this file only builds the parent apps and dispatches.
 
+#include <csignal>
 #include <fstream>
 #include <iostream>
 #include <sys/utsname.h>
@@ -38,6 +39,9 @@ void progress(const std::string& line) { std::cerr << line << std::endl; }
 }  // namespace frdac::cli
 
 int main(int argc, char** argv) {
+  // A file-size limit (ulimit -f) must make a write fail with EFBIG, handled like a full disk
+  // (the atomic writer removes its temporary and reports it), not kill the process mid-write.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"frdac: forbidden-region dynamic active constraints (in-silico testbed and tools)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "frdac 0.1.0");

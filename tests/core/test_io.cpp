@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <Eigen/Geometry>
 #include <bit>
 #include <cmath>
@@ -583,10 +585,11 @@ TEST_F(Io, FuzzedFilesNeverCrash) {
   for (const auto& [file, is_mesh] : files) {
     const std::string full = slurp(file);
     const std::string fuzz = file + ".fuzz" + fs::path(file).extension().string();
+    const bool want_mesh = is_mesh;  // a copy: clang 14 cannot capture a structured binding
     auto attempt = [&](const std::string& content) {
       write_text(fuzz, content);
       try {
-        if (is_mesh) {
+        if (want_mesh) {
           const TriangleMesh r = read_mesh(fuzz);
           for (const Tri& t : r.triangles)
             for (int k = 0; k < 3; ++k) ASSERT_TRUE(t[k] >= 0 && t[k] < static_cast<int>(r.num_vertices()));
@@ -613,6 +616,69 @@ TEST_F(Io, FuzzedFilesNeverCrash) {
 }
 
 // ---------------------------------------------------------------- the real CT aorta
+TEST_F(Io, PcdHeaderCannotMakeTheReaderAllocate) {
+  // 400 fields with COUNT 2^20 and no points: 3.3 GB of record buffer before; now refused first.
+  std::string fields = "x y z", sizes = "4 4 4", types = "F F F", counts = "1 1 1";
+  for (int i = 0; i < 400; ++i) {
+    fields += " f" + std::to_string(i);
+    sizes += " 8";
+    types += " F";
+    counts += " 1048576";
+  }
+  const std::string header = "VERSION 0.7\nFIELDS " + fields + "\nSIZE " + sizes + "\nTYPE " + types + "\nCOUNT " + counts +
+                             "\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA binary\n";
+  try {
+    (void)parse_cloud(header, "pcd", LengthUnit::Metre, "huge.pcd");
+    FAIL() << "accepted";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("no points"), std::string::npos) << e.what();
+  }
+  std::string one = header;
+  one.replace(one.find("WIDTH 0"), 7, "WIDTH 1");
+  one.replace(one.find("POINTS 0"), 8, "POINTS 1");
+  try {
+    (void)parse_cloud(one + std::string(100, 'x'), "pcd", LengthUnit::Metre, "huge1.pcd");
+    FAIL() << "accepted";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(Io, SpecialFilesAreRefusedBeforeTheyAreOpened) {
+  auto error_of = [](const std::string& p) {
+    try {
+      (void)read_mesh(p);
+    } catch (const IoError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  fs::create_directories(path("adir.ply"));
+  EXPECT_NE(error_of(path("adir.ply")).find("is a directory"), std::string::npos);
+  ASSERT_EQ(::mkfifo(path("fifo.ply").c_str(), 0600), 0);
+  EXPECT_NE(error_of(path("fifo.ply")).find("is a FIFO"), std::string::npos);  // and it did not hang
+  fs::create_symlink("/dev/urandom", path("random.stl"));
+  EXPECT_NE(error_of(path("random.stl")).find("is a character device"), std::string::npos);
+  EXPECT_THROW((void)read_file_bytes(path("fifo.ply")), IoError);
+}
+
+TEST_F(Io, AtomicWriteReplacesWholeOrNotAtAll) {
+  const std::string p = path("out.txt");
+  write_file_atomic(p, "first");
+  write_file_atomic(p, "second, longer");
+  EXPECT_EQ(read_file_bytes(p), "second, longer");
+  // A write that cannot happen (its directory is missing) throws, names the path, leaves nothing.
+  try {
+    write_file_atomic(path("missing/out.txt"), "x");
+    FAIL() << "accepted";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing/out.txt"), std::string::npos);
+  }
+  for (const auto& entry : fs::directory_iterator(dir_))
+    EXPECT_EQ(entry.path().filename().string().find(".out.txt.tmp-"), std::string::npos) << entry.path();
+  // (Full disks and file-size limits: tests/cli/full_disk.cmake.)
+}
+
 TEST(IoSharedData, AortaCtStl) {
   const std::string p = std::string(FRDAC_SHARED_DATA_DIR) + "/aorta-ct.stl";
   if (!fs::exists(p)) GTEST_SKIP() << "shared data not available: " << p << " is absent (only in the development setup)";

@@ -123,6 +123,23 @@ TEST(StudyConfig, ShippedPaperLoopYamlIsTheDefaultsInThePapersLoop) {
   EXPECT_TRUE(c == expected) << "config/study-paper-loop.yaml changes more than the loop and the step";
 }
 
+TEST(StudyConfig, AKeyGivenTwiceIsAnErrorAtAnyDepth) {
+  EXPECT_NE(error_of("seed: 3\nseed: 4\n").find("test.yaml:2: key 'seed' is given twice (first at line 1)"), std::string::npos);
+  EXPECT_NE(error_of("ours:\n  d_safe_m: 0.01\n  d_safe_m: 0.02\n").find("key 'd_safe_m' is given twice"), std::string::npos);
+  EXPECT_NE(error_of("scenarios:\n  - {name: a, base: static, d_n_m: 0.01, d_n_m: 0.02}\n").find("given twice"),
+            std::string::npos);
+  EXPECT_EQ(error_of("seed: 3\nours: {d_safe_m: 0.01}\n"), "");
+  EXPECT_THROW(fe::check_unique_keys("a: 1\na: 2\n", "x.yaml"), fe::ConfigError);
+}
+
+TEST(StudyConfig, OnlyRegularFilesAreRead) {
+  const auto dir = temp_dir("special");
+  EXPECT_THROW((void)fe::load_study_config(dir.string()), fe::ConfigError);  // a directory
+  EXPECT_THROW((void)fe::load_study_config((dir / "missing.yaml").string()), fe::ConfigError);
+  std::ofstream((dir / "empty.yaml").string()).close();
+  EXPECT_EQ(fe::load_study_config((dir / "empty.yaml").string()).seed, fe::default_study_config().seed);  // empty = defaults
+}
+
 TEST(StudyConfig, EmptyDocumentGivesDefaults) {
   EXPECT_TRUE(fe::parse_study_config("") == fe::default_study_config());
   EXPECT_TRUE(fe::parse_study_config("# only a comment\n") == fe::default_study_config());

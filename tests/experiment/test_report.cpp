@@ -12,6 +12,7 @@
 
 #include "frdac/experiment/report.hpp"
 #include "frdac_test/temp_dir.hpp"
+#include "frdac/core/process.hpp"
 #include "synthetic_study.hpp"
 
 namespace fs = std::filesystem;
@@ -23,16 +24,12 @@ const char* kPython = "/usr/bin/python3";
 
 bool python_with_matplotlib() {
   if (!fs::exists(kPython)) return false;
-  const std::string cmd = std::string(kPython) + " -c 'import matplotlib, numpy' >/dev/null 2>&1";
-  return std::system(cmd.c_str()) == 0;
+  return frdac::run_process({kPython, "-c", "import matplotlib, numpy"}, "/dev/null") == 0;
 }
 
 int run_report(const fs::path& dir, const fs::path& log) {
   const fs::path script = fs::path(FRDAC_SOURCE_DIR) / "scripts" / "report.py";
-  const std::string cmd = std::string(kPython) + " '" + script.string() + "' '" + dir.string() + "' >'" +
-                          log.string() + "' 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return frdac::run_process({kPython, script.string(), dir.string()}, log.string());
 }
 
 std::string slurp(const fs::path& p) {

@@ -237,7 +237,9 @@ TEST(Deformation, InspirationAndExpirationAreStaticOppositeStates) {
 }
 
 TEST(Deformation, NoSelfIntersectionAtTheLargestAmplitudes) {
-  for (auto [n, seed] : {std::pair<std::size_t, std::uint64_t>{122806, 0}, {20000, 1}}) {
+  // Anatomy seed 1 at 122,806 triangles folded at the inner arch at the super fast peak (4 pairs of
+  // neighbouring triangles) before the fold guard; seed 0 (the study's phantom) never did.
+  for (auto [n, seed] : {std::pair<std::size_t, std::uint64_t>{122806, 0}, {122806, 1}, {20000, 1}, {20000, 2}}) {
     const auto& rest = test::phantom(n, seed);
     SCOPED_TRACE(testing::Message() << n << " triangles, seed " << seed);
     DeformationConfig sf = level_config(Level::SuperFast);
@@ -245,12 +247,51 @@ TEST(Deformation, NoSelfIntersectionAtTheLargestAmplitudes) {
     const Deformation d(rest, sf);
     ASSERT_NEAR(d.profile_at(0.25), 1.0, 1e-12);  // 2 Hz peak
     expect_fold_free(d.mesh_at(0.25));
+    EXPECT_EQ(d.unresolved_folds(), 0u);
+    // The guard is local: it lowers few weights, and only where the surface folded.
+    const auto raw = region_weights(rest, sf.weight_smoothing, seed);
+    std::size_t changed = 0;
+    for (std::size_t i = 0; i < raw.size(); ++i) {
+      EXPECT_LE(d.weights()[i], raw[i]);
+      changed += d.weights()[i] != raw[i];
+    }
+    EXPECT_LT(changed, rest.num_vertices() / 100);
+    if (n == 122806 && seed == 0) {
+      EXPECT_EQ(changed, 0u);  // the study's phantom: bit-identical
+    }
+    // Headroom: 10 % more amplitude (the guard's margin) still does not fold.
+    const auto w = d.weights();
+    TriangleMesh over = rest;
+    for (std::size_t i = 0; i < over.vertices.size(); ++i)
+      over.vertices[i] = rest.vertices[i] + (1.1 * d.scale_at(0.25) * w[i]) * d.normals()[i];
+    EXPECT_EQ(count_self_intersections(over, 0), 0u);
     for (auto l : {Level::Inspiration, Level::Expiration}) {
       DeformationConfig c = level_config(l);
       c.anatomy_seed = seed;
       expect_fold_free(Deformation(rest, c).mesh_at(0.0));
     }
   }
+}
+
+TEST(Deformation, FoldGuardLeavesAFoldFreeFieldUnchangedAndValidatesItsInput) {
+  TriangleMesh m = test::phantom(20000);
+  const auto dirs = displacement_directions(m, 0.040, 0);
+  const std::vector<double> w(m.num_vertices(), 1.0);
+  EXPECT_EQ(unfolded_weights(m, dirs, w, 1e-4), w);  // 0.1 mm folds nothing: bit for bit
+  EXPECT_THROW((void)unfolded_weights(m, dirs, std::vector<double>(3, 1.0), 1e-3), std::invalid_argument);
+  EXPECT_THROW((void)unfolded_weights(m, dirs, w, std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  EXPECT_THROW((void)unfolded_weights(m, dirs, w, 1e-3, 0.5), std::invalid_argument);
+  // A displacement beyond what the tubes take folds without the guard and not with it.
+  const double a = 0.015;
+  TriangleMesh raw = m;
+  for (std::size_t i = 0; i < raw.vertices.size(); ++i) raw.vertices[i] += a * dirs[i];
+  ASSERT_GT(count_self_intersections(raw, 1), 0u);
+  std::size_t left = 99;
+  const auto guarded = unfolded_weights(m, dirs, w, a, 1.1, 0.004, &left);
+  EXPECT_EQ(left, 0u);
+  TriangleMesh fixed = m;
+  for (std::size_t i = 0; i < fixed.vertices.size(); ++i) fixed.vertices[i] += (a * guarded[i]) * dirs[i];
+  EXPECT_EQ(count_self_intersections(fixed, 0), 0u);
 }
 
 TEST(Deformation, UnlabelledMeshInflatesUniformly) {

@@ -17,6 +17,48 @@ bool finite_result(const ProximityResult& r) {
 }
 }  // namespace
 
+TEST(Robustness, CoordinatesAndScalesOutsideTheDocumentedRangeAreRefusedNotAnsweredWrongly) {
+  // A vertex at 1e300 or a pose scale of 1e-300 used to make a query answer "nothing in range" for
+  // a triangle 1 m away; now such input is refused and the previous snapshot answers.
+  const auto mesh = icosphere(3, 0.05);
+  ProximityModel model(mesh);
+  const auto v0 = model.version();
+  auto V = mesh.vertices;
+  V[5][2] = 1e300;
+  UpdateResult r = model.update(V);
+  EXPECT_EQ(r.status, UpdateStatus::VertexOutOfRange);
+  EXPECT_NE(r.reason.find("vertex 5"), std::string::npos);
+  V[5][2] = kMaxCoordinate * 1.01;
+  EXPECT_EQ(model.update(V).status, UpdateStatus::VertexOutOfRange);
+  EXPECT_EQ(model.version(), v0);
+  Similarity3 tiny;
+  tiny.s = 1e-300;
+  EXPECT_EQ(model.update_pose(tiny).status, UpdateStatus::InvalidPose);
+  Similarity3 huge;
+  huge.s = 1e300;
+  EXPECT_EQ(model.update_pose(huge).status, UpdateStatus::InvalidPose);
+  Similarity3 far;
+  far.t = Vec3(0, 0, 1e6);
+  EXPECT_EQ(model.update_pose(far).status, UpdateStatus::InvalidPose);
+  EXPECT_EQ(model.version(), v0);
+  CapsuleQuery q;
+  const ProximityResult ok = q.query(model, Capsule{Vec3(1.0, 0, 0), Vec3(1.0, 0, 0), 0.0});  // 1 m away
+  EXPECT_EQ(ok.status, QueryStatus::Ok);
+  EXPECT_NEAR(ok.d_min, 0.95, 1e-3);
+  EXPECT_EQ(q.query(model, Capsule{Vec3(1e300, 0, 0), Vec3(0, 0, 0), 0.0}).status, QueryStatus::InvalidInput);
+  EXPECT_EQ(q.query(model, Capsule{Vec3(0.2, 0, 0), Vec3(0.3, 0, 0), 1e9}).status, QueryStatus::InvalidInput);
+  // The edges of the range are accepted: a scale of 1e-3 and 1e3 and coordinates of 99 m.
+  Similarity3 small;
+  small.s = kMinPoseScale;
+  EXPECT_EQ(model.update_pose(small).status, UpdateStatus::Ok);
+  TriangleMesh far_mesh = mesh;
+  for (auto& v : far_mesh.vertices) v += Vec3(99.0, 0, 0);
+  EXPECT_NO_THROW(ProximityModel{far_mesh});
+  TriangleMesh too_far = mesh;
+  too_far.vertices[0] = Vec3(0, 1e300, 0);
+  EXPECT_THROW(ProximityModel{too_far}, std::invalid_argument);
+}
+
 TEST(Robustness, NanVerticesRejectedAtUpdateAndPreviousKept) {
   const auto mesh = icosphere(3, 0.05);
   ProximityModel model(mesh);

@@ -307,12 +307,58 @@ TEST(Gate, HomingRequirementIsConfigurableAndConfigValidated) {
 TEST(Convert, ZeroStampOrNonFinitePoseIsInvalid) {
   geometry_msgs::PoseStamped p;
   p.pose.position.x = 0.01;
+  p.pose.orientation.w = 1.0;
   EXPECT_FALSE(valid_position(p).has_value());  // stamp 0 = invalid (CRTK)
   p.header.stamp = ros::Time(3.0);
   ASSERT_TRUE(valid_position(p).has_value());
   EXPECT_DOUBLE_EQ(valid_position(p)->x(), 0.01);
   p.pose.position.y = kNaN;
   EXPECT_FALSE(valid_position(p).has_value());
+}
+
+TEST(Convert, EveryPoseOrientationIsValidated) {
+  geometry_msgs::PoseStamped p;
+  p.header.stamp = ros::Time(3.0);
+  p.pose.position.x = 0.01;
+  EXPECT_FALSE(valid_position(p).has_value());  // the message default (0, 0, 0, 0) is no rotation
+  p.pose.orientation.w = kNaN;
+  EXPECT_FALSE(valid_position(p).has_value());
+  p.pose.orientation.w = 2.0;  // unnormalised: invalid data, not guessed
+  EXPECT_FALSE(valid_position(p).has_value());
+  p.pose.orientation.w = 1.0;
+  p.pose.orientation.x = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(valid_position(p).has_value());
+  p.pose.orientation.x = 0.003;  // float32 rounding of a unit quaternion: accepted, normalised
+  const auto q = valid_orientation(p.pose.orientation);
+  ASSERT_TRUE(q.has_value());
+  EXPECT_NEAR(q->norm(), 1.0, 1e-15);
+  EXPECT_TRUE(valid_position(p).has_value());
+
+  // servo_goal never carries a NaN quaternion or position to the robot: it refuses instead.
+  geometry_msgs::PoseStamped sp;
+  sp.header.frame_id = "PSM1_base";
+  sp.pose.orientation.w = kNaN;
+  EXPECT_FALSE(servo_goal(Vec3(0.01, 0.02, -0.1), sp, ros::Time(4.0)).has_value());
+  sp.pose.orientation.w = 0.0;
+  EXPECT_FALSE(servo_goal(Vec3(0.01, 0.02, -0.1), sp, ros::Time(4.0)).has_value());
+  sp.pose.orientation.w = 1.0;
+  EXPECT_FALSE(servo_goal(Vec3(kNaN, 0.02, -0.1), sp, ros::Time(4.0)).has_value());
+  EXPECT_TRUE(servo_goal(Vec3(0.01, 0.02, -0.1), sp, ros::Time(4.0)).has_value());
+}
+
+TEST(Gate, CloudStampsMustMoveForwardAndNotComeFromTheFuture) {
+  CloudStampOrder order(0.1);
+  using V = CloudStampOrder::Verdict;
+  EXPECT_EQ(order.check(10.0, 10.02), V::Ok);
+  order.accept(10.0);
+  EXPECT_EQ(order.check(9.9, 10.05), V::Stale);   // an older cloud that arrives later
+  EXPECT_EQ(order.check(10.0, 10.05), V::Stale);  // the same cloud again (replayed)
+  EXPECT_EQ(order.check(10.1, 10.12), V::Ok);
+  EXPECT_EQ(order.check(10.5, 10.12), V::Future);  // 0.38 s ahead of the node's clock
+  EXPECT_EQ(order.check(10.2, 10.12), V::Ok);      // within the 0.1 s allowance
+  EXPECT_EQ(order.check(kNaN, 10.12), V::Invalid);
+  EXPECT_STREQ(to_string(V::Stale), "stale_stamp");
+  EXPECT_STREQ(to_string(V::Future), "future_stamp");
 }
 
 TEST(Convert, TransformParametersInBothFormsAgree) {
@@ -350,10 +396,11 @@ TEST(Convert, ServoGoalKeepsTheSetpointsOrientationAndFrame) {
   sp.pose.orientation.z = 0.5;
   sp.pose.orientation.w = 0.5;
   const auto g = servo_goal(Vec3(0.01, 0.02, -0.1), sp, ros::Time(4.0));
-  EXPECT_DOUBLE_EQ(g.header.stamp.toSec(), 4.0);
-  EXPECT_EQ(g.header.frame_id, "PSM1_base");
-  EXPECT_DOUBLE_EQ(g.pose.position.z, -0.1);
-  EXPECT_DOUBLE_EQ(g.pose.orientation.y, -0.5);
+  ASSERT_TRUE(g.has_value());
+  EXPECT_DOUBLE_EQ(g->header.stamp.toSec(), 4.0);
+  EXPECT_EQ(g->header.frame_id, "PSM1_base");
+  EXPECT_DOUBLE_EQ(g->pose.position.z, -0.1);
+  EXPECT_DOUBLE_EQ(g->pose.orientation.y, -0.5);
   const auto w = wrench(Vec3(kNaN, 1, 2), "PSM1_base", ros::Time(1.0));
   EXPECT_EQ(w.wrench.force.x, 0.0);  // a non-finite force is never sent
   EXPECT_EQ(w.wrench.force.z, 0.0);

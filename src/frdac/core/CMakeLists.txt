@@ -1,4 +1,4 @@
-set(FRDAC_CORE_SOURCES types.cpp transforms.cpp closest_point.cpp mesh_ops.cpp downsample.cpp io.cpp)
+set(FRDAC_CORE_SOURCES types.cpp transforms.cpp closest_point.cpp mesh_ops.cpp downsample.cpp io.cpp process.cpp)
 # While the stage is being written, only list the sources that exist (keeps the tree configurable).
 list(FILTER FRDAC_CORE_SOURCES EXCLUDE REGEX "^$")
 set(_existing "")

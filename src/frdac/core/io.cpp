@@ -16,13 +16,17 @@
 #include <string_view>
 #include <unordered_map>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 // Design notes
 //  - Every reader loads the whole file into memory and parses it with bounds-checked cursors; no
 //    read can go past the buffer, and element counts from headers are checked against the bytes
 //    that follow before anything is allocated, so a corrupt count cannot trigger a huge allocation.
 //  - Errors are `IoError("<path>: <problem>")`, with the element index / line number where useful.
-//  - Writers build the file in memory and write it in one go (fast, and no half-written file is
-//    left behind on a formatting error). PLY/PCD store doubles (exact round trip); binary STL is
+//  - Writers build the file in memory and write it atomically (write_file_atomic): a failed write
+//    (full disk, no permission) never leaves a truncated file in place of a good one. PLY/PCD store doubles (exact round trip); binary STL is
 //    float by definition of the format.
 
 namespace frdac {
@@ -48,30 +52,7 @@ bool iequals(std::string_view a, std::string_view b) {
 
 std::string extension_of(const std::string& path) { return lower(std::filesystem::path(path).extension().string()); }
 
-std::string read_file(const std::string& path) {
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status)) fail(path, "cannot open file: no such file");
-  if (std::filesystem::is_directory(status)) fail(path, "cannot open file: it is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, fmt::format("cannot open file: {}", std::strerror(errno)));
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size < 0) fail(path, "cannot determine the file size");
-  in.seekg(0, std::ios::beg);
-  std::string data(static_cast<std::size_t>(size), '\0');
-  if (size > 0 && !in.read(data.data(), size)) fail(path, "read error");
-  if (data.empty()) fail(path, "file is empty");
-  return data;
-}
-
-void write_file(const std::string& path, const std::string& data) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) fail(path, fmt::format("cannot open file for writing: {}", std::strerror(errno)));
-  out.write(data.data(), static_cast<std::streamsize>(data.size()));
-  out.flush();
-  if (!out) fail(path, "write error (disk full?)");
-}
+void write_file(const std::string& path, const std::string& data) { write_file_atomic(path, data); }
 
 template <typename T>
 void append_raw(std::string& out, T v) {
@@ -897,7 +878,8 @@ PointCloud read_pcd(const std::string& path, const std::string& data, double sca
     fail(path, fmt::format("bad PCD header: FIELDS has {} entries but SIZE {}, TYPE {}, COUNT {}", fields.size(),
                            sizes.size(), types.size(), counts.size()));
   if (width < 0) fail(path, "bad PCD header: missing WIDTH");
-  if (width > (1ll << 40) || height > (1ll << 40) || points > (1ll << 40))
+  // The product too, so that WIDTH x HEIGHT below cannot overflow.
+  if (width > (1ll << 40) || height > (1ll << 40) || points > (1ll << 40) || (height > 0 && width > (1ll << 40) / height))
     fail(path, fmt::format("bad PCD header: absurd size WIDTH {} HEIGHT {} POINTS {}", width, height, points));
   if (points < 0) points = width * height;
   if (width * height != points)
@@ -929,6 +911,9 @@ PointCloud read_pcd(const std::string& path, const std::string& data, double sca
   for (std::size_t j = 0; j < fields.size(); ++j) record += sizes[j] * counts[j], values += counts[j];
   const std::size_t body = static_cast<std::size_t>(end - p);
   const auto n = static_cast<unsigned long long>(points);
+  // No points is refused before the record buffer is allocated, so every header passes the size
+  // check below (a record larger than the body fails it): a header cannot make us allocate.
+  if (n == 0) fail(path, "no data: the PCD file contains no points");
   if (mode == "binary" ? n > body / record : static_cast<double>(n) * 2.0 * static_cast<double>(values) > static_cast<double>(body) + 1.0)
     fail(path, fmt::format("truncated data: header declares {} points but only {} bytes follow", n, body));
 
@@ -1008,22 +993,126 @@ LengthUnit parse_length_unit(const std::string& text) {
   throw std::invalid_argument(fmt::format("unknown length unit '{}' (expected 'm' or 'mm')", text));
 }
 
-TriangleMesh read_mesh(const std::string& path, LengthUnit unit) {
-  const std::string ext = extension_of(path);
-  if (ext != ".ply" && ext != ".stl" && ext != ".obj")
-    fail(path, fmt::format("unknown mesh file extension '{}' (expected .ply, .stl or .obj)", ext));
-  const std::string data = read_file(path);
+std::string read_file_bytes(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) fail(path, "cannot open file: no such file");
+  if (std::filesystem::is_directory(status)) fail(path, "cannot open file: it is a directory");
+  if (!std::filesystem::is_regular_file(status)) {
+    const char* kind = std::filesystem::is_fifo(status)              ? "a FIFO"
+                       : std::filesystem::is_character_file(status) ? "a character device"
+                       : std::filesystem::is_block_file(status)     ? "a block device"
+                       : std::filesystem::is_socket(status)         ? "a socket"
+                                                                    : "not a regular file";
+    fail(path, fmt::format("cannot open file: it is {} (only regular files are read)", kind));
+  }
+  // O_NONBLOCK: a path swapped for a FIFO after the check above must not block the open.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) fail(path, fmt::format("cannot open file: {}", std::strerror(errno)));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    fail(path, "cannot open file: not a regular file");
+  }
+  std::string data(static_cast<std::size_t>(st.st_size), '\0');
+  std::size_t got = 0;
+  while (got < data.size()) {
+    const ssize_t r = ::read(fd, data.data() + got, data.size() - got);
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) {
+      const int e = errno;
+      ::close(fd);
+      fail(path, fmt::format("read error: {}", std::strerror(e)));
+    }
+    if (r == 0) break;  // the file shrank while being read: parse what is there
+    got += static_cast<std::size_t>(r);
+  }
+  ::close(fd);
+  data.resize(got);
+  if (data.empty()) fail(path, "file is empty");
+  return data;
+}
+
+void write_file_atomic(const std::string& path, std::string_view data) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::string tmpl = dir.string();
+  tmpl += "/.";
+  tmpl += target.filename().string();
+  tmpl += ".tmp-XXXXXX";
+  const int fd = ::mkstemp(tmpl.data());
+  if (fd < 0) fail(path, fmt::format("cannot open file for writing: {}", std::strerror(errno)));
+  auto abandon = [&](const std::string& what, int e) {
+    ::close(fd);
+    ::unlink(tmpl.c_str());
+    fail(path, fmt::format("{}: {} (the previous file, if any, is unchanged)", what, std::strerror(e)));
+  };
+  std::size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t w = ::write(fd, data.data() + done, data.size() - done);
+    if (w < 0 && errno == EINTR) continue;
+    if (w < 0) abandon("write error", errno);
+    done += static_cast<std::size_t>(w);
+  }
+  if (::fsync(fd) != 0) abandon("write error (fsync)", errno);
+  // mkstemp creates 0600; give the file the mode a plain create would (0666 & ~umask).
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  if (::fchmod(fd, 0666 & ~mask) != 0) abandon("cannot set the file mode", errno);
+  if (::close(fd) != 0) {
+    const int e = errno;
+    ::unlink(tmpl.c_str());
+    fail(path, fmt::format("write error (close): {} (the previous file, if any, is unchanged)", std::strerror(e)));
+  }
+  if (::rename(tmpl.c_str(), path.c_str()) != 0) {
+    const int e = errno;
+    ::unlink(tmpl.c_str());
+    fail(path, fmt::format("cannot replace the file: {} (the previous file, if any, is unchanged)", std::strerror(e)));
+  }
+  // Make the rename itself durable (best effort: some file systems refuse fsync on a directory).
+  if (const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dfd >= 0) {
+    (void)::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+TriangleMesh parse_mesh(const std::string& data, const std::string& format, LengthUnit unit, const std::string& name) {
+  const std::string fmt_name = lower(format);
+  if (fmt_name != "ply" && fmt_name != "stl" && fmt_name != "obj")
+    fail(name, fmt::format("unknown mesh format '{}' (expected ply, stl or obj)", format));
+  if (data.empty()) fail(name, "file is empty");
   const double scale = metres_per(unit);
-  if (ext == ".stl") return read_stl(path, data, scale);
-  if (ext == ".obj") return read_obj(path, data, scale);
-  PlyData d = read_ply(path, data, true, scale);
-  if (!d.has_faces_element || d.triangles.empty()) fail(path, "no data: the PLY file contains no faces (is it a point cloud?)");
+  if (fmt_name == "stl") return read_stl(name, data, scale);
+  if (fmt_name == "obj") return read_obj(name, data, scale);
+  PlyData d = read_ply(name, data, true, scale);
+  if (!d.has_faces_element || d.triangles.empty()) fail(name, "no data: the PLY file contains no faces (is it a point cloud?)");
   TriangleMesh m;
   m.vertices = std::move(d.vertices);
   m.triangles = std::move(d.triangles);
   m.vertex_normals = std::move(d.normals);
   m.labels = std::move(d.labels);
   return m;
+}
+
+PointCloud parse_cloud(const std::string& data, const std::string& format, LengthUnit unit, const std::string& name) {
+  const std::string fmt_name = lower(format);
+  if (fmt_name != "ply" && fmt_name != "pcd") fail(name, fmt::format("unknown point cloud format '{}' (expected ply or pcd)", format));
+  if (data.empty()) fail(name, "file is empty");
+  const double scale = metres_per(unit);
+  if (fmt_name == "pcd") return read_pcd(name, data, scale);
+  PlyData d = read_ply(name, data, false, scale);
+  PointCloud c;
+  c.points = std::move(d.vertices);
+  c.normals = std::move(d.normals);
+  return c;
+}
+
+TriangleMesh read_mesh(const std::string& path, LengthUnit unit) {
+  const std::string ext = extension_of(path);
+  if (ext != ".ply" && ext != ".stl" && ext != ".obj")
+    fail(path, fmt::format("unknown mesh file extension '{}' (expected .ply, .stl or .obj)", ext));
+  return parse_mesh(read_file_bytes(path), ext.substr(1), unit, path);
 }
 
 void write_mesh(const std::string& path, const TriangleMesh& mesh, Encoding encoding, LengthUnit unit) {
@@ -1040,14 +1129,7 @@ void write_mesh(const std::string& path, const TriangleMesh& mesh, Encoding enco
 PointCloud read_cloud(const std::string& path, LengthUnit unit) {
   const std::string ext = extension_of(path);
   if (ext != ".ply" && ext != ".pcd") fail(path, fmt::format("unknown point cloud file extension '{}' (expected .ply or .pcd)", ext));
-  const std::string data = read_file(path);
-  const double scale = metres_per(unit);
-  if (ext == ".pcd") return read_pcd(path, data, scale);
-  PlyData d = read_ply(path, data, false, scale);
-  PointCloud c;
-  c.points = std::move(d.vertices);
-  c.normals = std::move(d.normals);
-  return c;
+  return parse_cloud(read_file_bytes(path), ext.substr(1), unit, path);
 }
 
 void write_cloud(const std::string& path, const PointCloud& cloud, Encoding encoding, LengthUnit unit) {

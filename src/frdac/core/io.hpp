@@ -23,6 +23,8 @@
 /// mismatch / trailing data, index out of range, NaN/Inf coordinate, no vertices / faces / points),
 /// with the element index or line number where it helps. Header counts are checked against the
 /// bytes present before anything is allocated. Readers never crash on malformed input (fuzz-tested).
+/// Files: only regular files are read (a directory, FIFO, device or socket is refused before it is
+/// opened, so a FIFO cannot hang a reader). Every writer is atomic (`write_file_atomic`).
 /// Writers throw IoError when the file cannot be written or the data would not read back
 /// (non-finite coordinates, indices out of range, attribute counts that differ from vertex counts).
 /// Units: files are converted to metres with `LengthUnit` (files from CT/CAD are often in mm);
@@ -30,6 +32,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "frdac/core/types.hpp"
 
@@ -47,6 +50,23 @@ enum class LengthUnit { Metre, Millimetre };
 [[nodiscard]] LengthUnit parse_length_unit(const std::string& text);
 
 enum class Encoding { Ascii, Binary };
+
+/// The bytes of a regular file. Throws IoError for a missing, empty or special file (directory,
+/// FIFO, device, socket) and for read errors.
+[[nodiscard]] std::string read_file_bytes(const std::string& path);
+/// Writes `data` to `path` atomically: a temporary file in the same directory, fsync, rename over
+/// `path`. On any failure (full disk, no permission, file-size limit) the temporary is removed,
+/// `path` keeps its previous content, and IoError names the path and the system's reason. Why:
+/// a full disk must never replace a good result with a truncated one.
+void write_file_atomic(const std::string& path, std::string_view data);
+
+/// Parses a mesh held in memory; `format` is "ply", "stl" or "obj" (any case); `name` prefixes
+/// error messages. The same parsers and errors as `read_mesh` (used by the fuzz targets).
+[[nodiscard]] TriangleMesh parse_mesh(const std::string& data, const std::string& format,
+                                      LengthUnit unit = LengthUnit::Metre, const std::string& name = "<memory>");
+/// Parses a cloud held in memory; `format` is "ply" or "pcd".
+[[nodiscard]] PointCloud parse_cloud(const std::string& data, const std::string& format,
+                                     LengthUnit unit = LengthUnit::Metre, const std::string& name = "<memory>");
 
 /// Reads a mesh (.ply/.stl/.obj). STL triangle soups are welded (exactly coincident vertices merged).
 [[nodiscard]] TriangleMesh read_mesh(const std::string& path, LengthUnit unit = LengthUnit::Metre);

@@ -304,8 +304,14 @@ TopologyReport analyze_topology(const TriangleMesh& mesh) {
 }
 
 std::size_t count_self_intersections(const TriangleMesh& mesh, std::size_t max_report) {
+  return self_intersecting_pairs(mesh, max_report).size();
+}
+
+std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersecting_pairs(const TriangleMesh& mesh,
+                                                                            std::size_t max_report) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> found;
   const std::size_t nf = mesh.triangles.size();
-  if (nf < 2) return 0;
+  if (nf < 2) return found;
   std::vector<Aabb> boxes(nf);
   double mean_extent = 0.0;
   Aabb all;
@@ -346,7 +352,6 @@ std::size_t count_self_intersections(const TriangleMesh& mesh, std::size_t max_r
           entries.emplace_back(cell_id(Cell{x, y, z}), static_cast<std::uint32_t>(f));
   }
   std::sort(entries.begin(), entries.end());
-  std::size_t found = 0;
   for (std::size_t i = 0; i < entries.size();) {
     std::size_t j = i;
     while (j < entries.size() && entries[j].first == entries[i].first) ++j;
@@ -361,8 +366,8 @@ std::size_t count_self_intersections(const TriangleMesh& mesh, std::size_t max_r
         // Test each pair once: in the cell holding the min corner of the boxes' overlap.
         if (cell_id(cell_of(A.min.cwiseMax(B.min))) != cid) continue;
         if (triangles_intersect(mesh, mesh.triangles[fa], mesh.triangles[fb])) {
-          ++found;
-          if (max_report > 0 && found >= max_report) return found;
+          found.emplace_back(std::min(fa, fb), std::max(fa, fb));
+          if (max_report > 0 && found.size() >= max_report) return found;
         }
       }
     }

@@ -3,6 +3,8 @@
 /// Mesh geometry and topology utilities: normals, area, topology checks, self-intersection.
 
 #include <cstddef>
+#include <cstdint>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -46,6 +48,10 @@ struct TopologyReport {
 /// sharing a vertex are tested for intersection away from the shared vertex). Uses a uniform grid,
 /// O(F) for well-spread meshes. `max_report` stops early once that many are found.
 [[nodiscard]] std::size_t count_self_intersections(const TriangleMesh& mesh, std::size_t max_report = 1);
+/// The intersecting pairs themselves (triangle indices, smaller first), in the order found; the
+/// same test and `max_report` (0 = all) as `count_self_intersections`.
+[[nodiscard]] std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersecting_pairs(const TriangleMesh& mesh,
+                                                                                          std::size_t max_report = 1);
 
 /// Merges vertices closer than `tolerance` [m] (e.g. the triangle soup of an STL file) and drops
 /// faces that become degenerate. Keeps the first occurrence's position.

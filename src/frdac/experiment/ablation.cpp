@@ -44,6 +44,7 @@ bool has_ablation(const std::string& yaml_text) {
 }
 
 std::vector<AblationVariant> parse_ablation(const std::string& yaml_text, const std::string& origin) {
+  check_unique_keys(yaml_text, origin);
   const YAML::Node root = load(yaml_text, origin);
   if (!root.IsMap() || !root["ablation"]) throw ConfigError(origin + ": no top-level 'ablation' list");
   const YAML::Node list = root["ablation"];

@@ -1,16 +1,20 @@
 #include "frdac/experiment/config.hpp"
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <charconv>
+#include <filesystem>
+#include <map>
 #include <cmath>
 #include <fstream>
 #include <numbers>
 #include <set>
 #include <sstream>
 
+#include "frdac/core/io.hpp"
 #include "frdac/core/rng.hpp"
 
 namespace frdac::experiment {
@@ -181,10 +185,21 @@ class MapReader {
     out = std::move(v);
   }
 
+  /// The name of a key of the map at `map_path`; a key that is not a scalar (a sequence, a map,
+  /// null) throws ConfigError.
+  [[nodiscard]] std::string key_name(const YAML::Node& key, const std::string& map_path) const {
+    if (!key.IsScalar()) {
+      const char* kind = key.IsSequence() ? "a sequence" : key.IsMap() ? "a map" : "null";
+      fail_here(key, (map_path.empty() ? std::string("a top-level key") : "a key in '" + map_path + "'") + " is " +
+                         kind + ", not a name");
+    }
+    return key.Scalar();
+  }
+
   /// Throws on the first key of the map that no read() asked for.
   void finish() const {
     for (auto it = node_.begin(); it != node_.end(); ++it) {
-      const std::string k = it->first.as<std::string>();
+      const std::string k = key_name(it->first, prefix_);
       if (!known_.contains(k)) {
         std::string list;
         for (const auto& s : known_) list += (list.empty() ? "" : ", ") + s;
@@ -242,7 +257,7 @@ void read_scenarios(MapReader& parent, std::vector<ScenarioConfig>& out) {
   if (!n.IsMap()) parent.bad_value(n, "scenarios", "must be a map of scenario name -> settings");
   std::vector<ScenarioConfig> list;
   for (auto it = n.begin(); it != n.end(); ++it) {
-    const std::string name = it->first.as<std::string>();
+    const std::string name = parent.key_name(it->first, parent.path("scenarios"));
     const std::string key = "scenarios." + name;
     YAML::Node body = it->second;
     if (body.IsNull()) body = YAML::Node(YAML::NodeType::Map);
@@ -436,11 +451,20 @@ class YamlWriter {
   void raw(const std::string& s) { out_ << s; }
   [[nodiscard]] std::string text() const { return out_.str(); }
 
+  /// A YAML double-quoted scalar that reads back as `v`: '"', '\\' and every control character are
+  /// escaped (a raw line break inside quotes would be folded into a space when read back).
   static std::string quote(const std::string& v) {
     std::string q = "\"";
-    for (char ch : v) {
-      if (ch == '"' || ch == '\\') q += '\\';
-      q += ch;
+    for (const char ch : v) {
+      const auto u = static_cast<unsigned char>(ch);
+      if (ch == '"' || ch == '\\') {
+        q += '\\';
+        q += ch;
+      } else if (u < 0x20 || u == 0x7f) {
+        q += fmt::format("\\x{:02x}", u);
+      } else {
+        q += ch;
+      }
     }
     return q + "\"";
   }
@@ -502,23 +526,59 @@ StudyConfig default_study_config() {
   return c;
 }
 
-StudyConfig parse_study_config(const std::string& yaml_text, const std::string& origin) {
-  YAML::Node root;
+namespace {
+
+YAML::Node load_yaml(const std::string& yaml_text, const std::string& origin) {
   try {
-    root = YAML::Load(yaml_text);
+    return YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(origin + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
   }
+}
+
+void check_unique_keys(const YAML::Node& node, const std::string& origin, int depth) {
+  if (depth > 64) throw ConfigError(origin + ": nested deeper than 64 levels");
+  if (node.IsMap()) {
+    std::map<std::string, int> seen;  // key -> first line (1-based)
+    for (const auto& kv : node) {
+      const int line = kv.first.Mark().line + 1;
+      if (kv.first.IsScalar()) {
+        const auto [it, fresh] = seen.emplace(kv.first.Scalar(), line);
+        if (!fresh)
+          throw ConfigError(fmt::format("{}:{}: key '{}' is given twice (first at line {})", origin, line, kv.first.Scalar(),
+                                        it->second));
+      }
+      check_unique_keys(kv.second, origin, depth + 1);
+    }
+  } else if (node.IsSequence()) {
+    for (const auto& item : node) check_unique_keys(item, origin, depth + 1);
+  }
+}
+
+}  // namespace
+
+void check_unique_keys(const std::string& yaml_text, const std::string& origin) {
+  check_unique_keys(load_yaml(yaml_text, origin), origin, 0);
+}
+
+StudyConfig parse_study_config(const std::string& yaml_text, const std::string& origin) {
+  const YAML::Node root = load_yaml(yaml_text, origin);
+  check_unique_keys(root, origin, 0);
   return parse_node(root, origin);
 }
 
-StudyConfig load_study_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open the study config file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_study_config(ss.str(), path);
+std::string read_config_text(const std::string& path) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::is_regular_file(st) && std::filesystem::file_size(path, ec) == 0 && !ec) return {};
+  try {
+    return read_file_bytes(path);
+  } catch (const IoError& e) {
+    throw ConfigError(std::string(e.what()) + " (a study config file was expected)");
+  }
 }
+
+StudyConfig load_study_config(const std::string& path) { return parse_study_config(read_config_text(path), path); }
 
 std::string validate(const StudyConfig& c) {
   Checker k;
@@ -604,8 +664,10 @@ std::string validate(const StudyConfig& c) {
   k.require(c.controller.max_motion_angle > c.controller.min_motion_angle, "controller.max_motion_angle_deg",
             fmt_double(deg_of(c.controller.max_motion_angle)), "must be > controller.min_motion_angle_deg");
   k.positive("surgeon.stride_max_m", c.surgeon.stride_max);
-  k.positive("camera.width_px", c.camera.width);
-  k.positive("camera.height_px", c.camera.height);
+  k.range("camera.width_px", c.camera.width, 16, 8192);  // beyond any depth sensor
+  k.range("camera.height_px", c.camera.height, 16, 8192);
+  k.require(static_cast<long long>(c.camera.width) * c.camera.height <= (1LL << 26), "camera.width_px x height_px",
+            std::to_string(c.camera.width) + " x " + std::to_string(c.camera.height), "must be at most 2^26 pixels");
   k.range("camera.hfov_deg", deg_of(c.camera.hfov), 1.0, 179.0);
   k.positive("camera.standoff_m", c.camera.standoff);
   k.require(!(c.camera.standoff > 0.0) || (c.camera.standoff >= c.camera.min_range && c.camera.standoff <= c.camera.max_range),
@@ -625,7 +687,7 @@ std::string validate(const StudyConfig& c) {
   k.non_negative("robot.bias_rms_m", c.robot.bias_rms);
   k.non_negative("robot.jitter_m", c.robot.jitter);
   k.require(c.calibration.pairs >= 3, "calibration.pairs", std::to_string(c.calibration.pairs), "must be >= 3");
-  k.positive("loop.haptic_rate_hz", c.loop.haptic_rate_hz);
+  k.range("loop.haptic_rate_hz", c.loop.haptic_rate_hz, 1.0, 100000.0);  // haptics run at 1-10 kHz
   k.positive("loop.single_loop_period_ours_s", c.loop.single_loop_period_ours);
   k.positive("loop.single_loop_period_ryden_s", c.loop.single_loop_period_ryden);
   k.positive("loop.camera_rate_hz", c.loop.camera_rate_hz);
@@ -763,10 +825,11 @@ std::string to_yaml(const StudyConfig& c) {
 }
 
 void save_yaml(const StudyConfig& config, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw ConfigError(path + ": cannot write the study config file");
-  out << to_yaml(config);
-  if (!out) throw ConfigError(path + ": write failed");
+  try {
+    write_file_atomic(path, to_yaml(config));
+  } catch (const IoError& e) {
+    throw ConfigError(e.what());
+  }
 }
 
 LoopPeriods resolve_loop_periods(StudyConfig& c) {
@@ -776,11 +839,15 @@ LoopPeriods resolve_loop_periods(StudyConfig& c) {
   const std::string& path = c.loop.single_loop_periods_from;
   if (path.empty()) return lp;
   const std::string where = "loop.single_loop_periods_from '" + path + "'";
-  std::ifstream in(path);
-  if (!in) throw ConfigError(where + ": cannot open the file");
+  std::string text;
+  try {
+    text = read_file_bytes(path);
+  } catch (const IoError& e) {
+    throw ConfigError(where + ": " + e.what());
+  }
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = nlohmann::json::parse(text);
   } catch (const std::exception& e) {
     throw ConfigError(where + ": not a JSON file: " + e.what());
   }

@@ -8,7 +8,9 @@
 ///    `theta_deg`); degrees are converted to radians once, at load time, and back at save time.
 ///  - `load_study_config` starts from `default_study_config()` and overrides the keys the file
 ///    gives. An unknown key throws `ConfigError` naming the key path (`ours.d_saf_m`); a value of the
-///    wrong type or out of range throws naming key and value. Nothing else throws.
+///    wrong type or out of range throws naming key and value. A key given twice in one map (at any
+///    depth) throws naming the key and both lines: YAML parsers keep the first silently. Only a
+///    regular file is read (a directory, FIFO or device is refused). Nothing else throws.
 ///  - `save_yaml` writes every key (the effective config of a run), so `load(save(c)) == c`
 ///    (doubles are written with shortest round-trip precision; angles round-trip through degrees to
 ///    within 1 ulp).
@@ -252,6 +254,12 @@ struct StudyConfig {
                                              const std::string& origin = "<string>");
 /// Reads and parses a YAML file. Throws ConfigError (missing/unreadable file included).
 [[nodiscard]] StudyConfig load_study_config(const std::string& path);
+/// The text of a config file (an empty file is an empty string); ConfigError for a missing,
+/// unreadable or special file (directory, FIFO, device, socket).
+[[nodiscard]] std::string read_config_text(const std::string& path);
+/// Throws ConfigError when a map of the YAML text repeats a key (`origin:LINE: key 'k' is given
+/// twice (first at line L)`), or on a syntax error. Used by every YAML loader of the study.
+void check_unique_keys(const std::string& yaml_text, const std::string& origin);
 /// Semantic checks of a whole config (ranges, duplicate scenario names, seeds size, ...). Empty
 /// string when valid, else a one-line reason naming the key and value. Run after CLI overrides.
 [[nodiscard]] std::string validate(const StudyConfig& config);

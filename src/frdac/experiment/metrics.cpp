@@ -1,5 +1,6 @@
 #include "frdac/experiment/metrics.hpp"
 #include "frdac/core/closest_point.hpp"
+#include "frdac/core/io.hpp"
 
 #include <fmt/format.h>
 
@@ -70,10 +71,11 @@ void ensure_parent(const std::string& path) {
 
 void write_text(const std::string& path, const std::string& text) {
   ensure_parent(path);
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw MetricsError(path + ": cannot open for writing");
-  out.write(text.data(), static_cast<std::streamsize>(text.size()));
-  if (!out) throw MetricsError(path + ": write failed");
+  try {
+    write_file_atomic(path, text);
+  } catch (const IoError& e) {
+    throw MetricsError(e.what());
+  }
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <queue>
 #include <stdexcept>
 
 #include "frdac/core/mesh_ops.hpp"
@@ -188,6 +189,78 @@ std::vector<double> region_weights(const TriangleMesh& mesh, double smoothing, s
   return w;
 }
 
+std::vector<double> unfolded_weights(const TriangleMesh& mesh, const std::vector<Vec3>& directions,
+                                     std::vector<double> weights, double amplitude, double margin, double radius,
+                                     std::size_t* unresolved) {
+  if (unresolved) *unresolved = 0;
+  const std::size_t nv = mesh.vertices.size();
+  if (weights.size() != nv || directions.size() != nv)
+    throw std::invalid_argument("unfolded_weights: weights and directions must have one entry per vertex");
+  if (!std::isfinite(amplitude) || !(margin >= 1.0) || !std::isfinite(margin) || !(radius > 0.0))
+    throw std::invalid_argument("unfolded_weights: needs a finite amplitude, margin >= 1 and radius > 0");
+  if (amplitude == 0.0 || mesh.triangles.size() < 2) return weights;
+  std::vector<std::vector<std::pair<int, double>>> adj;  // built on the first fold only
+  std::vector<double> dist(nv, std::numeric_limits<double>::infinity());
+  TriangleMesh test;
+  test.triangles = mesh.triangles;
+  test.vertices.resize(nv);
+  constexpr int kMaxRounds = 60;
+  bool have_rest = false;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> at_rest;  // intersections the mesh already has
+  for (int round = 0;; ++round) {
+    const double c = margin * amplitude;
+    for (std::size_t i = 0; i < nv; ++i) test.vertices[i] = mesh.vertices[i] + (c * weights[i]) * directions[i];
+    auto pairs = self_intersecting_pairs(test, 0);
+    if (!pairs.empty() && !have_rest) {  // only now: a fold-free mesh never pays for this check
+      at_rest = self_intersecting_pairs(mesh, 0);
+      std::sort(at_rest.begin(), at_rest.end());
+      have_rest = true;
+    }
+    std::erase_if(pairs, [&](const auto& p) { return std::binary_search(at_rest.begin(), at_rest.end(), p); });
+    if (pairs.empty()) return weights;
+    if (round == kMaxRounds) {
+      if (unresolved) *unresolved = pairs.size();
+      return weights;
+    }
+    if (adj.empty()) {
+      adj.resize(nv);
+      for (const auto& t : mesh.triangles)
+        for (int k = 0; k < 3; ++k) {
+          const int a = t[k], b = t[(k + 1) % 3];
+          const double len = (mesh.vertices[static_cast<std::size_t>(a)] - mesh.vertices[static_cast<std::size_t>(b)]).norm();
+          adj[static_cast<std::size_t>(a)].emplace_back(b, len);
+          adj[static_cast<std::size_t>(b)].emplace_back(a, len);
+        }
+    }
+    // Edge-path distance from the folded triangles' vertices, out to `radius` (Dijkstra).
+    std::fill(dist.begin(), dist.end(), std::numeric_limits<double>::infinity());
+    using Item = std::pair<double, int>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+    for (const auto& [fa, fb] : pairs)
+      for (const auto f : {fa, fb})
+        for (int k = 0; k < 3; ++k) {
+          const auto v = static_cast<std::size_t>(mesh.triangles[f][k]);
+          if (dist[v] > 0.0) heap.emplace(dist[v] = 0.0, static_cast<int>(v));
+        }
+    std::vector<int> patch;
+    while (!heap.empty()) {
+      const auto [d, v] = heap.top();
+      heap.pop();
+      if (d > dist[static_cast<std::size_t>(v)]) continue;
+      patch.push_back(v);
+      for (const auto& [u, len] : adj[static_cast<std::size_t>(v)]) {
+        const double du = d + len;
+        if (du < radius && du < dist[static_cast<std::size_t>(u)]) heap.emplace(dist[static_cast<std::size_t>(u)] = du, u);
+      }
+    }
+    // 15 % less at the fold, tapering smoothly (cosine) to nothing at `radius`: no step anywhere.
+    for (const int v : patch) {
+      const double x = dist[static_cast<std::size_t>(v)] / radius;
+      weights[static_cast<std::size_t>(v)] *= 1.0 - 0.15 * 0.5 * (1.0 + std::cos(kPi * x));
+    }
+  }
+}
+
 Deformation::Deformation(TriangleMesh rest, DeformationConfig config)
     : Deformation(rest, config, region_weights(rest, config.weight_smoothing, config.anatomy_seed)) {}
 
@@ -201,6 +274,22 @@ Deformation::Deformation(TriangleMesh rest, DeformationConfig config, std::vecto
   if (!(config_.breathing_n >= 1.0) || !(config_.pump_rise > 0.0 && config_.pump_rise < 1.0) || !(config_.pump_tau > 0.0))
     throw std::invalid_argument("Deformation: invalid profile parameters");
   normals_ = displacement_directions(rest_, config_.direction_blend, config_.anatomy_seed);
+  // The fold guard works on the largest displacement this deformation reaches (Mixed: super fast's).
+  const Level top = config_.level == Level::Mixed ? Level::SuperFast : config_.level;
+  double a_max = config_.amplitude >= 0.0 && config_.level != Level::Mixed ? config_.amplitude : level_amplitude(top);
+  // Only on labelled phantom meshes, whose deformation model is ours; a user's scan is deformed as
+  // given (its own folded slivers and staircase texture are beyond a weight guard, docs/phantom.md).
+  if (a_max != 0.0 && has_labels(rest_)) {
+    if (config_.level == Level::Inspiration || config_.level == Level::Expiration) {
+      // Both static states from the same weights, so they stay exact opposites (x0 +- A w n).
+      std::size_t left_in = 0, left_out = 0;
+      weights_ = unfolded_weights(rest_, normals_, std::move(weights_), a_max, 1.1, 0.004, &left_in);
+      weights_ = unfolded_weights(rest_, normals_, std::move(weights_), -a_max, 1.1, 0.004, &left_out);
+      unresolved_folds_ = left_in + left_out;
+    } else {
+      weights_ = unfolded_weights(rest_, normals_, std::move(weights_), a_max, 1.1, 0.004, &unresolved_folds_);
+    }
+  }
   if (config_.level == Level::Mixed && config_.mixed_segment_s > 0.0) {  // clock-driven switches
     schedule_.t_fast = next_rest(config_.mixed_segment_s);
     schedule_.t_super = next_rest(schedule_.t_fast.load() + config_.mixed_segment_s);

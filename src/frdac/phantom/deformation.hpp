@@ -5,6 +5,9 @@
 /// with per-region weights w (Sailer et al. 2015), rest normals n^0, and a time profile s(t) in [0, 1].
 /// Vertex correspondence is kept, so the true surface at any time is known exactly.
 /// Works on any mesh: without region labels the weights default to 1 (uniform inflation).
+/// On labelled phantom meshes the weights pass the fold guard (`unfolded_weights`) at the largest
+/// amplitude of the level, so no deformed state intersects itself; `weights()` returns the guarded
+/// weights. Unlabelled meshes (a user's scan) are deformed as given.
 ///
 /// Levels (all [A] reconstructions, documented in docs/phantom.md):
 ///  - Slow / Fast / SuperFast: sine (default) at 1.0 / 1.5 / 2.0 Hz with the amplitudes
@@ -79,6 +82,23 @@ inline constexpr double kPaperRangeSlow = 2.43e-3, kPaperRangeFast = 3.64e-3, kP
 [[nodiscard]] std::vector<Vec3> displacement_directions(const TriangleMesh& mesh, double blend = 0.040,
                                                         std::uint64_t anatomy_seed = 0);
 
+/// The fold guard. Why: an offset along converging directions folds once it passes their focal
+/// distance; at the super fast peak the inner curve of a tight arch did (anatomy seed 1: 4 pairs of
+/// neighbouring triangles intersected). Returns `weights`, reduced only where the surface displaced
+/// by `margin * amplitude * w` (signed, [m]) along `directions` intersects itself: each round
+/// finds the intersecting triangles (`self_intersecting_pairs`) and lowers the weights 15 % at their
+/// vertices, tapering (cosine) to 0 at `radius` [m] of edge path, until none is left. The margin
+/// keeps the real deformation clear of the fold by more than rounding (the check is exact only up
+/// to double rounding). Intersections the rest mesh already has (a real scan's folded slivers) are
+/// not the deformation's and are ignored. Weights are never increased; without a fold they are
+/// returned unchanged, bit for bit. After 60 rounds it stops and reports the pairs left in
+/// `*unresolved` (0 on the phantom and the CT aorta; a user's mesh never makes it throw). Throws
+/// std::invalid_argument for bad sizes or parameters.
+[[nodiscard]] std::vector<double> unfolded_weights(const TriangleMesh& mesh, const std::vector<Vec3>& directions,
+                                                   std::vector<double> weights, double amplitude,
+                                                   double margin = 1.1, double radius = 0.004,
+                                                   std::size_t* unresolved = nullptr);
+
 struct DeformationConfig {
   Level level = Level::Static;
   Profile profile = Profile::Sine;
@@ -134,12 +154,15 @@ class Deformation {
   [[nodiscard]] const DeformationConfig& config() const { return config_; }
   /// Per-vertex displacement weight w_i.
   [[nodiscard]] const std::vector<double>& weights() const { return weights_; }
+  /// Self-intersections the fold guard could not remove (0 on every mesh tested; see unfolded_weights).
+  [[nodiscard]] std::size_t unresolved_folds() const { return unresolved_folds_; }
 
  private:
   TriangleMesh rest_;
   DeformationConfig config_;
   std::vector<double> weights_;
   std::vector<Vec3> normals_;
+  std::size_t unresolved_folds_ = 0;
   /// Mixed: start of fast and of super fast [s] (+inf = not yet scheduled).
   struct Schedule {
     std::atomic<double> t_fast{std::numeric_limits<double>::infinity()};

@@ -47,6 +47,8 @@ inline double slab_lb(const SegCtx& s, const double* c, const LeafSlab& sl) {
 }
 
 bool finite3(const Vec3& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
+/// Finite and within the model's geometric range (kMaxCoordinate).
+bool in_range3(const Vec3& v) { return finite3(v) && v.cwiseAbs().maxCoeff() <= kMaxCoordinate; }
 
 }  // namespace
 
@@ -71,7 +73,8 @@ ProximityResult CapsuleQuery::query(const Snapshot& S, std::span<const Capsule> 
     return res;
   }
   for (const Capsule& c : capsules) {
-    if (!finite3(c.p0) || !finite3(c.p1) || !std::isfinite(c.radius) || c.radius < 0.0) {
+    if (!in_range3(c.p0) || !in_range3(c.p1) || !std::isfinite(c.radius) || c.radius < 0.0 ||
+        c.radius > kMaxCoordinate) {
       res.status = QueryStatus::InvalidInput;
       return res;
     }

@@ -62,7 +62,7 @@ enum class QueryStatus : std::uint8_t {
   Ok,
   NoneInRange,   ///< no triangle with d_min < max_clearance
   EmptyModel,    ///< the model has no triangles
-  InvalidInput,  ///< non-finite point or radius, or no capsule
+  InvalidInput,  ///< non-finite point or radius, beyond +-kMaxCoordinate, or no capsule
 };
 
 /// Flag bits of ProximityResult::flags.

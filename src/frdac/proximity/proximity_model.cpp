@@ -7,6 +7,7 @@
 #include <immintrin.h>
 #endif
 #include <bit>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <thread>
@@ -18,6 +19,7 @@ std::string to_string(UpdateStatus s) {
     case UpdateStatus::Ok: return "ok";
     case UpdateStatus::WrongVertexCount: return "wrong vertex count";
     case UpdateStatus::NonFiniteVertex: return "non-finite vertex";
+    case UpdateStatus::VertexOutOfRange: return "vertex out of range";
     case UpdateStatus::InvalidPose: return "invalid pose";
   }
   return "unknown";
@@ -228,12 +230,21 @@ long first_non_finite(const std::vector<Vec3>& v) {
       return static_cast<long>(i);
   return -1;
 }
+
+long first_out_of_range(const std::vector<Vec3>& v) {
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!(v[i].cwiseAbs().maxCoeff() <= kMaxCoordinate)) return static_cast<long>(i);
+  return -1;
+}
 }  // namespace
 
 ProximityModel::ProximityModel(const TriangleMesh& mesh, const ModelConfig& config) : config_(config) {
   const long bad = first_non_finite(mesh.vertices);
   if (bad >= 0)
     throw std::invalid_argument("ProximityModel: vertex " + std::to_string(bad) + " is not finite");
+  if (const long far = first_out_of_range(mesh.vertices); far >= 0)
+    throw std::invalid_argument("ProximityModel: vertex " + std::to_string(far) + " has a coordinate beyond +-" +
+                                std::to_string(kMaxCoordinate) + " m (metres expected; a file in mm?)");
   auto topo = build_sphere_topology(mesh.vertices, mesh.triangles, config.tree);
   UpdateResult res;
   std::lock_guard<std::mutex> lock(writer_);
@@ -306,6 +317,8 @@ std::string pose_error(const Similarity3& T) {
   const double ortho = finite ? (T.R.transpose() * T.R - Mat3::Identity()).cwiseAbs().maxCoeff() : 0.0;
   if (!finite) return "non-finite pose";
   if (!(T.s > 0.0)) return "scale must be > 0";
+  if (!(T.s >= kMinPoseScale && T.s <= kMaxPoseScale)) return "scale outside [kMinPoseScale, kMaxPoseScale] = [1e-3, 1e3]";
+  if (!(T.t.cwiseAbs().maxCoeff() <= kMaxCoordinate)) return "translation beyond +-kMaxCoordinate (100 m)";
   if (ortho > 1e-6 || T.R.determinant() <= 0.0) return "R is not a rotation (orthonormality error or det <= 0)";
   return {};
 }
@@ -344,22 +357,29 @@ UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices, const Sim
   const double* src = n ? vertices.data()->data() : nullptr;
   double* dst = n ? slot.snap.positions.data()->data() : nullptr;
   // x - x is 0 for finite x and NaN for NaN/inf: one accumulated NaN test for the whole copy.
-  double acc = 0.0;
+  // The same pass keeps the largest |coordinate| for the range check (kMaxCoordinate).
+  double acc = 0.0, max_abs = 0.0;
   std::size_t i = 0;
 #if defined(__AVX2__)
   __m256d vacc = _mm256_setzero_pd();
+  __m256d vmax = _mm256_setzero_pd();
+  const __m256d sign = _mm256_set1_pd(-0.0);
   for (; i + 4 <= n; i += 4) {
     const __m256d v = _mm256_loadu_pd(src + i);
     _mm256_storeu_pd(dst + i, v);
     vacc = _mm256_add_pd(vacc, _mm256_sub_pd(v, v));
+    vmax = _mm256_max_pd(vmax, _mm256_andnot_pd(sign, v));
   }
   alignas(32) double lanes[4];
   _mm256_store_pd(lanes, vacc);
   acc = lanes[0] + lanes[1] + lanes[2] + lanes[3];
+  _mm256_store_pd(lanes, vmax);
+  max_abs = std::max(std::max(lanes[0], lanes[1]), std::max(lanes[2], lanes[3]));
 #endif
   for (; i < n; ++i) {
     dst[i] = src[i];
     acc += src[i] - src[i];
+    max_abs = std::max(max_abs, std::abs(src[i]));
   }
   const bool finite = acc == 0.0;
   if (!finite) {
@@ -367,6 +387,13 @@ UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices, const Sim
     res.status = UpdateStatus::NonFiniteVertex;
     res.reason = "vertex " + std::to_string(bad) + " is not finite";
     return res;  // the slot is not published; the previous snapshot stays current
+  }
+  if (max_abs > kMaxCoordinate) {
+    const long bad = first_out_of_range(vertices);
+    res.status = UpdateStatus::VertexOutOfRange;
+    res.reason = "vertex " + std::to_string(bad) + " has a coordinate beyond +-" + std::to_string(kMaxCoordinate) +
+                 " m (metres expected; a file in mm?)";
+    return res;
   }
   fill_and_publish(cur.topology, nullptr, res, pose, &st);
   return res;

@@ -13,9 +13,14 @@
 ///    publishes it with one atomic store. A query therefore always sees one consistent mesh
 ///    (positions, spheres, leaf copies and topology of the same version).
 ///
-/// Validation at the boundary: `update()` rejects a wrong vertex count or any non-finite
-/// coordinate with a status and keeps the previous snapshot. Degenerate triangles are accepted (the
-/// kernels handle them). Units: metres.
+/// Validation at the boundary: `update()` rejects a wrong vertex count, any non-finite coordinate
+/// or one beyond +-kMaxCoordinate with a status and keeps the previous snapshot. Degenerate
+/// triangles are accepted (the kernels handle them). Units: metres.
+///
+/// Geometric range: vertices, pose translations and capsules within +-kMaxCoordinate (100 m), pose
+/// scales within [kMinPoseScale, kMaxPoseScale] (1e-3, 1e3). Why: the kernels square distances
+/// (in float in the prefilter), so far beyond this they overflow or lose every digit and would
+/// answer "nothing in range" for a triangle 1 m away; outside input is refused, never answered.
 ///
 /// Two ways to follow the tissue:
 ///  - `update(vertices)`: any deformation; the mode's per-frame refit runs (`refit_upper`: the group
@@ -52,11 +57,19 @@ struct ModelConfig {
   int carry_over_groups = 256;
 };
 
+/// The accepted geometric range (see the file comment). A surgical scene spans < 2 m; a mesh in mm
+/// read as metres (~1e2-1e3) is refused with a hint instead of being answered with lost precision.
+inline constexpr double kMaxCoordinate = 100.0;  ///< [m] per coordinate
+inline constexpr double kMinPoseScale = 1e-3;
+inline constexpr double kMaxPoseScale = 1e3;
+
 enum class UpdateStatus : std::uint8_t {
   Ok,
   WrongVertexCount,   ///< vertex count differs from the topology's; previous snapshot kept
   NonFiniteVertex,    ///< NaN/inf coordinate; previous snapshot kept
-  InvalidPose,        ///< update_pose: non-finite, scale <= 0, or R not a rotation; previous kept
+  VertexOutOfRange,   ///< a coordinate beyond +-kMaxCoordinate; previous snapshot kept
+  InvalidPose,        ///< update_pose: non-finite, scale outside [kMinPoseScale, kMaxPoseScale],
+                      ///< |t| beyond kMaxCoordinate, or R not a rotation; previous kept
 };
 
 [[nodiscard]] std::string to_string(UpdateStatus s);

@@ -6,8 +6,16 @@
 
 namespace frdac::ros1 {
 
+std::optional<Eigen::Quaterniond> valid_orientation(const geometry_msgs::Quaternion& m) {
+  Eigen::Quaterniond q(m.w, m.x, m.y, m.z);
+  if (!q.coeffs().allFinite() || !(std::abs(q.norm() - 1.0) <= 1e-2)) return std::nullopt;
+  q.normalize();
+  return q;
+}
+
 std::optional<Vec3> valid_position(const geometry_msgs::PoseStamped& msg) {
   if (msg.header.stamp.isZero()) return std::nullopt;
+  if (!valid_orientation(msg.pose.orientation)) return std::nullopt;
   const Vec3 p(msg.pose.position.x, msg.pose.position.y, msg.pose.position.z);
   if (!p.allFinite()) return std::nullopt;
   return p;
@@ -78,12 +86,17 @@ std::optional<Rigid3> rigid_from_list(const std::vector<double>& v, std::string*
   return fail(fmt::format("expected 7 values [x y z qx qy qz qw] or 16 (row-major 4x4), got {}", v.size()));
 }
 
-geometry_msgs::PoseStamped servo_goal(const Vec3& position, const geometry_msgs::PoseStamped& setpoint,
-                                      const ros::Time& stamp) {
+std::optional<geometry_msgs::PoseStamped> servo_goal(const Vec3& position, const geometry_msgs::PoseStamped& setpoint,
+                                                     const ros::Time& stamp) {
+  const auto q = valid_orientation(setpoint.pose.orientation);
+  if (!q || !position.allFinite()) return std::nullopt;
   geometry_msgs::PoseStamped g;
   g.header.frame_id = setpoint.header.frame_id;
   g.header.stamp = stamp;
-  g.pose.orientation = setpoint.pose.orientation;
+  g.pose.orientation.x = q->x();
+  g.pose.orientation.y = q->y();
+  g.pose.orientation.z = q->z();
+  g.pose.orientation.w = q->w();
   g.pose.position.x = position.x();
   g.pose.position.y = position.y();
   g.pose.position.z = position.z();

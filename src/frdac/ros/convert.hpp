@@ -18,7 +18,11 @@
 
 namespace frdac::ros1 {
 
-/// Position of a pose [m]; std::nullopt when non-finite or when the stamp is zero (CRTK: invalid).
+/// The unit quaternion of an orientation; nullopt when a component is non-finite or its norm is
+/// not 1 within 1e-2 (a zero, garbage or unnormalised quaternion is invalid data, never guessed).
+[[nodiscard]] std::optional<Eigen::Quaterniond> valid_orientation(const geometry_msgs::Quaternion& q);
+/// Position of a pose [m]; std::nullopt when the position is non-finite, the orientation is not a
+/// valid quaternion (`valid_orientation`), or the stamp is zero (CRTK: invalid).
 [[nodiscard]] std::optional<Vec3> valid_position(const geometry_msgs::PoseStamped& msg);
 /// Rigid transform of a Pose (the quaternion is normalised; nullopt if non-finite or zero norm).
 [[nodiscard]] std::optional<Rigid3> to_rigid(const geometry_msgs::Pose& pose);
@@ -28,9 +32,12 @@ namespace frdac::ros1 {
 /// 0 0 0 1). nullopt with `error` set when the list is malformed or the rotation is not orthonormal.
 [[nodiscard]] std::optional<Rigid3> rigid_from_list(const std::vector<double>& v, std::string* error = nullptr);
 
-/// servo_cp goal: `position` with the orientation (and frame) of the latest setpoint_cp.
-[[nodiscard]] geometry_msgs::PoseStamped servo_goal(const Vec3& position, const geometry_msgs::PoseStamped& setpoint,
-                                                   const ros::Time& stamp);
+/// servo_cp goal: `position` with the orientation (normalised) and frame of the latest setpoint_cp.
+/// nullopt when `position` is non-finite or the setpoint's orientation is not a valid quaternion:
+/// the caller then holds (sends nothing), so no NaN ever reaches the robot.
+[[nodiscard]] std::optional<geometry_msgs::PoseStamped> servo_goal(const Vec3& position,
+                                                                  const geometry_msgs::PoseStamped& setpoint,
+                                                                  const ros::Time& stamp);
 /// The constraint force [N] in frame R (torque zero: the constraint is a point force at the tool).
 [[nodiscard]] geometry_msgs::WrenchStamped wrench(const Vec3& force, const std::string& frame_id, const ros::Time& stamp);
 

@@ -54,4 +54,21 @@ GateDecision CommandGate::decide(double now) const {
   return {true, GateReason::Ready};
 }
 
+CloudStampOrder::Verdict CloudStampOrder::check(double stamp_s, double now_s) const {
+  if (!std::isfinite(stamp_s) || !std::isfinite(now_s)) return Verdict::Invalid;
+  if (have_last_ && !(stamp_s > last_)) return Verdict::Stale;
+  if (stamp_s - now_s > max_future_s_) return Verdict::Future;
+  return Verdict::Ok;
+}
+
+const char* to_string(CloudStampOrder::Verdict v) {
+  switch (v) {
+    case CloudStampOrder::Verdict::Ok: return "ok";
+    case CloudStampOrder::Verdict::Stale: return "stale_stamp";
+    case CloudStampOrder::Verdict::Future: return "future_stamp";
+    case CloudStampOrder::Verdict::Invalid: return "invalid_stamp";
+  }
+  return "unknown";
+}
+
 }  // namespace frdac::ros1

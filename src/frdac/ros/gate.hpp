@@ -70,4 +70,29 @@ class CommandGate {
   double t_measured_ = 0.0, t_setpoint_ = 0.0, t_camera_ = 0.0;
 };
 
+/// Cloud stamps must move forward. Why: a cloud that arrives late with an older stamp would replace
+/// the newer model with an older surface, and a stamp from the future keeps the model's age
+/// negative, which disables the staleness checks.
+///  - `check` refuses a stamp that is not newer than the last accepted one (Stale), a stamp more
+///    than `max_future_s` ahead of `now` (Future; clocks of one machine, or synchronised ones), and
+///    a non-finite one (Invalid);
+///  - `accept` records the stamp of a cloud handed to the pipeline.
+/// Times in seconds on the caller's clock (ROS time). Pure logic, unit-tested.
+class CloudStampOrder {
+ public:
+  enum class Verdict : std::uint8_t { Ok, Stale, Future, Invalid };
+  explicit CloudStampOrder(double max_future_s = 0.1) : max_future_s_(max_future_s) {}
+  [[nodiscard]] Verdict check(double stamp_s, double now_s) const;
+  void accept(double stamp_s) { last_ = stamp_s; have_last_ = true; }
+  [[nodiscard]] bool has_last() const { return have_last_; }
+  [[nodiscard]] double last() const { return last_; }
+  [[nodiscard]] double max_future_s() const { return max_future_s_; }
+
+ private:
+  double max_future_s_;
+  double last_ = 0.0;
+  bool have_last_ = false;
+};
+[[nodiscard]] const char* to_string(CloudStampOrder::Verdict v);
+
 }  // namespace frdac::ros1

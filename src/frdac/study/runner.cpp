@@ -558,20 +558,40 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   return outcome;
 }
 
+void prepare_study_dir(const std::string& out_dir, bool force) {
+  namespace fs = std::filesystem;
+  const fs::path dir(out_dir);
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) {
+    fs::create_directories(dir, ec);
+    if (ec) throw std::runtime_error(fmt::format("{}: cannot create the output directory: {}", out_dir, ec.message()));
+    return;
+  }
+  if (!fs::is_directory(dir, ec)) throw std::runtime_error(out_dir + ": exists and is not a directory");
+  if (fs::is_empty(dir, ec)) return;
+  if (!force)
+    throw std::runtime_error(out_dir + " is not empty: a study never mixes old and new results; choose an empty "
+                             "--out, or pass --force to replace the results in it");
+  const bool is_study = fs::exists(dir / "summary.json") || fs::exists(dir / "config.yaml") ||
+                        fs::exists(dir / "ablation.json") || fs::exists(dir / "runs");
+  if (!is_study)
+    throw std::runtime_error(out_dir + " is not empty and holds no study (summary.json, config.yaml, ablation.json or "
+                             "runs/): not clearing it, even with --force");
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    fs::remove_all(entry.path(), ec);
+    if (ec)
+      throw std::runtime_error(fmt::format("{}: cannot remove the old {}: {}", out_dir, entry.path().filename().string(),
+                                           ec.message()));
+  }
+}
+
 nlohmann::json run_study(const experiment::StudyConfig& study_config, const std::string& out_dir, int jobs,
-                         const Progress& progress) {
+                         const Progress& progress, bool force) {
   namespace fs = std::filesystem;
   experiment::StudyConfig config = study_config;
   const experiment::LoopPeriods periods = experiment::resolve_loop_periods(config);
   if (auto r = experiment::validate(config); !r.empty()) throw std::runtime_error("invalid configuration: " + r);
-  fs::create_directories(out_dir);
-  // Never mix runs: a study directory's old runs/ goes before the new ones are written.
-  const fs::path runs_dir = fs::path(out_dir) / "runs";
-  if (fs::exists(runs_dir)) {
-    if (!fs::exists(fs::path(out_dir) / "summary.json") && !fs::exists(fs::path(out_dir) / "config.yaml"))
-      throw std::runtime_error(out_dir + " holds a runs/ folder but no study (summary.json, config.yaml): not overwriting it");
-    fs::remove_all(runs_dir);
-  }
+  prepare_study_dir(out_dir, force);
   experiment::save_yaml(config, (fs::path(out_dir) / "config.yaml").string());
   const StudyAssets assets = prepare_assets(config, progress);
   // The report draws the phantom next to tips and references logged in frame R, whose placement
@@ -616,6 +636,7 @@ nlohmann::json run_study(const experiment::StudyConfig& study_config, const std:
   std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done{0};
   std::vector<std::string> errors;
+  std::vector<std::string> run_errors(specs.size());  // why run i has no log
   std::vector<std::unique_ptr<experiment::RunLog>> logs(specs.size());
   nlohmann::json safety = nlohmann::json::object();
   nlohmann::json frames = nlohmann::json::object();
@@ -627,12 +648,13 @@ nlohmann::json run_study(const experiment::StudyConfig& study_config, const std:
       RunOutcome o;
       try {
         o = run_one(config, assets, s);
+        o.log->write_files(out_dir);  // a failed write (full disk) fails this run, never the process
       } catch (const std::exception& e) {
         std::lock_guard lk(mu);
+        run_errors[i] = e.what();
         errors.push_back(fmt::format("{} {} run {}: {}", s.scenario->name, experiment::method_name(s.method), s.run, e.what()));
         continue;
       }
-      o.log->write_files(out_dir);
       const auto m = o.log->metrics();
       std::lock_guard lk(mu);
       logs[i] = std::move(o.log);
@@ -665,7 +687,7 @@ nlohmann::json run_study(const experiment::StudyConfig& study_config, const std:
     const auto& l = logs[i];
     if (!l) {
       failures.push_back({{"scenario", specs[i].scenario->name}, {"method", std::string(experiment::method_name(specs[i].method))},
-                          {"run", specs[i].run}, {"reason", "the run threw (see errors in study_extra.json)"}});
+                          {"run", specs[i].run}, {"reason", run_errors[i].empty() ? std::string("the run threw") : run_errors[i]}});
       continue;
     }
     summary.add(*l);
@@ -687,7 +709,7 @@ nlohmann::json run_study(const experiment::StudyConfig& study_config, const std:
   extra["safety_events"] = safety;
   extra["frames"] = frames;
   extra["errors"] = errors;
-  std::ofstream((fs::path(out_dir) / "study_extra.json").string()) << extra.dump(2);
+  write_file_atomic((fs::path(out_dir) / "study_extra.json").string(), extra.dump(2) + "\n");
   return j;
 }
 

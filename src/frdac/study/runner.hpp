@@ -99,11 +99,19 @@ struct RunOutcome {
 [[nodiscard]] RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& assets,
                                  const RunSpec& spec, const RunOptions& options = {});
 
+/// Makes `out_dir` ready for a new study and never mixes results: it is created when missing and
+/// used when empty. A non-empty directory is refused (std::runtime_error) unless `force`; with
+/// `force` it is emptied, but only when it holds a study or an ablation (summary.json,
+/// config.yaml, ablation.json or runs/), so a mistyped --out never deletes unrelated files.
+void prepare_study_dir(const std::string& out_dir, bool force);
+
 /// Runs the whole study into `out_dir` (runs/..., summary.json, config.yaml, reference CSVs,
 /// phantom.ply), using up to `jobs` worker threads (each run is single-threaded and deterministic).
-/// Returns the summary JSON; its `failures` lists every run that could not proceed (termination
-/// error, or an exception), which the caller must treat as a failed study.
+/// The config is validated before anything is written; then `prepare_study_dir(out_dir, force)`.
+/// Every file is written atomically. Returns the summary JSON; its `failures` lists every run
+/// that could not proceed (termination error, an exception, or its files could not be written),
+/// which the caller must treat as a failed study.
 nlohmann::json run_study(const experiment::StudyConfig& config, const std::string& out_dir, int jobs,
-                         const Progress& progress = {});
+                         const Progress& progress = {}, bool force = false);
 
 }  // namespace frdac::study

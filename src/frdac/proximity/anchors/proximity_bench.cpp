@@ -7,11 +7,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
+#include <sstream>
 #include <numbers>
 #include <random>
 #include <time.h>
 
+#include "frdac/core/io.hpp"
 #include "frdac/core/rng.hpp"
 #include "frdac/proximity/anchors/anchors.hpp"
 #include "frdac/proximity/capsule_query.hpp"
@@ -162,10 +163,9 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOpti
   };
   std::vector<Summary> sums;
   std::vector<double> dmins;
-  std::ofstream trace;
-  if (!o.trace_path.empty()) {
-    trace.open(o.trace_path);
-    if (!trace) throw std::runtime_error("cannot write the trace file " + o.trace_path);
+  std::ostringstream trace;  // written atomically at the end (write_file_atomic)
+  const bool tracing = !o.trace_path.empty();
+  if (tracing) {
     trace << "method,frame,query,query_us,nodes_visited,exact_tests,entries_completed,leaves_visited,d_min_m\n";
   }
 
@@ -202,7 +202,7 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOpti
         frame_us += q_us;
         nodes.push_back(m.last_nodes_visited());
         tests.push_back(m.last_exact_tests());
-        if (trace.is_open())
+        if (tracing)
           trace << m.name() << ',' << f << ',' << j << ',' << q_us << ',' << nodes.back() << ',' << tests.back() << ','
                 << m.last_entries_completed() << ',' << m.last_leaves_visited() << ',' << r.d_min << '\n';
         const std::size_t k = static_cast<std::size_t>(f * Q + j);
@@ -336,6 +336,7 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOpti
                        "are thread CPU time (per-frame batches), robust to other processes on a shared machine";
     out["summary"] = s;
   }
+  if (tracing) write_file_atomic(o.trace_path, trace.str());
   return out;
 }
 

@@ -15,13 +15,14 @@
 #include <chrono>
 #include <cstdio>
 #include <cmath>
-#include <fstream>
+#include <sstream>
 #include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <ros/callback_queue.h>
+#include <fmt/format.h>
 #include <ros/ros.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/WrenchStamped.h>
@@ -33,6 +34,7 @@
 
 #include <crtk_msgs/OperatingState.h>
 
+#include "frdac/core/io.hpp"
 #include "frdac/ros/cloud.hpp"
 #include "frdac/ros/convert.hpp"
 #include "frdac/ros/gate.hpp"
@@ -82,6 +84,12 @@ class FrdacNode {
       return false;
     }
     gate_ = fr::CommandGate(gc);
+    const double max_future = param<double>(pnh_, "max_cloud_future_s", 0.1);
+    if (!(max_future >= 0.0) || !std::isfinite(max_future)) {
+      ROS_FATAL("frdac_node: ~max_cloud_future_s must be a finite number >= 0 [s]");
+      return false;
+    }
+    stamp_order_ = fr::CloudStampOrder(max_future);
     wrench_every_ = every(param<double>(pnh_, "wrench_rate_hz", 100.0), spec.haptic_rate_hz);
     status_every_ = every(param<double>(pnh_, "status_rate_hz", 10.0), spec.haptic_rate_hz);
     markers_every_ = every(param<double>(pnh_, "markers_rate_hz", 20.0), spec.haptic_rate_hz);
@@ -187,7 +195,7 @@ class FrdacNode {
       tip_ = *p;
       gate_.on_measured(now_s());
     } else {
-      ROS_WARN_THROTTLE(2.0, "frdac_node: measured_cp ignored (zero stamp or non-finite)");
+      ROS_WARN_THROTTLE(2.0, "frdac_node: measured_cp ignored (zero stamp, non-finite position or invalid quaternion)");
     }
   }
   void on_setpoint(const geometry_msgs::PoseStamped::ConstPtr& m) {
@@ -199,7 +207,7 @@ class FrdacNode {
         ROS_WARN_THROTTLE(10.0, "frdac_node: setpoint_cp is in frame '%s', ~robot_frame is '%s'",
                           m->header.frame_id.c_str(), robot_frame_.c_str());
     } else {
-      ROS_WARN_THROTTLE(2.0, "frdac_node: setpoint_cp ignored (zero stamp or non-finite)");
+      ROS_WARN_THROTTLE(2.0, "frdac_node: setpoint_cp ignored (zero stamp, non-finite position or invalid quaternion)");
     }
   }
   void on_state(const crtk_msgs::OperatingState::ConstPtr& m) {
@@ -231,11 +239,22 @@ class FrdacNode {
       reject_cloud("zero_stamp", "a zero stamp means invalid data");
       return;
     }
+    const double stamp = m->header.stamp.toSec();
+    if (const auto v = stamp_order_.check(stamp, ros::Time::now().toSec()); v != fr::CloudStampOrder::Verdict::Ok) {
+      reject_cloud(fr::to_string(v),
+                   v == fr::CloudStampOrder::Verdict::Stale
+                       ? fmt::format("stamp {:.6f} s is not newer than the last cloud's {:.6f} s (reordered or replayed)",
+                                     stamp, stamp_order_.last())
+                       : fmt::format("stamp {:.6f} s is more than {:.3f} s ahead of the node's clock (unsynchronised clocks?)",
+                                     stamp, stamp_order_.max_future_s()));
+      return;
+    }
     const auto r = fr::parse_point_cloud2(*m, cloud_);
     if (!r.ok()) {
       reject_cloud(fr::to_string(r.status), r.reason);
       return;
     }
+    stamp_order_.accept(stamp);
     const double t = now_s();
     last_cloud_s_.store(t);
     const auto rep = pipe_->on_cloud(cloud_.points, (m->header.stamp - t0_).toSec(), t);
@@ -315,8 +334,13 @@ class FrdacNode {
         pipeline_cost_.add(out.tick_cost_s * 1e6);
         commanding = !out.stopped && out.command.allFinite();
         if (commanding) {
-          servo_pub_.publish(fr::servo_goal(out.command, setpoint_msg_, ros::Time::now()));
-          ++servo_sent_;
+          if (const auto goal = fr::servo_goal(out.command, setpoint_msg_, ros::Time::now())) {
+            servo_pub_.publish(*goal);
+            ++servo_sent_;
+          } else {
+            commanding = false;  // hold: never send an invalid pose (on_setpoint validates it too)
+            ROS_ERROR_THROTTLE(2.0, "frdac_node: servo_cp not sent: invalid goal or setpoint orientation");
+          }
         }
         if (out.safety != last_safety) {
           ROS_INFO("frdac_node: supervisor %s -> %s", last_safety.c_str(), out.safety.c_str());
@@ -361,7 +385,7 @@ class FrdacNode {
              loop_cost_.quantile(0.99), loop_cost_.max_us);
     const std::string path = param<std::string>(pnh_, "stats_file", "");
     if (path.empty()) return;
-    std::ofstream f(path);
+    std::ostringstream f;
     f << "{\n  \"loop_iterations\": " << ticks_ << ",\n  \"servo_cp_sent\": " << servo_sent_
       << ",\n  \"wall_s\": " << wall_s << ",\n  \"servo_cp_sent_per_s\": " << rate
       << ",\n  \"pipeline_tick_us_median\": " << pipeline_cost_.quantile(0.5)
@@ -372,6 +396,11 @@ class FrdacNode {
       << ",\n  \"loop_work_us_max\": " << loop_cost_.max_us
       << ",\n  \"frames_ok\": " << frames_ok_.load() << ",\n  \"frames_failed\": " << frames_failed_.load()
       << ",\n  \"clouds_rejected\": " << clouds_rejected_.load() << "\n}\n";
+    try {
+      frdac::write_file_atomic(path, f.str());
+    } catch (const std::exception& e) {
+      ROS_ERROR("frdac_node: %s", e.what());
+    }
   }
 
   ros::NodeHandle nh_, pnh_, robot_nh_;
@@ -380,6 +409,7 @@ class FrdacNode {
   ros::Publisher servo_pub_, wrench_pub_, status_pub_, markers_pub_;
   std::unique_ptr<fr::Constraint> pipe_;
   fr::CommandGate gate_;
+  fr::CloudStampOrder stamp_order_;  // camera thread only
   fr::MarkerConfig marker_cfg_;
   frdac::TriangleMesh display_mesh_;
   std::string cloud_topic_, robot_frame_, camera_frame_;

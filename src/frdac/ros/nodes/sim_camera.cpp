@@ -32,6 +32,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "frdac/core/io.hpp"
 #include "frdac/ros/cloud.hpp"
 #include "frdac/ros/convert.hpp"
 #include "frdac/ros/engine.hpp"
@@ -170,7 +171,11 @@ class SimCamera {
     j["d_safe_m"] = scene_->d_safe();
     j["calibration_rotation_error_deg"] = scene_->calibration_rotation_error_deg();
     j["calibration_translation_error_mm"] = scene_->calibration_translation_error_mm();
-    std::ofstream(summary_file_) << j.dump(2) << "\n";
+    try {
+      frdac::write_file_atomic(summary_file_, j.dump(2) + "\n");
+    } catch (const std::exception& e) {
+      ROS_ERROR("sim_camera: %s", e.what());
+    }
   }
 
   ros::NodeHandle nh_, pnh_, truth_nh_;

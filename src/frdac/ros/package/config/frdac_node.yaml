@@ -24,6 +24,7 @@ require_homed: true           # CRTK ready-for-motion: ENABLED and homed
 cloud_topic: /camera/depth/points
 camera_frame: camera_depth_optical_frame   # clouds in another frame are dropped (the calibration is for this one)
 camera_timeout_s: 1.0         # no usable cloud for this long -> hold
+max_cloud_future_s: 0.1       # a cloud stamped further ahead of the node's clock is dropped (and one not newer than the last)
 # Hand-eye calibration T_psmbase_camera (maps camera coordinates into robot_frame): either a parameter,
 #   [x, y, z, qx, qy, qz, qw] or a row-major 4x4 (16 values), or, when absent, tf robot_frame <- camera_frame.
 # T_psmbase_camera: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
