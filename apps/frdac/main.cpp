@@ -4,6 +4,7 @@
 #include <csignal>
 #include <fstream>
 #include <iostream>
+#include <stdexcept>
 #include <sys/utsname.h>
 #include <thread>
 
@@ -32,7 +33,11 @@ std::string machine_description() {
   return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores, " + os;
 }
 
-void print_json(const nlohmann::json& j) { std::cout << j.dump() << std::endl; }
+void print_json(const nlohmann::json& j) {
+  std::cout << j.dump() << std::endl;
+  // stdout redirected to a full disk: the JSON is the command's result, so a lost one is a failure.
+  if (!std::cout) throw std::runtime_error("cannot write the JSON result to stdout (disk full or closed pipe?)");
+}
 
 void progress(const std::string& line) { std::cerr << line << std::endl; }
 
@@ -59,6 +64,11 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;  // bad arguments (or --help / --version, which exit 0)
   } catch (const std::exception& e) {
     std::cerr << "frdac: error: " << e.what() << std::endl;
+    return 1;
+  }
+  std::cout.flush();
+  if (!std::cout) {
+    std::cerr << "frdac: error: writing stdout failed (disk full or closed pipe?)" << std::endl;
     return 1;
   }
   return 0;
