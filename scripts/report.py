@@ -42,30 +42,14 @@ import tempfile  # noqa: E402
 # Atomic outputs: every file is written to a temporary in its directory, flushed and renamed, so a
 # full disk or a crash never leaves a truncated figure or page in place of a good one.
 
-def atomic_write(path, text):
-    """Writes `text` (str) to `path` atomically; raises OSError and leaves `path` unchanged on failure."""
+def _atomically(path, write):
+    """Calls write(tmp) on a temporary in path's directory, fsyncs it and renames it over path; on any
+    failure the temporary is removed, path is left as it was, and the error is raised."""
     d = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".tmp-")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
-
-
-def save_figure(fig, path, dpi):
-    """fig.savefig(path) atomically (PNG)."""
-    d = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".tmp-", suffix=".png")
     os.close(fd)
     try:
-        fig.savefig(tmp, dpi=dpi, format="png")
+        write(tmp)
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
@@ -74,6 +58,20 @@ def save_figure(fig, path, dpi):
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+
+
+def atomic_write(path, text):
+    """Writes `text` (str, UTF-8) to `path` atomically."""
+    def write(tmp):
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    _atomically(path, write)
+
+
+def save_figure(fig, path, dpi):
+    """fig.savefig(path) atomically (PNG)."""
+    _atomically(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format="png"))
+
 
 # ------------------------------------------------------------------------------------------------
 # Constants: names, colours (paper Fig. 5: green = ours, blue = Rydén), the paper's own numbers.
