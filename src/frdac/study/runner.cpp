@@ -10,6 +10,7 @@
 #include <fstream>
 #include <fmt/format.h>
 #include <mutex>
+#include <set>
 #include <stdexcept>
 #include <thread>
 
@@ -558,8 +559,34 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   return outcome;
 }
 
+namespace {
+
+namespace fs = std::filesystem;
+
+/// A directory that a study or an ablation wrote: summary.json, ablation.json, or runs/ beside
+/// config.yaml (config.yaml alone is too common a name to prove anything).
+bool holds_study(const fs::path& dir) {
+  std::error_code ec;
+  return fs::exists(dir / "summary.json", ec) || fs::exists(dir / "ablation.json", ec) ||
+         (fs::is_directory(dir / "runs", ec) && fs::exists(dir / "config.yaml", ec));
+}
+
+/// A file or directory that a study, its report, scripts/study or an ablation writes into DIR.
+bool is_study_output(const fs::path& entry) {
+  static const std::set<std::string> kFiles = {"config.yaml", "summary.json", "study_extra.json", "phantom.ply",
+                                               "index.html",  "report.json",  "report.log",       "ablation.json"};
+  static const std::set<std::string> kDirs = {"runs", "tables", "paper-loop", "paper-loop-paper-periods", "ablation"};
+  const std::string name = entry.filename().string();
+  std::error_code ec;
+  if (fs::is_directory(entry, ec)) return kDirs.count(name) > 0 || holds_study(entry);  // an ablation variant
+  if (kFiles.count(name) > 0) return true;
+  if (entry.extension() == ".png") return true;                                     // the report's figures
+  return name.size() > 1 && name[0] == '.' && name.find(".tmp-") != std::string::npos;  // an interrupted write
+}
+
+}  // namespace
+
 void prepare_study_dir(const std::string& out_dir, bool force) {
-  namespace fs = std::filesystem;
   const fs::path dir(out_dir);
   std::error_code ec;
   if (!fs::exists(dir, ec)) {
@@ -572,12 +599,11 @@ void prepare_study_dir(const std::string& out_dir, bool force) {
   if (!force)
     throw std::runtime_error(out_dir + " is not empty: a study never mixes old and new results; choose an empty "
                              "--out, or pass --force to replace the results in it");
-  const bool is_study = fs::exists(dir / "summary.json") || fs::exists(dir / "config.yaml") ||
-                        fs::exists(dir / "ablation.json") || fs::exists(dir / "runs");
-  if (!is_study)
-    throw std::runtime_error(out_dir + " is not empty and holds no study (summary.json, config.yaml, ablation.json or "
-                             "runs/): not clearing it, even with --force");
+  if (!holds_study(dir))
+    throw std::runtime_error(out_dir + " is not empty and holds no study (summary.json, ablation.json, or runs/ with "
+                             "config.yaml): not clearing it, even with --force");
   for (const auto& entry : fs::directory_iterator(dir)) {
+    if (!is_study_output(entry.path())) continue;  // not ours: kept
     fs::remove_all(entry.path(), ec);
     if (ec)
       throw std::runtime_error(fmt::format("{}: cannot remove the old {}: {}", out_dir, entry.path().filename().string(),

@@ -100,9 +100,12 @@ struct RunOutcome {
                                  const RunSpec& spec, const RunOptions& options = {});
 
 /// Makes `out_dir` ready for a new study and never mixes results: it is created when missing and
-/// used when empty. A non-empty directory is refused (std::runtime_error) unless `force`; with
-/// `force` it is emptied, but only when it holds a study or an ablation (summary.json,
-/// config.yaml, ablation.json or runs/), so a mistyped --out never deletes unrelated files.
+/// used when empty. A non-empty directory is refused (std::runtime_error) unless `force`. With
+/// `force` it must hold a study or an ablation (summary.json, ablation.json, or runs/ beside
+/// config.yaml), and only the files a study, its report and scripts/study write are removed
+/// (config.yaml, summary.json, study_extra.json, phantom.ply, index.html, report.*, *.png, runs/,
+/// tables/, the replay and ablation directories, ablation variants); anything else is kept, so
+/// a mistyped --out never deletes unrelated files.
 void prepare_study_dir(const std::string& out_dir, bool force);
 
 /// Runs the whole study into `out_dir` (runs/..., summary.json, config.yaml, reference CSVs,
