@@ -8,7 +8,8 @@
 # - An unknown key (a typo) is an error that names the key; a bad value is an error that names
 #   key and value.
 # - [paper] = value from the paper (Sec. III-F unless stated), [A] = testbed assumption
-#   (docs/sim.md), configurable because the paper does not give it.
+#   (docs/sim.md), configurable because the paper does not give it, [R] = our reconstruction of
+#   what the paper leaves open about the method, or our addition beyond it (docs/GLOSSARY.md).
 
 seed: 1                # base seed; each run's seed is derived from (seed, scenario name, run number),
                        # identical for both methods so they see the same phantom/noise realisation
@@ -101,7 +102,7 @@ registration:             # ours only [paper III-D2, III-F]
 ours:                     # mesh FRDAC with DIBS proximity queries
   dibs_stretch_factor: 1.2  # DIBS sphere stretch so deformation needs no tree rebuild [paper]
   ctg_radius_m: 0.005       # [m] radius of the cylindrical constrained tool geometry (CTG) [paper]
-  ctg_length_m: 0.01        # [m] CTG length along the shaft from the tip [A; not given]
+  ctg_length_m: 0.01        # [m] CTG length along the shaft from the tip [R; not given]
   predict_motion: true      # latency compensation (beyond the paper): each tick uses the model predicted at its own time
                             # from the recent registrations (AR predictor), similarity models only; false = the paper [R]
   engage_margin_m: 0.0065   # [m] dynamic scenarios: the constraint engages at d_safe + margin (16.5 mm; the paper quotes
@@ -113,7 +114,7 @@ ours:                     # mesh FRDAC with DIBS proximity queries
   error_bound_static: false # the bound in the static scenario too: off, since the static reference (10 mm off the tissue,
                             # targets reached within 8 mm) then lies inside the engaged distance and no target is reached
   error_bound_sigma: 3      # coverage k: m = |registration offset| + k sqrt(sum of the terms' sigma^2) [R]
-  robot_tip_rms_m: 0        # [m] the robot's tip error RMS (its spec); 0 = robot.bias_rms_m x noise_scale [R]
+  robot_tip_rms_m: 0        # [m] the arm's stated tip error RMS; 0 = robot.bias_rms_m x noise_scale [R]
   error_bound_max_m: 0.015  # [m] a larger bound is a fault: the supervisor holds, then stops [R]
   residual_radius_m: 0.03   # [m] camera points within this of the tool give the registration term [R]
   d_safe_m: 0.01            # [m] violation when d_min <= d_safe [paper]
@@ -150,7 +151,7 @@ surgeon:                  # the "virtual surgeon" of Algorithm 1
   reset_violation_each_iteration: true  # Algorithm 1 never resets the flag; true resets it every iteration [A]
 
 camera:                   # depth camera (Acusense-like) [A unless stated]
-  width_px: 640           # [px] render width (sensor 1280; 640 keeps a frame ~15 ms on one core)
+  width_px: 640           # [px] render width (sensor 1280; frame cost per resolution: docs/sim.md)
   height_px: 400          # [px] render height (sensor 800)
   hfov_deg: 65            # [deg] horizontal field of view (≈0.5 mm/px at 0.5 m, the paper's resolution)
   standoff_m: 0.55        # [m] camera to phantom surface [paper: 0.5–0.6 m]

@@ -35,7 +35,7 @@ struct Options {
   std::size_t passivity_runs = 10000;
   std::size_t frames = 120;            // cloud frames (10 Hz) for the proxy benchmark
   std::size_t evals_per_frame = 4;     // proxy evaluations per frame (the paper's loop ran at ~35 Hz)
-  std::size_t max_iterations = 50000;  // reproduction cap (spec section 1)
+  std::size_t max_iterations = 50000;  // reproduction cap (RydenConfig's N_max; the paper states none)
   std::size_t triangles = 40000;       // phantom resolution for the simulated camera
   double sigma = 0.00035;              // [m] axial depth noise at 500 mm for the camera / surface sample
   double roi_radius = 0.0;             // [m] crop the frame around the ROI before downsampling (0 = whole frame)

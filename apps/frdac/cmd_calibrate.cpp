@@ -1,5 +1,5 @@
 /// `frdac calibrate`: simulated hand-eye calibration (camera -> PSM base) with two fiducial spheres
-/// on the instrument shaft (paper Sec. III-D1; specs/simulator.md section 7). JSON on stdout.
+/// on the instrument shaft (paper Sec. III-D1; docs/sim.md, "Hand-eye calibration"). JSON on stdout.
 #include <cmath>
 #include <memory>
 #include <numbers>

@@ -1,5 +1,5 @@
 /// `frdac camera`: one simulated depth frame of the (deformed) phantom with the instrument at the
-/// PSM home pose, in the camera optical frame (specs/simulator.md section 3). Writes the cloud
+/// PSM home pose, in the camera optical frame (docs/sim.md, "Depth camera"). Writes the cloud
 /// (PLY/PCD, metres) and prints JSON on stdout.
 #include <cmath>
 #include <memory>

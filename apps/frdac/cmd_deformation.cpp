@@ -1,5 +1,5 @@
 /// `frdac deformation`: measures the deformation range of a level the way the paper did
-/// (Sec. III-E; specs/simulator.md 2.4): range over 10 Hz frames of the mean nearest-neighbour
+/// (Sec. III-E, our reading [A]: docs/phantom.md): range over 10 Hz frames of the mean nearest-neighbour
 /// distance between the observed surface and the rest surface. Optionally re-calibrates A.
 #include <memory>
 

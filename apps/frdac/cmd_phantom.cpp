@@ -1,5 +1,5 @@
-/// `frdac phantom`: generates the procedural aorta phantom (specs/simulator.md section 1),
-/// optionally deformed (section 2), checks its contract and writes it (.ply/.stl/.obj, metres).
+/// `frdac phantom`: generates the procedural aorta phantom (docs/phantom.md), optionally deformed,
+/// checks its contract and writes it (.ply/.stl/.obj, metres).
 #include <cmath>
 #include <memory>
 

@@ -1,6 +1,6 @@
 /// `frdac trajectory`: the paper's reference trajectory Ref1 (static, d_n = 10 mm) or Ref2
-/// (dynamic, d_n = 20 mm) on the phantom at rest, in the model frame (paper Sec. III-D1,
-/// specs/simulator.md 5). Optional CSV with the 72 points in metres.
+/// (dynamic, d_n = 20 mm) on the phantom at rest, in the model frame (paper Sec. III-D1;
+/// docs/sim.md, "Reference trajectories"). Optional CSV with the 72 points in metres.
 #include <fmt/format.h>
 
 #include <memory>

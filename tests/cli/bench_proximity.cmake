@@ -1,4 +1,4 @@
-# CTest script: `frdac bench proximity --json` prints the issue's JSON interface ("machine",
+# CTest script: `frdac bench proximity --json` prints its documented JSON interface ("machine",
 # "triangles", "methods" with every method and its query_median_us / query_p99_us / update_ms /
 # max_error_m), our methods agree with brute force, `--trace` writes one CSV row per timed query,
 # and an unwritable trace path is a clear error. Small phantom and few frames (seconds).

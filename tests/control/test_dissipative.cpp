@@ -1,6 +1,12 @@
-// Tests C1-C8, C12-C15, C17, C18 and I2 of specs/dibs-and-dissipative-controller.md (part 3.2/3.3)
-// for the dissipative energy-redirection controller. Passivity (C9-C11) and the closed loop (C16)
-// are in test_passivity.cpp.
+// Tests of the dissipative energy-redirection controller; the IDs in the test names
+// (docs/control.md, "Tests"): C1 zero force outside d_safe; C2 normal approach to a plane
+// (F = sigma0 s + sigma1 u exactly); C3 Coulomb ceiling; C4 release without a damping spike;
+// C5 motion gate; C6 tangential sliding at constant depth; C7 the force fades continuously across
+// the transition region; C8 the force never points towards the anatomy; C12 Dupont's alpha_m and
+// the 1-D elasto-plastic model; C13 deadband; C14 bad input and the tool exactly on the surface;
+// C15 units and the paper's values; C17 equality with an independent Nearlab-rule implementation;
+// C18 the v_pen sign convention is only a convention; I2 a breathing sphere against a static tool.
+// Passivity (C9-C11) and the closed loop (C16) are in test_passivity.cpp.
 
 #include <gtest/gtest.h>
 
@@ -434,8 +440,8 @@ TEST(Dissipative, DeadbandWithoutHistoryNeedsAValidVmov) {
   EXPECT_TRUE(held.flags & kGateHeld);
 }
 
-/// Independent implementation of the Nearlab "plastic with motion redirection" rule as restated in
-/// spec 2.1: add the displacement; compare its angle with the (ramped) cone angle; inside, clamp
+/// Independent implementation of the Nearlab "plastic with motion redirection" rule
+/// (docs/control.md, 1): add the displacement; compare its angle with the (ramped) cone angle; inside, clamp
 /// to the Coulomb length; outside, take the component along the penetration vector rotated towards
 /// the state by the cone angle, clamped to [0, Coulomb length].
 Vec3 nearlab_update(const Vec3& state, const Vec3& dx, const Vec3& pen, double cone, double max_len) {

@@ -1,5 +1,7 @@
-// Tests C9-C11 (passivity at every prefix, D_k >= 0, F_d . dx <= 0), C8 on the random runs, and
-// C16 (closed-loop sampled-data check) of specs/dibs-and-dissipative-controller.md.
+// Passivity tests of the dissipative controller; the IDs in the test names (docs/control.md,
+// "Tests"): C9 no net energy delivered at any prefix, and the energy identity; C10 D_k >= 0;
+// C11 F_d . dx <= 0; C8 (force never towards the anatomy) on the same random runs; C16 the
+// closed-loop sampled-data check.
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,9 @@
-// Tests T1-T16 of specs/ryden-proxy-baseline.md (section 9) for the Rydén proxy baseline, plus bad
-// input and the stand-off over flat and curved clouds.
+// Tests of the Rydén proxy baseline; the IDs in the test names (docs/control.md, "Tests"):
+//  T1 free space; T2/T3 resting offset and force on a dense plane; T4 forbidden-region offset and
+//  the FR = plain(r + r_f) identity; T5 no pop-through; T6 lateral tracking; T7 convex sphere;
+//  T8 gaps; T9 streaming surface; T10 termination and bounds; T11 rigid-motion invariance;
+//  T12 determinism; T13 outlier (characterisation); T14 noise and chattering (regression bounds);
+//  T15 Mode B; T16 wiring to the shared controller. Plus bad input and the k-d tree vs brute force.
 
 #include <gtest/gtest.h>
 
@@ -349,7 +353,7 @@ TEST(Ryden, T13_OutlierCharacterisation) {
 }
 
 TEST(Ryden, T14_NoiseAndChatteringOnAnFrdacDensityGrid) {
-  // Characterisation with regression bounds (spec: "not strict pass/fail"): on the FRDAC-density
+  // Characterisation with regression bounds, not a strict pass/fail: on the FRDAC-density
   // grid (h = 3.2 mm) whole rows of points enter and leave the normal ball together, the normal
   // jumps by several degrees and a 1 deg rest tolerance produces limit cycles that run to the cap;
   // a more tolerant angle caps less, and a dense 1 mm grid does not cap.

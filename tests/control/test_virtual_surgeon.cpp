@@ -1,5 +1,6 @@
 // The hybrid force-position controller and the virtual surgeon step of Algorithm 1
-// (specs/simulator.md 5.3 and section 9 "Virtual surgeon" acceptance checks).
+// (docs/control.md, 2): the target advances exactly within epsilon, the free step never exceeds
+// stride_max, the constrained step follows the configured option.
 
 #include <gtest/gtest.h>
 

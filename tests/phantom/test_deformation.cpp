@@ -58,7 +58,7 @@ TEST(Deformation, CalibratedRangesMatchPaper) {
     EXPECT_GE(m.true_peak_to_peak, m.range - 1e-12);
     EXPECT_NEAR(m.min_mean, 0.0, 1e-12);  // the s = 0 frames are the reference itself
   }
-  // At 2 Hz the 10 Hz camera never samples the peak (specs 2.4): true p-p is larger.
+  // At 2 Hz the 10 Hz camera never samples the peak (docs/phantom.md, aliasing): true p-p is larger.
   const auto sf = measure_deformation_range(Deformation(rest, level_config(Level::SuperFast)));
   EXPECT_GT(sf.true_peak_to_peak, sf.range + 0.2e-3);
   EXPECT_EQ(sf.distinct_states, 3u + 1u);  // phases 0, 0.2/0.8, 0.4/0.6 and the true peak

@@ -64,7 +64,7 @@ TEST(Phantom, VerticesLieOnTheImplicitSurface) {
   const AortaSdf sdf(an, PhantomConfig{}.fillet_radius * 1e3, 10.0);
   double worst = 0.0;
   for (const auto& p : m.vertices) worst = std::max(worst, std::abs(sdf(1e3 * p)));
-  EXPECT_LT(worst, 0.1);  // [mm], spec 1.3 step 6
+  EXPECT_LT(worst, 0.1);  // [mm], vertices on the implicit surface (docs/phantom.md, Contract)
 }
 
 TEST(Phantom, LabelsAndNormals) {

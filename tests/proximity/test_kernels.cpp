@@ -1,4 +1,5 @@
-// D9: segment-triangle kernel, analytic cases and a dense-sampling cross-check; float prefilter.
+// D9 (docs/proximity.md, "Tests"): segment-triangle kernel, analytic cases and a dense-sampling
+// cross-check; the float prefilter is conservative.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -1,5 +1,6 @@
-// D5-D8: query == brute force on >= 1e4 random capsules per mesh, before and after deformations,
-// in each mode; witness contract; cut-off; warm start.
+// Query tests; the IDs in the test names (docs/proximity.md, "Tests"):
+//  D5 query == brute force on >= 1e4 random capsules per mesh, with the witness contract;
+//  D6 the same after deformations, in each mode; D7 cut-off; D8 warm start == cold start.
 #include <gtest/gtest.h>
 
 #include <filesystem>

@@ -18,8 +18,9 @@ bool finite_result(const ProximityResult& r) {
 }  // namespace
 
 TEST(Robustness, CoordinatesAndScalesOutsideTheDocumentedRangeAreRefusedNotAnsweredWrongly) {
-  // A vertex at 1e300 or a pose scale of 1e-300 used to make a query answer "nothing in range" for
-  // a triangle 1 m away; now such input is refused and the previous snapshot answers.
+  // A vertex at 1e300 or a pose scale of 1e-300 would make a query answer "nothing in range" for
+  // a triangle 1 m away (the kernels square distances), so such input is refused and the previous
+  // snapshot answers.
   const auto mesh = icosphere(3, 0.05);
   ProximityModel model(mesh);
   const auto v0 = model.version();

@@ -1,5 +1,14 @@
-// D1 build, D2 similarity invariance, D3 monitor, D4 certified containment, D11 rebuild trigger,
-// D12 concurrency, D13-D18 refit groups, D19 rebuild trigger inside queried groups.
+// Sphere-tree tests; the IDs in the test names (docs/proximity.md, "Tests"):
+//  D1  build: each triangle in one leaf, bounded depth, spheres contain their subtree, fat anchors;
+//  D2  implicit spheres follow a random similarity exactly (1e-12);
+//  D3  the mode-I monitor flags every node whose implicit sphere misses a vertex;
+//  D4  certified spheres contain their subtree under arbitrary deformation;
+//  D11 rebuild trigger: an anisotropic stretch flags nodes, rigid motion and uniform scale none;
+//  D12 queries against an updating / rebuilding writer see consistent snapshots;
+//  D13 refit groups partition the tree; D14 lazy entries equal the eager refit bit for bit;
+//  D15 racing readers complete each entry once; D16 entries being completed are computed
+//      privately, never awaited; D17 tiny meshes through the lazy path; D18 the monitor covers
+//      nodes inside groups; D19 the rebuild trigger sees a stretch inside a queried group.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>

@@ -177,7 +177,7 @@ def closed_loop(args, topics, status, markers, summary):
     # that is its job and is reported, not failed; completion, rates and safety are asserted.
     in_run = [s for t, s in status if t_model is not None and t_model <= t <= (t_done or t)]
     FIG["status_in_run"] = {k: sum(1 for s in in_run if s.get("safety") == k) for k in ("nominal", "holding", "retreat", "stopped")}
-    # Rates, as configured: servo_cp at the haptic rate (1 kHz; the issue requires >= 500 Hz), the
+    # Rates, as configured: servo_cp at the haptic rate (1 kHz; asserted >= 500 Hz), the
     # PSM at 1 kHz, wrench 100 Hz, status 10 Hz, camera 10 Hz.
     servo = times(topics, "/PSM1/servo_cp")
     if t_done is not None:

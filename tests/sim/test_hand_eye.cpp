@@ -133,7 +133,8 @@ TEST(HandEyeCalibration, DefaultNoiseRecoversTheTruthOverSeeds) {
     EXPECT_LT(rep.error.rotation * 180.0 / M_PI, 0.5) << "seed " << seed;
     EXPECT_LT(rep.error.translation, 0.001) << "seed " << seed;
     EXPECT_LT(rep.tre_roi, 0.001) << "seed " << seed;
-    // Camera side: sphere centres fitted from the cloud to ~0.1 mm, as the spec expects.
+    // Camera side: sphere centres fitted from the cloud to ~0.1 mm (below the 0.1-0.3 mm assumed
+    // for a real camera, docs/sim.md).
     EXPECT_LT(rep.mean_centre_error, 0.0003);
     EXPECT_GT(rep.mean_centre_error, 0.0);
     // FRE is dominated by the robot bias (1.5 mm RMS): same order.

@@ -17,7 +17,7 @@ using namespace frdac;
 using namespace frdac::sim;
 
 TEST(CircleFit, PackageTestVectors) {
-  // The circle-fitting-3d package's own test cases (specs/simulator.md 5.1).
+  // The circle-fitting-3d package's own test cases (from its test suite).
   const auto a = fit_circle_3d({Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(-1, 0, 0)});
   ASSERT_TRUE(a.ok());
   EXPECT_LT(a.centre.norm(), 1e-12);

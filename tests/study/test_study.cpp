@@ -60,7 +60,7 @@ class StudyTest : public ::testing::Test {
 TEST_F(StudyTest, CalibrationIsAccurate) {
   for (const auto* s : {&assets_->ref1, &assets_->ref2}) {
     EXPECT_TRUE(s->calibration.estimate.ok());
-    // The placement-specific accuracy (issue 3's 0.5 deg / 1 mm criterion is tested on the default
+    // The placement-specific accuracy (the 0.5 deg / 1 mm criterion of docs/sim.md is tested on the default
     // scene in tests/sim); what the constraint needs is the error where the tool works.
     EXPECT_LT(s->calibration.error.rotation * 180.0 / M_PI, 1.0);
     EXPECT_LT(s->calibration.tre_roi, 0.001) << "target registration error at the region of interest";
@@ -100,7 +100,7 @@ TEST_F(StudyTest, RydenRunsAndReportsFiniteMetrics) {
   for (const auto& t : o.log->ticks()) ASSERT_TRUE(t.force_R.allFinite());
 }
 
-// The paper's Fig. 9 failure: mixed pixels beside the instrument (spec 3 (d), kept at a blended
+// The paper's Fig. 9 failure: mixed pixels beside the instrument (flying pixels, kept at a blended
 // depth by default) float off the tissue, and Rydén's proxy reacts to them although the true surface
 // is out of its reach. With every flying pixel dropped that almost never happens.
 TEST_F(StudyTest, MixedPixelsGiveRydenFalseGuidance) {
@@ -340,7 +340,7 @@ TEST_F(StudyTest, RydenUncappedEvaluationsAreSampledBesideTheLoop) {
 }
 
 // The online error bound: the constraint engages at d_safe + m(t), every term is logged, and the
-// terms are what the system observes (the robot's spec, the calibration's TRE at the tool, ...).
+// terms are what the system observes (the robot's stated tip error, the calibration's TRE at the tool, ...).
 TEST_F(StudyTest, ErrorBoundEngagesAtDsafePlusTheBoundAndLogsItsTerms) {
   ASSERT_TRUE(config_->ours.error_bound);
   study::RunOptions opt;

@@ -226,7 +226,7 @@ DissipativeOutput DissipativeController::update(const DissipativeInput& in) noex
   Vec3 z_new = correct(a_tilde, regime, redirected);
   double D = dissipation(z_new);
   if (dupont) {
-    if (D < 0.0) {  // spec 2.4: skip the alpha step on a tick where it would break D_k >= 0
+    if (D < 0.0) {  // skip the alpha step on a tick where it would break D_k >= 0 (docs/control.md 1.4)
       z_new = correct(a, regime, redirected);
       D = dissipation(z_new);
       flags |= kDupontSkipped;

@@ -1,7 +1,7 @@
 #pragma once
 /// @file dissipative_controller.hpp
 /// The dissipative (energy-redirection) active-constraint controller of FRDAC's AC enforcement
-/// (paper Sec. II-C, Eq. (3); specs/dibs-and-dissipative-controller.md part 2).
+/// (paper Sec. II-C, Eq. (3)). The update law is our reconstruction [R]: docs/control.md, 1.
 ///
 /// The element is an elasto-plastic spring whose elastic displacement z (the paper's v_act, up to
 /// sign) is re-projected every tick onto an admissible set A_k = {angle(z, n) <= theta, |z| <= zeta}
@@ -20,9 +20,9 @@
 ///  - bad input (non-finite or infinite d_min, non-finite or zero-length v_pen away from contact,
 ///    zero-length / non-finite v_mov when it is needed, non-finite dx, non-positive period) yields
 ///    zero force, a `Status::bad_input` with error flags, holds the state, and never NaN;
-///  - `update` does not allocate, lock, log or throw; it costs well under 1 us.
+///  - `update` does not allocate, lock, log or throw, and runs in constant time.
 /// Not guaranteed: passivity of the *user* port in relative-motion mode (the tissue does work), and
-/// the one-sample leak of a real sampled loop (see docs/control.md, closed-loop check C16).
+/// the one-sample leak of a real sampled loop (see docs/control.md 1.4, closed-loop test C16).
 
 #include <cstdint>
 #include <limits>
@@ -34,7 +34,7 @@
 
 namespace frdac::control {
 
-/// Which way the caller's v_pen points (spec 2.5 item 1; the paper contradicts itself).
+/// Which way the caller's v_pen points (the paper contradicts itself; docs/control.md 1.3).
 enum class PenAxis : std::uint8_t {
   tool,    ///< v_pen points from the tissue to the tool, as Eq. (3) (P*_tool - P*_tissue)/d_min and the
            ///< baseline's HIP -> proxy vector; internally n = -v_pen. Default.
@@ -42,13 +42,14 @@ enum class PenAxis : std::uint8_t {
            ///< query's n_hat; internally n = v_pen.
 };
 
-/// Role of the paper's 0.002 m "transition region" (spec 2.5 item 2).
+/// Role of the paper's 0.002 m "transition region" (not given in the paper; docs/control.md 1.3).
 enum class TransitionRole : std::uint8_t {
   depth_ramp,        ///< lambda = clamp(p / delta, 0, 1) scales the ceiling and the cone (default)
   presliding_width,  ///< no depth ramp (lambda = 1 inside); Dupont breakaway z_ba = z_ss - delta
 };
 
-/// Parameters, SI units. Defaults are the paper's values (Sec. III-F) and the spec's readings.
+/// Parameters, SI units. Defaults are the paper's values (Sec. III-F) and our readings of what it
+/// leaves open [R] (docs/control.md 1.1, 1.3).
 struct DissipativeConfig {
   double sigma0 = 700.0;                 ///< [N/m] friction stiffness Sigma0 (0.7 N/mm)
   double sigma1 = 10.0;                  ///< [N s/m] viscous coefficient Sigma1 (0.01 N s/mm), on the elastic rate
@@ -171,7 +172,8 @@ class DissipativeController {
   [[nodiscard]] const EnergyLedger& ledger() const { return ledger_; }
 
   /// Euclidean projection of `a` onto {angle(z, u) <= theta, |z| <= zeta} (u unit, theta in
-  /// [0, pi/2), zeta >= 0). Closed form of spec 2.3. Exposed for tests.
+  /// [0, pi/2), zeta >= 0). Closed form: keep a inside the cone, 0 beyond theta + 90 deg, else its
+  /// component along the nearest cone ray; then clamp the length to zeta. Exposed for tests.
   [[nodiscard]] static Vec3 project(const Vec3& a, const Vec3& u, double theta, double zeta) noexcept;
 
   /// Motion gate w(phi) in [0, 1]: 1 below phi_min, raised cosine between, 0 above phi_max.

@@ -1,6 +1,6 @@
 #pragma once
 /// @file dupont.hpp
-/// Dupont et al.'s single-state elasto-plastic friction model (spec 2.1, [std]) in one dimension,
+/// Dupont et al.'s single-state elasto-plastic friction model (a standard model) in one dimension,
 /// written over position increments (Hayward et al.'s discrete-time form). It is the reference for
 /// the optional Dupont breakaway step of the 3-D controller and is checked by test C12.
 /// Units SI: m, s, N.

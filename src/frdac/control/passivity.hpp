@@ -1,6 +1,7 @@
 #pragma once
 /// @file passivity.hpp
-/// Randomised passivity stress test of the dissipative controller (spec test C9-C11, C8), shared by
+/// Randomised passivity stress test of the dissipative controller (tests C9-C11 and C8,
+/// docs/control.md "Tests"), shared by
 /// tests/control and `frdac bench control`. Each run draws a controller variant (gate on/off, cone
 /// angle, Dupont breakaway, transition role) and an excitation: random walks, circles, zig-zags and
 /// closed loops of the tool, the penetration axis rotating by up to 30 deg per tick, d_min around

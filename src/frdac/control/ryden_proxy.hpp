@@ -1,7 +1,7 @@
 #pragma once
 /// @file ryden_proxy.hpp
 /// Rydén's forbidden-region proxy on a streamed point cloud, the comparison baseline of the paper
-/// (Exp_Rydén; specs/ryden-proxy-baseline.md). Spheres of radius rf sit around every cloud point;
+/// (Exp_Rydén; our reading [R]: docs/control.md, 3). Spheres of radius rf sit around every cloud point;
 /// their union is the forbidden region. A proxy (radius r_c = (r1 + r2)/2) chases the haptic
 /// interaction point (HIP, the tool tip) without entering the region; v_pen = unit(proxy - HIP).
 ///
@@ -11,14 +11,14 @@
 ///    the class of the closest point: entrenched (delta < r1), contact (r1 <= delta <= r2), free;
 ///  - the normal is the normalised sum of unit vectors (x_p - p_i)/|x_p - p_i| over delta_i < r3;
 ///  - Mode A (persistent proxy, warm start, angle test) and Mode B (push-out from the HIP each
-///    evaluation) follow the spec's pseudo-code (sections 3 and 5) exactly;
+///    evaluation) follow the step laws of docs/control.md, 3;
 ///  - every evaluation ends converged-free, converged-contact or capped, with
 ///    iterations <= max_iterations; it never throws and does not allocate (the k-d tree is rebuilt
 ///    by `set_cloud`, at camera rate, which allocates);
 ///  - an empty cloud, or a cloud without a finite point, gives a free proxy at the HIP, no force and
 ///    no violation, with `proxy_flags::kEmptyCloud`; non-finite points are dropped and counted.
 /// Not guaranteed: convergence within the cap on coarse or noisy clouds (limit cycles are the
-/// documented behaviour of the method, spec section 6).
+/// documented behaviour of the method, docs/control.md 3).
 
 #include <cstddef>
 #include <cstdint>
@@ -33,7 +33,7 @@
 
 namespace frdac::control {
 
-/// The two readings of the paper's proxy update (spec Q2).
+/// The two readings of the paper's proxy update (the paper does not settle it; docs/control.md 3).
 enum class ProxyMode : std::uint8_t {
   persistent,  ///< Mode A: the proxy persists across evaluations and cloud frames (default)
   push_out,    ///< Mode B: restart at the HIP each evaluation, push out along n until free
@@ -42,7 +42,7 @@ enum class ProxyMode : std::uint8_t {
 enum class ProxyState : std::uint8_t { free, contact, entrenched };
 enum class ProxyStatus : std::uint8_t { converged_free, converged_contact, capped, bad_input };
 
-/// Parameters; defaults are the paper's (Sec. III-F) and the spec's reconstructions.
+/// Parameters; defaults are the paper's (Sec. III-F) and our reconstructions [R] (s_t, epsilon, N_max).
 struct RydenConfig {
   double r1 = 0.00499;           ///< [m] below: entrenched
   double r2 = 0.00501;           ///< [m] above: free; [r1, r2] contact
@@ -59,7 +59,7 @@ struct RydenConfig {
   [[nodiscard]] double r_c() const { return 0.5 * (r1 + r2); }   ///< effective proxy radius [m]
   [[nodiscard]] double band() const { return 0.5 * (r2 - r1); }  ///< contact half-width b [m]
   [[nodiscard]] double standoff() const { return rf + r_c(); }    ///< resting proxy-point distance [m]
-  /// A small cap for a real-time loop; the proxy carries over to the next tick (spec section 6).
+  /// A small cap for a real-time loop; the proxy carries over to the next tick.
   [[nodiscard]] static RydenConfig realtime() {
     RydenConfig c;
     c.max_iterations = 200;

@@ -2,7 +2,8 @@
 /// @file units.hpp
 /// Named unit conversions used at the edges of the control stage. The paper (Sec. III-F) quotes the
 /// controller parameters in N/mm, N s/mm and degrees; everything inside frdac is SI (m, s, N, rad).
-/// Each conversion is exact up to one floating-point rounding and has an inverse (test C15).
+/// Each conversion is exact up to one floating-point rounding and has an inverse (test C15,
+/// docs/control.md "Tests").
 
 #include <numbers>
 

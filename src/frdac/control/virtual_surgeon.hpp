@@ -1,7 +1,7 @@
 #pragma once
 /// @file virtual_surgeon.hpp
 /// The hybrid force-position controller and the "virtual surgeon" step of the paper's Algorithm 1
-/// (Sec. III-C, III-D2, III-F; specs/simulator.md 5.3).
+/// (Sec. III-C, III-D2, III-F; what the paper leaves open: docs/control.md, 2).
 ///
 /// Per iteration the pipeline calls, in this order:
 ///   1. `update_target(targets_R, tip_R)`: P_tar = Ref[i]; when |P_tar - P_tip| < epsilon the index
@@ -27,7 +27,7 @@ namespace frdac::control {
 
 /// How long the constrained step is (the paper normalises S F_AC "to unit length" in unstated units).
 enum class ConstrainedStep : std::uint8_t {
-  stride,              ///< stride_max * unit(S F_AC) (default, spec 5.3)
+  stride,              ///< stride_max * unit(S F_AC) (default [A])
   unit_mm,             ///< 1 mm * unit(S F_AC) (Algorithm 1 read with millimetre units)
   compliance_clipped,  ///< S F_AC with S in mm/N (converted to m), clipped to stride_max
 };
@@ -45,7 +45,7 @@ struct HybridConfig {
 
 struct VirtualSurgeonConfig {
   double epsilon = 0.008;      ///< [m] target-advance radius: 8 mm static, 15 mm dynamic [paper III-F]
-  double stride_max = 0.002;   ///< [m] longest commanded step (not given in the paper; spec default 2 mm)
+  double stride_max = 0.002;   ///< [m] longest commanded step (not given in the paper) [A]
   HybridConfig hybrid;
   bool latch_violation = false;  ///< true = Algorithm 1 literally (the flag is never reset); default:
                                  ///< the violation flag is reset every iteration

@@ -1,7 +1,8 @@
 #pragma once
 /// @file config.hpp
 /// The study configuration: every parameter of the paper's Sec. III-F plus the testbed's modelling
-/// assumptions ([A] in specs/simulator.md), in one struct with defaults, read from / written to YAML.
+/// assumptions ([A]; [R] marks our reconstructions, docs/GLOSSARY.md), in one struct with defaults,
+/// read from / written to YAML.
 ///
 /// Contract:
 ///  - SI units inside (m, s, N, rad, Hz). YAML keys carry their unit as a suffix (`d_safe_m`,
@@ -44,7 +45,7 @@ inline constexpr std::array<Method, 2> kAllMethods{Method::Ours, Method::Ryden};
 [[nodiscard]] std::optional<Method> parse_method(std::string_view name);
 
 /// How the virtual surgeon's constrained step Δx = S·F_AC / |S·F_AC| is given a length
-/// (specs/simulator.md 5.3: the paper normalises in unstated units).
+/// (the paper normalises in unstated units; docs/control.md, 2).
 enum class ConstrainedStep : std::uint8_t {
   Stride,             ///< stride_max · unit(S·F_AC)  (default [A])
   UnitMillimetre,     ///< 1 mm · unit(S·F_AC)  (the literal reading with mm units)
@@ -71,7 +72,7 @@ struct RegistrationConfig {
 struct OursConfig {
   double dibs_stretch_factor = 1.2;  ///< [-] DIBS sphere stretch to absorb deformation [paper]
   double ctg_radius = 0.005;         ///< [m] radius of the cylindrical constrained tool geometry [paper]
-  double ctg_length = 0.010;         ///< [m] CTG cylinder length along the shaft from the tip [A]
+  double ctg_length = 0.010;         ///< [m] CTG cylinder length along the shaft from the tip (not in the paper) [R]
   double d_safe = 0.010;             ///< [m] safety distance; violation when d_min <= d_safe [paper]
   double engage_margin = 0.0065;      ///< [m] the constraint engages at d_safe + margin, so the true clearance
                                      ///< stays >= d_safe under registration/calibration/tracking error [R]
@@ -85,7 +86,7 @@ struct OursConfig {
   /// ever reached (docs/pipeline.md); the static trials then engage at d_safe, as in the paper [R].
   bool error_bound_static = false;
   double error_bound_sigma = 3.0;    ///< coverage k of m = b_reg + k sqrt(sum sigma^2) [R]
-  double robot_tip_rms = 0.0;        ///< [m] 3-D RMS of the robot's tip error (its spec); 0 = robot.bias_rms x noise_scale,
+  double robot_tip_rms = 0.0;        ///< [m] 3-D RMS of the arm's stated tip error; 0 = robot.bias_rms x noise_scale,
                                      ///< the simulated arm's documented bias [R]
   double error_bound_max = 0.015;    ///< [m] a larger m(t) is a fault: the supervisor holds, then stops [R]
   double residual_radius = 0.030;    ///< [m] camera points this close to the tool give the registration term [R]
@@ -122,16 +123,16 @@ struct ControllerConfig {
   double max_motion_angle = 1.9198621771937625;  ///< [rad] 110° [paper]
 };
 
-/// Virtual surgeon (paper Algorithm 1, specs/simulator.md 5.3).
+/// Virtual surgeon (paper Algorithm 1; what it leaves open: docs/control.md, 2).
 struct SurgeonConfig {
   double stride_max = 0.002;                    ///< [m] max free step per iteration [A]
   ConstrainedStep constrained_step = ConstrainedStep::Stride;  ///< [A]
   bool reset_violation_each_iteration = true;   ///< Algorithm 1 never resets it; default resets [A]
 };
 
-/// Depth camera (paper Sec. III-B; the rest [A], specs/simulator.md 3).
+/// Depth camera (paper Sec. III-B; the rest [A], docs/sim.md "Depth camera").
 struct CameraConfig {
-  int width = 640;                 ///< [px] render resolution (the sensor is 1280 x 800; 640 x 400 keeps a frame ~15 ms) [A]
+  int width = 640;                 ///< [px] render resolution (sensor 1280 x 800; frame costs: docs/sim.md) [A]
   int height = 400;                ///< [px] [A]
   double hfov = 1.1344640137963142;  ///< [rad] horizontal field of view 65° [A]
   double standoff = 0.55;          ///< [m] camera to phantom surface, paper: 0.5–0.6 m
@@ -141,10 +142,10 @@ struct CameraConfig {
   double min_range = 0.3;          ///< [m] [A]
   double max_range = 1.0;          ///< [m] [A]
   double flying_blend_probability = 0.5;  ///< a flying pixel (depth jump > 5 mm to a neighbour) is kept at a
-                                          ///< blended depth with this probability, else dropped [A, spec 3 (d)]
+                                          ///< blended depth with this probability, else dropped [A]
 };
 
-/// Simulated PSM (specs/simulator.md 4.1, all [A]).
+/// Simulated PSM (docs/sim.md "PSM", all [A]).
 struct RobotConfig {
   double latency = 0.010;     ///< [s] command delay
   double v_max = 0.050;       ///< [m/s] Cartesian rate limit
@@ -158,7 +159,7 @@ struct CalibrationConfig {
   int pairs = 50;  ///< point pairs collected [paper]
 };
 
-/// Loop timing (specs/simulator.md 6; issue 7 multi-rate mode).
+/// Loop timing (the multi-rate loop and the paper's single loop: docs/pipeline.md).
 struct LoopConfig {
   double haptic_rate_hz = 1000.0;   ///< [Hz] constraint loop (query + controller + command)
   double camera_rate_hz = 10.0;     ///< [Hz] depth capture rate [paper]
@@ -186,7 +187,7 @@ struct DeformationLevelConfig {
   double frequency_hz = 1.0; ///< [Hz] pump rate
 };
 
-/// Deformation model shared by the dynamic scenarios (specs/simulator.md 2).
+/// Deformation model shared by the dynamic scenarios (docs/phantom.md, "Deformation").
 struct DeformationConfig {
   std::string profile = "sine";  ///< sine | breathing | pump [A]
   DeformationLevelConfig slow{0.00243, 1.0};        ///< [paper 2.43 mm; rate A]

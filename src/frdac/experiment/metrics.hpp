@@ -1,7 +1,8 @@
 #pragma once
 /// @file metrics.hpp
 /// Per-tick log records, per-run metrics and the study summary, as the paper defines them
-/// (Sec. IV, Tables I–III; specs/simulator.md 8.1). File layout and CSV columns: docs/experiment.md.
+/// (Sec. IV, Tables I–III; where it is ambiguous: docs/experiment.md, "Paper ambiguities handled
+/// here"). File layout, CSV columns and metric definitions: docs/experiment.md.
 ///
 /// Contract:
 ///  - SI units inside (m, s, N). Files: per-tick CSV in SI (column names carry the unit:

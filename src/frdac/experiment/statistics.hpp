@@ -1,6 +1,6 @@
 #pragma once
 /// @file statistics.hpp
-/// Descriptive statistics and the two t-tests the paper's figures use (specs/simulator.md 8.3).
+/// Descriptive statistics and the two t-tests the paper's figures use (docs/experiment.md, "Statistics").
 ///
 /// Contract:
 ///  - Inputs are spans of doubles; non-finite values are rejected (status, never NaN out), except

@@ -3,7 +3,7 @@
 /// Non-rigid point set registration written from Hirose's Bayesian Coherent Point Drift
 /// (BCPD, IEEE TPAMI 43(7), 2021) and its acceleration BCPD++ (Hirose, "Acceleration of non-rigid
 /// point set registration with downsampling and Gaussian process regression", TPAMI 2021).
-/// Facts from the papers only; no code copied. Spec: specs/registration-fpfh-teaser.md §6.
+/// Facts from the papers only; no code copied. Design and parameters: docs/nonrigid.md.
 ///
 /// Model. Source points y_m (M of them, the model) and target points x_n (N, the camera / deformed
 /// model). Each target point is drawn from a Gaussian centred at the transformed source point

@@ -173,8 +173,8 @@ AffineRun run_affine_pipeline(const PointCloud& model, const PointCloud& target,
 
 BcppConfig phantom_bcpp_config() {
   BcppConfig c;
-  // 800 samples (was 400): below our affine error on both levels and seeds 1-2, 42 ms thread CPU at
-  // (2,000, 2,000) (session 2, docs/BENCHMARKS.md); 400 lost to the affine on inspiration.
+  // 800 samples per side beat our affine error on both respiratory states; fewer did not reliably
+  // (docs/nonrigid.md has the comparison and the cost).
   c.source_samples = 800;
   c.target_samples = 800;
   c.bcpd.beta = 1.0;        // ~ the phantom's RMS radius: smooth field

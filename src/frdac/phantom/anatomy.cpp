@@ -15,8 +15,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Spec 1.2 control points (mm) of the main aorta, valve -> bifurcation, and the radius at each
-// (spec 1.1 diameters / 2).
+// Control points (mm) of the main aorta, valve -> bifurcation, and the radius at each (half the
+// published mean CT diameters) [A]; docs/phantom.md, "What the paper gives".
 constexpr std::array<std::array<double, 3>, 11> kControl{{{0, 0, 0},
                                                          {-10, -5, 30},
                                                          {-12, 0, 55},     // BCA origin
@@ -32,7 +32,7 @@ constexpr std::array<double, 11> kControlRadius{14.9, 15.45, 14.7, 13.5, 13.05, 
                                                 11.6, 11.15, 10.8, 9.7,  7.9};
 constexpr int kCpBca = 2, kCpLcca = 3, kCpLsa = 4, kCpIsthmus = 5, kCpHiatus = 8;
 constexpr double kT10z = -124.0;
-constexpr double kCentrelineSmoothingFwhm = 40.0;  // [mm] [A]  // T10 level: hiatus (T12, z = -180) + 2 vertebrae of ~28 mm
+constexpr double kCentrelineSmoothingFwhm = 40.0;  // [mm] [A]; kT10z: hiatus (T12, z = -180) + 2 vertebrae of ~28 mm
 
 struct DenseSample {
   Vec3 p;
@@ -173,7 +173,7 @@ Anatomy build_anatomy(std::uint64_t seed, double step) {
     for (auto& e : arch_ends) e += 3.0 * Vec3(n01(rng), n01(rng), n01(rng));
   }
 
-  // Main aorta: spline, smoothed (the spec's control points make a tight kink at the arch top,
+  // Main aorta: spline, smoothed (the control points make a tight kink at the arch top,
   // bend radius ~17 mm for a 13.6 mm lumen, which would fold under outward offsets), then
   // arc-length resampling.
   auto dense = catmull_rom(cp, 400);

@@ -1,7 +1,7 @@
 #pragma once
 /// @file anatomy.hpp
-/// The phantom's centrelines (specs/simulator.md 1.1-1.2) and the signed distance field built on
-/// them (1.3). Used by `generate_phantom` and by the deformation weights (section 2.2).
+/// The phantom's centrelines (assumed anatomy [A], docs/phantom.md) and the signed distance field
+/// built on them. Used by `generate_phantom` and by the deformation weights.
 ///
 /// Units: this file works in MILLIMETRES (the anatomy tables are in mm); the public mesh API
 /// (`phantom.hpp`) converts to metres once at the end. Frame W: +x patient left, +y posterior,
@@ -33,7 +33,7 @@ struct Anatomy {
   std::vector<std::pair<double, double>> weight_anchors;
 };
 
-/// Builds the centrelines. seed 0 = the nominal anatomy of the spec; any other seed jitters the
+/// Builds the centrelines. seed 0 = the nominal anatomy (docs/phantom.md); any other seed jitters the
 /// control points (sigma 1.5 mm), radii (sigma 3 %) and branch end points (sigma 3 mm).
 [[nodiscard]] Anatomy build_anatomy(std::uint64_t seed, double sample_step_mm = 0.5);
 

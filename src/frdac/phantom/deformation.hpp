@@ -1,6 +1,6 @@
 #pragma once
 /// @file deformation.hpp
-/// Respiratory / pump deformation of a mesh (specs/simulator.md section 2):
+/// Respiratory / pump deformation of a mesh (docs/phantom.md, "Deformation"):
 ///   x_i(t) = x_i^0 + A_level * s(t) * w_i * n_i^0
 /// with per-region weights w (Sailer et al. 2015), rest normals n^0, and a time profile s(t) in [0, 1].
 /// Vertex correspondence is kept, so the true surface at any time is known exactly.
@@ -9,7 +9,7 @@
 /// amplitude of the level, so no deformed state intersects itself; `weights()` returns the guarded
 /// weights. Unlabelled meshes (a user's scan) are deformed as given.
 ///
-/// Levels (all [A] reconstructions, documented in docs/phantom.md):
+/// Levels (all testbed assumptions [A], documented in docs/phantom.md):
 ///  - Slow / Fast / SuperFast: sine (default) at 1.0 / 1.5 / 2.0 Hz with the amplitudes
 ///    kAmplitudeSlow/Fast/SuperFast, calibrated so that `measure_deformation_range` (measure.hpp)
 ///    gives the paper's 2.43 / 3.64 / 4.80 mm on the default phantom.
@@ -49,9 +49,8 @@ enum class Level { Static, Slow, Fast, SuperFast, Mixed, Inspiration, Expiration
 /// bisection on the default phantom (122,806 triangles, seed 0) with the default MeasureConfig
 /// (anterior view, 10 Hz over 10 s from t = 0) and the sine profile; the test
 /// `Deformation.CalibratedRangesMatchPaper` re-measures them against 2.43 / 3.64 / 4.80 mm.
-/// (calibrate_amplitude output on 2026-12-13: 2.4299 / 3.6400 / 4.8000 mm measured; the
-/// continuous-time peak-to-peak of super fast is 5.29 mm: at 2 Hz a 10 Hz camera never sees the
-/// peak, see specs/simulator.md 2.4.)
+/// (Measured ranges: docs/phantom.md, calibration table. At 2 Hz a 10 Hz camera never sees the
+/// peak, so super fast's continuous-time peak-to-peak is larger than its measured range.)
 inline constexpr double kAmplitudeSlow = 0.004241488;
 inline constexpr double kAmplitudeFast = 0.006414461;
 inline constexpr double kAmplitudeSuperFast = 0.009415320;

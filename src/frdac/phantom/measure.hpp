@@ -1,6 +1,6 @@
 #pragma once
 /// @file measure.hpp
-/// The paper's deformation measurement (Sec. III-E; specs/simulator.md 2.4), reconstructed [A]:
+/// The paper's deformation measurement (Sec. III-E; docs/phantom.md), reconstructed [A]:
 /// a camera captures the pulsating surface at `rate` (10 Hz) for `duration`; for each frame k,
 ///   D(t_k) = mean over the observed points at t_k of the nearest-neighbour distance to the
 ///            observed points of the reference (rest, s = 0) surface,

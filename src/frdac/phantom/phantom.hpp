@@ -1,6 +1,6 @@
 #pragma once
 /// @file phantom.hpp
-/// Procedural aorta phantom (specs/simulator.md section 1): ascending aorta, arch, descending
+/// Procedural aorta phantom (assumed anatomy [A], docs/phantom.md): ascending aorta, arch, descending
 /// thoracic and abdominal aorta with BCA, LCCA, LSA, celiac, SMA and both renals, generated as the
 /// zero level set of a smooth signed distance field and decimated to an exact triangle count.
 ///
@@ -11,7 +11,7 @@
 /// frame W (+x patient left, +y posterior, +z cranial; origin at the aortic valve).
 /// Pipeline (docs/phantom.md): centrelines -> round-cone SDF with smooth-min -> block-sparse
 /// manifold surface nets -> Newton snap + Taubin -> exact-count edge-collapse decimation.
-/// Cost: about 1 s for 122,806 triangles on one core (see docs/phantom.md for measured numbers).
+/// Cost: seconds at the paper's size, single-threaded; measured numbers in docs/phantom.md.
 
 #include <cstdint>
 #include <stdexcept>

@@ -8,7 +8,7 @@
 
 namespace frdac::phantom {
 
-/// Region of a vertex, after `specs/simulator.md` 1.2. The numeric values are stored in files.
+/// Region of a vertex (docs/phantom.md, step 1 of the generation). The numeric values are stored in files.
 enum class Region : std::uint8_t {
   AA = 0,       ///< ascending aorta (incl. root)
   ARCH = 1,     ///< aortic arch

@@ -38,7 +38,7 @@ namespace frdac::pipeline {
 struct ErrorBoundConfig {
   bool enabled = false;               ///< false: the fixed engagement margin of the controller's d_safe
   double coverage_sigma = 3.0;        ///< k
-  double robot_tip_rms = 0.002;       ///< [m] 3-D RMS of the robot's reported-tip error (its spec)
+  double robot_tip_rms = 0.002;       ///< [m] 3-D RMS of the robot's reported-tip error (as specified for the arm)
   double residual_radius = 0.030;     ///< [m] camera points this close to the tool count
   std::size_t residual_min_points = 20;  ///< fewer: the registration term takes the fallback
   double residual_history_s = 1.2;    ///< [s] b_reg is the largest local offset over this long (> one breath at 1 Hz)

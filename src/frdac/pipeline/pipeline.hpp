@@ -110,7 +110,7 @@ struct PipelineConfig {
   // AC enforcement (both methods share it) [paper III-C, III-F]
   control::DissipativeConfig controller;
   control::VirtualSurgeonConfig surgeon;  ///< epsilon; `stride_max` is overwritten from surgeon_speed
-  double surgeon_speed = 0.020;       ///< [m/s] virtual surgeon's longest step per second (stride per tick = speed * period) [R]
+  double surgeon_speed = 0.020;       ///< [m/s] virtual surgeon's longest step per second (stride per tick = speed * period) [A]
   double tick_period = 1e-3;          ///< [s] haptic period
   double max_command_lead = 0.003;    ///< [m] the commanded position may lead the robot's setpoint by at most this
   SupervisorConfig supervisor;

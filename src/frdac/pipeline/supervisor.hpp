@@ -1,6 +1,6 @@
 #pragma once
 /// @file supervisor.hpp
-/// Safety supervisor of the FRDAC pipeline (beyond the paper, issue 7 item 3).
+/// Safety supervisor of the FRDAC pipeline (beyond the paper; docs/pipeline.md, "Safety supervisor").
 ///
 /// It watches the data the constraint depends on and decides, every haptic tick, what the robot
 /// may do. Reactions (each logged once per episode with its cause and the simulated/wall time):

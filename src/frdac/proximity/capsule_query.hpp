@@ -1,6 +1,6 @@
 #pragma once
 /// @file capsule_query.hpp
-/// DIBS proximity query: tool capsule(s) against the deforming tissue mesh (spec 1.6-1.7).
+/// DIBS proximity query: tool capsule(s) against the deforming tissue mesh (docs/proximity.md, "Query").
 ///
 /// Contract (all lengths in metres, all points in the model's frame):
 ///  - Tool: one or more capsules {axis segment [p0, p1], radius R >= 0}; a zero-length segment is a
@@ -31,7 +31,7 @@
 ///    negative-radius input returns InvalidInput with d_min = +inf, never NaN.
 ///  - The first query of a snapshot that needs a lazy entry (a leaf's float copy and slab, a
 ///    sphere and slab inside a refit group) completes it in the snapshot (proximity_model.hpp,
-///    Snapshot): ~0.1-1 us once per entry and version, usually already done by the update's
+///    Snapshot): once per entry and version, usually already done by the update's
 ///    carry-over; an entry another reader is completing is computed privately, never waited for.
 
 #include <cstdint>

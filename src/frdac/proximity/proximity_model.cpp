@@ -347,9 +347,9 @@ UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices, const Sim
   Slot& slot = slots_[back];
   while (slot.readers.load(std::memory_order_seq_cst) != 0) std::this_thread::yield();
   slot.snap.geometry_id = 0;  // its base geometry is being overwritten (even if rejected below)
-  // The per-frame refit reads the caller's array first (the caller has usually just written it);
-  // measured A/B: 0.267-0.279 ms vs 0.269-0.290 ms refitting the copy afterwards, within the
-  // noise but never worse. Its result is discarded below if the input is not finite.
+  // The per-frame refit reads the caller's array first (the caller has usually just written it, so
+  // it is likely still in cache; docs/proximity.md has the comparison). Its result is discarded
+  // below if the input is not finite.
   const RefitStats st = refit_upper(*cur.topology, vertices.data(), config_.mode, slot.snap.spheres);
   // One pass: copy into the unpublished slot while checking finiteness.
   slot.snap.positions.resize(vertices.size());

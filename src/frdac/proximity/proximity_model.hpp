@@ -1,7 +1,7 @@
 #pragma once
 /// @file proximity_model.hpp
 /// The tissue model the DIBS query reads: a sphere hierarchy plus the current vertex positions,
-/// published as immutable, versioned snapshots through a double buffer (spec 1.2, D12).
+/// published as immutable, versioned snapshots through a double buffer (test D12, docs/proximity.md "Tests").
 ///
 /// Threading contract:
 ///  - any number of query threads call `acquire()` (through `CapsuleQuery`); readers take no lock,
@@ -89,8 +89,8 @@ struct UpdateResult {
   /// version's nodes completed so far.
   double queried_max_kappa = 0.0;
   std::size_t queried_degenerate = 0;
-  /// mode C: max_kappa or queried_max_kappa > s, or degenerate nodes (spec 1.5); mode I: also a
-  /// monitor flag
+  /// mode C: max_kappa or queried_max_kappa > s, or degenerate nodes (docs/proximity.md, rebuild
+  /// policy); mode I: also a monitor flag
   bool rebuild_recommended = false;
   std::string reason;            ///< one line when status != Ok
 };
@@ -231,7 +231,7 @@ class ProximityModel {
   /// previous snapshot stays. The pose replaces the previous pose (it is not composed with it).
   UpdateResult update_pose(const Similarity3& T_current_base);
 
-  /// Rebuilds the topology from the current base positions (spec 1.4 step 3) and publishes it with
+  /// Rebuilds the topology from the current base positions (the build, run again) and publishes it with
   /// the current pose. Safe to call from a background thread while queries run; after it every
   /// kappa is 1.
   UpdateResult rebuild();

@@ -1,6 +1,6 @@
 /// @file segment_triangle.cpp
 /// Exact segment-triangle distance (double) and the 8-wide float prefilter (AVX2/FMA).
-/// Written for frdac from the standard formulation (spec 1.7): crossing test, closest points of
+/// Written for frdac from the standard formulation: crossing test, closest points of
 /// the two endpoints on the triangle (Voronoi-region classification), segment-segment closest
 /// points against the three edges.
 

@@ -1,6 +1,6 @@
 #pragma once
 /// @file segment_triangle.hpp
-/// Leaf kernels of the DIBS query (spec 1.7): the exact double-precision segment-triangle distance
+/// Leaf kernels of the DIBS query: the exact double-precision segment-triangle distance
 /// with witness points, and an 8-wide single-precision prefilter used to choose which triangles of a
 /// leaf get the exact test.
 ///

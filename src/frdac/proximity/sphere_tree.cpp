@@ -1,5 +1,5 @@
 /// @file sphere_tree.cpp
-/// DIBS hierarchy build (spec 1.4) and per-frame refits (spec 1.5).
+/// DIBS hierarchy build and per-frame refits (docs/proximity.md).
 
 #include "frdac/proximity/sphere_tree.hpp"
 

@@ -1,6 +1,6 @@
 #pragma once
 /// @file sphere_tree.hpp
-/// DIBS sphere hierarchy (specs/dibs-and-dissipative-controller.md 1.2-1.5; all [R]).
+/// DIBS sphere hierarchy, our reconstruction [R]: docs/proximity.md, "DIBS as reconstructed here".
 ///
 /// Static part (`SphereTopology`): built once per topology (or on a rebuild) from one pose. Binary
 /// tree in depth-first order (left child of internal node i is i + 1, the right child index is
@@ -38,7 +38,7 @@
 
 namespace frdac::proximity {
 
-/// How node spheres are kept valid when the mesh moves (spec 1.5).
+/// How node spheres are kept valid when the mesh moves (docs/proximity.md, "Sphere modes").
 enum class SphereMode : std::uint8_t {
   Certified,  ///< C (default): anchor centre, radius = max over children (|c - c_i| + r_i); exact always
   Implicit,   ///< I: spheres evaluated from the anchors during the query; exact only while kappa <= s
@@ -77,7 +77,7 @@ struct Sphere {
 /// centre and n the unit mean normal of the leaf (n = 0 when undefined). The segment's distance to
 /// the slab is a second, exact lower bound that is much tighter than the sphere for flat patches.
 /// Nodes inside refit groups (mode C) have one too, along their anchor triangle's normal and
-/// about their sphere centre (measured: 13 % fewer node visits on the phantom); n = 0 (neutral,
+/// about their sphere centre (fewer node visits: docs/proximity.md); n = 0 (neutral,
 /// the bound is 0) for every other node.
 struct LeafSlab {
   double n[3];
@@ -125,13 +125,13 @@ struct SphereTopology {
   [[nodiscard]] bool empty() const { return nodes.empty(); }
 };
 
-/// Builds the hierarchy from the given pose (spec 1.4). Triangle indices must be in range
-/// (throws std::invalid_argument otherwise). An empty triangle list gives an empty topology.
-/// O(m log m).
+/// Builds the hierarchy from the given pose (median split, then anchors bottom-up). Triangle
+/// indices must be in range (throws std::invalid_argument otherwise). An empty triangle list gives
+/// an empty topology. O(m log m).
 [[nodiscard]] std::shared_ptr<const SphereTopology> build_sphere_topology(
     const std::vector<Vec3>& vertices, const std::vector<Tri>& triangles, const SphereTreeConfig& config);
 
-/// Implicit sphere of an anchored node at the given positions (spec 1.3). Returns false and
+/// Implicit sphere of an anchored node at the given positions (anchor frame above). Returns false and
 /// leaves `out` untouched when the anchor triangle is degenerate (|m| < degenerate_area L^2).
 bool implicit_sphere(const SphereNode& node, const Vec3* positions, double stretch_factor,
                      double degenerate_area, Sphere& out);

@@ -1,7 +1,7 @@
 #pragma once
 /// @file synthetic_meshes.hpp
 /// Procedural meshes for the proximity tests and benchmarks (not anatomy models):
-///  - `procedural_aorta`: the benchmark aorta of specs/proximity-anchors.md section 3 (ascending
+///  - `procedural_aorta`: a benchmark aorta (the fallback mesh of `frdac bench proximity`; ascending
 ///    limb 60 mm, arch radius 55 mm, descending limb 260 mm, radius 14 -> 10 mm with a +6 mm bulge
 ///    at 72 % of the arclength, ripple 4 % (5 theta) + 2 % (11 theta)), an open S x R ring grid;
 ///  - `icosphere`, `tube`: simple closed / open test surfaces.

@@ -1,7 +1,7 @@
 #pragma once
 /// @file affine.hpp
-/// 12-dof affine refinement of a similarity (spec §5; beyond the paper, which returns TEASER++'s
-/// similarity and calls it "affine" — keep it switchable).
+/// 12-dof affine refinement of a similarity (docs/registration.md; beyond the paper, which returns
+/// TEASER++'s similarity and calls it "affine" — keep it switchable).
 ///
 /// Two estimators, both ridge-regularised toward the similarity's linear part M0 = s R:
 ///  - `fit_affine_pairs`: on given correspondences, robust by TLS re-weighting (residual <= gate)

@@ -2,16 +2,16 @@
 /// @file features.hpp
 /// Normals, FPFH descriptors (Rusu et al., ICRA 2009) and feature-space correspondences.
 ///
-/// Written from the FPFH paper and the conventions documented in specs/registration-fpfh-teaser.md
-/// §3 (Open3D's pair-feature sign convention and its "own SPFH added" variant; no code copied).
+/// Written from the FPFH paper and Open3D's documented conventions (its pair-feature sign convention
+/// and its "own SPFH added" variant; docs/registration.md; no code copied).
 ///
 /// Design (why it is not the textbook "every point against every point within r"):
 ///  - The radius neighbourhoods are taken over a *search surface*: a grid subsample of the cloud with
 ///    spacing `surface_spacing` (one point per cell, the one nearest the cell centre). A histogram is
 ///    a distribution over the ball, so a spatially uniform subsample estimates it with far fewer
-///    pairs; at 0.06 m on 8,000 points the full neighbourhood has ~10^3 points and the FPFH costs
-///    seconds (specs/registration-anchors-measured.md Table B-features), the subsampled one
-///    milliseconds. Both clouds use the same metric spacing, so their histograms stay comparable.
+///    pairs; at 0.06 m on 8,000 points the full neighbourhood has ~10^3 points (~10^7 pairs per
+///    cloud), the subsampled one far fewer. Both clouds use the same metric spacing, so their
+///    histograms stay comparable.
 ///    `surface_spacing = 0` uses every point (textbook behaviour, for cross-checks).
 ///  - Features are computed on the search-surface points (`FeaturePoints::Surface`, the camera
 ///    default: these are the keypoints) or on every input point (`FeaturePoints::All`, the model
@@ -99,8 +99,8 @@ struct MatchConfig {
   bool tuple_test = false;         ///< FGR tuple test on random triples
   double tuple_scale = 0.95;       ///< tau of the tuple test
   std::size_t tuple_trials_per_corr = 100;
-  std::size_t max_correspondences = 300; ///< cap (most distinctive first); 0 = no cap. The measured
-                                         ///< anchor (spec) puts TEASER++ over budget above a few hundred
+  std::size_t max_correspondences = 300; ///< cap (most distinctive first); 0 = no cap. The robust
+                                         ///< solve is quadratic in the count (docs/registration.md)
   std::uint64_t seed = 1;          ///< for the tuple test
   float kd_eps = 1.0f;             ///< approximate 33-D search: neighbours within (1 + eps) of the true
                                    ///< nearest distance (0 = exact)

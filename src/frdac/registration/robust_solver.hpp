@@ -2,7 +2,7 @@
 /// @file robust_solver.hpp
 /// TEASER-style certifiably-robust registration of putative correspondences (written from the
 /// TEASER/TEASER++ papers, Yang, Shi & Carlone T-RO 2021, and the GNC paper, Yang et al. RA-L 2020;
-/// spec: specs/registration-fpfh-teaser.md §1; no code copied).
+/// design notes: docs/registration.md; no code copied).
 ///
 /// Model: b_i = s R a_i + t + e_i, |e_i| <= beta for inliers, anything for outliers. a_i lie in the
 /// source frame, b_i in the target frame; the result is T_target_source.
@@ -16,7 +16,7 @@
 ///  5. component-wise TLS translation on the clique;
 ///  6. LS (Umeyama) polish on the final inliers, and (optionally) re-selection of all correspondences
 ///     within beta of the polished estimate, iterated until stable. TEASER++ itself returns the
-///     pre-clique scale; the measured anchor shows a polish recovers the LS-oracle accuracy.
+///     pre-clique voted scale; the polish re-estimates all seven parameters from every inlier.
 /// Guarantees: never throws on bad data; returns a status and a reason. Deterministic for a seed.
 /// Not guaranteed: optimality when the clique search times out (`clique_optimal == false`).
 

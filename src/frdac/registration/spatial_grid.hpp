@@ -4,8 +4,8 @@
 ///
 /// Why a grid and not a KD-tree: every 3-D query in the registration stage is radius-bounded
 /// (normal / FPFH neighbourhoods, gated nearest neighbours in tracking and ICP), and a counting-sort
-/// grid builds in O(N + cells) — about 0.1 ms for 8,000 points against ~1-2 ms for a KD-tree —
-/// which matters on the per-frame path. Queries are exact (all points within the radius are found,
+/// grid builds in O(N + cells), much faster than a KD-tree (docs/registration.md), which matters on
+/// the per-frame path. Queries are exact (all points within the radius are found,
 /// for any radius; cells beyond the radius are skipped).
 ///
 /// Contract: the grid keeps a pointer to the points it was built on; they must outlive it and not

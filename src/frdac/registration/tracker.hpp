@@ -7,9 +7,9 @@
 /// constructor), mutual matching capped to a few hundred pairs, the TEASER-style robust solve
 /// (robust_solver.hpp), then the guarded affine refinement (dense affine ICP from the similarity).
 ///
-/// Later frames reuse the correspondences (spec §5, variant (a)): the model indices of the
-/// first-round inliers are mapped onto the new cloud by a gated nearest-neighbour search after the
-/// previous transform; a TLS-reweighted similarity is re-solved on these pairs warm-started from
+/// Later frames reuse the correspondences (re-association [R], docs/registration.md): the model
+/// indices of the first-round inliers are mapped onto the new cloud by a gated nearest-neighbour
+/// search after the previous transform; a TLS-reweighted similarity is re-solved on these pairs warm-started from
 /// the previous pose; then a few warm-started dense affine ICP iterations. Reuse is declared
 /// degraded — and features are re-extracted on that frame — when the reused-pair inlier ratio,
 /// the absolute inlier count, the residual or the camera coverage falls below its threshold.
@@ -46,9 +46,9 @@ struct TrackerConfig {
   bool refine_affine = true;        ///< false = paper-faithful similarity only
   /// With refine_affine = false: refine the similarity by dense similarity ICP (rigid + scale,
   /// point-to-point, same associations as the affine ICP) after every solve. Without it, the tracked
-  /// similarity re-solved from the ~30-80 reused pairs slides along the vessel from frame to frame
-  /// (measured: 1.5 -> 9.5 mm over 16 frames of the fast level); with it, it is re-anchored on
-  /// the whole visible surface each frame.
+  /// similarity re-solved from the few dozen reused pairs slides along the vessel from frame to
+  /// frame (docs/BENCHMARKS.md, registration); with it, it is re-anchored on the whole visible
+  /// surface each frame.
   bool refine_similarity = true;
   IcpConfig first_icp{};            ///< dense refinement after the global solve
   IcpConfig frame_icp{};            ///< warm-started refinement per frame (fewer iterations)
@@ -64,12 +64,9 @@ struct TrackerConfig {
   double reuse_inlier_bound = 0.004;///< [m] TLS bound of the per-frame similarity re-solve
   int reuse_iterations = 4;         ///< TLS re-weighting rounds per frame
   double min_reuse_ratio = 0.5;     ///< degraded when reused inliers < ratio x first-round inliers
-  /// ... or below this absolute floor. 10, not 30 (sessions 1-3): a re-extraction on a hard frame
-  /// often finds only 10-16 inliers, and a floor above that declared the very next frame degraded
-  /// even with every pair still consistent, so one hard frame re-extracted 3-4 frames in a row
-  /// (measured, `bench registration --level super-fast`: 10 of 19 frames, median frame 45.8 ms;
-  /// with 10: none, 1.54 ms, and a lower error, 4.42 vs 4.84 mm). The pairs only warm-start the
-  /// dense ICP that re-anchors the model on the whole visible surface every frame.
+  /// ... or below this absolute floor. Low because a re-extraction on a hard frame often finds
+  /// only 10-16 inliers: a higher floor declares the next frame degraded although its pairs are
+  /// still consistent (the reused pairs only warm-start the dense ICP). Figures: docs/registration.md.
   std::size_t min_reuse_inliers = 10;
   double max_rms = 0.003;           ///< [m] degraded when the ICP residual exceeds this
   double coverage_gate = 0.005;     ///< [m] camera point "explained" within this of the model
@@ -78,7 +75,7 @@ struct TrackerConfig {
   bool auto_reextract = true;
   /// true (the paper): features extracted and matched once, the correspondences reused on later
   /// frames; false: every frame runs the global round (features + matching + solve), the paper's
-  /// "FPFH_new" variant of Fig. 2, at ~40 ms per frame.
+  /// "FPFH_new" variant of Fig. 2 (its cost per frame: docs/experiment.md).
   bool reuse_correspondences = true;
 
   TrackerConfig();

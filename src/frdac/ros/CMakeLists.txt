@@ -21,7 +21,7 @@ macro(_frdac_restore_shared_libs)
 endmacro()
 
 # catkin runs Debian's Python modules (catkin_pkg, genmsg): a pyenv/venv python3 first on PATH
-# breaks it (specs/ecosystem.md 1.6), so default to Debian's interpreter when none was given.
+# cannot import them and the configuration fails, so default to Debian's interpreter when none was given.
 if(NOT DEFINED PYTHON_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python for catkin (Debian's, for ROS 1)")
 endif()

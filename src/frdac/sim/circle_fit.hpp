@@ -1,8 +1,9 @@
 #pragma once
 /// @file circle_fit.hpp
 /// Best-fit 3-D circle, reproducing the circle-fitting-3d package the paper used
-/// (specs/simulator.md 5.1): plane by SVD of the centred points, in-plane basis u = direction from
-/// the 1st to the 2nd projected point, 2-D Kasa least-squares circle, centre mapped back to 3-D.
+/// (read from its source; docs/sim.md, "Reference trajectories"): plane by SVD of the centred
+/// points, in-plane basis u = direction from the 1st to the 2nd projected point, 2-D Kasa
+/// least-squares circle, centre mapped back to 3-D.
 
 #include <Eigen/Geometry>
 #include <string>

@@ -1,6 +1,7 @@
 #pragma once
 /// @file depth_camera.hpp
-/// Simulated structured-light depth camera (Revopoint-Acusense-like), specs/simulator.md section 3.
+/// Simulated structured-light depth camera (Revopoint-Acusense-like; docs/sim.md, "Depth camera";
+/// its noise and dropout model are testbed assumptions [A]).
 ///
 /// Contract:
 ///  - Ray casting (Embree 3) against the current tissue mesh, the instrument and optional exact
@@ -19,7 +20,7 @@
 ///    random loss; projector shadow (a ray from the projector, offset by the baseline along +x_C, must
 ///    reach the point unoccluded); flying pixels (a 4-neighbour depth jump above a threshold): each is
 ///    either dropped or, with probability flying_blend_probability, kept as a mixed pixel at a depth
-///    blended between its own and that neighbour's (spec 3 (d); such points float between the two
+///    blended between its own and that neighbour's (such points float between the two
 ///    surfaces, e.g. beside the instrument's silhouette, and are labelled with the pixel's own
 ///    source and normal, as a segmentation of the instrument would miss them; the projector-shadow
 ///    test uses the pixel's own surface point, and a blended depth outside the range is dropped).
@@ -75,7 +76,7 @@ struct CameraConfig {
   bool drop_flying_pixels = true;     ///< handle pixels with a 4-neighbour depth jump > flying_jump (false: keep them exact)
   double flying_jump = 0.005;         ///< [m]
   double flying_blend_probability = 0.5;  ///< probability that a flying pixel is kept at a blended depth
-                                          ///< z + w (z_nb - z), w ~ U(0, 1), instead of dropped [spec 3 (d)]
+                                          ///< z + w (z_nb - z), w ~ U(0, 1), instead of dropped [A]
   double outlier_fraction = 0.0;      ///< probability that a kept point becomes an outlier
   double outlier_range = 0.020;       ///< [m] outliers move uniformly within +- this along the ray
   // Instrument
@@ -175,7 +176,7 @@ class DepthCamera {
   std::unique_ptr<Impl> impl_;
 };
 
-/// 10 Hz frame timing with latency (specs 3 "Timing"): frame k is exposed at
+/// 10 Hz frame timing with latency (docs/sim.md, "Depth camera"): frame k is exposed at
 /// t_k = phase + k * period and delivered at t_k + latency + j_k with j_k uniform in [-jitter, jitter]
 /// (seeded per frame). Requires jitter < period / 2 so deliveries stay in order.
 struct FrameSchedule {

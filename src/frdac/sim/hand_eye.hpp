@@ -1,6 +1,6 @@
 #pragma once
 /// @file hand_eye.hpp
-/// Camera-to-robot (hand-eye) calibration from 3-D point pairs (specs/simulator.md section 7,
+/// Camera-to-robot (hand-eye) calibration from 3-D point pairs (docs/sim.md, "Hand-eye calibration";
 /// paper Sec. III-D1: T_cr from two 3D-printed spheres and 50 point pairs, after Hwang et al. 2020).
 ///
 ///  - `estimate_hand_eye`: closed-form Kabsch/Umeyama without scale (frdac::umeyama), optionally

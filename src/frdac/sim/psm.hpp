@@ -1,6 +1,7 @@
 #pragma once
 /// @file psm.hpp
-/// Simulated dVRK Patient Side Manipulator, position level (specs/simulator.md section 4).
+/// Simulated dVRK Patient Side Manipulator, position level (docs/sim.md, "PSM"; its dynamics are
+/// testbed assumptions [A]).
 ///
 /// Everything here is in the PSM base frame R (origin at the remote centre of motion, the
 /// instrument workspace is a cone around -z_R), metres and seconds.
@@ -13,7 +14,7 @@
 ///  - `setpoint_cp()` is the rate-limited setpoint; `measured_cp()` is what the kinematics report:
 ///    the true tip plus a smooth position-dependent bias (RMS `bias_rms`) plus white jitter redrawn
 ///    every tick. `true_tip()` is the simulation's ground truth (rendering, metrics).
-///  - Optional position kinematics (spec 4.2): closed-form IK, joint limits and the 45 mm RCM safety
+///  - Optional position kinematics (dVRK DH values): closed-form IK, joint limits and the 45 mm RCM safety
 ///    distance; commands violating them are refused with a status and do not replace the goal.
 ///  - No allocation and no exceptions after construction (servo_cp / tick are per-tick paths).
 
@@ -26,7 +27,7 @@
 
 namespace frdac::sim {
 
-/// Position-only PSM kinematics with a straight wrist (spec 4.2). Joint q1 outer yaw [rad],
+/// Position-only PSM kinematics with a straight wrist (dVRK DH values). Joint q1 outer yaw [rad],
 /// q2 outer pitch [rad], q3 insertion [m]. Wrist point in R: r (sin q1 cos q2, -sin q2, -cos q1 cos q2),
 /// r = q3 - insertion_offset; the tip is `wrist_to_tip` further along the shaft.
 struct PsmKinematics {
@@ -69,11 +70,11 @@ struct PsmConfig {
   double latency = 0.010;         ///< command latency L_rob [s]
   double v_max = 0.050;           ///< Cartesian speed limit [m/s] (stride v_max * dt per tick)
   double tau = 0.030;             ///< first-order lag of the tip behind the setpoint [s]
-  double bias_rms = 0.0015;       ///< RMS of the smooth reported-tip bias [m] (spec: 1-3 mm) [A]
+  double bias_rms = 0.0015;       ///< RMS of the smooth reported-tip bias [m] (dVRK scale: 1-3 mm) [A]
   double bias_wavelength = 0.060; ///< spatial wavelength of the bias field [m] [A]
   int bias_modes = 8;             ///< plane waves in the bias field (<= 16)
   double jitter_sigma = 0.00005;  ///< white jitter of the reported tip, per axis [m]
-  bool use_kinematics = true;     ///< refuse commands outside the kinematic workspace (spec 4.2)
+  bool use_kinematics = true;     ///< refuse commands outside the kinematic workspace (PsmKinematics)
   PsmKinematics kinematics;
   double tool_radius = 0.005;     ///< instrument radius for proximity/collision use [m]
   std::uint64_t seed = 1;

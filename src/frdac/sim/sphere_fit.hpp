@@ -1,6 +1,6 @@
 #pragma once
 /// @file sphere_fit.hpp
-/// Least-squares sphere fit to points (hand-eye fiducials, specs/simulator.md section 7):
+/// Least-squares sphere fit to points (hand-eye fiducials, docs/sim.md "Hand-eye calibration"):
 /// algebraic (linear) fit |p|^2 = 2 c.p + (r^2 - |c|^2), then Gauss-Newton on the geometric
 /// residuals |p - c| - r with the radius either known (fixed) or free.
 

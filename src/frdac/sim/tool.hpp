@@ -1,6 +1,7 @@
 #pragma once
 /// @file tool.hpp
-/// Geometry of the simulated instrument (specs/simulator.md 3 "Occlusion by the tool", 7 "Fiducials").
+/// Geometry of the simulated instrument: its render shape (it occludes the tissue) and the hand-eye
+/// fiducials (docs/sim.md, "Depth camera" and "Hand-eye calibration").
 ///
 /// The instrument is described by two points in one frame (the caller's: world for rendering):
 /// the remote centre of motion (RCM) and the tip. The shaft axis runs from the tip back through the
@@ -42,7 +43,8 @@ struct Sphere {
   double radius = 0.0;
 };
 
-/// The two hand-eye fiducial spheres mounted on the shaft (Hwang et al. 2020 CAD parts D20, D24).
+/// The two hand-eye fiducial spheres mounted on the shaft (20 and 24 mm, as Hwang et al. 2020's
+/// CAD parts "D20" and "D24").
 /// Their centres lie on the shaft axis at `offset_near` / `offset_far` from the tip towards the RCM.
 struct FiducialConfig {
   double diameter_near = 0.020;   ///< sphere closer to the tip [m]

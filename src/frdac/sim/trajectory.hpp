@@ -1,6 +1,6 @@
 #pragma once
 /// @file trajectory.hpp
-/// Reference trajectories Ref1 / Ref2 (paper Sec. III-D1, specs/simulator.md 5.2).
+/// Reference trajectories Ref1 / Ref2 (paper Sec. III-D1; docs/sim.md, "Reference trajectories").
 ///
 /// Recipe: emulate the "manually selected N_raw vertices on different anatomical regions":
 /// an ideal ring is laid over the tissue as seen from `view_direction` (the camera/robot side);
@@ -38,19 +38,18 @@ struct TrajectoryConfig {
   std::uint64_t seed = 1;
 
   /// Ref1 (static experiments): d_n = 10 mm, 20 mm ring over the ascending aorta and the arch
-  /// (fitted radius 15 mm), placed so that every point is >= 7.5 mm (0.75 d_n; measured 8.7 mm,
-  /// mean 11.1 mm) outside the tissue: a tool held at d_safe can come within epsilon (8 mm) of every
-  /// target. (The earlier 30 mm ring over the abdominal aorta came within 3 mm of the tissue, and
-  /// the static runs of ours stalled there; a scan of ring centres and radii found no ring over the
-  /// abdominal segment that clears 0.75 d_n.)
+  /// (fitted radius 15 mm), placed so that every point is >= 7.5 mm (0.75 d_n) outside the tissue:
+  /// a tool held at d_safe can come within epsilon (8 mm) of every target. (A ring over the
+  /// abdominal aorta comes within 3 mm of the tissue; a scan of ring centres and radii found none
+  /// there that clears 0.75 d_n. docs/sim.md, "Reference trajectories".)
   [[nodiscard]] static TrajectoryConfig ref1();
   /// Ref2 (dynamic experiments): d_n = 20 mm, 30 mm ring over the arch and its branches, where the
   /// respiratory weights are largest (mean weight of the picks 0.91), placed so that every point is
-  /// >= 15 mm (0.75 d_n; measured 18.2 mm) outside the tissue at rest: the tool held at the
-  /// engagement distance can then come within epsilon (15 mm) of every target. (The earlier 45 mm ring
-  /// over AA / arch / DTA fitted a plane oblique to the arch, so some points came within 3-6 mm of
-  /// the tissue and those targets were unreachable from the engagement distance; a scan of ring
-  /// centres and radii chose this one, see docs/experiment.md.)
+  /// >= 15 mm (0.75 d_n) outside the tissue at rest: the tool held at the engagement distance can
+  /// then come within epsilon (15 mm) of every target. (A 45 mm ring over AA / arch / DTA fits a
+  /// plane oblique to the arch, so some points come within 3-6 mm of the tissue and those targets
+  /// are unreachable from the engagement distance; a scan of ring centres and radii chose this one,
+  /// see docs/sim.md, "Reference trajectories".)
   [[nodiscard]] static TrajectoryConfig ref2();
 };
 

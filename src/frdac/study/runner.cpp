@@ -70,7 +70,7 @@ sim::TrajectoryConfig trajectory_config(const experiment::StudyConfig& c, const 
   t.offset = s.d_n;
   t.n_full = s.n_full;
   // The reference's own clearance rule scales with the offset: Ref1 and Ref2 keep every point
-  // >= 0.75 d_n outside the tissue, so every target is reachable from the engagement distance [R].
+  // >= 0.75 d_n outside the tissue, so every target is reachable from the engagement distance [A].
   (void)c;
   const sim::TrajectoryConfig base = t;
   t.min_clearance = base.min_clearance * (s.d_n / base.offset);
@@ -91,7 +91,7 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   pipeline::PipelineConfig p;
   p.method = m == Method::Ours ? pipeline::Method::Ours : pipeline::Method::Ryden;
   p.camera_points = static_cast<std::size_t>(c.registration.n_m);
-  // The paper lists "FPFH search radius = 0.02 m, normal radius = 0.06 m"; like the spec we read
+  // The paper lists "FPFH search radius = 0.02 m, normal radius = 0.06 m"; we read
   // the labels as swapped (normals on the smaller neighbourhood), see docs/pipeline.md.
   const double r_small = std::min(c.registration.fpfh_search_radius, c.registration.fpfh_normal_radius);
   const double r_large = std::max(c.registration.fpfh_search_radius, c.registration.fpfh_normal_radius);
@@ -122,12 +122,10 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   // The constraint engages `engage_margin` before d_safe so that the *true* clearance stays above
   // d_safe despite registration, calibration and robot-tracking errors and the tissue's own motion
   // (a passive controller cannot push a still tool away from approaching tissue). The paper's
-  // dynamic results quote "d_safe = 15 mm" (Sec. IV-B), i.e. a 5 mm margin. Measured here without
-  // motion prediction: 5 mm and 6.5 mm left ticks below 10 mm on the true surface, 8 mm none (the
-  // model is 60-160 ms old when used and the similarity cannot follow the radial pulsation). With
-  // the motion prediction (ours.predict_motion, the default) 6.5 mm (the default) and 5 mm leave none
-  // in all 12 dynamic runs on seeds 1 and 2 (min 11.4 / 10.1 mm on seed 1), 3.5 mm does not
-  // (docs/experiment.md). 10 mm remains the safety distance the metrics check.
+  // dynamic results quote "d_safe = 15 mm" (Sec. IV-B), i.e. a 5 mm margin. The margin has to cover
+  // a model that is 60-160 ms old when used and a similarity that cannot follow the radial
+  // pulsation; the margin sweep with and without motion prediction is in docs/BENCHMARKS.md (the
+  // pipeline). 10 mm remains the safety distance the metrics check.
   // The margin applies to the deforming scenarios (the static trials are paper-faithful: engage at d_safe).
   p.controller.d_safe = experiment::engage_distance(c, s, m);
   p.bound.enabled = m == Method::Ours && experiment::error_bound_on(c, s);
@@ -277,7 +275,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   Stopwatch wall;
 
   experiment::RunInfo info = experiment::make_run_info(config, sc, spec.method, spec.run);
-  info.seed = spec.seed;  // the spec's seed (equal to run_seed unless the caller chose another)
+  info.seed = spec.seed;  // the RunSpec's seed (equal to run_seed unless the caller chose another)
   const bool single_loop = config.loop.paper_faithful_single_loop;
   info.ac_model_size = spec.method == Method::Ours ? assets.phantom.num_triangles()
                                                    : static_cast<std::size_t>(config.ryden.cloud_points);

@@ -20,7 +20,7 @@ class FclObbrss final : public Method {
   [[nodiscard]] std::string notes() const override {
     return std::string("FCL 0.7 BVHModel<OBBRSSd>, beginReplaceModel/replaceSubModel/endReplaceModel(true, ") +
            (bottom_up_ ? "bottomup=true: the default refit, wrong because RSS::operator+ builds the third axis "
-                         "from the old node's axes (specs/proximity-anchors.md)"
+                         "from the old node's axes (docs/proximity.md, DIBS as reconstructed here)"
                        : "bottomup=false: top-down refit from all primitives, correct but slow") +
            "), fcl::distance vs fcl::Capsuled with GST_LIBCCD and nearest points; clearance is 0 when the capsule "
            "overlaps the mesh";

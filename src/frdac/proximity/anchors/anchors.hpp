@@ -1,6 +1,6 @@
 #pragma once
 /// @file anchors.hpp
-/// Comparison methods for `frdac bench proximity` (specs/proximity-anchors.md): every method sits
+/// Comparison methods for `frdac bench proximity` (docs/proximity.md, "Benchmark"): every method sits
 /// behind the same build / update / query calls so that all run over identical frame and pose
 /// sequences. Library-backed methods (CGAL, Embree, FCL) are only linked into the benchmark
 /// target `frdac::proximity_anchors`, never into the `frdac::proximity` library.
@@ -51,7 +51,8 @@ std::unique_ptr<Method> make_brute_force();
 std::unique_ptr<Method> make_affine_map();
 std::unique_ptr<Method> make_cgal_aabb();
 std::unique_ptr<Method> make_embree(int spheres = 4);
-/// FCL OBBRSS; `bottom_up` selects FCL's default bottom-up refit (wrong, see the spec) instead
+/// FCL OBBRSS; `bottom_up` selects FCL's default bottom-up refit (wrong after the first refit:
+/// FCL 0.7's RSS merge builds the third axis from the old node's axes) instead
 /// of the correct top-down refit.
 std::unique_ptr<Method> make_fcl_obbrss(bool bottom_up);
 

@@ -1,6 +1,6 @@
 #pragma once
 /// @file proximity_bench.hpp
-/// The `frdac bench proximity` harness (specs/proximity-anchors.md section 3): one process, every
+/// The `frdac bench proximity` harness (docs/proximity.md, "Benchmark"): one process, every
 /// method over identical camera-frame and tool-pose sequences, single-threaded.
 ///
 /// Workload: 30 Hz camera frames, 33 queries per frame (1 kHz); the mesh moves by a non-affine
