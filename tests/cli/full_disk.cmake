@@ -54,7 +54,7 @@ message(STATUS "stdout: ok (exit 1 when the JSON result cannot be written)")
 
 # A study whose run CSV cannot be written (the 0.75 MB phantom files fit under the 1.5 MB limit, the
 # 2.5 MB per-tick CSV does not): the run fails and is listed in summary.json with the reason, the
-# exit code is 1, never an abort (it used to be SIGABRT from the worker thread, and no summary).
+# exit code is 1, and the process is never aborted (guards against a write failure escaping a worker thread).
 file(WRITE "${OUT}/small.yaml" "phantom: {triangles: 20000}\ntimeout_s: 8\n")
 execute_process(COMMAND "${PRLIMIT}" --fsize=1500000 "${FRDAC}" experiment --config "${OUT}/small.yaml"
                         --scenario dynamic-fast --method ours --runs 1 --jobs 1 --no-report --out "${OUT}/study"

@@ -1,5 +1,5 @@
 # CTest script: bad input gets a clear error, a non-zero exit, and loses nothing.
-#  - `camera --time nan` is refused (it used to render the rest frame and exit 0), and writes no file;
+#  - `camera --time nan` is refused, and writes no file;
 #  - `bench proximity --mesh M --trace M` is refused and leaves M as it was;
 #  - config values the simulator cannot run (width_px 100000, haptic_rate_hz 1e9) are refused by
 #    the validation instead of failing every run;
@@ -41,7 +41,7 @@ if(NOT stderr MATCHES "refusing to overwrite the input")
   message(FATAL_ERROR "bench proximity --mesh M --trace M: no clear error:\n${stderr}")
 endif()
 
-# width_px: 100000 and haptic_rate_hz: 1e9 used to pass validation (every run then failed): now refused.
+# Values the simulator cannot run (width_px: 100000, haptic_rate_hz: 1e9) are refused by the validation.
 foreach(bad "camera: {width_px: 100000}" "loop: {haptic_rate_hz: 1e9}")
   file(WRITE "${OUT}/range.yaml" "${bad}\n")
   execute_process(COMMAND "${FRDAC}" config --config "${OUT}/range.yaml" RESULT_VARIABLE rc ERROR_VARIABLE stderr OUTPUT_QUIET)
@@ -145,9 +145,9 @@ if(rc EQUAL 0 OR NOT stderr MATCHES "dup.yaml:3: key 'seed' is given twice \\(fi
   message(FATAL_ERROR "a duplicate YAML key: rc ${rc}\n${stderr}")
 endif()
 
-# --- phantom: the super fast peak of anatomy seed 1 no longer intersects itself (it folded at the
-# inner arch: 4 pairs; the fold guard, docs/phantom.md), and "watertight" now means closed, manifold
-# and free of self-intersections, so it can never be claimed for a surface that passes through itself.
+# --- phantom: the super fast peak of anatomy seed 1 (the anatomy whose inner arch folds without the
+# fold guard, docs/phantom.md) does not intersect itself, and "watertight" means closed, manifold and
+# free of self-intersections, so it is never claimed for a surface that passes through itself.
 execute_process(COMMAND "${FRDAC}" phantom --seed 1 --level super-fast --time 0.25 RESULT_VARIABLE rc OUTPUT_VARIABLE stdout ERROR_VARIABLE stderr)
 string(JSON si GET "${stdout}" self_intersections)
 string(JSON wt GET "${stdout}" watertight)

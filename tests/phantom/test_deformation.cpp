@@ -237,8 +237,8 @@ TEST(Deformation, InspirationAndExpirationAreStaticOppositeStates) {
 }
 
 TEST(Deformation, NoSelfIntersectionAtTheLargestAmplitudes) {
-  // Anatomy seed 1 at 122,806 triangles folded at the inner arch at the super fast peak (4 pairs of
-  // neighbouring triangles) before the fold guard; seed 0 (the study's phantom) never did.
+  // Without the fold guard, anatomy seed 1 at 122,806 triangles folds at the inner arch at the super
+  // fast peak (4 pairs of neighbouring triangles); seed 0 (the study's phantom) does not.
   for (auto [n, seed] : {std::pair<std::size_t, std::uint64_t>{122806, 0}, {122806, 1}, {20000, 1}, {20000, 2}}) {
     const auto& rest = test::phantom(n, seed);
     SCOPED_TRACE(testing::Message() << n << " triangles, seed " << seed);
