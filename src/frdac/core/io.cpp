@@ -1056,9 +1056,13 @@ void write_file_atomic(const std::string& path, std::string_view data) {
     done += static_cast<std::size_t>(w);
   }
   if (::fsync(fd) != 0) abandon("write error (fsync)", errno);
-  // mkstemp creates 0600; give the file the mode a plain create would (0666 & ~umask).
-  const mode_t mask = ::umask(0);
-  ::umask(mask);
+  // mkstemp creates 0600; give the file the mode a plain create would (0666 & ~umask). umask can
+  // only be read by setting it, so it is read once (the first write; later ones may run in threads).
+  static const mode_t mask = [] {
+    const mode_t m = ::umask(0);
+    ::umask(m);
+    return m;
+  }();
   if (::fchmod(fd, 0666 & ~mask) != 0) abandon("cannot set the file mode", errno);
   if (::close(fd) != 0) {
     const int e = errno;
