@@ -12,6 +12,9 @@ set(FRDAC_BUILD_ROS AUTO CACHE STRING "Build the ROS 1 adapter (AUTO, ON, OFF; n
 set_property(CACHE FRDAC_BUILD_ROS PROPERTY STRINGS AUTO ON OFF)
 option(FRDAC_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (CI)"       OFF)
 option(FRDAC_WITH_ANCHORS     "Build comparison anchors (CGAL, FCL, Open3D registration)" ON)
+# libFuzzer binaries of the parsers (Clang only; fuzz/, scripts/fuzz). Their replay tests are built
+# with the tests whatever the compiler.
+option(FRDAC_BUILD_FUZZERS    "Build the libFuzzer targets of the parsers (needs Clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -44,7 +47,8 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(frdac_options INTERFACE)
 add_library(frdac::options ALIAS frdac_options)
 target_compile_options(frdac_options INTERFACE
-  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor>
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wnon-virtual-dtor>
+  $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>  # GCC's spelling; Clang (fuzz and sanitizer builds) has no such option
   $<$<AND:$<BOOL:${FRDAC_WARNINGS_AS_ERRORS}>,$<CXX_COMPILER_ID:GNU,Clang>>:-Werror>)
 install(TARGETS frdac_options EXPORT frdacTargets)
 
@@ -76,7 +80,8 @@ function(frdac_add_test name)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 600)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+  # Label = executable name, so a test preset can select whole stages (preset "debug").
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${name})
 endfunction()
 
 if(FRDAC_BUILD_TESTS)
@@ -113,6 +118,9 @@ endif()
 
 if(FRDAC_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(FRDAC_BUILD_TESTS OR FRDAC_BUILD_FUZZERS)
+  add_subdirectory(fuzz)                  # fuzz targets of the parsers and their replay tests
 endif()
 if(FRDAC_BUILD_BENCHMARKS)
   add_subdirectory(bench)

@@ -1,0 +1,3 @@
+phantom:
+ source: "a
+
