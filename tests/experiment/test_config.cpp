@@ -130,6 +130,9 @@ TEST(StudyConfig, AKeyGivenTwiceIsAnErrorAtAnyDepth) {
             std::string::npos);
   EXPECT_EQ(error_of("seed: 3\nours: {d_safe_m: 0.01}\n"), "");
   EXPECT_THROW(fe::check_unique_keys("a: 1\na: 2\n", "x.yaml"), fe::ConfigError);
+  // A list as a key: a ConfigError from every loader, the ablation's included (not yaml-cpp's own).
+  EXPECT_THROW(fe::check_unique_keys("[a, b]: 1\n", "x.yaml"), fe::ConfigError);
+  EXPECT_THROW((void)fe::parse_ablation("ablation:\n  - {name: a, set: {[x]: 1}}\n", "x.yaml"), fe::ConfigError);
 }
 
 TEST(StudyConfig, OnlyRegularFilesAreRead) {

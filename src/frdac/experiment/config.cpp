@@ -542,7 +542,9 @@ void check_unique_keys(const YAML::Node& node, const std::string& origin, int de
     std::map<std::string, int> seen;  // key -> first line (1-based)
     for (const auto& kv : node) {
       const int line = kv.first.Mark().line + 1;
-      if (kv.first.IsScalar()) {
+      if (!kv.first.IsScalar())  // a list or map as a key: no loader of the study can read it
+        throw ConfigError(fmt::format("{}:{}: a key must be a name, not a list or map", origin, line));
+      {
         const auto [it, fresh] = seen.emplace(kv.first.Scalar(), line);
         if (!fresh)
           throw ConfigError(fmt::format("{}:{}: key '{}' is given twice (first at line {})", origin, line, kv.first.Scalar(),

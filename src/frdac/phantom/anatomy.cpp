@@ -13,7 +13,6 @@ namespace frdac::phantom {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Control points (mm) of the main aorta, valve -> bifurcation, and the radius at each (half the
 // published mean CT diameters) [A]; docs/phantom.md, "What the paper gives".
