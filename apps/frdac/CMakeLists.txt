@@ -7,25 +7,17 @@ target_compile_definitions(frdac PRIVATE FRDAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}
 install(TARGETS frdac RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(FRDAC_BUILD_TESTS)
-  # CLI-level checks of the outputs the issues name (files, tables), on small inputs.
-  add_test(NAME Cli.StudyRegistrationWritesJsonTableAndFigure
-           COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/test_study_registration
-                   -P ${PROJECT_SOURCE_DIR}/tests/cli/study_registration.cmake)
-  set_tests_properties(Cli.StudyRegistrationWritesJsonTableAndFigure PROPERTIES TIMEOUT 300)
-  add_test(NAME Cli.BenchRegistrationRunsWithTheOpen3DAnchors
-           COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DNM=${CMAKE_NM}
-                   -P ${PROJECT_SOURCE_DIR}/tests/cli/bench_registration.cmake)
-  set_tests_properties(Cli.BenchRegistrationRunsWithTheOpen3DAnchors PROPERTIES TIMEOUT 300)
-  add_test(NAME Cli.BenchProximityPrintsTheJsonInterfaceAndTheTrace
-           COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/test_bench_proximity
-                   -P ${PROJECT_SOURCE_DIR}/tests/cli/bench_proximity.cmake)
-  set_tests_properties(Cli.BenchProximityPrintsTheJsonInterfaceAndTheTrace PROPERTIES TIMEOUT 300)
-  add_test(NAME Cli.BadInputGivesAClearErrorANonZeroExitAndLosesNothing
-           COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/hardening
-                   -P ${PROJECT_SOURCE_DIR}/tests/cli/hardening.cmake)
-  set_tests_properties(Cli.BadInputGivesAClearErrorANonZeroExitAndLosesNothing PROPERTIES TIMEOUT 300)
-  add_test(NAME Cli.AFailedWriteNeverReplacesAGoodFileAndExitsNonZero
-           COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/full_disk
-                   -P ${PROJECT_SOURCE_DIR}/tests/cli/full_disk.cmake)
-  set_tests_properties(Cli.AFailedWriteNeverReplacesAGoodFileAndExitsNonZero PROPERTIES TIMEOUT 300)
+  # CLI-level checks of the outputs the issues name (files, tables), on small inputs: each runs
+  # tests/cli/<script>.cmake with the frdac executable and a scratch directory (OUT).
+  function(frdac_cli_test name script out)
+    add_test(NAME ${name}
+             COMMAND ${CMAKE_COMMAND} -DFRDAC=$<TARGET_FILE:frdac> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/${out} ${ARGN}
+                     -P ${PROJECT_SOURCE_DIR}/tests/cli/${script}.cmake)
+    set_tests_properties(${name} PROPERTIES TIMEOUT 300)
+  endfunction()
+  frdac_cli_test(Cli.StudyRegistrationWritesJsonTableAndFigure study_registration test_study_registration)
+  frdac_cli_test(Cli.BenchRegistrationRunsWithTheOpen3DAnchors bench_registration test_bench_registration -DNM=${CMAKE_NM})
+  frdac_cli_test(Cli.BenchProximityPrintsTheJsonInterfaceAndTheTrace bench_proximity test_bench_proximity)
+  frdac_cli_test(Cli.BadInputGivesAClearErrorANonZeroExitAndLosesNothing hardening hardening)
+  frdac_cli_test(Cli.AFailedWriteNeverReplacesAGoodFileAndExitsNonZero full_disk full_disk)
 endif()
