@@ -14,6 +14,9 @@ option(FRDAC_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (CI)"       O
 option(FRDAC_WITH_ANCHORS     "Build comparison anchors (CGAL, FCL, Open3D registration)" ON)
 # libFuzzer binaries of the parsers (Clang only; fuzz/, scripts/fuzz). Their replay tests are built
 # with the tests whatever the compiler.
+# Python API (python/, docs/python.md): AUTO builds it when pybind11 and the Python headers are found.
+set(FRDAC_BUILD_PYTHON AUTO CACHE STRING "Build the Python module (AUTO, ON, OFF; needs pybind11-dev)")
+set_property(CACHE FRDAC_BUILD_PYTHON PROPERTY STRINGS AUTO ON OFF)
 option(FRDAC_BUILD_FUZZERS    "Build the libFuzzer targets of the parsers (needs Clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -116,6 +119,10 @@ if(FRDAC_BUILD_ROS STREQUAL "AUTO" OR FRDAC_BUILD_ROS)
   add_subdirectory(src/frdac/ros)
 endif()
 
+if(FRDAC_BUILD_PYTHON STREQUAL "AUTO" OR FRDAC_BUILD_PYTHON)
+  add_subdirectory(python)                # before tests/ so tests/python sees FRDAC_HAVE_PYTHON
+endif()
+
 if(FRDAC_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
@@ -129,6 +136,10 @@ endif()
 # ---------------------------------------------------------------------------
 # Package config so other CMake projects can find_package(frdac).
 install(EXPORT frdacTargets NAMESPACE frdac:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/frdac)
+get_property(FRDAC_EXPORT_OPEN3D GLOBAL PROPERTY FRDAC_EXPORT_OPEN3D)
+if(NOT FRDAC_EXPORT_OPEN3D)
+  set(FRDAC_EXPORT_OPEN3D OFF)
+endif()
 configure_package_config_file(cmake/frdacConfig.cmake.in
   ${PROJECT_BINARY_DIR}/frdacConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/frdac)

@@ -1,4 +1,5 @@
 #include "frdac/core/mesh_ops.hpp"
+#include "frdac/core/rng.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -7,6 +8,8 @@
 #include <cstdint>
 #include <cstring>
 #include <numeric>
+#include <random>
+#include <stdexcept>
 #include <unordered_map>
 
 namespace frdac {
@@ -464,6 +467,45 @@ PointCloud vertices_as_cloud(const TriangleMesh& mesh) {
   PointCloud c;
   c.points = mesh.vertices;
   if (mesh.vertex_normals.size() == mesh.vertices.size()) c.normals = mesh.vertex_normals;
+  return c;
+}
+
+PointCloud sample_surface(const TriangleMesh& mesh, std::size_t count, std::uint64_t seed) {
+  if (const std::string why = validate(mesh); !why.empty()) throw std::invalid_argument("sample_surface: " + why);
+  std::vector<double> cdf(mesh.triangles.size());
+  double total = 0.0;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const Tri& f = mesh.triangles[t];
+    const Vec3& a = mesh.vertices[static_cast<std::size_t>(f[0])];
+    total += 0.5 * (mesh.vertices[static_cast<std::size_t>(f[1])] - a)
+                       .cross(mesh.vertices[static_cast<std::size_t>(f[2])] - a)
+                       .norm();
+    cdf[t] = total;
+  }
+  if (!(total > 0.0) || !std::isfinite(total)) throw std::invalid_argument("sample_surface: the mesh has no area");
+  Rng rng(seed);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  PointCloud c;
+  c.points.reserve(count);
+  c.normals.reserve(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const double r = u01(rng) * total;
+    const auto t = static_cast<std::size_t>(std::min<std::ptrdiff_t>(
+        std::upper_bound(cdf.begin(), cdf.end(), r) - cdf.begin(), static_cast<std::ptrdiff_t>(cdf.size()) - 1));
+    const Tri& f = mesh.triangles[t];
+    const Vec3& a = mesh.vertices[static_cast<std::size_t>(f[0])];
+    const Vec3& b = mesh.vertices[static_cast<std::size_t>(f[1])];
+    const Vec3& d = mesh.vertices[static_cast<std::size_t>(f[2])];
+    double s1 = u01(rng), s2 = u01(rng);
+    if (s1 + s2 > 1.0) {  // fold the square onto the triangle: uniform barycentrics
+      s1 = 1.0 - s1;
+      s2 = 1.0 - s2;
+    }
+    c.points.push_back(a + s1 * (b - a) + s2 * (d - a));
+    const Vec3 n = (b - a).cross(d - a);
+    const double len = n.norm();
+    c.normals.push_back(len > 0.0 ? Vec3(n / len) : Vec3::UnitZ());
+  }
   return c;
 }
 

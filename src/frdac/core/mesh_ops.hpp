@@ -60,4 +60,10 @@ struct TopologyReport {
 /// Returns the mesh's vertices as a cloud (with normals if the mesh has them).
 [[nodiscard]] PointCloud vertices_as_cloud(const TriangleMesh& mesh);
 
+/// `count` points drawn uniformly on the surface (a triangle with probability proportional to its
+/// area, then uniform barycentrics), each with its face's unit normal. Deterministic in `seed`.
+/// Why: an STL/OBJ mesh registered as a cloud needs samples where the surface is, not where the
+/// mesher put vertices. Throws std::invalid_argument for an invalid mesh or a zero total area.
+[[nodiscard]] PointCloud sample_surface(const TriangleMesh& mesh, std::size_t count, std::uint64_t seed = 1);
+
 }  // namespace frdac

@@ -1,0 +1,233 @@
+#include "frdac/registration/pairwise.hpp"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "frdac/core/timer.hpp"
+#include "frdac/registration/features.hpp"
+#include "frdac/registration/spatial_grid.hpp"
+
+namespace frdac::registration {
+namespace {
+
+bool positive_or_zero(double x) { return std::isfinite(x) && x >= 0.0; }
+
+PointCloud downsampled(const PointCloud& in, double voxel) {
+  if (voxel <= 0.0) return in;
+  PointCloud out;
+  out.stamp = in.stamp;
+  const std::vector<int> keep = grid_subsample(in.points, voxel);
+  out.points.reserve(keep.size());
+  for (int i : keep) out.points.push_back(in.points[static_cast<std::size_t>(i)]);
+  if (in.has_normals()) {
+    out.normals.reserve(keep.size());
+    for (int i : keep) out.normals.push_back(in.normals[static_cast<std::size_t>(i)]);
+  }
+  return out;
+}
+
+TrackerConfig tracker_config(const PairwiseConfig& c) {
+  TrackerConfig t;
+  if (c.length_scale > 0.0) {  // the study's geometry, scaled to the user's
+    const double k = c.length_scale / kStudyLength;
+    for (FeatureConfig* f : {&t.model_features, &t.camera_features}) {
+      f->normal_radius *= k;
+      f->feature_radius *= k;
+      f->surface_spacing *= k;
+    }
+    t.solver.noise_bound *= k;
+    for (IcpConfig* icp : {&t.first_icp, &t.frame_icp}) {
+      icp->gate_start *= k;
+      icp->gate_end *= k;
+    }
+    t.affine_guard.gate *= k;
+    t.reuse_gate *= k;
+    t.reuse_inlier_bound *= k;
+    t.max_rms *= k;
+    t.coverage_gate *= k;
+  }
+  if (c.normal_radius > 0.0) t.model_features.normal_radius = t.camera_features.normal_radius = c.normal_radius;
+  if (c.fpfh_radius > 0.0) t.model_features.feature_radius = t.camera_features.feature_radius = c.fpfh_radius;
+  if (c.noise_bound > 0.0) t.solver.noise_bound = c.noise_bound;
+  t.solver.estimate_scale = c.scale;
+  t.solver.known_scale = 1.0;
+  t.solver.scale_min = c.scale_min;
+  t.solver.scale_max = c.scale_max;
+  t.solver.seed = c.seed;
+  t.match.seed = c.seed;
+  t.refine_affine = c.affine;
+  t.model_views = c.model_views;
+  t.camera_features.viewpoint = c.viewpoint;
+  t.first_icp.viewpoint = c.viewpoint;
+  t.frame_icp.viewpoint = c.viewpoint;
+  return t;
+}
+
+/// Fitness and RMSE of the map over the (downsampled) source against the target (feature mode).
+void score_against_target(PairwiseResult& out, const PointCloud& source, const PointCloud& target, double bound) {
+  SpatialGrid grid;
+  grid.build(target.points, bound);
+  std::size_t within = 0;
+  double sum2 = 0.0;
+  for (const Vec3& p : source.points) {
+    double d2 = 0.0;
+    if (grid.nearest(out.T_target_source * p, bound, &d2) >= 0) {
+      ++within;
+      sum2 += d2;
+    }
+  }
+  out.fitness = source.empty() ? 0.0 : static_cast<double>(within) / static_cast<double>(source.size());
+  out.rmse_m = within > 0 ? std::sqrt(sum2 / static_cast<double>(within)) : 0.0;
+}
+
+}  // namespace
+
+std::string validate(const PairwiseConfig& c) {
+  if (!positive_or_zero(c.voxel)) return "voxel must be finite and >= 0";
+  if (!positive_or_zero(c.normal_radius)) return "normal_radius must be finite and >= 0";
+  if (!positive_or_zero(c.fpfh_radius)) return "fpfh_radius must be finite and >= 0";
+  if (!positive_or_zero(c.noise_bound)) return "noise_bound must be finite and >= 0";
+  if (!(std::isfinite(c.scale_min) && std::isfinite(c.scale_max) && c.scale_min > 0.0 && c.scale_min <= c.scale_max))
+    return "the scale prior must satisfy 0 < scale_min <= scale_max (finite)";
+  if (!c.viewpoint.allFinite()) return "viewpoint must be finite";
+  if (!positive_or_zero(c.length_scale)) return "length_scale must be finite and >= 0";
+  if (c.model_views < 0 || c.model_views > 26) return "model_views must be in [0, 26]";
+  return {};
+}
+
+namespace {
+
+PairwiseResult register_correspondences(const std::vector<Vec3>& src, const std::vector<Vec3>& dst,
+                                        const PairwiseConfig& c, const Stopwatch& total) {
+  PairwiseResult out;
+  out.source_points = src.size();
+  out.target_points = dst.size();
+  out.correspondences = src.size();
+  if (src.size() != dst.size()) {
+    out.reason = "correspondence mode needs as many target points as source points (" + std::to_string(src.size()) +
+                 " vs " + std::to_string(dst.size()) + ")";
+    out.timing_ms.total = total.elapsed_ms();
+    return out;
+  }
+  RobustSolverConfig sc = tracker_config(c).solver;
+  const RegistrationResult r = solve_robust(src, dst, sc);
+  out.timing_ms.solve = r.timings.total_ms;
+  out.inliers = r.inliers.size();
+  out.max_clique = r.clique_size;
+  out.status = to_string(r.status);
+  out.reason = r.reason;
+  out.ok = r.ok();
+  if (out.ok) {
+    out.similarity = r.T_target_source;
+    out.T_target_source = r.T_target_source.affine();
+    std::size_t within = 0;
+    double sum2 = 0.0;
+    for (std::size_t i = 0; i < src.size(); ++i) {
+      const double d2 = (out.T_target_source * src[i] - dst[i]).squaredNorm();
+      if (d2 <= sc.noise_bound * sc.noise_bound) {
+        ++within;
+        sum2 += d2;
+      }
+    }
+    out.fitness = src.empty() ? 0.0 : static_cast<double>(within) / static_cast<double>(src.size());
+    out.rmse_m = within > 0 ? std::sqrt(sum2 / static_cast<double>(within)) : 0.0;
+  }
+  out.timing_ms.total = total.elapsed_ms();
+  return out;
+}
+
+}  // namespace
+
+PairwiseResult register_pair(const PointCloud& source_in, const PointCloud& target_in, const PairwiseConfig& config) {
+  if (const std::string why = validate(config); !why.empty()) throw std::invalid_argument("register: " + why);
+  Stopwatch total;
+  PairwiseResult out;
+  auto fail = [&](const std::string& status, const std::string& why) {
+    out.ok = false;
+    out.status = status;
+    out.reason = why;
+    out.timing_ms.total = total.elapsed_ms();
+    return out;
+  };
+  if (const std::string why = validate(source_in); !why.empty()) return fail("invalid_input", "source: " + why);
+  if (const std::string why = validate(target_in); !why.empty()) return fail("invalid_input", "target: " + why);
+  if (config.correspondences) return register_correspondences(source_in.points, target_in.points, config, total);
+  const PointCloud source = downsampled(source_in, config.voxel);
+  const PointCloud target = downsampled(target_in, config.voxel);
+  out.source_points = source.size();
+  out.target_points = target.size();
+  const TrackerConfig tcfg = tracker_config(config);
+  if (source.size() < tcfg.min_camera_points || target.size() < tcfg.min_camera_points)
+    return fail("invalid_input", "too few points after downsampling (source " + std::to_string(source.size()) +
+                                     ", target " + std::to_string(target.size()) + "; at least " +
+                                     std::to_string(tcfg.min_camera_points) + " each)");
+
+  RegistrationTracker tracker(source, tcfg);
+  if (!tracker.model_reason().empty()) return fail("invalid_input", "source: " + tracker.model_reason());
+  const TrackingResult r = tracker.update(target);
+  const FeatureSet& mf = tracker.model_features();
+  const FeatureSet& cf = tracker.last_camera_features();
+  out.timing_ms.normals = mf.normals_ms + cf.normals_ms;
+  out.timing_ms.fpfh = mf.fpfh_ms + cf.fpfh_ms;
+  out.timing_ms.matching = r.timings.match_ms;
+  const StageTimings& t = r.timings;
+  out.timing_ms.solve = t.scale_ms + t.graph_ms + t.clique_ms + t.rotation_ms + t.translation_ms + t.polish_ms;
+  out.timing_ms.refine = t.affine_ms;
+  out.correspondences = r.correspondences;
+  out.inliers = r.inliers;
+  out.icp_rms_m = r.icp_rms;
+  if (r.status == TrackStatus::Failed) return fail(to_string(r.detail), r.reason);
+
+  out.ok = true;
+  out.status = to_string(RegistrationStatus::Ok);
+  out.T_target_source = r.T_camera_model;
+  out.similarity = r.S_camera_model;
+  out.affine_applied = r.affine_applied;
+
+  score_against_target(out, source, target, tcfg.solver.noise_bound);
+  out.timing_ms.total = total.elapsed_ms();
+  return out;
+}
+
+std::string to_json(const PairwiseResult& r, const PairwiseConfig& c) {
+  nlohmann::json j;
+  j["ok"] = r.ok;
+  j["status"] = r.status;
+  j["reason"] = r.reason;
+  nlohmann::json T = nlohmann::json::array();
+  const Mat4 M = r.T_target_source.matrix();
+  for (int i = 0; i < 4; ++i) T.push_back({M(i, 0), M(i, 1), M(i, 2), M(i, 3)});
+  j["T_target_source"] = T;
+  j["scale"] = r.similarity.s;
+  const Eigen::Quaterniond q(r.similarity.R);
+  j["rotation_quat_wxyz"] = {q.w(), q.x(), q.y(), q.z()};
+  j["translation_m"] = {r.T_target_source.translation().x(), r.T_target_source.translation().y(),
+                        r.T_target_source.translation().z()};
+  j["affine_applied"] = r.affine_applied;
+  j["source_points"] = r.source_points;
+  j["target_points"] = r.target_points;
+  j["correspondences"] = r.correspondences;
+  j["inliers"] = r.inliers;
+  j["max_clique"] = r.max_clique;
+  j["fitness"] = r.fitness;
+  j["rmse_m"] = r.rmse_m;
+  j["icp_rms_m"] = r.icp_rms_m;
+  j["timing_ms"] = {{"normals", r.timing_ms.normals}, {"fpfh", r.timing_ms.fpfh},   {"matching", r.timing_ms.matching},
+                    {"solve", r.timing_ms.solve},     {"refine", r.timing_ms.refine}, {"total", r.timing_ms.total}};
+  const TrackerConfig t = tracker_config(c);
+  j["parameters"] = {{"mode", c.correspondences ? "correspondences" : "features"},
+                     {"scale", c.scale},
+                     {"affine", c.affine},
+                     {"voxel_m", c.voxel},
+                     {"normal_radius_m", t.camera_features.normal_radius},
+                     {"fpfh_radius_m", t.camera_features.feature_radius},
+                     {"noise_bound_m", t.solver.noise_bound},
+                     {"scale_min", c.scale_min},
+                     {"scale_max", c.scale_max},
+                     {"length_scale_m", c.length_scale > 0.0 ? c.length_scale : kStudyLength},
+                     {"model_views", c.model_views},
+                     {"seed", c.seed}};
+  return j.dump();
+}
+
+}  // namespace frdac::registration
