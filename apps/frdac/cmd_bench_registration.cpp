@@ -61,36 +61,6 @@ double mean(const std::vector<double>& v) {
 }
 double maxv(const std::vector<double>& v) { return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end()); }
 
-/// Area-weighted random surface samples of a mesh with interpolated vertex normals (seeded).
-PointCloud sample_mesh(const TriangleMesh& m, std::size_t n, std::uint64_t seed) {
-  std::vector<double> cum(m.triangles.size());
-  double a = 0;
-  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
-    const auto& t = m.triangles[f];
-    a += 0.5 * (m.vertices[static_cast<std::size_t>(t[1])] - m.vertices[static_cast<std::size_t>(t[0])])
-                   .cross(m.vertices[static_cast<std::size_t>(t[2])] - m.vertices[static_cast<std::size_t>(t[0])])
-                   .norm();
-    cum[f] = a;
-  }
-  const std::vector<Vec3> vn = m.vertex_normals.size() == m.vertices.size() ? m.vertex_normals : area_weighted_vertex_normals(m);
-  Rng rng(seed);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  PointCloud pc;
-  pc.points.reserve(n);
-  pc.normals.reserve(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const double r = U(rng) * a;
-    const std::size_t f = static_cast<std::size_t>(std::lower_bound(cum.begin(), cum.end(), r) - cum.begin());
-    const auto& t = m.triangles[std::min(f, cum.size() - 1)];
-    double u = U(rng), v = U(rng);
-    if (u + v > 1) u = 1 - u, v = 1 - v;
-    const auto i0 = static_cast<std::size_t>(t[0]), i1 = static_cast<std::size_t>(t[1]), i2 = static_cast<std::size_t>(t[2]);
-    pc.points.push_back((1 - u - v) * m.vertices[i0] + u * m.vertices[i1] + v * m.vertices[i2]);
-    pc.normals.push_back(((1 - u - v) * vn[i0] + u * vn[i1] + v * vn[i2]).normalized());
-  }
-  return pc;
-}
-
 double vertex_error_mm(const Affine3& A, const std::vector<Vec3>& rest, const std::vector<Vec3>& gt) {
   double s = 0;
   for (std::size_t i = 0; i < rest.size(); ++i) s += (A * rest[i] - gt[i]).norm();
@@ -131,7 +101,7 @@ void run(const Options& o) {
   const std::vector<Vec3>& rest = mesh.vertices;
 
   // Model cloud (model frame = phantom frame W at rest).
-  const PointCloud model = sample_mesh(mesh, o.model_points, derive_seed(o.seed, 1));
+  const PointCloud model = sample_surface(mesh, o.model_points, derive_seed(o.seed, 1));
 
   // Camera pose: the default scene's camera, perturbed by a seeded small motion about the ROI.
   const sim::SceneConfig scene = sim::SceneConfig::default_scene();

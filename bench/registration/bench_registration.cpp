@@ -4,7 +4,9 @@
 #include <numeric>
 #include <random>
 
+#include "../../tests/registration/bunny_problem.hpp"
 #include "../../tests/registration/synthetic.hpp"
+#include "frdac/registration/pairwise.hpp"
 #include "frdac/registration/features.hpp"
 #include "frdac/registration/max_clique.hpp"
 #include "frdac/registration/robust_solver.hpp"
@@ -46,6 +48,38 @@ void BM_SolveRobust(benchmark::State& st) {
   }
   st.counters["inliers"] = static_cast<double>(inl);
 }
+/// TEASER++'s bunny protocol (tests/registration/bunny_problem.hpp): 1,000 correspondences, the
+/// correspondence mode of `frdac register` (robust solve only). Args: outliers %, scale on/off.
+/// Skips without the data (FRDAC_SHARED_DATA_DIR).
+void BM_BunnyCorrespondences(benchmark::State& st) {
+  const std::vector<Vec3>* b = testing::bunny_points(FRDAC_SHARED_DATA_DIR);
+  if (!b) {
+    st.SkipWithError("no bunny data in FRDAC_SHARED_DATA_DIR");
+    return;
+  }
+  const testing::BunnyProblem p =
+      testing::make_bunny_problem(*b, {static_cast<double>(st.range(0)) / 100.0, st.range(1) != 0, 1});
+  const registration::PairwiseConfig c = testing::bunny_config(p, st.range(1) != 0);
+  PointCloud a, d;
+  a.points = p.src;
+  d.points = p.dst;
+  std::size_t inl = 0;
+  double rot = 0.0;
+  for (auto _ : st) {
+    const auto r = registration::register_pair(a, d, c);
+    inl = r.inliers;
+    rot = rotation_angle(r.similarity.R * p.truth.R.transpose()) * 180.0 / 3.141592653589793;
+    benchmark::DoNotOptimize(r.T_target_source);
+  }
+  st.counters["inliers"] = static_cast<double>(inl);
+  st.counters["rot_err_deg"] = rot;
+}
+BENCHMARK(BM_BunnyCorrespondences)
+    ->ArgsProduct({{50, 90, 95}, {1}})
+    ->Args({95, 0})
+    ->Args({99, 0})
+    ->Unit(benchmark::kMillisecond);
+
 BENCHMARK(BM_SolveRobust)
     ->ArgsProduct({{100, 300, 1000}, {50, 95, 99}, {0, 1}})
     ->Unit(benchmark::kMillisecond);

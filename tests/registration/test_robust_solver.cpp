@@ -117,6 +117,56 @@ TEST(RobustSolver, PriorExcludingTheTrueScaleIsInvalidNotWrong) {
   EXPECT_FALSE(r.reason.empty());
 }
 
+TEST(ConsensusPeaks, FindsANarrowSpikeOnABroadBackground) {
+  // 20,000 broad background intervals whose centres are log-normal around 1 (as the ratios of
+  // random point pairs' distances: smooth, no steps), and 300 intervals around 1.7: the raw
+  // consensus is highest in the background's bulk near 1, the peak over the background is the spike.
+  Rng rng(5);
+  std::normal_distribution<double> u(0.0, 0.5);
+  std::uniform_real_distribution<double> w(0.02, 0.1), e(-0.01, 0.01);
+  std::vector<double> x, hw;
+  for (int k = 0; k < 20000; ++k) {
+    x.push_back(std::exp(u(rng)));
+    hw.push_back(w(rng) * x.back());
+  }
+  for (int k = 0; k < 300; ++k) {
+    x.push_back(1.7 * (1.0 + e(rng)));
+    hw.push_back(0.03 * 1.7);
+  }
+  const std::vector<double> peaks = consensus_peaks(x, hw, 0.25, 4.0, 3, 0.0025, 0.03, 0.24);
+  ASSERT_FALSE(peaks.empty());
+  EXPECT_NEAR(peaks.front(), 1.7, 0.02);
+  EXPECT_LE(peaks.size(), 3u);
+  EXPECT_TRUE(consensus_peaks({}, {}, 0.25, 4.0, 3).empty());
+  EXPECT_TRUE(consensus_peaks(x, hw, 0.25, 4.0, 0).empty());
+  EXPECT_TRUE(consensus_peaks(x, hw, -1.0, 4.0, 3).empty());  // the log grid needs lo > 0
+}
+
+TEST(RobustSolver, ScaleHypothesesDoNotChangeAnEasyProblem) {
+  std::vector<Vec3> a, b;
+  Similarity3 T;
+  T.s = 1.3;
+  T.R = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  T.t = Vec3(0.1, -0.2, 0.3);
+  Rng rng(9);
+  std::uniform_real_distribution<double> u(-0.1, 0.1);
+  for (int i = 0; i < 200; ++i) {
+    a.emplace_back(u(rng), u(rng), u(rng));
+    b.push_back(T * a.back());
+  }
+  for (int i = 0; i < 100; ++i) b[static_cast<std::size_t>(i)] = Vec3(u(rng), u(rng), u(rng)) * 3.0;  // 50 %
+  RobustSolverConfig with, without;
+  with.noise_bound = without.noise_bound = 0.001;
+  with.scale_min = without.scale_min = 0.5;
+  with.scale_max = without.scale_max = 2.0;
+  without.scale_hypotheses = 0;
+  const RegistrationResult r1 = solve_robust(a, b, with), r0 = solve_robust(a, b, without);
+  ASSERT_TRUE(r1.ok() && r0.ok());
+  EXPECT_EQ(r1.inliers, r0.inliers);
+  EXPECT_EQ(r1.T_target_source.s, r0.T_target_source.s);  // the vote's clique is the largest: kept
+  EXPECT_NEAR(r1.scale, 1.3, 1e-9);
+}
+
 TEST(ScalarTls, HandCases) {
   // Single measurement.
   {

@@ -472,39 +472,36 @@ PointCloud vertices_as_cloud(const TriangleMesh& mesh) {
 
 PointCloud sample_surface(const TriangleMesh& mesh, std::size_t count, std::uint64_t seed) {
   if (const std::string why = validate(mesh); !why.empty()) throw std::invalid_argument("sample_surface: " + why);
-  std::vector<double> cdf(mesh.triangles.size());
+  const std::vector<Vec3>& V = mesh.vertices;
+  std::vector<double> cum(mesh.triangles.size());
   double total = 0.0;
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const Tri& f = mesh.triangles[t];
-    const Vec3& a = mesh.vertices[static_cast<std::size_t>(f[0])];
-    total += 0.5 * (mesh.vertices[static_cast<std::size_t>(f[1])] - a)
-                       .cross(mesh.vertices[static_cast<std::size_t>(f[2])] - a)
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Tri& t = mesh.triangles[f];
+    total += 0.5 * (V[static_cast<std::size_t>(t[1])] - V[static_cast<std::size_t>(t[0])])
+                       .cross(V[static_cast<std::size_t>(t[2])] - V[static_cast<std::size_t>(t[0])])
                        .norm();
-    cdf[t] = total;
+    cum[f] = total;
   }
   if (!(total > 0.0) || !std::isfinite(total)) throw std::invalid_argument("sample_surface: the mesh has no area");
+  const std::vector<Vec3> vn =
+      mesh.vertex_normals.size() == V.size() ? mesh.vertex_normals : area_weighted_vertex_normals(mesh);
   Rng rng(seed);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
   PointCloud c;
   c.points.reserve(count);
   c.normals.reserve(count);
-  for (std::size_t i = 0; i < count; ++i) {
-    const double r = u01(rng) * total;
-    const auto t = static_cast<std::size_t>(std::min<std::ptrdiff_t>(
-        std::upper_bound(cdf.begin(), cdf.end(), r) - cdf.begin(), static_cast<std::ptrdiff_t>(cdf.size()) - 1));
-    const Tri& f = mesh.triangles[t];
-    const Vec3& a = mesh.vertices[static_cast<std::size_t>(f[0])];
-    const Vec3& b = mesh.vertices[static_cast<std::size_t>(f[1])];
-    const Vec3& d = mesh.vertices[static_cast<std::size_t>(f[2])];
-    double s1 = u01(rng), s2 = u01(rng);
-    if (s1 + s2 > 1.0) {  // fold the square onto the triangle: uniform barycentrics
-      s1 = 1.0 - s1;
-      s2 = 1.0 - s2;
+  for (std::size_t k = 0; k < count; ++k) {
+    const double r = U(rng) * total;
+    const auto f = static_cast<std::size_t>(std::lower_bound(cum.begin(), cum.end(), r) - cum.begin());
+    const Tri& t = mesh.triangles[std::min(f, cum.size() - 1)];
+    double u = U(rng), v = U(rng);
+    if (u + v > 1.0) {  // fold the square onto the triangle: uniform barycentrics
+      u = 1.0 - u;
+      v = 1.0 - v;
     }
-    c.points.push_back(a + s1 * (b - a) + s2 * (d - a));
-    const Vec3 n = (b - a).cross(d - a);
-    const double len = n.norm();
-    c.normals.push_back(len > 0.0 ? Vec3(n / len) : Vec3::UnitZ());
+    const auto i0 = static_cast<std::size_t>(t[0]), i1 = static_cast<std::size_t>(t[1]), i2 = static_cast<std::size_t>(t[2]);
+    c.points.push_back((1 - u - v) * V[i0] + u * V[i1] + v * V[i2]);
+    c.normals.push_back(((1 - u - v) * vn[i0] + u * vn[i1] + v * vn[i2]).normalized());
   }
   return c;
 }

@@ -61,7 +61,8 @@ struct TopologyReport {
 [[nodiscard]] PointCloud vertices_as_cloud(const TriangleMesh& mesh);
 
 /// `count` points drawn uniformly on the surface (a triangle with probability proportional to its
-/// area, then uniform barycentrics), each with its face's unit normal. Deterministic in `seed`.
+/// area, then uniform barycentrics), each with the vertex normals interpolated at it (area-weighted
+/// vertex normals when the mesh has none), unit. Deterministic in `seed`.
 /// Why: an STL/OBJ mesh registered as a cloud needs samples where the surface is, not where the
 /// mesher put vertices. Throws std::invalid_argument for an invalid mesh or a zero total area.
 [[nodiscard]] PointCloud sample_surface(const TriangleMesh& mesh, std::size_t count, std::uint64_t seed = 1);

@@ -19,8 +19,10 @@ int run_process(const std::vector<std::string>& argv, const std::string& log) {
   posix_spawn_file_actions_t fa;
   if (posix_spawn_file_actions_init(&fa) != 0) return -1;
   bool ok = true;
+  // No O_CLOEXEC on the log: the action opens it as the child's fd 1, which must survive the exec
+  // (with it, the child's stdout was closed and only its stderr reached the log).
   if (!log.empty())
-    ok = posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644) == 0 &&
+    ok = posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644) == 0 &&
          posix_spawn_file_actions_adddup2(&fa, 1, 2) == 0;
   else
     ok = posix_spawn_file_actions_adddup2(&fa, 2, 1) == 0;

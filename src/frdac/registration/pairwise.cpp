@@ -112,6 +112,7 @@ PairwiseResult register_correspondences(const std::vector<Vec3>& src, const std:
   RobustSolverConfig sc = tracker_config(c).solver;
   const RegistrationResult r = solve_robust(src, dst, sc);
   out.timing_ms.solve = r.timings.total_ms;
+  out.timing_ms.solver = r.timings;
   out.inliers = r.inliers.size();
   out.max_clique = r.clique_size;
   out.status = to_string(r.status);
@@ -172,6 +173,7 @@ PairwiseResult register_pair(const PointCloud& source_in, const PointCloud& targ
   out.timing_ms.matching = r.timings.match_ms;
   const StageTimings& t = r.timings;
   out.timing_ms.solve = t.scale_ms + t.graph_ms + t.clique_ms + t.rotation_ms + t.translation_ms + t.polish_ms;
+  out.timing_ms.solver = t;
   out.timing_ms.refine = t.affine_ms;
   out.correspondences = r.correspondences;
   out.inliers = r.inliers;
@@ -214,6 +216,10 @@ std::string to_json(const PairwiseResult& r, const PairwiseConfig& c) {
   j["icp_rms_m"] = r.icp_rms_m;
   j["timing_ms"] = {{"normals", r.timing_ms.normals}, {"fpfh", r.timing_ms.fpfh},   {"matching", r.timing_ms.matching},
                     {"solve", r.timing_ms.solve},     {"refine", r.timing_ms.refine}, {"total", r.timing_ms.total}};
+  const StageTimings& st = r.timing_ms.solver;
+  j["timing_ms"]["solve_stages"] = {{"scale", st.scale_ms},         {"graph", st.graph_ms},
+                                    {"clique", st.clique_ms},       {"rotation", st.rotation_ms},
+                                    {"translation", st.translation_ms}, {"polish", st.polish_ms}};
   const TrackerConfig t = tracker_config(c);
   j["parameters"] = {{"mode", c.correspondences ? "correspondences" : "features"},
                      {"scale", c.scale},

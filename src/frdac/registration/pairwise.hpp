@@ -62,11 +62,12 @@ struct PairwiseTimings {  ///< [ms], wall time
   double solve = 0.0;     ///< robust solve (scale, graph, clique, rotation, translation, polish)
   double refine = 0.0;    ///< dense ICP and the affine refinement
   double total = 0.0;
+  StageTimings solver;    ///< the robust solve's stages (scale, graph, clique, rotation, translation, polish)
 };
 
 struct PairwiseResult {
   bool ok = false;
-  std::string status = "InvalidInput";  ///< RegistrationStatus name (to_string)
+  std::string status = "invalid_input";  ///< RegistrationStatus name (to_string)
   std::string reason;                   ///< empty when ok
   Affine3 T_target_source = Affine3::Identity();  ///< the final map (affine when applied, else the similarity)
   Similarity3 similarity;               ///< the similarity part

@@ -95,6 +95,75 @@ ScalarTlsResult scalar_tls(const std::vector<double>& x, const std::vector<doubl
 }
 
 // ------------------------------------------------------------------------------------------------
+std::vector<double> consensus_peaks(const std::vector<double>& x, const std::vector<double>& hw, double lo, double hi,
+                                    std::size_t count, double log_step, double core, double background) {
+  std::vector<double> out;
+  if (count == 0 || x.empty() || hw.size() != x.size() || !(lo > 0.0) || !(hi > lo) || !(log_step > 0.0)) return out;
+  const double l0 = std::log(lo);
+  const auto bins = static_cast<std::size_t>(std::ceil((std::log(hi) - l0) / log_step)) + 1;
+  if (bins > 1'000'000) return out;
+  std::vector<double> diff(bins + 1, 0.0);
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    const double a = std::max(x[k] - hw[k], lo), b = std::min(x[k] + hw[k], hi);
+    if (!(b >= a) || !(hw[k] > 0.0)) continue;
+    const auto i0 = static_cast<std::size_t>(std::max(0.0, std::ceil((std::log(a) - l0) / log_step)));
+    const auto i1 = static_cast<std::size_t>(std::max(0.0, std::floor((std::log(b) - l0) / log_step)));
+    if (i0 > i1 || i0 >= bins) continue;
+    diff[i0] += 1.0;
+    diff[std::min(i1 + 1, bins)] -= 1.0;
+  }
+  std::vector<double> c(bins), prefix(bins + 1, 0.0);
+  double run = 0.0;
+  for (std::size_t i = 0; i < bins; ++i) {
+    run += diff[i];
+    c[i] = run;
+    prefix[i + 1] = prefix[i] + run;
+  }
+  const auto nc = static_cast<std::ptrdiff_t>(std::ceil(core / log_step));
+  const auto nb = static_cast<std::ptrdiff_t>(std::ceil(background / log_step));
+  const auto nbins = static_cast<std::ptrdiff_t>(bins);
+  auto sum = [&](std::ptrdiff_t a, std::ptrdiff_t b) {  // sum of c over [a, b], clamped
+    a = std::max<std::ptrdiff_t>(a, 0);
+    b = std::min<std::ptrdiff_t>(b, nbins - 1);
+    return b < a ? 0.0 : prefix[static_cast<std::size_t>(b + 1)] - prefix[static_cast<std::size_t>(a)];
+  };
+  auto width = [&](std::ptrdiff_t a, std::ptrdiff_t b) {
+    return static_cast<double>(std::max<std::ptrdiff_t>(0, std::min(b, nbins - 1) - std::max<std::ptrdiff_t>(a, 0) + 1));
+  };
+  std::vector<double> score(bins);
+  for (std::ptrdiff_t i = 0; i < nbins; ++i) {
+    const double n = width(i - nb, i - nc - 1) + width(i + nc + 1, i + nb);
+    const double bg = n > 0.0 ? (sum(i - nb, i - nc - 1) + sum(i + nc + 1, i + nb)) / n : 0.0;
+    score[static_cast<std::size_t>(i)] = c[static_cast<std::size_t>(i)] - bg;
+  }
+  std::vector<std::ptrdiff_t> peaks;
+  for (std::ptrdiff_t i = 0; i < nbins; ++i) {
+    const double v = score[static_cast<std::size_t>(i)];
+    if (!(v > 0.0)) continue;
+    bool is_max = true;
+    for (std::ptrdiff_t j = std::max<std::ptrdiff_t>(0, i - nc); j <= std::min(nbins - 1, i + nc) && is_max; ++j)
+      if (score[static_cast<std::size_t>(j)] > v || (score[static_cast<std::size_t>(j)] == v && j < i)) is_max = false;
+    if (is_max) peaks.push_back(i);
+  }
+  std::stable_sort(peaks.begin(), peaks.end(), [&](std::ptrdiff_t a, std::ptrdiff_t b) {
+    return score[static_cast<std::size_t>(a)] > score[static_cast<std::size_t>(b)];
+  });
+  if (peaks.size() > count) peaks.resize(count);
+  for (std::ptrdiff_t i : peaks) {
+    const double v = std::exp(l0 + static_cast<double>(i) * log_step);
+    double s0 = 0.0, s1 = 0.0;
+    for (std::size_t k = 0; k < x.size(); ++k)
+      if (hw[k] > 0.0 && std::abs(x[k] - v) <= hw[k]) {
+        const double w = 1.0 / (hw[k] * hw[k]);
+        s0 += w;
+        s1 += w * x[k];
+      }
+    out.push_back(s0 > 0.0 && s1 / s0 >= lo && s1 / s0 <= hi ? s1 / s0 : v);
+  }
+  return out;
+}
+
+// ------------------------------------------------------------------------------------------------
 namespace {
 
 Mat3 weighted_rotation(const std::vector<Vec3>& a, const std::vector<Vec3>& b, const std::vector<double>& w) {
@@ -277,6 +346,7 @@ RegistrationResult solve_robust(const std::vector<Vec3>& src, const std::vector<
   // --- 1. scale ---
   Stopwatch sw;
   double s_hat = cfg.estimate_scale ? 1.0 : cfg.known_scale;
+  std::vector<double> alternatives;  // other scales to judge by their max clique
   if (cfg.estimate_scale) {
     const std::size_t M = N * (N - 1) / 2;
     std::vector<double> x, hw;
@@ -309,6 +379,25 @@ RegistrationResult solve_robust(const std::vector<Vec3>& src, const std::vector<
     res.timings.scale_ms = sw.elapsed_ms();
     if (!r.valid) return fail(RegistrationStatus::ScaleOutOfPrior, "no consistent pair scale inside the prior interval");
     s_hat = r.estimate;
+    if (cfg.use_clique && cfg.scale_hypotheses > 0 && cfg.scale_min > 0.0) {
+      // The peak width follows the pairs' relative half-widths (their median, in log units): a
+      // wide inlier plateau needs a wide core and background window, a sharp one a narrow one.
+      std::vector<double> rel;
+      rel.reserve(x.size());
+      for (std::size_t k = 0; k < x.size(); ++k)
+        if (x[k] > 0.0) rel.push_back(hw[k] / x[k]);
+      double core = 0.0125;
+      if (!rel.empty()) {
+        std::nth_element(rel.begin(), rel.begin() + static_cast<std::ptrdiff_t>(rel.size() / 2), rel.end());
+        core = std::clamp(rel[rel.size() / 2], 0.0125, 0.1);
+      }
+      // Peaks within the TLS estimate's own window are the same hypothesis.
+      for (double c : consensus_peaks(x, hw, cfg.scale_min, cfg.scale_max, cfg.scale_hypotheses + 1, 0.0025, core,
+                                      8.0 * core))
+        if (std::abs(std::log(c / s_hat)) > core) alternatives.push_back(c);
+      if (alternatives.size() > cfg.scale_hypotheses) alternatives.resize(cfg.scale_hypotheses);
+    }
+    res.timings.scale_ms = sw.elapsed_ms();
   }
   res.voted_scale = s_hat;
 
@@ -316,19 +405,31 @@ RegistrationResult solve_robust(const std::vector<Vec3>& src, const std::vector<
   sw.reset();
   std::vector<int> clique;
   if (cfg.use_clique) {
-    BitGraph g(N);
-    for (std::size_t i = 0; i < N; ++i)
-      for (std::size_t j = i + 1; j < N; ++j) {
-        const double la = (src[j] - src[i]).norm();
-        const double lb = (dst[j] - dst[i]).norm();
-        if (std::abs(lb - s_hat * la) <= pair_bound) g.add_edge(i, j);
+    auto clique_at = [&](double scale) {
+      Stopwatch gw;
+      BitGraph g(N);
+      for (std::size_t i = 0; i < N; ++i)
+        for (std::size_t j = i + 1; j < N; ++j) {
+          const double la = (src[j] - src[i]).norm();
+          const double lb = (dst[j] - dst[i]).norm();
+          if (std::abs(lb - scale * la) <= pair_bound) g.add_edge(i, j);
+        }
+      res.timings.graph_ms += gw.elapsed_ms();
+      Stopwatch cw;
+      CliqueResult cr = max_clique(g, cfg.clique);
+      res.timings.clique_ms += cw.elapsed_ms();
+      return cr;
+    };
+    CliqueResult best = clique_at(s_hat);
+    for (double c : alternatives) {
+      CliqueResult cr = clique_at(c);
+      if (cr.vertices.size() > best.vertices.size()) {
+        best = std::move(cr);
+        s_hat = c;
       }
-    res.timings.graph_ms = sw.elapsed_ms();
-    sw.reset();
-    const CliqueResult cr = max_clique(g, cfg.clique);
-    res.timings.clique_ms = sw.elapsed_ms();
-    clique = cr.vertices;
-    res.clique_optimal = cr.optimal;
+    }
+    clique = std::move(best.vertices);
+    res.clique_optimal = best.optimal;
   } else {
     clique.resize(N);
     std::iota(clique.begin(), clique.end(), 0);

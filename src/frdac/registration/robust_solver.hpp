@@ -64,6 +64,12 @@ struct RobustSolverConfig {
   double scale_min = 0.8;       ///< prior interval of the scale (unknown-scale mode)
   double scale_max = 1.25;
   std::size_t max_scale_pairs = 200'000; ///< vote on a seeded random subset of the pairs above this
+  /// Other scales tried besides the TLS vote: the strongest local peaks of the pair-scale consensus
+  /// over its smooth background (`scale_hypotheses`), each judged by the size of its max clique;
+  /// the TLS vote is kept unless another clique is strictly larger. Why: with >= 90 % outliers the
+  /// outlier pairs' broad scale distribution outvotes the inliers' narrow spike (the vote alone then
+  /// fails on the bunny at 95 %), but a wrong scale has no large mutually consistent set.
+  std::size_t scale_hypotheses = 4;   ///< 0 = the TLS vote alone
   CliqueConfig clique{};
   bool use_clique = true;       ///< false: all correspondences go to rotation (TEASER "NONE")
   double gnc_factor = 1.4;
@@ -112,6 +118,16 @@ struct ScalarTlsResult {
 };
 [[nodiscard]] ScalarTlsResult scalar_tls(const std::vector<double>& x, const std::vector<double>& half_width,
                                          double cbar2 = 1.0, double lo = -1e300, double hi = 1e300);
+
+/// Candidate values of a 1-D consensus with a smooth background: the consensus count C(v) (intervals
+/// [x_k - h_k, x_k + h_k] covering v) on a log-spaced grid of step `log_step` over [lo, hi] (lo > 0),
+/// minus its mean over a window of +-`background` (log units) around v, excluding +-`core` (a
+/// smooth background is assumed: the outliers' pair ratios have no steps inside the prior); the
+/// `count` highest local maxima at least `core` apart, each refined to the precision-weighted mean
+/// of the intervals covering it. Best first; empty when nothing is covered. O(K + bins).
+[[nodiscard]] std::vector<double> consensus_peaks(const std::vector<double>& x, const std::vector<double>& half_width,
+                                                  double lo, double hi, std::size_t count, double log_step = 0.0025,
+                                                  double core = 0.0125, double background = 0.1);
 
 /// GNC-TLS rotation: R minimising sum_k min(|b_k - R a_k|^2 / delta^2, 1) (no centring; the inputs
 /// are translation-invariant measurements). Weights >= 0.5 at the end are the inliers.

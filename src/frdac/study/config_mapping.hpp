@@ -18,6 +18,12 @@ namespace frdac::study::mapping {
 [[nodiscard]] sim::TrajectoryConfig trajectory_config(const experiment::StudyConfig& c, const experiment::ScenarioConfig& s);
 [[nodiscard]] pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c,
                                                        const experiment::ScenarioConfig& s, experiment::Method m);
+/// The tracker of our method's pipeline (pipeline_config(...).registration; it does not depend on
+/// the scenario). `frdac track` uses it, so a recorded sequence is tracked exactly as in the study.
+[[nodiscard]] registration::TrackerConfig tracker_config(const experiment::StudyConfig& c);
+/// The registration model cloud of a tissue mesh: its vertices with normals (area-weighted when the
+/// mesh has none), `registration.n_s` of them spread over the surface by farthest-point sampling.
+[[nodiscard]] PointCloud model_cloud(const experiment::StudyConfig& c, const TriangleMesh& mesh);
 [[nodiscard]] phantom::DeformationConfig deformation_config(const experiment::StudyConfig& c,
                                                             const experiment::ScenarioConfig& s,
                                                             const TriangleMesh& rest);

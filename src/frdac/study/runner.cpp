@@ -185,6 +185,17 @@ phantom::DeformationConfig deformation_config(const experiment::StudyConfig& c, 
   return d;
 }
 
+registration::TrackerConfig tracker_config(const experiment::StudyConfig& c) {
+  const experiment::ScenarioConfig s = c.scenarios.empty() ? experiment::ScenarioConfig{} : c.scenarios.front();
+  return pipeline_config(c, s, Method::Ours).registration;
+}
+
+PointCloud model_cloud(const experiment::StudyConfig& c, const TriangleMesh& mesh) {
+  PointCloud all = vertices_as_cloud(mesh);
+  if (all.normals.size() != all.points.size()) all.normals = area_weighted_vertex_normals(mesh);
+  return downsample_farthest(all, static_cast<std::size_t>(c.registration.n_s));
+}
+
 }  // namespace mapping
 
 namespace {
@@ -239,8 +250,7 @@ StudyAssets prepare_assets(const experiment::StudyConfig& config, const Progress
   if (auto r = validate(a.phantom); !r.empty()) throw std::runtime_error("phantom: " + r);
   a.phantom_ms = sw.elapsed_ms();
   // Registration model cloud: N_s vertices spread uniformly over the surface (farthest point).
-  const PointCloud all = vertices_as_cloud(a.phantom);
-  a.model_cloud = downsample_farthest(all, static_cast<std::size_t>(config.registration.n_s));
+  a.model_cloud = mapping::model_cloud(config, a.phantom);
   int k = 0;
   for (auto* setup : {&a.ref1, &a.ref2}) {
     ++k;
