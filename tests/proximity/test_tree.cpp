@@ -297,7 +297,7 @@ TEST(SphereTree, D13RefitGroupsPartitionTheTree) {
   }
   SphereTreeConfig bad;
   bad.group_triangles = 4;
-  EXPECT_THROW(build_sphere_topology(mesh.vertices, mesh.triangles, bad), std::invalid_argument);
+  EXPECT_THROW((void)build_sphere_topology(mesh.vertices, mesh.triangles, bad), std::invalid_argument);
 }
 
 TEST(SphereTree, D14LazyEntriesEqualTheEagerRefit) {
