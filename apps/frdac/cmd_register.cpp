@@ -122,9 +122,6 @@ void add(frdac::cli::Parents& p) {
     cfg.voxel = o->correspondences || o->voxel == 0.0 ? 0.0 : unit_length;
     cfg.length_scale = unit_length > 0.0 ? unit_length : 0.0;
     if (o->correspondences && !(o->noise_bound > 0.0)) fail("--correspondences needs --noise-bound (> 0)");
-    if (o->correspondences && source.size() != target.size())
-      fail("--correspondences needs as many target points as source points (" + std::to_string(source.size()) +
-           " vs " + std::to_string(target.size()) + ")");
     if (const std::string why = registration::validate(cfg); !why.empty()) fail(why);
     if (voxel_auto && !o->correspondences)
       cli::progress(fmt::format("register: voxel {:g} m (the target's diagonal {:g} m / 100)", unit_length, diagonal));

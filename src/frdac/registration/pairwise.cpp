@@ -3,6 +3,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "frdac/core/downsample.hpp"
 #include "frdac/core/timer.hpp"
 #include "frdac/registration/features.hpp"
 #include "frdac/registration/spatial_grid.hpp"
@@ -14,16 +15,8 @@ bool positive_or_zero(double x) { return std::isfinite(x) && x >= 0.0; }
 
 PointCloud downsampled(const PointCloud& in, double voxel) {
   if (voxel <= 0.0) return in;
-  PointCloud out;
-  out.stamp = in.stamp;
   const std::vector<int> keep = grid_subsample(in.points, voxel);
-  out.points.reserve(keep.size());
-  for (int i : keep) out.points.push_back(in.points[static_cast<std::size_t>(i)]);
-  if (in.has_normals()) {
-    out.normals.reserve(keep.size());
-    for (int i : keep) out.normals.push_back(in.normals[static_cast<std::size_t>(i)]);
-  }
-  return out;
+  return select(in, std::vector<std::size_t>(keep.begin(), keep.end()));  // normals follow
 }
 
 TrackerConfig tracker_config(const PairwiseConfig& c) {
