@@ -33,6 +33,8 @@ scenarios:
     d_n_m: 0.01           # [m] circle offset along its plane normal, away from the phantom [paper: 1 cm]
     n_full: 72            # points on the reference circle [paper]
     epsilon_m: 0.008      # [m] target index advances when |P_tar - P_tip| < epsilon [paper: 8 mm static]
+    reach_when_blocked: true  # also reached behind an engaged constraint once within epsilon across its normal:
+                              # Ref1 lies 10 mm off the tissue, inside the engaged distance d_safe + give + m(t) [R]
     runs: 0               # runs per method; 0 = runs_per_level [paper: one trial per method, tested across its
                           # ticks; here per-run means, since the ticks of one trial are not independent]
     d_safe_ours_m: 0      # [m] scenario override of ours.d_safe_m; 0 = use ours.d_safe_m
@@ -117,14 +119,14 @@ ours:                     # mesh FRDAC with DIBS proximity queries
                             # "d_safe = 15 mm" for its dynamic runs) so the true clearance stays >= d_safe [R]
   error_bound: true         # the constraint engages at d_safe + m(t), an online bound on the model's clearance error at
                             # the tool from what the system observes (registration residual near the tool, hand-eye TRE,
-                            # model age x tissue speed or the prediction's error, the robot's tip error), in the deforming
-                            # scenarios (static: error_bound_static); false = the fixed engage_margin_m above [R]
-  error_bound_static: false # the bound in the static scenario too: off, since the static reference (10 mm off the tissue,
-                            # targets reached within 8 mm) then lies inside the engaged distance and no target is reached
+                            # model age x tissue speed or the prediction's error, the robot's tip error), in every
+                            # scenario; false = the fixed engage_margin_m above (static: engage at d_safe) [R]
   error_bound_sigma: 3      # coverage k: m = |registration offset| + k sqrt(sum of the terms' sigma^2) [R]
   robot_tip_rms_m: 0        # [m] the arm's stated tip error RMS; 0 = robot.bias_rms_m x noise_scale [R]
   error_bound_max_m: 0.015  # [m] a larger bound is a fault: the supervisor holds, then stops [R]
   residual_radius_m: 0.03   # [m] camera points within this of the tool give the registration term [R]
+  local_correction: true    # the local refit: the clearance at the tool is corrected by the signed median offset of the
+                            # camera points near it (a translation of the model along its normal there) [R]
   d_safe_m: 0.01            # [m] violation when d_min <= d_safe [paper]
 
 ryden:                    # Rydén & Chizeck point-cloud proxy baseline

@@ -139,11 +139,12 @@ class VirtualSurgeon:
         compliance: float = 1000.0,
         constrained_step: str = "stride",
         latch_violation: bool = False,
+        reach_when_blocked: bool = False,
     ) -> None:
         """epsilon [m] target-advance radius, stride_max [m]; constrained_step stride|unit_mm|..."""
 
-    def update_target(self, targets: ArrayLike, tip: ArrayLike) -> dict[str, Any]:
-        """targets (T,3), tip (3,) [m]; {valid, index, target (3,), distance, v_mov (3,), ...}."""
+    def update_target(self, targets: ArrayLike, tip: ArrayLike, blocked: ArrayLike | None = None) -> dict[str, Any]:
+        """targets (T,3), tip (3,) [m], blocked: outward unit normal (3,) or None; {valid, index, ...}."""
 
     def step(self, tip: ArrayLike, target: ArrayLike, violation: bool, f_ac: ArrayLike) -> dict[str, Any]:
         """tip, target, f_ac (3,) each; {dx (3,) [m], kind, violation}."""

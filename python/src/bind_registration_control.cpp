@@ -269,7 +269,7 @@ void bind_control_impl(py::module_& m) {
                                       "The virtual surgeon of Algorithm 1: target bookkeeping and the hybrid\n"
                                       "force-position step.")
       .def(py::init([](double epsilon, double stride_max, double compliance, const std::string& step,
-                       bool latch_violation) {
+                       bool latch_violation, bool reach_when_blocked) {
              control::VirtualSurgeonConfig c;
              c.epsilon = epsilon;
              c.stride_max = stride_max;
@@ -279,17 +279,22 @@ void bind_control_impl(py::module_& m) {
              else if (step == "compliance_clipped") c.hybrid.constrained_step = control::ConstrainedStep::compliance_clipped;
              else throw py::value_error("constrained_step: expected stride|unit_mm|compliance_clipped");
              c.latch_violation = latch_violation;
+             c.reach_when_blocked = reach_when_blocked;
              if (const std::string why = control::validate(c); !why.empty()) throw py::value_error(why);
              return std::make_unique<control::VirtualSurgeon>(c);
            }),
            py::arg("epsilon") = 0.008, py::arg("stride_max") = 0.002, py::arg("compliance") = 1000.0,
            py::arg("constrained_step") = "stride", py::arg("latch_violation") = false,
-           "epsilon [m] target-advance radius (8 mm static, 15 mm dynamic), stride_max [m].")
+           py::arg("reach_when_blocked") = false,
+           "epsilon [m] target-advance radius (8 mm static, 15 mm dynamic), stride_max [m];\n"
+           "reach_when_blocked: also reached behind an engaged constraint within epsilon across its normal.")
       .def(
           "update_target",
-          [](control::VirtualSurgeon& s, const py::object& targets, const py::object& tip) {
+          [](control::VirtualSurgeon& s, const py::object& targets, const py::object& tip, const py::object& blocked) {
             const std::vector<Vec3> t = to_points(targets, "targets");
-            const control::TargetUpdate u = s.update_target(t, to_point(tip, "tip"));
+            std::optional<Vec3> n;
+            if (!blocked.is_none()) n = to_point(blocked, "blocked");
+            const control::TargetUpdate u = s.update_target(t, to_point(tip, "tip"), n ? &*n : nullptr);
             py::dict d;
             d["valid"] = u.valid;
             d["index"] = u.index;
@@ -297,10 +302,13 @@ void bind_control_impl(py::module_& m) {
             d["distance"] = u.distance;
             d["v_mov"] = from_vec3(u.v_mov);
             d["advanced"] = u.advanced;
+            d["reached_blocked"] = u.reached_blocked;
             d["finished"] = u.finished;
             return d;
           },
-          py::arg("targets"), py::arg("tip"), "Advances the target index; returns the current target and v_mov.")
+          py::arg("targets"), py::arg("tip"), py::arg("blocked") = py::none(),
+          "Advances the target index; returns the current target and v_mov. blocked: the engaged\n"
+          "constraint's outward unit normal (3,), or None.")
       .def(
           "step",
           [](control::VirtualSurgeon& s, const py::object& tip, const py::object& target, bool violation,

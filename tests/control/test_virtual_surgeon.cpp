@@ -67,6 +67,62 @@ TEST(VirtualSurgeon, AdvancesExactlyWhenWithinEpsilon) {
   EXPECT_FALSE(vs.finished());
 }
 
+// reach_when_blocked: a target behind an engaged constraint (deeper along its outward normal n than
+// the tip) counts as reached once its offset across n is below epsilon; nothing else changes.
+TEST(VirtualSurgeon, ReachesATargetBehindTheConstraintOnlyWhenBlockedAndAcrossWithinEpsilon) {
+  VirtualSurgeonConfig c;  // epsilon 8 mm
+  c.reach_when_blocked = true;
+  const std::vector<Vec3> targets{Vec3(0.0, 0.0, 0.0), Vec3(0.05, 0.0, 0.0)};
+  const Vec3 n(0.0, 0.0, 1.0);  // the tissue lies below: outward is +z
+  // The tip is held 12 mm above the target (farther than epsilon), 5 mm across.
+  const Vec3 tip(0.005, 0.0, 0.012);
+  {
+    VirtualSurgeon vs(c);
+    const auto u = vs.update_target(targets, tip);  // not blocked: Algorithm 1's radius only
+    EXPECT_FALSE(u.advanced);
+    EXPECT_FALSE(u.reached_blocked);
+  }
+  {
+    VirtualSurgeon vs(c);
+    const auto u = vs.update_target(targets, tip, &n);
+    EXPECT_TRUE(u.advanced);
+    EXPECT_TRUE(u.reached_blocked);
+    EXPECT_EQ(u.index, 1u);
+  }
+  {  // 9 mm across: beyond epsilon, not reached
+    VirtualSurgeon vs(c);
+    EXPECT_FALSE(vs.update_target(targets, Vec3(0.009, 0.0, 0.012), &n).advanced);
+  }
+  {  // the target in front of the constraint (the tip below it): the rule does not apply
+    VirtualSurgeon vs(c);
+    const Vec3 up(0.0, 0.0, -1.0);
+    EXPECT_FALSE(vs.update_target(targets, tip, &up).advanced);
+  }
+  {  // within epsilon by Algorithm 1's rule: reached, and not by the blocked rule
+    VirtualSurgeon vs(c);
+    const auto u = vs.update_target(targets, Vec3(0.0, 0.0, 0.005), &n);
+    EXPECT_TRUE(u.advanced);
+    EXPECT_FALSE(u.reached_blocked);
+  }
+  {  // a non-unit or non-finite normal is ignored
+    VirtualSurgeon vs(c);
+    const Vec3 half(0.0, 0.0, 0.5), bad(std::nan(""), 0.0, 1.0);
+    EXPECT_FALSE(vs.update_target(targets, tip, &half).advanced);
+    EXPECT_FALSE(vs.update_target(targets, tip, &bad).advanced);
+  }
+  {  // off (Algorithm 1 literally): the normal changes nothing
+    VirtualSurgeon vs;
+    EXPECT_FALSE(vs.update_target(targets, tip, &n).advanced);
+  }
+  {  // the last target reached by the rule ends the run
+    VirtualSurgeon vs(c);
+    const std::vector<Vec3> one{Vec3::Zero()};
+    const auto u = vs.update_target(one, tip, &n);
+    EXPECT_TRUE(u.finished);
+    EXPECT_TRUE(u.reached_blocked);
+  }
+}
+
 TEST(VirtualSurgeon, AdvanceIsOnePerIterationAlongTheTrajectory) {
   VirtualSurgeon vs;
   const auto targets = line_targets(72, 0.001, 0.0);  // 1 mm apart: many within epsilon at once

@@ -152,14 +152,13 @@ TEST(Metrics, FalseConstraintsAreConstrainedTicksWithTheSurfaceOutOfReach) {
   unknown.add(t);
   unknown.finish(end);
   EXPECT_EQ(unknown.metrics().false_constraint_ticks, 0u);
-  // make_run_info: ours d_safe (+ the largest error bound when deforming; with the fixed margin,
-  // + the margin), Rydén r_f + r2 - CTG radius (8.01 mm).
+  // make_run_info: ours d_safe + the largest error bound in every scenario (with the fixed margin:
+  // + the margin when deforming), Rydén r_f + r2 - CTG radius (8.01 mm).
   const auto c = fe::default_study_config();
   for (const auto& s : c.scenarios) {
     const auto ours = fe::make_run_info(c, s, fe::Method::Ours, 1);
     const auto ryden = fe::make_run_info(c, s, fe::Method::Ryden, 1);
-    EXPECT_DOUBLE_EQ(ours.engage_clearance, ours.d_safe + (fe::error_bound_on(c, s) ? c.ours.error_bound_max : 0.0)) << s.name;
-    EXPECT_EQ(fe::error_bound_on(c, s), s.deformation != "static" || s.mode == "teleop") << s.name;
+    EXPECT_DOUBLE_EQ(ours.engage_clearance, ours.d_safe + c.ours.error_bound_max) << s.name;
     auto fixed = c;
     fixed.ours.error_bound = false;
     EXPECT_DOUBLE_EQ(fe::make_run_info(fixed, s, fe::Method::Ours, 1).engage_clearance,

@@ -80,3 +80,61 @@ TEST(ErrorBound, ResidualStatsAreRobustToOutliers) {
   std::vector<double> neg{-0.002, -0.002, -0.0021};
   EXPECT_NEAR(robust_residual_stats(neg).bias, 0.002, 1e-15);  // the size of the offset
 }
+
+namespace {
+ResidualStats stats(double offset, std::size_t count = 100, double sigma = 0.0003) {
+  ResidualStats s;
+  s.offset = offset;
+  s.bias = std::abs(offset);
+  s.sigma = sigma;
+  s.count = count;
+  return s;
+}
+LocalErrorTracker::Frame push(LocalErrorTracker& tr, double t, const ResidualStats& now, const ResidualStats& used) {
+  return tr.push(t, now, &used);
+}
+}  // namespace
+
+// The local refit and b_reg on a hand-made frame sequence: the correction is this frame's signed
+// offset; b_reg is the largest one-frame-ahead error of the corrected model over the history.
+TEST(ErrorBound, LocalErrorTrackerCorrectsByTheOffsetAndBoundsItsOneFrameAheadError) {
+  ErrorBoundConfig c;  // local_correction on, 1.2 s history, 20 points minimum
+  LocalErrorTracker tr(c);
+  // Frame 0: no model was in use yet; o = +1.0 mm is applied, b_reg falls back to |o|.
+  auto f = tr.push(0.0, stats(0.0010), nullptr);
+  EXPECT_DOUBLE_EQ(f.offset, 0.0010);
+  EXPECT_DOUBLE_EQ(f.residual.bias, 0.0010);
+  EXPECT_EQ(f.horizon, 0.0);
+  // Frame 1 (0.1 s later): against the model in use (which had o = 1.0 mm applied) the points sit
+  // 1.4 mm out, so the corrected model missed by 0.4 mm one frame ahead.
+  f = push(tr, 0.1, stats(0.0002), stats(0.0014));
+  EXPECT_DOUBLE_EQ(f.offset, 0.0002);
+  EXPECT_NEAR(f.horizon, 0.1, 1e-15);
+  EXPECT_NEAR(f.residual.bias, 0.0010, 1e-15) << "the history still holds frame 0's 1.0 mm";
+  // Frame 2: missed by -1.5 mm (the tissue moved away): b_reg is its size.
+  f = push(tr, 0.2, stats(-0.0001), stats(-0.0013));
+  EXPECT_NEAR(f.residual.bias, 0.0015, 1e-15);
+  // 1.3 s later the old frames have left the history: only the newest error counts.
+  f = push(tr, 1.5, stats(0.0), stats(0.0003));
+  EXPECT_NEAR(f.residual.bias, 0.0004, 1e-15);  // 0.3 mm - (-0.1 mm applied)
+  EXPECT_NEAR(f.horizon, 1.3, 1e-12);
+  // Too few points near the tool: no correction, and no ahead error from a thin sample.
+  f = push(tr, 1.6, stats(0.0020, 5), stats(0.0030, 5));
+  EXPECT_EQ(f.offset, 0.0);
+  EXPECT_EQ(f.horizon, 0.0);
+  EXPECT_NEAR(f.residual.bias, 0.0004, 1e-15);
+  tr.reset();
+  EXPECT_DOUBLE_EQ(tr.push(2.0, stats(0.0007), nullptr).residual.bias, 0.0007);
+}
+
+TEST(ErrorBound, LocalErrorTrackerWithoutTheCorrectionBoundsTheOffsetAndTheAheadError) {
+  ErrorBoundConfig c;
+  c.local_correction = false;
+  LocalErrorTracker tr(c);
+  auto f = tr.push(0.0, stats(-0.0012), nullptr);
+  EXPECT_EQ(f.offset, 0.0) << "nothing is corrected";
+  EXPECT_DOUBLE_EQ(f.residual.bias, 0.0012);
+  f = push(tr, 0.1, stats(0.0003), stats(0.0021));  // the uncorrected model missed by 2.1 mm
+  EXPECT_DOUBLE_EQ(f.residual.bias, 0.0021);
+  EXPECT_DOUBLE_EQ(f.residual.sigma, 0.0003) << "the spread is this frame's";
+}

@@ -132,3 +132,16 @@ def test_the_virtual_surgeon_steps_free_and_constrained():
     assert vs.update_target(targets, [0, 0, 0.049])["index"] == 1
     with pytest.raises(ValueError):
         frdac.control.VirtualSurgeon(constrained_step="sideways")
+
+
+def test_the_virtual_surgeon_reaches_a_target_behind_the_constraint_when_asked():
+    targets = np.array([[0, 0, 0], [0.05, 0, 0]])
+    tip, up = [0.005, 0, 0.012], [0, 0, 1.0]  # 12 mm above the target, 5 mm across
+    literal = frdac.control.VirtualSurgeon(epsilon=0.008)
+    assert not literal.update_target(targets, tip, blocked=up)["advanced"]
+    vs = frdac.control.VirtualSurgeon(epsilon=0.008, reach_when_blocked=True)
+    assert not vs.update_target(targets, tip)["advanced"]  # not blocked: Algorithm 1's radius
+    u = vs.update_target(targets, tip, blocked=up)
+    assert u["advanced"] and u["reached_blocked"] and u["index"] == 1
+    with pytest.raises(ValueError):
+        vs.update_target(targets, tip, blocked=[0, np.nan, 1])

@@ -175,6 +175,34 @@ TEST_F(StudyTest, NonFiniteCloudIsRejected) {
   EXPECT_TRUE(has_event(o, "non_finite_input nominal->holding"));
 }
 
+// The static scenario with the error bound: Ref1 lies 10 mm off the tissue, inside the engaged
+// distance d_safe + give + m(t), so Algorithm 1's radius alone never reaches a target there. With
+// the blocked rule the run completes, counts its targets behind the constraint, and keeps d_safe on
+// the true surface; with Algorithm 1's rule alone no target near the tissue is reached.
+TEST_F(StudyTest, StaticWithTheBoundReachesTheTargetsBehindTheConstraintAndStaysClear) {
+  ASSERT_TRUE(config_->ours.error_bound);
+  const auto* sc = experiment::find_scenario(*config_, "static");
+  ASSERT_NE(sc, nullptr);
+  ASSERT_TRUE(sc->reach_when_blocked);
+  const auto o = run("static", experiment::Method::Ours);
+  const auto m = o.log->metrics();
+  EXPECT_EQ(m.end.termination, experiment::Termination::Completed) << m.end.reason << "\n" << events(o);
+  EXPECT_EQ(m.end.targets_reached, sc->n_full);
+  EXPECT_GT(m.end.targets_reached_blocked, 0);  // every Ref1 target lies inside the engaged zone
+  EXPECT_EQ(m.violations_true_surface, 0u) << "min true clearance " << m.clearance_true.min;
+  for (const auto& t : o.log->ticks()) ASSERT_TRUE(std::isfinite(t.local_offset_m)) << "at t = " << t.t_s;
+  experiment::StudyConfig literal = *config_;
+  for (auto& s : literal.scenarios) s.reach_when_blocked = false;
+  const auto* lsc = experiment::find_scenario(literal, "static");
+  study::RunOptions opt;
+  opt.max_sim_time = 20.0;  // the blocked-rule run above completes in about 17 s
+  const auto l = study::run_one(literal, *assets_, {lsc, experiment::Method::Ours, 1, experiment::run_seed(literal, *lsc, 1)}, opt);
+  const auto lm = l.log->metrics();
+  EXPECT_NE(lm.end.termination, experiment::Termination::Completed);
+  EXPECT_LT(lm.end.targets_reached, sc->n_full);
+  EXPECT_EQ(lm.end.targets_reached_blocked, 0);
+}
+
 TEST_F(StudyTest, MissingCameraStopsTheRobot) {
   study::RunOptions opt;
   opt.faults.camera_blackout_from = 0.0;

@@ -26,7 +26,19 @@ void VirtualSurgeon::reset() noexcept {
   latched_ = false;
 }
 
-TargetUpdate VirtualSurgeon::update_target(std::span<const Vec3> targets, const Vec3& tip) noexcept {
+bool VirtualSurgeon::reached(const Vec3& target, const Vec3& tip, const Vec3* blocked, bool& by_block) const noexcept {
+  by_block = false;
+  const Vec3 r = target - tip;
+  if (r.norm() < config_.epsilon) return true;
+  if (!config_.reach_when_blocked || blocked == nullptr || !blocked->allFinite()) return false;
+  if (std::fabs(blocked->squaredNorm() - 1.0) > 1e-6) return false;
+  const double rn = r.dot(*blocked);
+  if (!(rn < 0.0)) return false;  // the target is not behind the constraint
+  by_block = (r - rn * *blocked).norm() < config_.epsilon;
+  return by_block;
+}
+
+TargetUpdate VirtualSurgeon::update_target(std::span<const Vec3> targets, const Vec3& tip, const Vec3* blocked) noexcept {
   TargetUpdate out;
   out.index = index_;
   out.finished = finished_;
@@ -35,7 +47,9 @@ TargetUpdate VirtualSurgeon::update_target(std::span<const Vec3> targets, const 
   if (!targets[index_].allFinite()) return out;
   Vec3 target = targets[index_];
   double dist = (target - tip).norm();
-  if (dist < config_.epsilon) {
+  bool by_block = false;
+  if (reached(target, tip, blocked, by_block)) {
+    out.reached_blocked = by_block;
     if (index_ + 1 < targets.size()) {
       if (!targets[index_ + 1].allFinite()) return out;
       ++index_;

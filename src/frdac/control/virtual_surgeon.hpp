@@ -4,9 +4,13 @@
 /// (Sec. III-C, III-D2, III-F; what the paper leaves open: docs/control.md, 2).
 ///
 /// Per iteration the pipeline calls, in this order:
-///   1. `update_target(targets_R, tip_R)`: P_tar = Ref[i]; when |P_tar - P_tip| < epsilon the index
-///      advances by one (once per iteration, capped at the last target); the run is finished when the
-///      last target is reached;
+///   1. `update_target(targets_R, tip_R, blocked)`: P_tar = Ref[i]; when |P_tar - P_tip| < epsilon the
+///      index advances by one (once per iteration, capped at the last target); the run is finished when
+///      the last target is reached. With `reach_when_blocked` and the constraint engaged on the previous
+///      tick (`blocked` = its outward unit normal n), a target that lies deeper than the tip
+///      ((P_tar - P_tip) . n < 0) also counts as reached once its offset across n is below epsilon:
+///      the tool is as close as the constraint lets it be (a surgeon slides along a constraint and goes
+///      on; without this, a target inside the engaged zone stops the run);
 ///   2. evaluates the AC (DIBS or the Rydén proxy) and the dissipative controller;
 ///   3. `step(tip_R, target_R, violation, F_AC)`: the commanded displacement.
 /// Free motion: dx = unit(P_tar - P_tip) * min(|P_tar - P_tip|, stride_max). Constrained motion:
@@ -49,6 +53,7 @@ struct VirtualSurgeonConfig {
   HybridConfig hybrid;
   bool latch_violation = false;  ///< true = Algorithm 1 literally (the flag is never reset); default:
                                  ///< the violation flag is reset every iteration
+  bool reach_when_blocked = false;  ///< false = Algorithm 1's rule only; true = also the blocked rule above
 
   [[nodiscard]] static VirtualSurgeonConfig static_experiment() { return {}; }
   [[nodiscard]] static VirtualSurgeonConfig dynamic_experiment() {
@@ -69,6 +74,7 @@ struct TargetUpdate {
   double distance = 0.0;    ///< |P_tar - P_tip| [m] after the advance
   Vec3 v_mov = Vec3::Zero();   ///< unit(P_tar - P_tip), zero when the tip is on the target
   bool advanced = false;    ///< the index moved this iteration
+  bool reached_blocked = false;  ///< a target was reached this iteration by the blocked rule only
   bool finished = false;    ///< the last target has been reached (the run ends)
 };
 
@@ -95,7 +101,9 @@ class VirtualSurgeon {
   void reset() noexcept;
 
   /// Target bookkeeping for this iteration (targets in R, re-mapped by the caller every iteration).
-  TargetUpdate update_target(std::span<const Vec3> targets, const Vec3& tip) noexcept;
+  /// `blocked`: the constraint's outward unit normal when it was engaged on the previous tick, else
+  /// null (used only with `reach_when_blocked`; a non-finite or non-unit normal is ignored).
+  TargetUpdate update_target(std::span<const Vec3> targets, const Vec3& tip, const Vec3* blocked = nullptr) noexcept;
 
   /// The commanded step for this iteration (Algorithm 1's last block).
   SurgeonStep step(const Vec3& tip, const Vec3& target, bool violation, const Vec3& f_ac) noexcept;
@@ -108,6 +116,9 @@ class VirtualSurgeon {
   [[nodiscard]] const VirtualSurgeonConfig& config() const { return config_; }
 
  private:
+  /// The target counts as reached (Algorithm 1's radius, or the blocked rule; by_block says which).
+  bool reached(const Vec3& target, const Vec3& tip, const Vec3* blocked, bool& by_block) const noexcept;
+
   VirtualSurgeonConfig config_;
   std::size_t index_ = 0;
   bool finished_ = false;

@@ -247,6 +247,7 @@ void read_scenario(MapReader& r, ScenarioConfig& s) {
   r.read("d_n_m", s.d_n);
   r.read("n_full", s.n_full);
   r.read("epsilon_m", s.epsilon);
+  r.read("reach_when_blocked", s.reach_when_blocked);
   r.read("runs", s.runs);
   r.read("d_safe_ours_m", s.d_safe_ours);
   r.read("d_safe_ryden_m", s.d_safe_ryden);
@@ -326,11 +327,11 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
     s.read("engage_margin_m", c.ours.engage_margin);
     s.read("predict_motion", c.ours.predict_motion);
     s.read("error_bound", c.ours.error_bound);
-    s.read("error_bound_static", c.ours.error_bound_static);
     s.read("error_bound_sigma", c.ours.error_bound_sigma);
     s.read("robot_tip_rms_m", c.ours.robot_tip_rms);
     s.read("error_bound_max_m", c.ours.error_bound_max);
     s.read("residual_radius_m", c.ours.residual_radius);
+    s.read("local_correction", c.ours.local_correction);
     s.read("d_safe_m", c.ours.d_safe);
   });
   section(r, "ryden", [&](MapReader& s) {
@@ -520,6 +521,7 @@ std::optional<ScenarioConfig> builtin_scenario(std::string_view name) {
     s.reference = "ref1";
     s.d_n = 0.01;
     s.epsilon = 0.008;
+    s.reach_when_blocked = true;  // Ref1 lies inside the engaged distance (d_safe + give + m(t))
     s.runs = 0;  // runs_per_level: per-run means make the static checks testable (the paper: one trial)
     return s;
   }
@@ -753,6 +755,8 @@ std::string to_yaml(const StudyConfig& c) {
     w.num(2, "d_n_m", s.d_n, "[m] circle offset along its normal");
     w.num(2, "n_full", s.n_full, "reference points");
     w.num(2, "epsilon_m", s.epsilon, "[m] target reached when |P_tar - P_tip| < epsilon");
+    w.flag(2, "reach_when_blocked", s.reach_when_blocked,
+           "also reached behind an engaged constraint within epsilon across its normal");
     w.num(2, "runs", s.runs, "runs per method; 0 = runs_per_level");
     w.num(2, "d_safe_ours_m", s.d_safe_ours, "[m] 0 = ours.d_safe_m");
     w.num(2, "d_safe_ryden_m", s.d_safe_ryden, "[m] 0 = ryden.d_safe_m");
@@ -790,11 +794,11 @@ std::string to_yaml(const StudyConfig& c) {
   w.num(1, "engage_margin_m", c.ours.engage_margin, "[m] engage at d_safe + margin (true clearance >= d_safe)");
   w.flag(1, "predict_motion", c.ours.predict_motion, "latency compensation: each tick uses the model predicted at its time");
   w.flag(1, "error_bound", c.ours.error_bound, "engage at d_safe + m(t), the online error bound; false = engage_margin_m");
-  w.flag(1, "error_bound_static", c.ours.error_bound_static, "the bound in the static scenario too");
   w.num(1, "error_bound_sigma", c.ours.error_bound_sigma, "coverage k (sigmas)");
   w.num(1, "robot_tip_rms_m", c.ours.robot_tip_rms, "[m] robot tip error RMS; 0 = robot.bias_rms_m x noise_scale");
   w.num(1, "error_bound_max_m", c.ours.error_bound_max, "[m] larger: supervisor holds, then stops");
   w.num(1, "residual_radius_m", c.ours.residual_radius, "[m] camera points near the tool for the registration term");
+  w.flag(1, "local_correction", c.ours.local_correction, "correct the clearance at the tool by the local offset");
   w.num(1, "d_safe_m", c.ours.d_safe, "[m]");
   w.line(0, "ryden", "", "");
   w.num(1, "r1_m", c.ryden.r1, "[m]");
@@ -937,16 +941,9 @@ double effective_d_safe(const StudyConfig& config, const ScenarioConfig& scenari
   return scenario.d_safe_ryden > 0.0 ? scenario.d_safe_ryden : config.ryden.d_safe;
 }
 
-bool error_bound_on(const StudyConfig& config, const ScenarioConfig& scenario) {
-  // Teleoperated, a target counts as reached at the hand, so the static reference stays reachable
-  // with the bound on while the backstop keeps the tool at d_safe + m(t).
-  return config.ours.error_bound &&
-         (scenario.deformation != "static" || scenario.mode == "teleop" || config.ours.error_bound_static);
-}
-
 double engage_distance(const StudyConfig& config, const ScenarioConfig& scenario, Method m) {
   const bool deforming = scenario.deformation != "static";
-  if (m == Method::Ours && error_bound_on(config, scenario)) return effective_d_safe(config, scenario, m);  // + m(t)
+  if (m == Method::Ours && config.ours.error_bound) return effective_d_safe(config, scenario, m);  // + m(t)
   return effective_d_safe(config, scenario, m) + (m == Method::Ours && deforming ? config.ours.engage_margin : 0.0);
 }
 
@@ -963,7 +960,8 @@ bool operator==(const StudyConfig& a, const StudyConfig& b) {
   auto sc_eq = [](const ScenarioConfig& x, const ScenarioConfig& y) {
     return x.name == y.name && x.deformation == y.deformation && x.reference == y.reference && x.d_n == y.d_n &&
            x.n_full == y.n_full && x.epsilon == y.epsilon && x.runs == y.runs && x.d_safe_ours == y.d_safe_ours &&
-           x.d_safe_ryden == y.d_safe_ryden && x.seeds == y.seeds && x.mode == y.mode;
+           x.d_safe_ryden == y.d_safe_ryden && x.seeds == y.seeds && x.mode == y.mode &&
+           x.reach_when_blocked == y.reach_when_blocked;
   };
   auto lv_eq = [](const DeformationLevelConfig& x, const DeformationLevelConfig& y) {
     return x.magnitude == y.magnitude && x.frequency_hz == y.frequency_hz;
@@ -992,9 +990,9 @@ bool operator==(const StudyConfig& a, const StudyConfig& b) {
          a.ours.ctg_length == b.ours.ctg_length && a.ours.d_safe == b.ours.d_safe &&
          a.ours.engage_margin == b.ours.engage_margin &&
          a.ours.predict_motion == b.ours.predict_motion && a.ours.error_bound == b.ours.error_bound &&
-         a.ours.error_bound_static == b.ours.error_bound_static &&
          a.ours.error_bound_sigma == b.ours.error_bound_sigma && a.ours.robot_tip_rms == b.ours.robot_tip_rms &&
          a.ours.error_bound_max == b.ours.error_bound_max && a.ours.residual_radius == b.ours.residual_radius &&
+         a.ours.local_correction == b.ours.local_correction &&
          a.ryden.r1 == b.ryden.r1 &&
          a.ryden.r2 == b.ryden.r2 && a.ryden.r3 == b.ryden.r3 && a.ryden.rf == b.ryden.rf &&
          angle_eq(a.ryden.theta, b.ryden.theta) && a.ryden.stiffness == b.ryden.stiffness &&

@@ -78,18 +78,17 @@ struct OursConfig {
                                      ///< stays >= d_safe under registration/calibration/tracking error [R]
   bool predict_motion = true;        ///< latency compensation: each tick uses the model predicted at its time (AR on the registrations) [R]
   /// The online error bound m(t) (pipeline/error_bound.hpp): the constraint engages at d_safe + the
-  /// controller's give + m(t) in the deforming scenarios (static: error_bound_static); false: the
-  /// fixed engage_margin (deforming scenarios only) [R].
+  /// controller's give + m(t) in every scenario; false: the fixed engage_margin (deforming scenarios;
+  /// the static trials then engage at d_safe, as in the paper) [R].
   bool error_bound = true;
-  /// The bound in the static scenario too. Off by default: the static reference (Ref1, 10 mm off the
-  /// tissue, targets reached within 8 mm) lies inside d_safe + m(t) of the tool, so no target is
-  /// ever reached (docs/pipeline.md); the static trials then engage at d_safe, as in the paper [R].
-  bool error_bound_static = false;
   double error_bound_sigma = 3.0;    ///< coverage k of m = b_reg + k sqrt(sum sigma^2) [R]
   double robot_tip_rms = 0.0;        ///< [m] 3-D RMS of the arm's stated tip error; 0 = robot.bias_rms x noise_scale,
                                      ///< the simulated arm's documented bias [R]
   double error_bound_max = 0.015;    ///< [m] a larger m(t) is a fault: the supervisor holds, then stops [R]
   double residual_radius = 0.030;    ///< [m] camera points this close to the tool give the registration term [R]
+  /// With the bound: the local refit, the model's clearance at the tool corrected by the frame's
+  /// signed local offset (pipeline/error_bound.hpp) [R].
+  bool local_correction = true;
 };
 
 /// Rydén & Chizeck proxy baseline (paper Sec. III-F, Table I).
@@ -270,6 +269,11 @@ struct ScenarioConfig {
   double d_n = 0.01;       ///< [m] offset of the fitted circle along its normal [paper: 1 cm / 2 cm]
   int n_full = 72;         ///< reference points [paper]
   double epsilon = 0.008;  ///< [m] target-reached radius [paper: 8 mm static / 15 mm dynamic]
+  /// The virtual surgeon also counts a target behind an engaged constraint as reached once its offset
+  /// across the constraint's normal is below epsilon (control::VirtualSurgeonConfig::reach_when_blocked).
+  /// On in the static scenario, whose Ref1 lies 10 mm off the tissue, inside the engaged distance;
+  /// off in the dynamic ones, whose targets are reachable (Algorithm 1's rule alone) [R].
+  bool reach_when_blocked = false;
   int runs = 0;            ///< runs per method; 0 = StudyConfig::runs_per_level [paper: static 1, dynamic 4]
   double d_safe_ours = 0.0;   ///< [m] override of ours.d_safe for this scenario; 0 = use ours.d_safe
   double d_safe_ryden = 0.0;  ///< [m] override of ryden.d_safe; 0 = use ryden.d_safe
@@ -340,10 +344,6 @@ void save_yaml(const StudyConfig& config, const std::string& path);
 /// `ours.error_bound` the pipeline adds the online bound m(t) on top of it, and without it
 /// `ours.engage_margin` in a deforming scenario (the static trials then engage at d_safe).
 [[nodiscard]] double engage_distance(const StudyConfig& config, const ScenarioConfig& scenario, Method m);
-/// Whether ours uses the online error bound in this scenario (ours.error_bound, and
-/// ours.error_bound_static for the static scenario unless it is teleoperated: there a target counts
-/// as reached at the hand, so the bound does not put the static reference out of reach).
-[[nodiscard]] bool error_bound_on(const StudyConfig& config, const ScenarioConfig& scenario);
 /// Seed of run `run` (1-based) of a scenario: the listed seed, else derive_seed(seed, hash(name), run).
 /// The same for both methods, so each method sees the same phantom / noise realisation.
 [[nodiscard]] std::uint64_t run_seed(const StudyConfig& config, const ScenarioConfig& scenario, int run);

@@ -16,8 +16,7 @@ nlohmann::json deviations(const StudyConfig& c) {
   const bool single = c.loop.paper_faithful_single_loop;
   if (ours) {
     if (c.ours.error_bound)
-      add("ours.error_bound", fmt::format("engage at d_safe + m(t), {:g} sigma{}", c.ours.error_bound_sigma,
-                                          c.ours.error_bound_static ? ", static included" : " (deforming scenarios)"),
+      add("ours.error_bound", fmt::format("engage at d_safe + m(t), {:g} sigma", c.ours.error_bound_sigma),
           "engage at d_safe (Sec. IV-B quotes d_safe = 15 mm for the dynamic runs)",
           "an online bound on the model's clearance error at the tool keeps d_safe on the true surface");
     else if (c.ours.engage_margin > 0.0)

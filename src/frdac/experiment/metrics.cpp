@@ -123,7 +123,7 @@ RunInfo make_run_info(const StudyConfig& config, const ScenarioConfig& scenario,
   info.loop_mode = config.loop.paper_faithful_single_loop ? "single-loop" : "multi-rate";
   // Ours with the error bound engages at d_safe + m(t) <= d_safe + error_bound_max: its widest reach.
   info.engage_clearance = method == Method::Ours
-                              ? engage_distance(config, scenario, method) + (error_bound_on(config, scenario) ? config.ours.error_bound_max : 0.0)
+                              ? engage_distance(config, scenario, method) + (config.ours.error_bound ? config.ours.error_bound_max : 0.0)
                               : config.ryden.rf + std::max(config.ryden.r1, config.ryden.r2) - config.ours.ctg_radius;
   if (method == Method::Ours) {
     info.registration_source = static_cast<std::size_t>(config.registration.n_s);
@@ -300,6 +300,7 @@ nlohmann::json RunMetrics::to_json() const {
   j["run_time_wall_s"] = end.wall_time_s;
   j["n_points"] = n_points;
   j["targets_reached"] = end.targets_reached;
+  j["targets_reached_blocked"] = end.targets_reached_blocked;
   j["n_full"] = info.n_full;
   j["d_safe_mm"] = info.d_safe * mm;
   j["epsilon_mm"] = info.epsilon * mm;
@@ -407,7 +408,7 @@ const std::vector<std::string_view>& csv_columns() {
       "region",       "model_clearance_m", "ac_eval_uncapped_us", "proxy_iterations", "proxy_iterations_uncapped",
       "cloud_prep_ms", "margin_m", "margin_reg_bias_m", "margin_reg_m", "margin_cal_m", "margin_motion_m",
       "margin_robot_m", "margin_give_m", "force_gain", "force_mtm_x_n", "force_mtm_y_n", "force_mtm_z_n",
-      "mtm_port_energy_j"};
+      "mtm_port_energy_j", "margin_local_offset_m"};
   return cols;
 }
 
@@ -432,8 +433,8 @@ void RunLog::write_csv(const std::string& path) const {
                    t.proxy_iterations, t.proxy_iterations_uncapped, t.cloud_prep_s * 1e3);
     fmt::format_to(out, "{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},", t.margin_m, t.margin_registration_bias_m,
                    t.margin_registration_m, t.margin_calibration_m, t.margin_motion_m, t.margin_robot_m, t.margin_give_m);
-    fmt::format_to(out, "{:.6g},{:.8g},{:.8g},{:.8g},{:.8g}\n", t.force_gain, t.force_mtm.x(), t.force_mtm.y(),
-                   t.force_mtm.z(), t.mtm_port_energy_J);
+    fmt::format_to(out, "{:.6g},{:.8g},{:.8g},{:.8g},{:.8g},{:.6g}\n", t.force_gain, t.force_mtm.x(), t.force_mtm.y(),
+                   t.force_mtm.z(), t.mtm_port_energy_J, t.local_offset_m);
   }
   write_text(path, std::string(buf.data(), buf.size()));
 }
@@ -872,6 +873,7 @@ nlohmann::json StudySummary::to_json() const {
                       {"termination", json::array()},   {"d_traj_mm", json::array()},
                       {"d_phantom_mm", json::array()},  {"run_time_s", json::array()},
                       {"n_points", json::array()},      {"targets_reached", json::array()},
+                      {"targets_reached_blocked", json::array()},
                       {"violations_true_surface", json::array()}, {"min_clearance_true_mm", json::array()},
                       {"false_constraint_ticks", json::array()}, {"constrained_ticks", json::array()},
                       {"ac_eval_ms_median", json::array()}, {"frequency_hz", json::array()},
@@ -909,6 +911,7 @@ nlohmann::json StudySummary::to_json() const {
         per_run["run_time_s"].push_back(m.end.run_time_s);
         per_run["n_points"].push_back(m.n_points);
         per_run["targets_reached"].push_back(m.end.targets_reached);
+        per_run["targets_reached_blocked"].push_back(m.end.targets_reached_blocked);
         per_run["violations_true_surface"].push_back(m.violations_true_surface);
         per_run["false_constraint_ticks"].push_back(m.false_constraint_ticks);
         per_run["constrained_ticks"].push_back(m.constrained_ticks);

@@ -82,6 +82,7 @@ struct TickRecord {
   double margin_registration_bias_m = kNotMeasured, margin_registration_m = kNotMeasured;
   double margin_calibration_m = kNotMeasured, margin_motion_m = kNotMeasured, margin_robot_m = kNotMeasured;
   double margin_give_m = kNotMeasured;  ///< the controller's give: engaged at d_safe + give + margin_m (bound only)
+  double local_offset_m = kNotMeasured;  ///< the local refit o_k, already in model_clearance_m (bound only)
   /// Teleoperation (NaN otherwise): the fade gain of the force for the hand, that force [N] in the
   /// MTM frame, and the energy delivered to the operator at the MTM port so far [J].
   double force_gain = kNotMeasured;
@@ -155,6 +156,7 @@ struct RunEnd {
   double run_time_s = 0.0;        ///< [s] run clock at the end (paper Tables II–III "run time")
   double wall_time_s = 0.0;       ///< [s] wall time of the whole run
   int targets_reached = 0;        ///< targets reached (<= n_full)
+  int targets_reached_blocked = 0;  ///< of those, counted by the surgeon's blocked rule (reach_when_blocked)
   /// Measured constraint-loop rate [Hz] when the log is decimated (e.g. one record per surgeon step
   /// while the haptic loop runs at 1 kHz); NaN = compute from the logged tick stamps.
   double haptic_rate_hz = kNotMeasured;

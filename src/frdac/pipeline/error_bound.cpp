@@ -66,9 +66,41 @@ ResidualStats robust_residual_stats(std::vector<double>& r) {
   };
   const double med = median_of(r);
   for (auto& x : r) x = std::abs(x - med);
+  s.offset = med;
   s.bias = std::abs(med);
   s.sigma = 1.4826 * median_of(r);
   return s;
+}
+
+LocalErrorTracker::Frame LocalErrorTracker::push(double t_capture, const ResidualStats& now, const ResidualStats* used) {
+  const auto& b = config_;
+  Frame f;
+  f.residual = now;
+  const bool enough = now.count >= b.residual_min_points;
+  // e_k: this frame's points against the model the ticks used at its capture time (with its correction).
+  double ahead = std::numeric_limits<double>::quiet_NaN();
+  if (used && used->count >= b.residual_min_points && std::isfinite(used->offset)) {
+    ahead = used->offset - (b.local_correction ? prev_offset_ : 0.0);
+    if (t_capture > prev_time_) f.horizon = t_capture - prev_time_;
+  }
+  f.offset = b.local_correction && enough && std::isfinite(now.offset) ? now.offset : 0.0;
+  double err = std::numeric_limits<double>::quiet_NaN();
+  if (b.local_correction) err = std::isfinite(ahead) ? std::abs(ahead) : (enough ? now.bias : err);
+  else if (enough) err = std::max(now.bias, std::isfinite(ahead) ? std::abs(ahead) : 0.0);
+  // The largest local error over the last breath bounds the one the coming ticks will see.
+  if (std::isfinite(err)) history_.emplace_back(t_capture, err);
+  while (!history_.empty() && history_.front().first < t_capture - b.residual_history_s) history_.pop_front();
+  f.residual.bias = 0.0;
+  for (const auto& [t_frame, e] : history_) f.residual.bias = std::max(f.residual.bias, e);
+  prev_offset_ = f.offset;
+  prev_time_ = t_capture;
+  return f;
+}
+
+void LocalErrorTracker::reset() noexcept {
+  history_.clear();
+  prev_offset_ = 0.0;
+  prev_time_ = std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace frdac::pipeline

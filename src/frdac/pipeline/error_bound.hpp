@@ -6,11 +6,15 @@
 ///
 /// Terms, each a 1-D error along the surface normal at the tool [m]:
 ///  - registration: the camera points within `residual_radius` of the tool, point-to-plane against
-///    the registered model (nearest model-cloud point, its normal): their |median| is the local
-///    offset of the model; b_reg, added linearly, is the largest such offset over the frames of the
-///    last `residual_history_s` (a breathing cycle: a similarity lags the tissue's local pulsation by
-///    an amount that follows the breath, so the current frame alone can be the best one); s_reg =
-///    1.4826 MAD (their spread);
+///    the registered model (nearest model-cloud point, its normal): their signed median o_k is the
+///    local offset of the model at frame k. With `local_correction` the ticks use the model shifted by
+///    o_k along its normal there (clearance - o_k), a local refit. The local one-frame-ahead error e_k
+///    is the offset of frame k's points against the model the ticks used at t_k (frame k-1's, as
+///    predicted to t_k, shifted by o_{k-1} when corrected): what the model in use missed by one frame
+///    later. b_reg, added linearly, is the largest |e| (corrected; without the correction the largest
+///    of |o| and |e|) over the frames of the last `residual_history_s` (a breathing cycle: the local
+///    misfit follows the breath, so the current frame alone can be the best one); s_reg = 1.4826 MAD
+///    (the spread of frame k's residuals);
 ///  - calibration: the hand-eye target registration error at the tool, TRE(p)^2 = FLE^2 / N
 ///    (1 + 1/3 sum_k d_k^2 / f_k^2) (Fitzpatrick, West & Maurer, IEEE TMI 1998), with
 ///    FLE^2 = FRE^2 N / (N - 2) from the calibration's residuals, d_k the distance of p from the
@@ -28,6 +32,9 @@
 
 #include <array>
 #include <cstddef>
+#include <deque>
+#include <limits>
+#include <utility>
 #include <span>
 #include <vector>
 
@@ -46,6 +53,10 @@ struct ErrorBoundConfig {
   double calibration_fallback = 0.001;  ///< [m] TRE without calibration fiducials (e.g. a hand-set T)
   double max_bound = 0.015;           ///< [m] a larger m(t) is a fault: the supervisor holds, then stops
   double give = 0.0;                  ///< [m] the controller's give, added to the engagement distance (not to m)
+  /// Local refit: the model's clearance at the tool is corrected by the frame's signed local offset
+  /// (the median point-to-plane residual near the tool, a translation of the model along its normal
+  /// there); b_reg is then the local one-frame-ahead error of the corrected model (see the file comment).
+  bool local_correction = true;
 };
 
 /// The terms of one bound [m].
@@ -86,8 +97,33 @@ class CalibrationTre {
 /// `min_points` is reported as is (the caller applies the fallback).
 struct ResidualStats {
   double bias = 0.0, sigma = 0.0;
+  double offset = 0.0;  ///< the signed median: > 0 when the camera sees the tissue outside the model
   std::size_t count = 0;
 };
 [[nodiscard]] ResidualStats robust_residual_stats(std::vector<double>& signed_residuals);
+
+/// The registration term's camera-side state over the frames (see the file comment): the local
+/// correction o_k and b_reg from each frame's residuals near the tool. Frames in capture order.
+class LocalErrorTracker {
+ public:
+  explicit LocalErrorTracker(const ErrorBoundConfig& config = {}) : config_(config) {}
+
+  struct Frame {
+    ResidualStats residual;  ///< `now`, with bias = b_reg (the largest local error over the history)
+    double offset = 0.0;     ///< [m] o_k to subtract from the model's clearance (0 without the correction
+                             ///< or with fewer than residual_min_points near the tool)
+    double horizon = 0.0;    ///< [s] how far ahead e_k was measured (0: not measured this frame)
+  };
+  /// `now`: frame k's residuals against its own model; `used`: against the model the ticks used at
+  /// its capture time (null when there was none, e.g. the first frame).
+  Frame push(double t_capture, const ResidualStats& now, const ResidualStats* used);
+  void reset() noexcept;
+
+ private:
+  ErrorBoundConfig config_;
+  std::deque<std::pair<double, double>> history_;  ///< (capture time, local error)
+  double prev_offset_ = 0.0;  ///< o of the previous frame (applied by the ticks that used it)
+  double prev_time_ = std::numeric_limits<double>::quiet_NaN();
+};
 
 }  // namespace frdac::pipeline

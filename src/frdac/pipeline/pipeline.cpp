@@ -12,28 +12,13 @@
 #include "frdac/core/downsample.hpp"
 #include "frdac/registration/spatial_grid.hpp"
 #include "frdac/core/timer.hpp"
+#include "frdac/pipeline/model_state.hpp"
 #include "frdac/pipeline/teleop_state.hpp"
 
 namespace frdac::pipeline {
 
 const char* to_string(Method m) { return m == Method::Ours ? "ours" : "ryden"; }
 
-/// One published model version (immutable once published).
-struct FrdacPipeline::ModelState {
-  std::uint64_t version = 0;
-  double t_capture = 0.0;
-  double registration_ms = 0.0;
-  std::chrono::steady_clock::time_point published;
-  Affine3 T_psmbase_model = Affine3::Identity();
-  std::vector<Vec3> reference_R;
-  std::vector<Vec3> cloud_R;  // Rydén: downsampled camera cloud in R
-  std::shared_ptr<const Prediction> prediction;  // ours, similarity models, prediction enabled
-  std::uint64_t dibs_version = 0;  // ours: the DIBS snapshot this state goes with (0 = not checked)
-  // Error bound inputs measured on this frame (ours, bound.enabled).
-  ResidualStats residual;                 // camera points near the tool vs the registered model [m]
-  double motion_speed = 0.0;              // [m/s] fastest control point between the last two frames
-  double prediction_error_rms = std::numeric_limits<double>::quiet_NaN();  // [m] recent one-frame-ahead errors
-};
 
 
 /// Outcome of the newest frame, good or bad, for the supervisor on the haptic side.
@@ -148,6 +133,7 @@ FrdacPipeline::FrdacPipeline(const PipelineConfig& config, PipelineInputs inputs
     if (auto r = validate(inputs_.mesh_model); !r.empty()) throw std::invalid_argument("pipeline: model mesh: " + r);
   }
   config_.surgeon = surgeon_config(config_);
+  local_errors_ = LocalErrorTracker(config_.bound);
   if (config_.method == Method::Ryden && config_.ryden_uncapped_every > 0) {
     control::RydenConfig uc = config_.ryden;
     uc.max_iterations = config_.ryden_uncapped_max_iterations;
@@ -217,6 +203,8 @@ void FrdacPipeline::reset(double t0) {
   have_prev_tip_ = false;
   have_command_ = false;
   last_outward_.setZero();
+  blocked_ = false;
+  blocked_normal_.setZero();
   if (teleop_) teleop_ = std::make_unique<TeleopState>(config_);
   // A model published before the reset stays valid: tell the supervisor about it again.
   seen_event_ = 0;
@@ -265,73 +253,6 @@ void FrdacPipeline::drain_retired() noexcept {
     retired_.slot[h % RetiredRing::kSlots].reset();
     retired_.head.store(h + 1, std::memory_order_release);
   }
-}
-
-void FrdacPipeline::measure_motion(double t_capture, const Affine3& T, ModelState& state) {
-  std::array<Vec3, 4> cps;
-  for (std::size_t j = 0; j < 4; ++j) cps[j] = T * control_points_[j];
-  const double dt = t_capture - prev_capture_;
-  if (std::isfinite(dt) && dt > 1e-6) {
-    double speed = 0.0, err = 0.0;
-    bool predicted = false;
-    Similarity3 dT;
-    if (prev_prediction_ && prev_prediction_->ok()) dT = prev_prediction_->correction(t_capture, &predicted);
-    for (std::size_t j = 0; j < 4; ++j) {
-      speed = std::max(speed, (cps[j] - prev_cps_R_[j]).norm() / dt);
-      if (predicted) err = std::max(err, (dT * prev_cps_R_[j] - cps[j]).norm());
-    }
-    state.motion_speed = speed;
-    if (predicted) {
-      prediction_errors_.push_back(err);
-      while (prediction_errors_.size() > 10) prediction_errors_.pop_front();
-    }
-  }
-  if (!prediction_errors_.empty() && prev_prediction_) {
-    double s2 = 0.0;
-    for (double e : prediction_errors_) s2 += e * e;
-    state.prediction_error_rms = std::sqrt(s2 / static_cast<double>(prediction_errors_.size()));
-  }
-  prev_cps_R_ = cps;
-  prev_capture_ = t_capture;
-}
-
-ResidualStats FrdacPipeline::residual_near_tool(const PointCloud& cloud_ds, const Affine3& T_psmbase_model) {
-  const Vec3 tool(tool_x_.load(std::memory_order_relaxed), tool_y_.load(std::memory_order_relaxed),
-                  tool_z_.load(std::memory_order_relaxed));
-  residual_scratch_.clear();
-  if (!tool.allFinite()) return {};
-  const Affine3 T_model_psmbase = T_psmbase_model.inverse();
-  const double det = T_psmbase_model.linear().determinant();
-  const double s = det > 0.0 ? std::cbrt(det) : 1.0;
-  const double r2 = config_.bound.residual_radius * config_.bound.residual_radius;
-  const auto& P = inputs_.cloud_model.points;
-  const auto& N = inputs_.cloud_model.normals;
-  for (const auto& p : cloud_ds.points) {
-    const Vec3 pR = inputs_.T_psmbase_camera * p;
-    if ((pR - tool).squaredNorm() > r2) continue;
-    const Vec3 pm = T_model_psmbase * pR;
-    const int i = model_grid_.nearest(pm, 0.010 / s);
-    if (i < 0) continue;  // no model surface within 10 mm: not this model's tissue (tool, clutter)
-    residual_scratch_.push_back(s * N[static_cast<std::size_t>(i)].dot(pm - P[static_cast<std::size_t>(i)]));
-  }
-  return robust_residual_stats(residual_scratch_);
-}
-
-ErrorBoundTerms FrdacPipeline::error_bound(const TickInput& in, bool predicted) const noexcept {
-  const auto& b = config_.bound;
-  ErrorBoundTerms t;
-  const double inv_sqrt3 = 1.0 / std::sqrt(3.0);
-  // The offset is the largest over the last breath (also when the tool hides the tissue now); the
-  // spread needs enough points of this frame.
-  t.registration_bias = current_->residual.bias;
-  t.registration = current_->residual.count >= b.residual_min_points ? current_->residual.sigma : b.residual_fallback;
-  t.calibration = tre_.tre(in.tip, b.calibration_fallback) * inv_sqrt3;
-  const double age = std::max(0.0, in.t - current_->t_capture);
-  t.motion = predicted && std::isfinite(current_->prediction_error_rms) ? current_->prediction_error_rms
-                                                                          : current_->motion_speed * age;
-  t.robot = b.robot_tip_rms * inv_sqrt3;
-  t.total = combine(t, b.coverage_sigma);
-  return t;
 }
 
 FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, double t_delivered) noexcept {
@@ -417,6 +338,15 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
       last_centroid_R_ = centroid_R;
     }
     rep.T_psmbase_model = T_psmbase_model;
+    // The model the ticks used at this capture time (the previous one, predicted), for the local
+    // one-frame-ahead error of the bound; taken before the predictor learns this frame.
+    std::optional<Affine3> T_used_now;
+    if (config_.bound.enabled && prev_model_) {
+      bool predicted = false;
+      Similarity3 dT;
+      if (prev_prediction_ && prev_prediction_->ok()) dT = prev_prediction_->correction(cloud_camera.stamp, &predicted);
+      T_used_now = predicted ? Affine3(dT.affine() * *prev_model_) : *prev_model_;
+    }
     // 4. Model update (ours): the AC mesh in R, then the DIBS refit (double-buffered).
     auto state = std::make_shared<ModelState>();
     state->T_psmbase_model = T_psmbase_model;
@@ -468,15 +398,7 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
           prev_prediction_.reset();
         }
       }
-      if (config_.bound.enabled) {
-        state->residual = residual_near_tool(cloud_ds, T_psmbase_model);
-        // The largest local offset over the last breath bounds the one the coming ticks will see.
-        if (state->residual.count >= config_.bound.residual_min_points)
-          residual_history_.emplace_back(cloud_camera.stamp, state->residual.bias);
-        while (!residual_history_.empty() && residual_history_.front().first < cloud_camera.stamp - config_.bound.residual_history_s)
-          residual_history_.pop_front();
-        for (const auto& [t_frame, offset] : residual_history_) state->residual.bias = std::max(state->residual.bias, offset);
-      }
+      if (config_.bound.enabled) local_error(cloud_ds, T_psmbase_model, T_used_now, cloud_camera.stamp, *state);
       if (!similarity) {  // affine or non-rigid: transform the vertices and refit
         for (std::size_t i = 0; i < V.size(); ++i)
           scratch_vertices_[i] = L * V[i] + t + (nonrigid ? displaced(nr_.mesh_idx, nr_.mesh_w, i) : Vec3::Zero());
@@ -584,8 +506,11 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
     }
     // Teleoperation: the operator has reached a target when the hand's mapped goal has (the
     // backstop may hold the tool itself short of a target inside the engaged zone).
-    tu = surgeon_.update_target(reference, teleop_ ? teleop_->goal : in.tip);
+    // The virtual surgeon's blocked rule sees the constraint as it was on the previous tick.
+    tu = teleop_ ? surgeon_.update_target(reference, teleop_->goal)
+                 : surgeon_.update_target(reference, in.tip, blocked_ ? &blocked_normal_ : nullptr);
     used_reference = reference;
+    out.reached_blocked = tu.reached_blocked;
     out.target_index = tu.index;
     out.target = tu.target;
     out.finished = tu.finished;
@@ -603,7 +528,11 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
       if (bounded) out.bound = error_bound(in, use_prediction);
       const double m = bounded ? out.bound.total + config_.bound.give : 0.0;
       if (!std::isfinite(m)) finite_all = false;  // unknown error: the supervisor holds, zero force
-      const double max_clearance = config_.controller.d_safe + (std::isfinite(m) ? m : 0.0) + config_.query_margin;
+      // The local refit: the model shifted by o_k along its normal at the tool (clearance - o_k).
+      const double o = bounded ? current_->local_offset : 0.0;
+      out.local_offset = o;
+      const double max_clearance =
+          config_.controller.d_safe + (std::isfinite(m) ? m : 0.0) + std::max(0.0, o) + config_.query_margin;
       const auto q = query_tool(query_, in.tip, in.rcm, max_clearance, dT, use_prediction);
       if (!use_prediction) out.predicted = false;
       // Teleoperation renders the constraint at the hand's mapped goal: at the backstopped tool the
@@ -622,18 +551,18 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
       din.dx = dx_ctl;
       din.period = config_.tick_period;
       if (q.status == proximity::QueryStatus::Ok) {
-        out.d_min = q.d_min;
-        out.d_phantom = q.d_min;
+        out.d_min = q.d_min - o;
+        out.d_phantom = q.d_min - o;
         out.p_tool = q.p_tool;
         out.p_tissue = q.p_tissue;
-        clearance = q.d_min;
+        clearance = q.d_min - o;
         outward = -q.direction;
-        out.violation = q.d_min <= config_.controller.d_safe + m;
+        out.violation = q.d_min - o <= config_.controller.d_safe + m;
       } else if (q.status == proximity::QueryStatus::NoneInRange) {
-        out.d_phantom = max_clearance;  // at least this far: logged as the cut-off
+        out.d_phantom = max_clearance - std::max(0.0, o);  // at least this far: logged as the cut-off
       }
       if (qr->status == proximity::QueryStatus::Ok) {
-        din.d_min = qr->d_min - m;
+        din.d_min = qr->d_min - o - m;
         din.v_pen = qr->v_pen;
       } else if (qr->status == proximity::QueryStatus::NoneInRange) {
         din.none_in_range = true;
@@ -683,6 +612,8 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
     }
   }
   if (outward.allFinite() && outward.squaredNorm() > 0.5) last_outward_ = outward;
+  blocked_ = out.violation && finite_all && outward.allFinite() && outward.squaredNorm() > 0.5;
+  if (blocked_) blocked_normal_ = outward.normalized();
 
   // 5. Supervisor decides what the robot may do.
   const SafetyDecision dec = supervisor_.on_tick(in.t, finite_all, clearance, out.bound.total);
@@ -690,7 +621,7 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
   if (teleop_) {
     // 6'. Teleoperation: the faded force for the hand, the backstopped goal for the PSM.
     teleop_finish(in, inputs_finite, current_ && finite_all, dec,
-                  config_.controller.d_safe + (config_.bound.enabled ? out.bound.total : 0.0), out);
+                  config_.controller.d_safe + (config_.bound.enabled ? out.bound.total + out.local_offset : 0.0), out);
   } else {
     if (!dec.allow_constraint) out.force.setZero();
 
@@ -723,7 +654,10 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
       out.command = command_;
     }
   }
-  if (config_.bound.enabled && inputs_finite) {  // the tool the camera half measures the residual around
+  if (config_.bound.enabled && inputs_finite) {
+    // Where the camera half measures the local offset: around the tip. (Centred on the model's
+    // closest point instead, the tool's own occlusion leaves a biased sample: the misses rose
+    // 5-15x in the dynamic scenarios.)
     tool_x_.store(in.tip.x(), std::memory_order_relaxed);
     tool_y_.store(in.tip.y(), std::memory_order_relaxed);
     tool_z_.store(in.tip.z(), std::memory_order_relaxed);

@@ -31,6 +31,7 @@
 #include <deque>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -199,6 +200,7 @@ struct TickOutput {
   bool have_model = false;            ///< a model has been published
   std::size_t target_index = 0;
   Vec3 target = Vec3::Zero();         ///< current target [m]
+  bool reached_blocked = false;       ///< a target counted as reached by the surgeon's blocked rule this tick
   double d_min = std::numeric_limits<double>::infinity();      ///< ours: DIBS clearance [m]
   double d_phantom = std::numeric_limits<double>::quiet_NaN(); ///< the paper's per-method d_phantom [m]
   Vec3 p_tool = Vec3::Zero(), p_tissue = Vec3::Zero();         ///< closest pair (ours) / HIP, proxy (Rydén)
@@ -222,6 +224,7 @@ struct TickOutput {
   /// Ours with the error bound on: its terms and m(t) this tick [m] (all 0 when off); the
   /// constraint engaged at controller.d_safe + bound.total.
   ErrorBoundTerms bound;
+  double local_offset = 0.0;          ///< [m] ours with the bound: o_k, the local refit, already subtracted from d_min / d_phantom
   double model_wall_age_s = std::numeric_limits<double>::quiet_NaN(); ///< wall time since the new model was published
   /// Teleoperation: the force for the hand [N] in the MTM frame (held until the next tick), the
   /// fade gain applied to it, the hand's goal mapped to R before the backstop, and whether the
@@ -288,6 +291,9 @@ class FrdacPipeline {
   ResidualStats residual_near_tool(const PointCloud& cloud_ds, const Affine3& T_psmbase_model);
   /// Error bound, haptic side: the terms and m(t) at this tick (no allocation).
   [[nodiscard]] ErrorBoundTerms error_bound(const TickInput& in, bool predicted) const noexcept;
+  /// Camera half, ours with the bound: o_k, s_reg and b_reg of this frame (error_bound.hpp).
+  void local_error(const PointCloud& cloud_ds, const Affine3& T_psmbase_model, const std::optional<Affine3>& T_used_now,
+                   double t_capture, ModelState& state);
 
   PipelineConfig config_;
   PipelineInputs inputs_;
@@ -323,7 +329,8 @@ class FrdacPipeline {
   std::shared_ptr<const Prediction> prev_prediction_;
   std::deque<double> prediction_errors_;
   std::vector<double> residual_scratch_;
-  std::deque<std::pair<double, double>> residual_history_;  ///< (capture time, local offset) of recent frames
+  LocalErrorTracker local_errors_;           ///< o_k and b_reg over the frames
+  std::optional<Affine3> prev_model_;        ///< T_psmbase_model of the previous ours model
   std::vector<Vec3> predicted_reference_;        ///< haptic side scratch: the reference under the prediction
 
   // haptic side (touched only by tick/reset)
@@ -345,6 +352,8 @@ class FrdacPipeline {
   bool have_prev_tip_ = false;
   Vec3 prev_tip_ = Vec3::Zero();
   Vec3 last_outward_ = Vec3::Zero();
+  bool blocked_ = false;             // the constraint was engaged on the previous tick, along blocked_normal_
+  Vec3 blocked_normal_ = Vec3::Zero();  // its outward unit normal (the virtual surgeon's blocked rule)
   bool have_command_ = false;
   Vec3 command_ = Vec3::Zero();  // the virtual surgeon's integrated desired tip (see tick)
   // Teleoperation (haptic side).

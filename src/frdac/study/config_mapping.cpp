@@ -111,11 +111,12 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   // pipeline). 10 mm remains the safety distance the metrics check.
   // The margin applies to the deforming scenarios (the static trials are paper-faithful: engage at d_safe).
   p.controller.d_safe = experiment::engage_distance(c, s, m);
-  p.bound.enabled = m == Method::Ours && experiment::error_bound_on(c, s);
+  p.bound.enabled = m == Method::Ours && c.ours.error_bound;
   p.bound.coverage_sigma = c.ours.error_bound_sigma;
   p.bound.robot_tip_rms = c.ours.robot_tip_rms > 0.0 ? c.ours.robot_tip_rms : c.robot.bias_rms * c.noise_scale;
   p.bound.max_bound = c.ours.error_bound_max;
   p.bound.residual_radius = c.ours.residual_radius;
+  p.bound.local_correction = c.ours.local_correction;
   p.bound.give = c.controller.transition;  // the dissipative controller reaches full force over its transition region
   p.ryden.r1 = c.ryden.r1;
   p.ryden.r2 = c.ryden.r2;
@@ -127,6 +128,7 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.ryden_cloud_points = static_cast<std::size_t>(c.ryden.cloud_points);
   p.ryden_uncapped_every = static_cast<std::size_t>(c.ryden.uncapped_sample_every);
   p.surgeon.epsilon = s.epsilon;
+  p.surgeon.reach_when_blocked = s.reach_when_blocked;
   p.surgeon.hybrid.compliance = Vec3(c.controller.compliance[0], c.controller.compliance[1], c.controller.compliance[2]);
   p.surgeon.hybrid.constrained_step = constrained_step(c.surgeon.constrained_step);
   p.surgeon.latch_violation = !c.surgeon.reset_violation_each_iteration;

@@ -239,7 +239,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   std::deque<Pending> pending;
   std::int64_t next_frame = 0;
   double last_delivery = 0.0, last_frame_ms = 0.0, last_model_update_ms = 0.0;
-  int targets_reached = 0;
+  int targets_reached = 0, targets_reached_blocked = 0;
   double stopped_since = -1.0;
   experiment::RunEnd end;
   end.termination = experiment::Termination::Timeout;
@@ -379,6 +379,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
           rec.margin_motion_m = out.bound.motion;
           rec.margin_robot_m = out.bound.robot;
           rec.margin_give_m = pipe->config().bound.give;
+          rec.local_offset_m = out.local_offset;
         } else {
           const double fixed = experiment::engage_distance(config, sc, Method::Ours) - info.d_safe;  // the fixed margin
           rec.margin_m = fixed > 0.0 ? fixed : experiment::kNotMeasured;  // none in force: nothing to cover
@@ -408,6 +409,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
         rec.region = assets.phantom.labels[static_cast<std::size_t>(assets.phantom.triangles[res.triangle][0])];
       if (out.have_model) log->add(rec);  // n_points: iterations of the constraint loop with a model
       targets_reached = static_cast<int>(out.target_index) + (out.finished ? 1 : 0);
+      if (out.reached_blocked) ++targets_reached_blocked;
       if (mixed_by_progress) {
         if (3 * targets_reached >= 2 * sc.n_full) (void)deform->request_level(phantom::Level::SuperFast, t);
         else if (3 * targets_reached >= sc.n_full) (void)deform->request_level(phantom::Level::Fast, t);
@@ -451,6 +453,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   }
   end.wall_time_s = wall.elapsed_s();
   end.targets_reached = targets_reached;
+  end.targets_reached_blocked = targets_reached_blocked;
   log->finish(end);
   if (options.keep_safety_events)
     for (const auto& e : pipe->supervisor().events())
