@@ -65,14 +65,21 @@ void BM_BunnyCorrespondences(benchmark::State& st) {
   d.points = p.dst;
   std::size_t inl = 0;
   double rot = 0.0;
+  registration::StageTimings t;
   for (auto _ : st) {
     const auto r = registration::register_pair(a, d, c);
     inl = r.inliers;
     rot = rotation_angle(r.similarity.R * p.truth.R.transpose()) * 180.0 / 3.141592653589793;
+    t = r.timing_ms.solver;
     benchmark::DoNotOptimize(r.T_target_source);
   }
   st.counters["inliers"] = static_cast<double>(inl);
   st.counters["rot_err_deg"] = rot;
+  // The last iteration's solver stages [ms]: where the time goes.
+  st.counters["scale_ms"] = t.scale_ms;
+  st.counters["graph_ms"] = t.graph_ms;
+  st.counters["clique_ms"] = t.clique_ms;
+  st.counters["rotation_ms"] = t.rotation_ms;
 }
 BENCHMARK(BM_BunnyCorrespondences)
     ->ArgsProduct({{50, 90, 95}, {1}})

@@ -1,10 +1,7 @@
-set(FRDAC_CORE_SOURCES types.cpp transforms.cpp closest_point.cpp mesh_ops.cpp downsample.cpp io.cpp process.cpp)
-# While the stage is being written, only list the sources that exist (keeps the tree configurable).
-list(FILTER FRDAC_CORE_SOURCES EXCLUDE REGEX "^$")
-set(_existing "")
-foreach(f IN LISTS FRDAC_CORE_SOURCES)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${f})
-    list(APPEND _existing ${f})
-  endif()
-endforeach()
-frdac_add_library(core SOURCES ${_existing} PUBLIC_DEPS Eigen3::Eigen PRIVATE_DEPS fmt::fmt)
+# core: types, transforms, closest points, mesh operations, downsampling, file I/O (one file per
+# format), child processes started with argv.
+frdac_add_library(core
+  SOURCES types.cpp transforms.cpp closest_point.cpp mesh_ops.cpp downsample.cpp
+          io.cpp io_ply.cpp io_stl_obj.cpp io_pcd.cpp process.cpp
+  PUBLIC_DEPS Eigen3::Eigen
+  PRIVATE_DEPS fmt::fmt)
