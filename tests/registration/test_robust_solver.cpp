@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <random>
+#include <vector>
 
 #include "frdac/registration/robust_solver.hpp"
 #include "synthetic.hpp"
@@ -213,6 +217,48 @@ TEST(ScalarTls, HandCases) {
   // Empty input / zero widths.
   EXPECT_FALSE(scalar_tls({}, {}).valid);
   EXPECT_FALSE(scalar_tls({1.0}, {0.0}).valid);
+}
+
+// A large vote (the sort switches to the stable radix sort above 4,096 events) finds the same
+// optimum as an independent O(K^2) enumeration of every consensus set at every interval end.
+TEST(ScalarTls, LargeVoteEqualsTheExhaustiveEnumeration) {
+  Rng rng(5);
+  std::uniform_real_distribution<double> U(0.3, 3.0), W(0.005, 0.05);
+  std::normal_distribution<double> G(0.0, 0.004);
+  const std::size_t K = 3000;
+  std::vector<double> x(K), hw(K);
+  for (std::size_t k = 0; k < K; ++k) {
+    x[k] = k % 10 == 0 ? 1.3 + G(rng) : U(rng);  // 10 % inliers at 1.3 over a uniform background
+    hw[k] = W(rng);
+  }
+  const auto r = scalar_tls(x, hw, 1.0, 0.5, 2.0);
+  ASSERT_TRUE(r.valid);
+  double best = std::numeric_limits<double>::infinity();
+  auto consider = [&](auto in) {  // the cost of the set {k : in(k)} at its weighted mean
+    double sw = 0, swx = 0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < K; ++k)
+      if (in(k)) {
+        const double w = 1.0 / (hw[k] * hw[k]);
+        sw += w;
+        swx += w * x[k];
+        ++n;
+      }
+    if (n == 0) return;
+    const double m = swx / sw;
+    if (m < 0.5 || m > 2.0) return;
+    double ss = 0;
+    for (std::size_t k = 0; k < K; ++k)
+      if (in(k)) ss += (x[k] - m) * (x[k] - m) / (hw[k] * hw[k]);
+    best = std::min(best, ss + static_cast<double>(K - n));
+  };
+  for (std::size_t e = 0; e < K; ++e)
+    for (const double v : {x[e] - hw[e], x[e] + hw[e]}) {
+      consider([&](std::size_t k) { return x[k] - hw[k] <= v && v <= x[k] + hw[k]; });  // after the enters at v
+      consider([&](std::size_t k) { return x[k] - hw[k] <= v && v < x[k] + hw[k]; });   // after the exits at v
+    }
+  EXPECT_NEAR(r.cost, best, 1e-9 * best);
+  EXPECT_NEAR(r.estimate, 1.3, 0.002);
 }
 
 // Upstream TEASER++ (since its O(K log K) rewrite) scores a consensus set S by the unweighted

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "frdac/core/io.hpp"
+#include "frdac/pipeline/error_bound.hpp"
 #include "frdac/proximity/synthetic_meshes.hpp"
 #include "frdac/ros/engine.hpp"
 #include "frdac_test/temp_dir.hpp"
@@ -85,6 +86,53 @@ TEST(RosCore, HoldsUntilStartedAndWithoutAModel) {
   const auto bad = c.on_cloud({Vec3(std::nan(""), 0, 0)}, 1.5, 1.5);  // garbage: a status, not a crash
   EXPECT_FALSE(bad.ok);
   EXPECT_FALSE(bad.cause.empty());
+}
+
+// The calibration's fiducials reach the error bound: a flat parameter list is checked, and with
+// fiducials the calibration term is the TRE at the tool instead of the 1 mm fallback.
+TEST(RosCore, CalibrationFiducialsAreCheckedAndSetTheBoundsCalibrationTerm) {
+  std::string err;
+  EXPECT_FALSE(fiducials_from_list({0, 0, 0, 1, 1}, 0.001, &err));
+  EXPECT_NE(err.find("multiple of 3"), std::string::npos) << err;
+  EXPECT_FALSE(fiducials_from_list({0, 0, 0, 1, 0, 0, 0, 1, 0}, 0.001, &err));
+  EXPECT_NE(err.find("fewer than 4"), std::string::npos) << err;
+  const std::vector<double> four{0, 0, 0, 0.05, 0, 0, 0, 0.05, 0, 0, 0, 0.05};
+  EXPECT_FALSE(fiducials_from_list(four, std::nan(""), &err));
+  EXPECT_NE(err.find("residual"), std::string::npos) << err;
+  auto nan_point = four;
+  nan_point[4] = std::nan("");
+  EXPECT_FALSE(fiducials_from_list(nan_point, 0.001, &err));
+  EXPECT_NE(err.find("point 1"), std::string::npos) << err;
+  const auto f = fiducials_from_list(four, 0.0005, &err);
+  ASSERT_TRUE(f) << err;
+  EXPECT_EQ(f->points_R.size(), 4u);
+
+  // Through the engine: sim_camera's world (the study's phantom, camera and calibration), one frame.
+  SimScene scene("", "dynamic-fast", 1);
+  const CalibrationFiducials fid = scene.calibration_fiducials();
+  ASSERT_GE(fid.points_R.size(), 4u);
+  ASSERT_TRUE(std::isfinite(fid.fre_m));
+  const Vec3 tip = scene.home_tip_psmbase();
+  auto calibration_term = [&](const CalibrationFiducials& given) {
+    Constraint c(NodeSetupSpec{});  // the study's defaults: procedural phantom, the scenario's reference
+    c.start(scene.T_psmbase_camera_estimate(), given);
+    c.reset(0.0);
+    std::vector<Vec3> points;
+    EXPECT_GT(scene.render(0, tip, points), 100u);
+    const auto frame = c.on_cloud(points, scene.capture_time(0), scene.delivery_time(0));
+    EXPECT_TRUE(frame.ok) << frame.cause << ": " << frame.reason;
+    TickIn in;
+    in.tip = in.setpoint = tip;
+    in.rcm = tip + Vec3(0.0, 0.0, 0.1);
+    in.t = scene.delivery_time(0) + 0.001;
+    const TickOut out = c.tick(in);
+    EXPECT_GT(out.error_bound_m, 0.0);
+    return out.margin_calibration_m;
+  };
+  EXPECT_NEAR(calibration_term({}), 0.001 / std::sqrt(3.0), 1e-12) << "no fiducials: the 1 mm fallback";
+  const pipeline::CalibrationTre tre(fid.points_R, fid.fre_m);
+  ASSERT_TRUE(tre.available());
+  EXPECT_NEAR(calibration_term(fid), tre.tre(tip, 0.001) / std::sqrt(3.0), 1e-12) << "the calibration's TRE at the tool";
 }
 
 TEST(RosCore, SimMasterFollowsTheTargetAndBooksThePortEnergy) {

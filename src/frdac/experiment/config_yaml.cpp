@@ -28,10 +28,10 @@ class YamlWriter {
   void line(int indent, const std::string& key, const std::string& value, const std::string& comment) {
     std::string l(static_cast<std::size_t>(indent) * 2, ' ');
     l += key + ":";
-    if (!value.empty()) l += " " + value;
+    if (!value.empty()) l.append(" ").append(value);
     if (!comment.empty()) {
       if (l.size() < 44) l.resize(44, ' ');
-      l += "  # " + comment;
+      l.append("  # ").append(comment);
     }
     out_ << l << "\n";
   }
@@ -154,8 +154,8 @@ std::string to_yaml(const StudyConfig& c) {
   w.num(1, "uncapped_sample_every", c.ryden.uncapped_sample_every, "ticks between timed uncapped evaluations; 0 = never");
   w.line(0, "controller", "", "");
   w.line(1, "compliance",
-         "[" + fmt_double(c.controller.compliance[0]) + ", " + fmt_double(c.controller.compliance[1]) + ", " +
-             fmt_double(c.controller.compliance[2]) + "]",
+         fmt::format("[{}, {}, {}]", fmt_double(c.controller.compliance[0]), fmt_double(c.controller.compliance[1]),
+                     fmt_double(c.controller.compliance[2])),
          "S = diag(s1, s2, s3)");
   w.num(1, "sigma0_n_per_m", c.controller.sigma0, "[N/m]");
   w.num(1, "sigma1_ns_per_m", c.controller.sigma1, "[N s/m]");

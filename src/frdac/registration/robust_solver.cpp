@@ -2,7 +2,10 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -25,28 +28,74 @@ const char* to_string(RegistrationStatus s) {
 }
 
 // ------------------------------------------------------------------------------------------------
+namespace {
+
+/// An interval end of the scalar TLS sweep.
+struct SweepEvent {
+  double v;
+  int k;
+  bool enter;
+};
+
+/// Stable LSD radix sort by v (16-bit digits of the order-preserving bit pattern of the double;
+/// a digit all events share is skipped). Equal v keep their input order. O(n) per pass: the scale
+/// vote sorts ~4e5 events, where std::sort's n log n dominated the whole solve.
+void radix_sort_by_value(std::vector<SweepEvent>& ev) {
+  auto key = [](double v) {
+    const auto u = std::bit_cast<std::uint64_t>(v);
+    return (u >> 63) != 0 ? ~u : (u | (std::uint64_t{1} << 63));
+  };
+  constexpr int kBits = 16;
+  constexpr std::size_t kBins = std::size_t{1} << kBits;
+  std::vector<SweepEvent> tmp(ev.size());
+  std::vector<std::uint32_t> count(kBins);
+  for (int shift = 0; shift < 64; shift += kBits) {
+    std::fill(count.begin(), count.end(), 0u);
+    for (const SweepEvent& e : ev) ++count[(key(e.v) >> shift) & (kBins - 1)];
+    if (std::find(count.begin(), count.end(), static_cast<std::uint32_t>(ev.size())) != count.end()) continue;
+    std::uint32_t sum = 0;
+    for (auto& c : count) {
+      const std::uint32_t n = c;
+      c = sum;
+      sum += n;
+    }
+    for (const SweepEvent& e : ev) tmp[count[(key(e.v) >> shift) & (kBins - 1)]++] = e;
+    ev.swap(tmp);
+  }
+}
+
+}  // namespace
+
 ScalarTlsResult scalar_tls(const std::vector<double>& x, const std::vector<double>& hw, double cbar2, double lo,
                            double hi) {
   ScalarTlsResult res;
   const std::size_t K = x.size();
   if (K == 0 || hw.size() != K) return res;
-  struct Ev {
-    double v;
-    int k;
-    bool enter;
-  };
+  using Ev = SweepEvent;
   std::vector<Ev> ev;
   ev.reserve(2 * K);
-  for (std::size_t k = 0; k < K; ++k) {
-    if (!(hw[k] > 0.0) || !std::isfinite(x[k])) continue;
-    ev.push_back({x[k] - hw[k], static_cast<int>(k), true});
-    ev.push_back({x[k] + hw[k], static_cast<int>(k), false});
+  // Sorted by v; closed intervals: enter before exit at a tie. Large sets: all enters, then all
+  // exits, through a stable radix sort (which keeps that order at a tie); small ones: std::sort.
+  constexpr std::size_t kRadixFrom = 4096;
+  if (2 * K >= kRadixFrom && 2 * K < std::numeric_limits<std::uint32_t>::max()) {
+    for (std::size_t k = 0; k < K; ++k)
+      if (hw[k] > 0.0 && std::isfinite(x[k])) ev.push_back({x[k] - hw[k], static_cast<int>(k), true});
+    for (std::size_t k = 0; k < K; ++k)
+      if (hw[k] > 0.0 && std::isfinite(x[k])) ev.push_back({x[k] + hw[k], static_cast<int>(k), false});
+    if (ev.empty()) return res;
+    radix_sort_by_value(ev);
+  } else {
+    for (std::size_t k = 0; k < K; ++k) {
+      if (!(hw[k] > 0.0) || !std::isfinite(x[k])) continue;
+      ev.push_back({x[k] - hw[k], static_cast<int>(k), true});
+      ev.push_back({x[k] + hw[k], static_cast<int>(k), false});
+    }
+    if (ev.empty()) return res;
+    std::sort(ev.begin(), ev.end(), [](const Ev& a, const Ev& b) {
+      if (a.v != b.v) return a.v < b.v;
+      return a.enter && !b.enter;
+    });
   }
-  if (ev.empty()) return res;
-  std::sort(ev.begin(), ev.end(), [](const Ev& a, const Ev& b) {
-    if (a.v != b.v) return a.v < b.v;
-    return a.enter && !b.enter;  // closed intervals: enter before exit at a tie
-  });
   // alpha_k = hw_k / sqrt(cbar2)  =>  w_k = cbar2 / hw_k^2
   double sw = 0, swx = 0, swx2 = 0;
   std::size_t cnt = 0;
@@ -405,15 +454,36 @@ RegistrationResult solve_robust(const std::vector<Vec3>& src, const std::vector<
   sw.reset();
   std::vector<int> clique;
   if (cfg.use_clique) {
+    // With several scale hypotheses every graph needs the same pair lengths: computed once (up to
+    // 4e6 pairs, 64 MB), the same expressions as below, so the graphs are identical.
+    std::vector<double> la_all, lb_all;
+    if (!alternatives.empty() && N * (N - 1) / 2 <= 4'000'000) {
+      Stopwatch gw;
+      la_all.reserve(N * (N - 1) / 2);
+      lb_all.reserve(N * (N - 1) / 2);
+      for (std::size_t i = 0; i < N; ++i)
+        for (std::size_t j = i + 1; j < N; ++j) {
+          la_all.push_back((src[j] - src[i]).norm());
+          lb_all.push_back((dst[j] - dst[i]).norm());
+        }
+      res.timings.graph_ms += gw.elapsed_ms();
+    }
     auto clique_at = [&](double scale) {
       Stopwatch gw;
       BitGraph g(N);
-      for (std::size_t i = 0; i < N; ++i)
-        for (std::size_t j = i + 1; j < N; ++j) {
-          const double la = (src[j] - src[i]).norm();
-          const double lb = (dst[j] - dst[i]).norm();
-          if (std::abs(lb - scale * la) <= pair_bound) g.add_edge(i, j);
-        }
+      if (!la_all.empty()) {
+        std::size_t m = 0;
+        for (std::size_t i = 0; i < N; ++i)
+          for (std::size_t j = i + 1; j < N; ++j, ++m)
+            if (std::abs(lb_all[m] - scale * la_all[m]) <= pair_bound) g.add_edge(i, j);
+      } else {
+        for (std::size_t i = 0; i < N; ++i)
+          for (std::size_t j = i + 1; j < N; ++j) {
+            const double la = (src[j] - src[i]).norm();
+            const double lb = (dst[j] - dst[i]).norm();
+            if (std::abs(lb - scale * la) <= pair_bound) g.add_edge(i, j);
+          }
+      }
       res.timings.graph_ms += gw.elapsed_ms();
       Stopwatch cw;
       CliqueResult cr = max_clique(g, cfg.clique);

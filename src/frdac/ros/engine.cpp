@@ -70,8 +70,28 @@ struct Constraint::Impl {
 Constraint::Constraint(const NodeSetupSpec& spec) : impl_(std::make_unique<Impl>()) { impl_->setup = make_node_setup(spec); }
 Constraint::~Constraint() = default;
 
-void Constraint::start(const Rigid3& T_psmbase_camera) {
+std::optional<CalibrationFiducials> fiducials_from_list(const std::vector<double>& xyz, double fre_m, std::string* err) {
+  auto bad = [&](const std::string& why) -> std::optional<CalibrationFiducials> {
+    if (err) *err = why;
+    return std::nullopt;
+  };
+  if (xyz.size() % 3 != 0) return bad("fiducials: " + std::to_string(xyz.size()) + " numbers, not a multiple of 3");
+  if (xyz.size() < 12) return bad("fiducials: fewer than 4 points");
+  if (!(std::isfinite(fre_m) && fre_m >= 0.0)) return bad("fiducial residual: must be a finite number >= 0 [m]");
+  CalibrationFiducials f;
+  f.fre_m = fre_m;
+  for (std::size_t i = 0; i < xyz.size(); i += 3) {
+    const Vec3 p(xyz[i], xyz[i + 1], xyz[i + 2]);
+    if (!p.allFinite()) return bad("fiducials: point " + std::to_string(i / 3) + " is not finite");
+    f.points_R.push_back(p);
+  }
+  return f;
+}
+
+void Constraint::start(const Rigid3& T_psmbase_camera, const CalibrationFiducials& fiducials) {
   impl_->setup.inputs.T_psmbase_camera = T_psmbase_camera;
+  impl_->setup.inputs.calibration_fiducials_R = fiducials.points_R;
+  impl_->setup.inputs.calibration_fre = fiducials.fre_m;
   // The console aligns the hand with the camera view: the MTM frame is the camera frame.
   impl_->setup.pipeline.teleop.map.R_psm_mtm = T_psmbase_camera.linear();
   try {
@@ -124,6 +144,8 @@ TickOut Constraint::tick(const TickIn& in) noexcept {
   o.command = r.command;
   o.force = r.force;
   o.d_min = r.d_min;
+  o.error_bound_m = r.bound.total;
+  o.margin_calibration_m = r.bound.calibration;
   o.p_tool = r.p_tool;
   o.p_tissue = r.p_tissue;
   o.have_model = r.have_model;
@@ -213,6 +235,11 @@ SimScene::SimScene(const std::string& study_config, const std::string& scenario,
 SimScene::~SimScene() = default;
 
 Rigid3 SimScene::T_psmbase_camera_estimate() const { return impl_->setup->calibration.estimate.T_psmbase_camera; }
+CalibrationFiducials SimScene::calibration_fiducials() const {
+  pipeline::PipelineInputs in;  // the same as the in-process study's
+  impl_->setup->apply_calibration(in);
+  return {std::move(in.calibration_fiducials_R), in.calibration_fre};
+}
 double SimScene::calibration_rotation_error_deg() const { return impl_->setup->calibration.error.rotation * 180.0 / M_PI; }
 double SimScene::calibration_translation_error_mm() const { return impl_->setup->calibration.error.translation * 1e3; }
 Vec3 SimScene::home_tip_psmbase() const { return impl_->world.home_tip_psmbase; }

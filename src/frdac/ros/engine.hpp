@@ -69,6 +69,8 @@ struct TickOut {
   std::size_t target_index = 0;
   std::uint64_t model_version = 0;
   double tick_cost_s = 0.0;
+  /// Ours with the error bound: m(t) and its calibration term (1-D sigma) this tick [m]; 0 when off.
+  double error_bound_m = 0.0, margin_calibration_m = 0.0;
   /// Teleoperation: the force for the hand [N] in the MTM frame (zero when withdrawn), its fade gain,
   /// whether the backstop moved the PSM goal, and the hand position that puts the tool on the
   /// current target (what the surgeon's display shows; NaN before the mapping is anchored).
@@ -96,6 +98,20 @@ struct FrameOut {
 /// most `max_triangles` remain (degenerate triangles dropped). `mesh` itself when already small.
 [[nodiscard]] TriangleMesh decimate_for_display(const TriangleMesh& mesh, std::size_t max_triangles);
 
+/// The hand-eye calibration's point pairs (the tool tip as the robot reported it, in the robot base
+/// frame R) and their RMS residual: the error bound's calibration term at the tool
+/// (pipeline/error_bound.hpp, the target registration error). Without them the term takes its
+/// fallback (1 mm).
+struct CalibrationFiducials {
+  std::vector<Vec3> points_R;
+  double fre_m = std::numeric_limits<double>::quiet_NaN();
+  [[nodiscard]] bool empty() const { return points_R.empty(); }
+};
+/// From a flat list x0 y0 z0 x1 ... [m] and the residual [m]: at least 4 finite points, a finite
+/// residual >= 0; nullopt with the reason in `err` otherwise.
+[[nodiscard]] std::optional<CalibrationFiducials> fiducials_from_list(const std::vector<double>& xyz, double fre_m,
+                                                                      std::string* err);
+
 class Constraint {
  public:
   /// Loads parameters, model and reference (see setup.hpp); throws std::runtime_error.
@@ -104,8 +120,9 @@ class Constraint {
   Constraint(const Constraint&) = delete;
   Constraint& operator=(const Constraint&) = delete;
 
-  /// Builds the pipeline (features, sphere tree) with the hand-eye transform; throws on failure.
-  void start(const Rigid3& T_psmbase_camera);
+  /// Builds the pipeline (features, sphere tree) with the hand-eye transform and, when given, the
+  /// calibration's fiducials; throws on failure.
+  void start(const Rigid3& T_psmbase_camera, const CalibrationFiducials& fiducials = {});
   /// Camera half: a cloud in the camera frame, captured at `t_capture`, delivered at `t` (pipeline s).
   FrameOut on_cloud(const std::vector<Vec3>& points_camera, double t_capture, double t) noexcept;
   /// Haptic half.
@@ -159,6 +176,7 @@ class SimScene {
   SimScene& operator=(const SimScene&) = delete;
 
   [[nodiscard]] Rigid3 T_psmbase_camera_estimate() const;  ///< the hand-eye result the node gets
+  [[nodiscard]] CalibrationFiducials calibration_fiducials() const;  ///< its point pairs and residual
   [[nodiscard]] double calibration_rotation_error_deg() const;
   [[nodiscard]] double calibration_translation_error_mm() const;
   [[nodiscard]] Vec3 home_tip_psmbase() const;

@@ -93,10 +93,7 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   inputs.mesh_model = assets.phantom;
   inputs.cloud_model = assets.model_cloud;
   inputs.reference_model = ref.points_model;
-  inputs.T_psmbase_camera = setup.calibration.estimate.T_psmbase_camera;
-  for (const auto& pose : setup.calibration.poses)
-    if (pose.used) inputs.calibration_fiducials_R.push_back(pose.tip_psmbase_reported);
-  inputs.calibration_fre = setup.calibration.estimate.rms_residual;
+  setup.apply_calibration(inputs);
   pipeline::FrdacPipeline pipe(pcfg, std::move(inputs));
 
   const double period = 1.0 / opt.haptic_rate_hz;

@@ -182,10 +182,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   inputs.mesh_model = assets.phantom;  // the pre-scanned model: the phantom at rest, model frame = W
   inputs.cloud_model = assets.model_cloud;
   inputs.reference_model = ref.points_model;
-  inputs.T_psmbase_camera = setup.calibration.estimate.T_psmbase_camera;
-  for (const auto& pose : setup.calibration.poses)
-    if (pose.used) inputs.calibration_fiducials_R.push_back(pose.tip_psmbase_reported);
-  inputs.calibration_fre = setup.calibration.estimate.rms_residual;
+  setup.apply_calibration(inputs);
   std::unique_ptr<pipeline::FrdacPipeline> pipe;
   try {
     auto pc = pipeline_config(config, sc, spec.method);

@@ -24,6 +24,7 @@
 #include "frdac/core/types.hpp"
 #include "frdac/experiment/config.hpp"
 #include "frdac/experiment/metrics.hpp"
+#include "frdac/pipeline/pipeline.hpp"
 #include "frdac/sim/hand_eye.hpp"
 #include "frdac/sim/scene.hpp"
 #include "frdac/sim/trajectory.hpp"
@@ -42,6 +43,15 @@ struct StudyAssets {
     sim::SceneConfig scene;              ///< truths: T_world_camera, T_world_psmbase
     sim::ReferenceTrajectory reference;  ///< model frame
     sim::CalibrationReport calibration;  ///< hand-eye: the estimate the pipeline uses
+    /// The hand-eye estimate, its point pairs (the tip as the robot reported it, in R) and their
+    /// residual, into the pipeline's inputs (T_psmbase_camera and the error bound's calibration term).
+    void apply_calibration(pipeline::PipelineInputs& inputs) const {
+      inputs.T_psmbase_camera = calibration.estimate.T_psmbase_camera;
+      inputs.calibration_fiducials_R.clear();
+      for (const auto& pose : calibration.poses)
+        if (pose.used) inputs.calibration_fiducials_R.push_back(pose.tip_psmbase_reported);
+      inputs.calibration_fre = calibration.estimate.rms_residual;
+    }
   };
   Setup ref1, ref2;
   [[nodiscard]] const Setup& setup(const std::string& reference) const { return reference == "ref2" ? ref2 : ref1; }

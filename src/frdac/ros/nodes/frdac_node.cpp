@@ -23,6 +23,7 @@
 #include <cmath>
 #include <sstream>
 #include <memory>
+#include <limits>
 #include <string>
 #include <thread>
 #include <vector>
@@ -148,13 +149,35 @@ class FrdacNode {
       }
       ROS_INFO("frdac_node: T_psmbase_camera from tf");
     }
+    // The calibration's point pairs (R) and residual, for the error bound's calibration term: on the
+    // parameter server under ~calibration_ns (a calibration tool, or sim_camera, puts them there
+    // before it publishes the transform).
+    fr::CalibrationFiducials fiducials;
+    const std::string cal_ns = param<std::string>(pnh_, "calibration_ns", "/frdac/calibration");
+    std::vector<double> fid_list;
+    if (ros::param::get(cal_ns + "/fiducials_m", fid_list)) {
+      double fre = std::numeric_limits<double>::quiet_NaN();
+      ros::param::get(cal_ns + "/fre_m", fre);
+      std::string err;
+      const auto f = fr::fiducials_from_list(fid_list, fre, &err);
+      if (!f) {
+        ROS_FATAL("frdac_node: %s: %s", cal_ns.c_str(), err.c_str());
+        return false;
+      }
+      fiducials = *f;
+      ROS_INFO("frdac_node: %zu calibration fiducials from %s (residual %.2f mm)", fiducials.points_R.size(), cal_ns.c_str(),
+               fiducials.fre_m * 1e3);
+    } else {
+      ROS_WARN("frdac_node: no calibration fiducials under %s: the error bound's calibration term takes its fallback",
+               cal_ns.c_str());
+    }
     marker_cfg_.frame_id = robot_frame_;
     marker_cfg_.ctg_radius = pipe_->ctg_radius();
     marker_cfg_.ctg_length = pipe_->ctg_length();
     marker_cfg_.force_scale = param<double>(pnh_, "force_arrow_m_per_n", marker_cfg_.force_scale);
     display_mesh_ = fr::decimate_for_display(pipe_->model_mesh(), static_cast<std::size_t>(mesh_tris));
     try {
-      pipe_->start(T_psmbase_camera);
+      pipe_->start(T_psmbase_camera, fiducials);
     } catch (const std::exception& e) {
       ROS_FATAL("frdac_node: %s", e.what());
       return false;

@@ -70,7 +70,16 @@ class SimCamera {
     truth_nh_.setCallbackQueue(&truth_queue_);
     true_sub_ = truth_nh_.subscribe(param<std::string>(pnh_, "true_cp_topic", "/sim/PSM1/true_cp"), 1000,
                                     &SimCamera::on_true_tip, this, ros::TransportHints().tcpNoDelay());
-    // The hand-eye estimate, as a real set-up would publish it (parent R, child C: maps C into R).
+    // The calibration's point pairs and residual first (frdac_node reads them once it has the
+    // transform), then the hand-eye estimate, as a real set-up would publish it (parent R, child C).
+    {
+      const std::string cal_ns = param<std::string>(pnh_, "calibration_ns", "/frdac/calibration");
+      const fr::CalibrationFiducials f = scene_->calibration_fiducials();
+      std::vector<double> flat;
+      for (const auto& p : f.points_R) flat.insert(flat.end(), {p.x(), p.y(), p.z()});
+      ros::param::set(cal_ns + "/fiducials_m", flat);
+      ros::param::set(cal_ns + "/fre_m", f.fre_m);
+    }
     geometry_msgs::TransformStamped tf;
     tf.header.stamp = ros::Time::now();
     tf.header.frame_id = robot_frame_;
