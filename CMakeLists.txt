@@ -18,6 +18,13 @@ option(FRDAC_WITH_ANCHORS     "Build comparison anchors (CGAL, FCL, Open3D regis
 set(FRDAC_BUILD_PYTHON AUTO CACHE STRING "Build the Python module (AUTO, ON, OFF; needs pybind11-dev)")
 set_property(CACHE FRDAC_BUILD_PYTHON PROPERTY STRINGS AUTO ON OFF)
 option(FRDAC_BUILD_FUZZERS    "Build the libFuzzer targets of the parsers (needs Clang)" OFF)
+# Kernel path (src/frdac/core/simd.hpp): every x86-64 build carries the portable and the AVX2 kernels
+# and picks one at run time from the CPU. This caps the choice (tests of one path, old CPUs).
+set(FRDAC_SIMD auto CACHE STRING "ISA-dependent kernels: auto (from the CPU), portable, avx2")
+set_property(CACHE FRDAC_SIMD PROPERTY STRINGS auto portable avx2)
+if(NOT FRDAC_SIMD MATCHES "^(auto|portable|avx2)$")
+  message(FATAL_ERROR "FRDAC_SIMD must be auto, portable or avx2 (got '${FRDAC_SIMD}')")
+endif()
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "frdac/core/simd.hpp"
 #include "frdac/nonrigid/bcpd.hpp"
 #include "frdac/nonrigid/phantom_study.hpp"
 
@@ -100,6 +101,7 @@ void run(const Options& o) {
   }
   nlohmann::json j;
   j["machine"] = cli::machine_description() + "; single-threaded";
+  j["simd"] = simd::to_string(simd::active());  // the kernel path in use (core/simd.hpp)
   j["bench"] = "nonrigid";
   j["config"] = {{"seed", o.seed},
                  {"repeats", o.repeats},

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "command.hpp"
+#include "frdac/core/simd.hpp"
 #include "frdac/core/io.hpp"
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/phantom.hpp"
@@ -113,6 +114,7 @@ void add(frdac::cli::Parents& p) {
     }
     nlohmann::json out;
     out["machine"] = cli::machine_description();
+    out["simd"] = simd::to_string(simd::active());  // the kernel path in use (core/simd.hpp)
     for (auto it = j.begin(); it != j.end(); ++it) out[it.key()] = it.value();
     cli::print_json(out);
   });

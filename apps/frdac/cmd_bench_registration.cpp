@@ -16,6 +16,7 @@
 #include <random>
 
 #include "command.hpp"
+#include "frdac/core/simd.hpp"
 #include "frdac/core/downsample.hpp"
 #include "frdac/core/mesh_ops.hpp"
 #include "frdac/core/rng.hpp"
@@ -288,6 +289,7 @@ void run(const Options& o) {
   }
   nlohmann::json j;
   j["machine"] = cli::machine_description() + "; single-threaded (Open3D OMP threads = 1)";
+  j["simd"] = simd::to_string(simd::active());  // the kernel path in use (core/simd.hpp)
   j["bench"] = "registration";
   j["config"] = {{"seed", o.seed},
                  {"noise_scale", o.noise_scale}, {"flying_blend_probability", o.flying_blend},

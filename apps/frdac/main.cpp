@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "command.hpp"
+#include "frdac/core/simd.hpp"
 
 namespace frdac::cli {
 
@@ -30,7 +31,13 @@ std::string machine_description() {
   struct utsname u {};
   std::string os = "unknown OS";
   if (uname(&u) == 0) os = std::string(u.sysname) + " " + u.release;
-  return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores, " + os;
+#if defined(__AVX2__) && defined(__FMA__)
+  const char* build = "compiled for x86-64-v3";
+#else
+  const char* build = "compiled for the baseline ISA";
+#endif
+  return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores, " + os + "; " + build +
+         ", kernels " + simd::resolution();
 }
 
 void print_json(const nlohmann::json& j) {

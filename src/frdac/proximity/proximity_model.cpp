@@ -3,7 +3,9 @@
 
 #include "frdac/proximity/proximity_model.hpp"
 
-#if defined(__AVX2__)
+#include "frdac/core/simd.hpp"
+
+#if FRDAC_SIMD_X86
 #include <immintrin.h>
 #endif
 #include <bit>
@@ -326,6 +328,49 @@ std::string pose_error(const Similarity3& T) {
 
 UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices) { return update(vertices, Similarity3::identity()); }
 
+
+namespace {
+// dst[i] = src[i] for i < n; acc = sum of (src[i] - src[i]) (0 iff all finite), max_abs = max |src[i]|.
+#if FRDAC_SIMD_X86
+FRDAC_TARGET_AVX2 void copy_checked_avx2(const double* src, double* dst, std::size_t n, double& acc,
+                                         double& max_abs) {
+  std::size_t i = 0;
+  __m256d vacc = _mm256_setzero_pd();
+  __m256d vmax = _mm256_setzero_pd();
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  for (; i + 4 <= n; i += 4) {
+    const __m256d v = _mm256_loadu_pd(src + i);
+    _mm256_storeu_pd(dst + i, v);
+    vacc = _mm256_add_pd(vacc, _mm256_sub_pd(v, v));
+    vmax = _mm256_max_pd(vmax, _mm256_andnot_pd(sign, v));
+  }
+  alignas(32) double lanes[4];
+  _mm256_store_pd(lanes, vacc);
+  acc = lanes[0] + lanes[1] + lanes[2] + lanes[3];
+  _mm256_store_pd(lanes, vmax);
+  max_abs = std::max(std::max(lanes[0], lanes[1]), std::max(lanes[2], lanes[3]));
+  for (; i < n; ++i) {
+    dst[i] = src[i];
+    acc += src[i] - src[i];
+    max_abs = std::max(max_abs, std::abs(src[i]));
+  }
+}
+#endif
+
+void copy_checked(const double* src, double* dst, std::size_t n, double& acc, double& max_abs) {
+#if FRDAC_SIMD_X86
+  if (simd::avx2()) return copy_checked_avx2(src, dst, n, acc, max_abs);
+#endif
+  acc = 0.0;
+  max_abs = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    dst[i] = src[i];
+    acc += src[i] - src[i];
+    max_abs = std::max(max_abs, std::abs(src[i]));
+  }
+}
+}  // namespace
+
 UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices, const Similarity3& pose) {
   std::lock_guard<std::mutex> lock(writer_);
   UpdateResult res;
@@ -359,28 +404,7 @@ UpdateResult ProximityModel::update(const std::vector<Vec3>& vertices, const Sim
   // x - x is 0 for finite x and NaN for NaN/inf: one accumulated NaN test for the whole copy.
   // The same pass keeps the largest |coordinate| for the range check (kMaxCoordinate).
   double acc = 0.0, max_abs = 0.0;
-  std::size_t i = 0;
-#if defined(__AVX2__)
-  __m256d vacc = _mm256_setzero_pd();
-  __m256d vmax = _mm256_setzero_pd();
-  const __m256d sign = _mm256_set1_pd(-0.0);
-  for (; i + 4 <= n; i += 4) {
-    const __m256d v = _mm256_loadu_pd(src + i);
-    _mm256_storeu_pd(dst + i, v);
-    vacc = _mm256_add_pd(vacc, _mm256_sub_pd(v, v));
-    vmax = _mm256_max_pd(vmax, _mm256_andnot_pd(sign, v));
-  }
-  alignas(32) double lanes[4];
-  _mm256_store_pd(lanes, vacc);
-  acc = lanes[0] + lanes[1] + lanes[2] + lanes[3];
-  _mm256_store_pd(lanes, vmax);
-  max_abs = std::max(std::max(lanes[0], lanes[1]), std::max(lanes[2], lanes[3]));
-#endif
-  for (; i < n; ++i) {
-    dst[i] = src[i];
-    acc += src[i] - src[i];
-    max_abs = std::max(max_abs, std::abs(src[i]));
-  }
+  copy_checked(src, dst, n, acc, max_abs);
   const bool finite = acc == 0.0;
   if (!finite) {
     const long bad = first_non_finite(vertices);

@@ -10,9 +10,10 @@
 #include <cmath>
 #include <limits>
 
-#if defined(__AVX2__) && defined(__FMA__)
+#include "frdac/core/simd.hpp"
+
+#if FRDAC_SIMD_X86
 #include <immintrin.h>
-#define FRDAC_PROX_AVX2 1
 #endif
 
 namespace frdac::proximity {
@@ -150,48 +151,75 @@ SegTriResult segment_triangle_exact(const Vec3& p0, const Vec3& p1, const Vec3& 
   return best;
 }
 
-#if FRDAC_PROX_AVX2
+#if FRDAC_SIMD_X86
+// The AVX2 + FMA kernel: every function carries FRDAC_TARGET_AVX2, so it is compiled for
+// x86-64-v3 in any build and only runs when simd::avx2() says the CPU has it.
 namespace {
 struct F8 {
   __m256 v;
 };
-inline F8 operator+(F8 a, F8 b) { return {_mm256_add_ps(a.v, b.v)}; }
-inline F8 operator-(F8 a, F8 b) { return {_mm256_sub_ps(a.v, b.v)}; }
-inline F8 operator*(F8 a, F8 b) { return {_mm256_mul_ps(a.v, b.v)}; }
-inline F8 fmadd(F8 a, F8 b, F8 c) { return {_mm256_fmadd_ps(a.v, b.v, c.v)}; }
-inline F8 fnmadd(F8 a, F8 b, F8 c) { return {_mm256_fnmadd_ps(a.v, b.v, c.v)}; }
-inline F8 splat(float x) { return {_mm256_set1_ps(x)}; }
-inline F8 vmin(F8 a, F8 b) { return {_mm256_min_ps(a.v, b.v)}; }
-inline F8 vmax(F8 a, F8 b) { return {_mm256_max_ps(a.v, b.v)}; }
-inline F8 clamp01v(F8 x) { return vmin(vmax(x, splat(0.f)), splat(1.f)); }
-inline F8 sel(F8 mask, F8 a, F8 b) { return {_mm256_blendv_ps(b.v, a.v, mask.v)}; }  // mask ? a : b
-inline F8 ge(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GE_OQ)}; }
-inline F8 gt(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
-inline F8 le(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
-inline F8 vand(F8 a, F8 b) { return {_mm256_and_ps(a.v, b.v)}; }
-inline F8 div(F8 a, F8 b) { return {_mm256_div_ps(a.v, b.v)}; }
-inline F8 inf0() { return {_mm256_set1_ps(std::numeric_limits<float>::infinity())}; }
+FRDAC_TARGET_AVX2 inline F8 operator+(F8 a, F8 b) { return {_mm256_add_ps(a.v, b.v)}; }
+FRDAC_TARGET_AVX2 inline F8 operator-(F8 a, F8 b) { return {_mm256_sub_ps(a.v, b.v)}; }
+FRDAC_TARGET_AVX2 inline F8 operator*(F8 a, F8 b) { return {_mm256_mul_ps(a.v, b.v)}; }
+FRDAC_TARGET_AVX2 inline F8 fmadd(F8 a, F8 b, F8 c) { return {_mm256_fmadd_ps(a.v, b.v, c.v)}; }
+FRDAC_TARGET_AVX2 inline F8 fnmadd(F8 a, F8 b, F8 c) { return {_mm256_fnmadd_ps(a.v, b.v, c.v)}; }
+FRDAC_TARGET_AVX2 inline F8 splat(float x) { return {_mm256_set1_ps(x)}; }
+FRDAC_TARGET_AVX2 inline F8 vmin(F8 a, F8 b) { return {_mm256_min_ps(a.v, b.v)}; }
+FRDAC_TARGET_AVX2 inline F8 vmax(F8 a, F8 b) { return {_mm256_max_ps(a.v, b.v)}; }
+FRDAC_TARGET_AVX2 inline F8 clamp01v(F8 x) { return vmin(vmax(x, splat(0.f)), splat(1.f)); }
+FRDAC_TARGET_AVX2 inline F8 sel(F8 mask, F8 a, F8 b) { return {_mm256_blendv_ps(b.v, a.v, mask.v)}; }  // mask ? a : b
+FRDAC_TARGET_AVX2 inline F8 ge(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GE_OQ)}; }
+FRDAC_TARGET_AVX2 inline F8 gt(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
+FRDAC_TARGET_AVX2 inline F8 le(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
+FRDAC_TARGET_AVX2 inline F8 vand(F8 a, F8 b) { return {_mm256_and_ps(a.v, b.v)}; }
+FRDAC_TARGET_AVX2 inline F8 div(F8 a, F8 b) { return {_mm256_div_ps(a.v, b.v)}; }
+FRDAC_TARGET_AVX2 inline F8 inf0() { return {_mm256_set1_ps(std::numeric_limits<float>::infinity())}; }
 
 struct V3 {
   F8 x, y, z;
 };
-inline V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline F8 dot(const V3& a, const V3& b) { return fmadd(a.x, b.x, fmadd(a.y, b.y, a.z * b.z)); }
-inline V3 cross(const V3& a, const V3& b) {
+FRDAC_TARGET_AVX2 inline V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+FRDAC_TARGET_AVX2 inline F8 dot(const V3& a, const V3& b) { return fmadd(a.x, b.x, fmadd(a.y, b.y, a.z * b.z)); }
+FRDAC_TARGET_AVX2 inline V3 cross(const V3& a, const V3& b) {
   return {fnmadd(a.z, b.y, a.y * b.z), fnmadd(a.x, b.z, a.z * b.x), fnmadd(a.y, b.x, a.x * b.y)};
 }
-inline V3 neg(const V3& a) { return {splat(0.f) - a.x, splat(0.f) - a.y, splat(0.f) - a.z}; }
+FRDAC_TARGET_AVX2 inline V3 neg(const V3& a) { return {splat(0.f) - a.x, splat(0.f) - a.y, splat(0.f) - a.z}; }
 // |w + s u - t v|^2
-inline F8 residual2(const V3& w, F8 s, const V3& u, F8 t, const V3& v) {
+FRDAC_TARGET_AVX2 inline F8 residual2(const V3& w, F8 s, const V3& u, F8 t, const V3& v) {
   const F8 x = fnmadd(t, v.x, fmadd(s, u.x, w.x));
   const F8 y = fnmadd(t, v.y, fmadd(s, u.y, w.y));
   const F8 z = fnmadd(t, v.z, fmadd(s, u.z, w.z));
   return dot({x, y, z}, {x, y, z});
 }
-}  // namespace
+// Segment (P0 + s U, s in [0, 1]) against the edge w + t v: the clamped two-parameter solution (it
+// covers the endpoint-to-edge and vertex-to-segment cases too). Within ~6 deg of parallel the float
+// solution is ill-conditioned, so the term is replaced by a safe lower bound there: dist(S, edge) >=
+// dist(S, midpoint) - |edge| / 2 (a looser candidate, decided by the exact kernel).
+FRDAC_TARGET_AVX2 inline F8 segment_edge(const V3& w, const V3& v, const V3& U, F8 uu, F8 inv_uu, bool point) {
+  const F8 tiny = splat(1e-30f);
+  const F8 e = dot(v, v), b = dot(U, v), c = dot(U, w), f = dot(v, w);
+  const F8 e_safe = vmax(e, tiny);
+  const F8 denom = fnmadd(b, b, uu * e);
+  // a zero-length segment is a point: its clamped solution (s = 0, t = the projection) is exact
+  const F8 ok = point ? F8{_mm256_castsi256_ps(_mm256_set1_epi32(-1))} : gt(denom, splat(1e-2f) * uu * e);
+  const F8 s0 = sel(ok, clamp01v(div(fnmadd(c, e, b * f), vmax(denom, tiny))), splat(0.f));
+  const F8 t = clamp01v(div(fmadd(b, s0, f), e_safe));
+  const F8 s = clamp01v(fnmadd(splat(1.f), c, b * t) * inv_uu);
+  const F8 d2 = residual2(w, s, U, t, v);
+  if (_mm256_movemask_ps(ok.v) == 0xFF) return d2;  // no lane near parallel (the usual case)
+  // midpoint M relative to P0 is -(w + v / 2)
+  const F8 half = splat(0.5f);
+  const V3 m{splat(0.f) - fmadd(half, v.x, w.x), splat(0.f) - fmadd(half, v.y, w.y),
+             splat(0.f) - fmadd(half, v.z, w.z)};
+  const F8 tm = clamp01v(dot(m, U) * inv_uu);  // midpoint against the segment
+  const F8 mx = fnmadd(tm, U.x, m.x), my = fnmadd(tm, U.y, m.y), mz = fnmadd(tm, U.z, m.z);
+  const F8 dm = {_mm256_sqrt_ps(dot({mx, my, mz}, {mx, my, mz}).v)};
+  const F8 lbp = vmax(dm - half * F8{_mm256_sqrt_ps(e.v)}, splat(0.f));
+  return sel(ok, d2, vmin(d2, lbp * lbp));
+}
 
-void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8],
-                                float cutoff2) {
+FRDAC_TARGET_AVX2 void sq_float8_avx2(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8],
+                                       float cutoff2) {
   const V3 A{{_mm256_load_ps(blk.v[0])}, {_mm256_load_ps(blk.v[1])}, {_mm256_load_ps(blk.v[2])}};
   const V3 B{{_mm256_load_ps(blk.v[3])}, {_mm256_load_ps(blk.v[4])}, {_mm256_load_ps(blk.v[5])}};
   const V3 C{{_mm256_load_ps(blk.v[6])}, {_mm256_load_ps(blk.v[7])}, {_mm256_load_ps(blk.v[8])}};
@@ -252,38 +280,18 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
     const F8 cross_in = vand(straddle, vand(ge(gx0, tol), vand(ge(gx1, tol), ge(gx2, tol))));
     best = sel(cross_in, splat(0.f), best);
   }
-  // Segment against each edge: clamped two-parameter solution (it covers the endpoint-to-edge and
-  // vertex-to-segment cases too). Within ~6 deg of parallel the float solution is ill-conditioned,
-  // so the term is replaced by a safe lower bound there: dist(S, edge) >= dist(S, midpoint) -
-  // |edge| / 2 (a looser candidate, decided by the exact kernel).
-  auto segedge = [&](const V3& w, const V3& v) {
-    const F8 e = dot(v, v), b = dot(U, v), c = dot(U, w), f = dot(v, w);
-    const F8 e_safe = vmax(e, tiny);
-    const F8 denom = fnmadd(b, b, uu * e);
-    // a zero-length segment is a point: its clamped solution (s = 0, t = the projection) is exact
-    const F8 ok = point ? F8{_mm256_castsi256_ps(_mm256_set1_epi32(-1))} : gt(denom, splat(1e-2f) * uu * e);
-    const F8 s0 = sel(ok, clamp01v(div(fnmadd(c, e, b * f), vmax(denom, tiny))), splat(0.f));
-    const F8 t = clamp01v(div(fmadd(b, s0, f), e_safe));
-    const F8 s = clamp01v(fnmadd(splat(1.f), c, b * t) * inv_uu);
-    const F8 d2 = residual2(w, s, U, t, v);
-    if (_mm256_movemask_ps(ok.v) == 0xFF) return d2;  // no lane near parallel (the usual case)
-    // midpoint M relative to P0 is -(w + v / 2)
-    const F8 half = splat(0.5f);
-    const V3 m{splat(0.f) - fmadd(half, v.x, w.x), splat(0.f) - fmadd(half, v.y, w.y),
-               splat(0.f) - fmadd(half, v.z, w.z)};
-    const F8 tm = clamp01v(dot(m, U) * inv_uu);  // midpoint against the segment
-    const F8 mx = fnmadd(tm, U.x, m.x), my = fnmadd(tm, U.y, m.y), mz = fnmadd(tm, U.z, m.z);
-    const F8 dm = {_mm256_sqrt_ps(dot({mx, my, mz}, {mx, my, mz}).v)};
-    const F8 lbp = vmax(dm - half * F8{_mm256_sqrt_ps(e.v)}, splat(0.f));
-    return sel(ok, d2, vmin(d2, lbp * lbp));
-  };
-  best = vmin(best, segedge(w0, e0));
-  best = vmin(best, segedge(w0, e1));
-  best = vmin(best, segedge(w0b, e2));
+  // Segment against each edge (segment_edge).
+  best = vmin(best, segment_edge(w0, e0, U, uu, inv_uu, point));
+  best = vmin(best, segment_edge(w0, e1, U, uu, inv_uu, point));
+  best = vmin(best, segment_edge(w0b, e2, U, uu, inv_uu, point));
   _mm256_storeu_ps(out, best.v);
 }
-#else
-void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8], float) {
+}  // namespace
+#endif
+
+namespace {
+// The portable path: the exact kernel per lane (exact, so within any prefilter bound).
+void sq_float8_portable(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8]) {
   const Vec3 q0(p0[0], p0[1], p0[2]), q1(p1[0], p1[1], p1[2]);
   for (int l = 0; l < 8; ++l) {
     const Vec3 a(blk.v[0][l], blk.v[1][l], blk.v[2][l]);
@@ -292,6 +300,15 @@ void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriB
     out[l] = static_cast<float>(segment_triangle_sq(q0, q1, a, b, c));
   }
 }
+}  // namespace
+
+void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriBlock8& blk, float out[8],
+                                float cutoff2) {
+#if FRDAC_SIMD_X86
+  if (simd::avx2()) return sq_float8_avx2(p0, p1, blk, out, cutoff2);
 #endif
+  (void)cutoff2;
+  sq_float8_portable(p0, p1, blk, out);
+}
 
 }  // namespace frdac::proximity

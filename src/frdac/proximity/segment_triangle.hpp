@@ -51,10 +51,11 @@ struct alignas(32) TriBlock8 {
 };
 
 /// Approximate squared distances of the segment [p0, p1] (relative to the same origin as the
-/// block, in float) to the 8 triangles of `block`, written to out[8]. AVX2/FMA when compiled with
-/// them, otherwise a scalar float loop with the same formulas.
-/// Early out: when every lane's bounding-sphere lower bound is >= sqrt(cutoff2), all lanes are set
-/// to +inf without evaluating the full kernel (callers pass their threshold incl. margin).
+/// block, in float) to the 8 triangles of `block`, written to out[8]. With `simd::avx2()` an
+/// AVX2/FMA kernel; otherwise (the portable path) the exact kernel per lane, rounded to float.
+/// Early out (AVX2 path): when every lane's bounding-sphere lower bound is >= sqrt(cutoff2), all
+/// lanes are set to +inf without evaluating the full kernel (callers pass their threshold incl.
+/// margin).
 void segment_triangle_sq_float8(const float p0[3], const float p1[3], const TriBlock8& block,
                                 float out[8], float cutoff2 = std::numeric_limits<float>::infinity());
 

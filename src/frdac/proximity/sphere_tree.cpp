@@ -4,7 +4,9 @@
 #include "frdac/proximity/sphere_tree.hpp"
 
 #include <Eigen/LU>
-#if defined(__AVX2__) && defined(__FMA__)
+#include "frdac/core/simd.hpp"
+
+#if FRDAC_SIMD_X86
 #include <immintrin.h>
 #endif
 #include <algorithm>
@@ -195,21 +197,21 @@ bool implicit_sphere(const SphereNode& node, const Vec3* P, double s, double deg
 namespace {
 // Gathers the leaf's 8 lanes x 3 vertices, computes the exact leaf sphere (box centre, farthest
 // vertex) and optionally the float block relative to the centre. Fixed-size loops (vectorised).
-#if defined(__AVX2__) && defined(__FMA__)
-inline double hsum(__m256d v) {
+#if FRDAC_SIMD_X86
+FRDAC_TARGET_AVX2 inline double hsum(__m256d v) {
   const __m128d a = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
   return _mm_cvtsd_f64(_mm_add_sd(a, _mm_unpackhi_pd(a, a)));
 }
-inline double hmax(__m256d v) {
+FRDAC_TARGET_AVX2 inline double hmax(__m256d v) {
   const __m128d a = _mm_max_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
   return _mm_cvtsd_f64(_mm_max_sd(a, _mm_unpackhi_pd(a, a)));
 }
-inline double hmin(__m256d v) {
+FRDAC_TARGET_AVX2 inline double hmin(__m256d v) {
   const __m128d a = _mm_min_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
   return _mm_cvtsd_f64(_mm_min_sd(a, _mm_unpackhi_pd(a, a)));
 }
 // AVX2 version of the leaf pass: 18 gathers, everything else 4-wide double.
-inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, LeafSlab* slab) {
+FRDAC_TARGET_AVX2 Sphere leaf_pass_avx2(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, LeafSlab* slab) {
   const double* base = P->data();
   __m256d X[3][2], Y[3][2], Z[3][2];
   for (int k = 0; k < 3; ++k)
@@ -276,8 +278,8 @@ inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, 
   }
   return {{c[0], c[1], c[2]}, radius};
 }
-#else
-inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, LeafSlab* slab) {
+#endif
+inline Sphere leaf_pass_portable(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, LeafSlab* slab) {
   alignas(32) double rows[9][8];
   for (int lane = 0; lane < 8; ++lane)
     for (int k = 0; k < 3; ++k) {
@@ -333,7 +335,13 @@ inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, 
       for (int lane = 0; lane < 8; ++lane) blk->v[r][lane] = static_cast<float>(rows[r][lane] - c[r % 3]);
   return {{c[0], c[1], c[2]}, radius};
 }
+
+inline Sphere leaf_pass(const std::int32_t* ids, const Vec3* P, TriBlock8* blk, LeafSlab* slab) {
+#if FRDAC_SIMD_X86
+  if (simd::avx2()) return leaf_pass_avx2(ids, P, blk, slab);
 #endif
+  return leaf_pass_portable(ids, P, blk, slab);
+}
 }  // namespace
 
 Sphere leaf_sphere(const SphereTopology& topo, std::size_t leaf, const Vec3* P) {
@@ -471,10 +479,10 @@ namespace {
 // max over the (padded) vertex list of |v - c|^2, 4 vertices per step; with Extent also the
 // extent [lo, hi] of n.(v - c) (lo, hi start at the caller's values, 0 in practice: c is inside
 // the node's hull only approximately, and a wider slab is still valid).
+#if FRDAC_SIMD_X86
 template <bool Extent>
-inline double max_sq_dist_impl(const std::int32_t* ids, int count, const Vec3* P, const double* c,
-                               const double* n, double* lo, double* hi) {
-#if defined(__AVX2__) && defined(__FMA__)
+FRDAC_TARGET_AVX2 double max_sq_dist_avx2(const std::int32_t* ids, int count, const Vec3* P, const double* c,
+                                        const double* n, double* lo, double* hi) {
   const double* base = P->data();
   const __m256d cx = _mm256_set1_pd(c[0]), cy = _mm256_set1_pd(c[1]), cz = _mm256_set1_pd(c[2]);
   const __m128i three = _mm_set1_epi32(3);
@@ -503,7 +511,12 @@ inline double max_sq_dist_impl(const std::int32_t* ids, int count, const Vec3* P
     *hi = std::max(*hi, hmax(vhi));
   }
   return hmax(best);
-#else
+}
+#endif
+
+template <bool Extent>
+inline double max_sq_dist_portable(const std::int32_t* ids, int count, const Vec3* P, const double* c,
+                                           const double* n, double* lo, double* hi) {
   double best = 0.0;
   for (int k = 0; k < count; ++k) {
     const Vec3& p = P[ids[k]];
@@ -516,7 +529,15 @@ inline double max_sq_dist_impl(const std::int32_t* ids, int count, const Vec3* P
     }
   }
   return best;
+}
+
+template <bool Extent>
+inline double max_sq_dist_impl(const std::int32_t* ids, int count, const Vec3* P, const double* c,
+                               const double* n, double* lo, double* hi) {
+#if FRDAC_SIMD_X86
+  if (simd::avx2()) return max_sq_dist_avx2<Extent>(ids, count, P, c, n, lo, hi);
 #endif
+  return max_sq_dist_portable<Extent>(ids, count, P, c, n, lo, hi);
 }
 
 inline double max_sq_dist(const std::int32_t* ids, int count, const Vec3* P, const double* c) {
@@ -554,11 +575,9 @@ inline void note_certified(const SphereNode& n, const Sphere& imp, double r, dou
 // levels down, leaves or group roots) of |c - c_j| + r_j. Every listed sphere already contains its
 // subtree, so the result contains node i's. Sphere is 4 doubles (cx, cy, cz, r): four descendants
 // are loaded and transposed at once (the lists are padded to a multiple of 4).
-inline double certified_radius(const SphereTopology& topo, const Sphere* S, const double* c, int i) {
-  static_assert(sizeof(Sphere) == 4 * sizeof(double));
-  const std::int32_t* desc = topo.cert_ids.data() + topo.cert_first[i];
-  const int count = topo.cert_first[i + 1] - topo.cert_first[i];
-#if defined(__AVX2__) && defined(__FMA__)
+#if FRDAC_SIMD_X86
+FRDAC_TARGET_AVX2 double certified_radius_avx2(const std::int32_t* desc, int count, const Sphere* S,
+                                            const double* c) {
   const __m256d qx = _mm256_set1_pd(c[0]), qy = _mm256_set1_pd(c[1]), qz = _mm256_set1_pd(c[2]);
   __m256d best = _mm256_setzero_pd();
   for (int k = 0; k < count; k += 4) {
@@ -573,7 +592,10 @@ inline double certified_radius(const SphereTopology& topo, const Sphere* S, cons
     best = _mm256_max_pd(best, _mm256_add_pd(_mm256_sqrt_pd(d2), r));
   }
   return hmax(best);
-#else
+}
+#endif
+
+inline double certified_radius_portable(const std::int32_t* desc, int count, const Sphere* S, const double* c) {
   double r = 0.0;
   for (int k = 0; k < count; ++k) {
     const Sphere& sj = S[desc[k]];
@@ -581,7 +603,16 @@ inline double certified_radius(const SphereTopology& topo, const Sphere* S, cons
     r = std::max(r, std::sqrt(dx * dx + dy * dy + dz * dz) + sj.r);
   }
   return r;
+}
+
+inline double certified_radius(const SphereTopology& topo, const Sphere* S, const double* c, int i) {
+  static_assert(sizeof(Sphere) == 4 * sizeof(double));
+  const std::int32_t* desc = topo.cert_ids.data() + topo.cert_first[i];
+  const int count = topo.cert_first[i + 1] - topo.cert_first[i];
+#if FRDAC_SIMD_X86
+  if (simd::avx2()) return certified_radius_avx2(desc, count, S, c);
 #endif
+  return certified_radius_portable(desc, count, S, c);
 }
 
 }  // namespace
