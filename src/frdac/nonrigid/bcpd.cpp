@@ -16,6 +16,7 @@
 #include "frdac/core/downsample.hpp"
 #include "frdac/core/rng.hpp"
 #include "frdac/core/timer.hpp"
+#include "frdac/nonrigid/bcpd_kernels.hpp"
 
 namespace frdac::nonrigid {
 
@@ -86,7 +87,7 @@ Vec3 NonrigidField::displacement(const Vec3& p) const {
 std::vector<Vec3> NonrigidField::apply(const std::vector<Vec3>& points) const {
   std::vector<Vec3> out(points.size());
   const std::size_t L = nodes_.size();
-  Eigen::ArrayXd nx(L), ny(L), nz(L), wx(L), wy(L), wz(L), d2(L);
+  Eigen::ArrayXd nx(L), ny(L), nz(L), wx(L), wy(L), wz(L);
   for (std::size_t l = 0; l < L; ++l) {
     const auto i = static_cast<Eigen::Index>(l);
     nx[i] = nodes_[l].x(), ny[i] = nodes_[l].y(), nz[i] = nodes_[l].z();
@@ -97,9 +98,10 @@ std::vector<Vec3> NonrigidField::apply(const std::vector<Vec3>& points) const {
     const Vec3 p1 = A0_ * points[i];
     Vec3 q = (p1 - mu_) / scale_;
     if (L > 0) {
-      d2 = (nx - q.x()).square() + (ny - q.y()).square() + (nz - q.z()).square();
-      d2 = (-inv_2beta2_ * d2).exp();
-      q += Vec3((d2 * wx).sum(), (d2 * wy).sum(), (d2 * wz).sum());
+      double v[3];
+      kernels::gaussian_field(nx.data(), ny.data(), nz.data(), wx.data(), wy.data(), wz.data(), L, q.data(),
+                              inv_2beta2_, v);
+      q += Vec3(v[0], v[1], v[2]);
     }
     // back to metres, then the similarity (metres)
     out[i] = sR * (scale_ * q + mu_) + S_.t;
@@ -201,7 +203,8 @@ struct Core {
     MatX Gml(M, Li);
     for (Eigen::Index l = 0; l < Li; ++l) {
       const Vec3 yl = Y.col(node_idx[static_cast<std::size_t>(l)]);
-      Gml.col(l) = ((Y.colwise() - yl).colwise().squaredNorm().array() * -inv2b2).exp().matrix().transpose();
+      Gml.col(l) = ((Y.colwise() - yl).colwise().squaredNorm().array() * -inv2b2).matrix().transpose();
+      kernels::exp_inplace(Gml.col(l).data(), static_cast<std::size_t>(M));
     }
     MatX Gll(Li, Li);
     for (Eigen::Index l = 0; l < Li; ++l) Gll.row(l) = Gml.row(node_idx[static_cast<std::size_t>(l)]);
@@ -256,7 +259,9 @@ struct Core {
     for (iterations = 1; iterations <= c.max_iterations; ++iterations) {
       // ---- P step ----
       const double inv2s2 = 1.0 / (2.0 * sigma2);
-      c_m = alpha.array() * (-(s * s) * D * sig_m.array() * inv2s2).exp();
+      c_m = (-(s * s) * D * inv2s2) * sig_m;
+      kernels::exp_inplace(c_m.data(), static_cast<std::size_t>(M));
+      c_m.array() *= alpha.array();
       // outlier term, multiplied through by (2 pi sigma^2)^{D/2} / (1 - omega)
       const double out_term =
           c.omega > 0.0 ? c.omega / (1.0 - c.omega) / volume * std::pow(2.0 * M_PI * sigma2, 0.5 * D) : 0.0;
@@ -298,7 +303,9 @@ struct Core {
           const double x0 = X(0, n), x1 = X(1, n), x2 = X(2, n);
           d2 = (Yhat.row(0).array() - x0).square() + (Yhat.row(1).array() - x1).square() +
                (Yhat.row(2).array() - x2).square();
-          e = c_m.array() * (-inv2s2 * d2).exp();
+          e = -inv2s2 * d2;
+          kernels::exp_inplace(e.data(), static_cast<std::size_t>(M));
+          e *= c_m.array();
           const double sum = e.sum();
           const double den = sum + out_term;
           if (!(den > 1e-300) || sum <= 0.0) continue;
@@ -324,7 +331,9 @@ struct Core {
         const Vec3 rm = (s / sigma2) * (Rt * (PX.col(m) - nu[m] * t)) - g * nu[m] * Y.col(m);
         r.row(m) = rm.transpose();
       }
-      MatX A = (Q.transpose() * ((g * nu).asDiagonal() * Q));
+      const VecX gnu = g * nu;
+      MatX A(K, K);  // Q^T diag(g nu) Q
+      kernels::weighted_gram(Q.data(), static_cast<std::size_t>(M), static_cast<std::size_t>(K), gnu.data(), A.data());
       A.diagonal() += prior;
       Eigen::LLT<MatX> llt(A);
       if (llt.info() != Eigen::Success) {
@@ -332,8 +341,10 @@ struct Core {
         return;
       }
       a = llt.solve(Q.transpose() * r);  // K x 3
-      const MatX AiQt = llt.solve(Q.transpose());  // K x M
-      sig_m = (Q.array() * AiQt.transpose().array()).rowwise().sum().matrix();
+      // Sigma_mm = q_m^T A^{-1} q_m = |L^{-1} q_m|^2 (A = L L^T): one triangular solve
+      const MatX Lf = llt.matrixL();
+      kernels::inverse_quadratic_diagonal(Lf.data(), Q.data(), static_cast<std::size_t>(M), static_cast<std::size_t>(K),
+                                          sig_m.data());
       const MatX V = Q * a;  // M x 3
       U = Y + V.transpose();
 
