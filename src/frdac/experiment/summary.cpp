@@ -9,6 +9,7 @@
 #include <functional>
 #include <iterator>
 #include <limits>
+#include <span>
 
 #include "frdac/experiment/metrics.hpp"
 #include "frdac/experiment/metrics_json.hpp"
@@ -401,159 +402,177 @@ json costs_json(const std::vector<const RunMetrics*>& ours, const std::vector<co
   return j;
 }
 
+// One method's runs of one scenario (sorted by run): its summary object, and the per-run means the
+// scenario's tests compare.
+struct MethodAggregate {
+  json j;
+  std::vector<double> d_traj, d_phantom, run_time;
+};
+
+// The per-run arrays of one method (`per_run` in summary.json), in run order.
+json per_run_arrays(const std::vector<const RunMetrics*>& runs) {
+  constexpr double mm = 1e3;
+  constexpr double ms = 1e3;
+  json per_run = {{"run", json::array()},           {"completed", json::array()},
+                  {"termination", json::array()},   {"d_traj_mm", json::array()},
+                  {"d_phantom_mm", json::array()},  {"run_time_s", json::array()},
+                  {"n_points", json::array()},      {"targets_reached", json::array()},
+                  {"targets_reached_blocked", json::array()},
+                  {"violations_true_surface", json::array()}, {"min_clearance_true_mm", json::array()},
+                  {"false_constraint_ticks", json::array()}, {"constrained_ticks", json::array()},
+                  {"ac_eval_ms_median", json::array()}, {"frequency_hz", json::array()},
+                  {"seed", json::array()}};
+  for (const RunMetrics* r : runs) {
+    const RunMetrics& m = *r;
+    per_run["run"].push_back(m.info.run);
+    per_run["seed"].push_back(m.info.seed);
+    per_run["completed"].push_back(m.completed);
+    per_run["termination"].push_back(std::string(termination_name(m.end.termination)));
+    per_run["d_traj_mm"].push_back(stat(m.d_traj, &Description::mean, mm));
+    per_run["d_phantom_mm"].push_back(stat(m.d_phantom, &Description::mean, mm));
+    per_run["run_time_s"].push_back(m.end.run_time_s);
+    per_run["n_points"].push_back(m.n_points);
+    per_run["targets_reached"].push_back(m.end.targets_reached);
+    per_run["targets_reached_blocked"].push_back(m.end.targets_reached_blocked);
+    per_run["violations_true_surface"].push_back(m.violations_true_surface);
+    per_run["false_constraint_ticks"].push_back(m.false_constraint_ticks);
+    per_run["constrained_ticks"].push_back(m.constrained_ticks);
+    per_run["min_clearance_true_mm"].push_back(stat(m.clearance_true, &Description::min, mm));
+    per_run["ac_eval_ms_median"].push_back(stat(m.ac_eval, &Description::median, ms));
+    per_run["frequency_hz"].push_back(m.frequency_hz);
+  }
+  return per_run;
+}
+
+MethodAggregate method_aggregate(const std::vector<const RunMetrics*>& runs, bool ryden) {
+  constexpr double mm = 1e3;
+  constexpr double ms = 1e3;
+  MethodAggregate out;
+  std::size_t completed = 0, violations = 0, penetrations = 0, constrained = 0, false_constrained = 0;
+  double min_clear = kInf;
+  std::vector<double> ac_med, ac_mean, rate, lat_med, freq, npts, reg_mean, fpfh, d_safe;
+  std::size_t ac_size = 0;
+  for (const RunMetrics* r : runs) {
+    const RunMetrics& m = *r;
+    completed += m.completed ? 1 : 0;
+    violations += m.violations_true_surface;
+    penetrations += m.penetration_ticks;
+    constrained += m.constrained_ticks;
+    false_constrained += m.false_constraint_ticks;
+    if (m.clearance_true.n) min_clear = std::min(min_clear, m.clearance_true.min);
+    if (m.d_traj.n) out.d_traj.push_back(m.d_traj.mean);
+    if (m.d_phantom.n) out.d_phantom.push_back(m.d_phantom.mean);
+    out.run_time.push_back(m.end.run_time_s);
+    if (m.ac_eval.n) { ac_med.push_back(m.ac_eval.median); ac_mean.push_back(m.ac_eval.mean); }
+    if (m.haptic_rate_hz > 0.0) rate.push_back(m.haptic_rate_hz);
+    if (m.update_latency.n) lat_med.push_back(m.update_latency.median);
+    if (m.registration.n) reg_mean.push_back(m.registration.mean);
+    if (std::isfinite(m.info.fpfh_s)) fpfh.push_back(m.info.fpfh_s);
+    freq.push_back(m.frequency_hz);
+    npts.push_back(static_cast<double>(m.n_points));
+    d_safe.push_back(m.info.d_safe);
+    ac_size = std::max(ac_size, m.info.ac_model_size);
+  }
+  const bool any = !runs.empty();
+  auto mean_or_null = [&](const std::vector<double>& v, double scale) {
+    return v.empty() ? json(nullptr) : json(mean(v) * scale);
+  };
+  auto sd_or_null = [&](const std::vector<double>& v, double scale) {
+    return v.size() < 2 ? json(nullptr) : json(sd(v) * scale);
+  };
+  auto median_or_null = [&](const std::vector<double>& v, double scale) {
+    return v.empty() ? json(nullptr) : json(median(v) * scale);
+  };
+  json& mj = out.j;
+  mj["runs"] = runs.size();
+  mj["completed"] = completed;
+  mj["violations_true_surface"] = violations;
+  mj["penetration_ticks"] = penetrations;
+  mj["constrained_ticks"] = constrained;
+  mj["false_constraint_ticks"] = false_constrained;
+  mj["min_clearance_true_mm"] = std::isfinite(min_clear) ? json(min_clear * mm) : json(nullptr);
+  mj["d_traj_mm"] = mean_or_null(out.d_traj, mm);
+  mj["d_traj_mm_sd"] = sd_or_null(out.d_traj, mm);
+  mj["d_phantom_mm"] = mean_or_null(out.d_phantom, mm);
+  mj["d_phantom_mm_sd"] = sd_or_null(out.d_phantom, mm);
+  mj["run_time_s"] = any ? json(mean(out.run_time)) : json(nullptr);
+  mj["run_time_s_sd"] = sd_or_null(out.run_time, 1.0);
+  mj["n_points"] = any ? json(mean(npts)) : json(nullptr);
+  mj["ac_eval_ms_median"] = median_or_null(ac_med, ms);
+  mj["ac_eval_ms_mean"] = mean_or_null(ac_mean, ms);
+  mj["registration_ms_mean"] = mean_or_null(reg_mean, ms);
+  mj["fpfh_ms"] = mean_or_null(fpfh, ms);
+  mj["ac_model_size"] = ac_size;
+  mj["frequency_hz"] = any ? json(mean(freq)) : json(nullptr);
+  mj["haptic_rate_hz"] = mean_or_null(rate, 1.0);
+  mj["haptic_rate_hz_min"] = rate.empty() ? json(nullptr) : json(*std::min_element(rate.begin(), rate.end()));
+  mj["update_latency_ms_median"] = median_or_null(lat_med, ms);
+  mj["d_safe_mm"] = mean_or_null(d_safe, mm);
+  json per_run = per_run_arrays(runs);
+  add_phase_fields(mj, per_run, runs);
+  add_teleop_fields(mj, per_run, runs);
+  if (ryden) {
+    const auto unc = over_runs(runs, [](const RunMetrics& m) -> const Description& { return m.ac_eval_uncapped; });
+    mj["ac_eval_uncapped_ms_mean"] = mean_or_null(unc, ms);
+  }
+  mj["per_run"] = std::move(per_run);
+  return out;
+}
+
+// Welch tests of one scenario, ours minus Rydén, into sj: on the per-run means when both methods
+// have >= 2 runs, else on the per-tick samples of the first run (`ticks[method][0 traj, 1 phantom]`).
+void add_scenario_tests(json& sj, const MethodAggregate pm[2], const std::span<const double> ticks[2][2]) {
+  constexpr double mm = 1e3;
+  const bool per_run_basis = pm[0].d_traj.size() >= 2 && pm[1].d_traj.size() >= 2;
+  TTestResult traj_test, phantom_test;
+  std::string basis;
+  if (per_run_basis) {
+    basis = "per_run_means";
+    traj_test = welch_t_test(pm[0].d_traj, pm[1].d_traj);
+    phantom_test = welch_t_test(pm[0].d_phantom, pm[1].d_phantom);
+  } else {
+    basis = "per_tick_samples_first_run";
+    traj_test = welch_t_test(ticks[0][0], ticks[1][0]);
+    phantom_test = welch_t_test(ticks[0][1], ticks[1][1]);
+  }
+  sj["p_value_d_traj"] = p_or_null(traj_test);
+  sj["t_test_d_traj"] = test_json(traj_test, basis, mm);
+  sj["p_value_d_phantom"] = p_or_null(phantom_test);
+  sj["t_test_d_phantom"] = test_json(phantom_test, basis, mm);
+  const TTestResult time_test = welch_t_test(pm[0].run_time, pm[1].run_time);
+  sj["p_value_run_time"] = p_or_null(time_test);
+  sj["t_test_run_time"] = test_json(time_test, "per_run", 1.0);
+}
+
 }  // namespace
 
 nlohmann::json StudySummary::to_json() const {
-  constexpr double mm = 1e3;
-  constexpr double ms = 1e3;
   json scenarios = json::object();
   for (const auto& name : order_) {
     json sj = json::object();
-    struct PerMethod {
-      std::vector<const Entry*> runs;
-      std::vector<double> d_traj, d_phantom, run_time;
-    };
-    PerMethod pm[2];
-    for (const auto& e : runs_) {
-      if (e.metrics.info.scenario != name) continue;
-      auto& p = pm[e.metrics.info.method == Method::Ours ? 0 : 1];
-      p.runs.push_back(&e);
-    }
+    std::vector<const RunMetrics*> rm[2];
+    std::span<const double> ticks[2][2];  // the lowest-numbered run's samples, per method
     for (int mi = 0; mi < 2; ++mi) {
-      auto& p = pm[mi];
-      std::sort(p.runs.begin(), p.runs.end(),
-                [](const Entry* a, const Entry* b) { return a->metrics.info.run < b->metrics.info.run; });
-      json mj;
-      json per_run = {{"run", json::array()},           {"completed", json::array()},
-                      {"termination", json::array()},   {"d_traj_mm", json::array()},
-                      {"d_phantom_mm", json::array()},  {"run_time_s", json::array()},
-                      {"n_points", json::array()},      {"targets_reached", json::array()},
-                      {"targets_reached_blocked", json::array()},
-                      {"violations_true_surface", json::array()}, {"min_clearance_true_mm", json::array()},
-                      {"false_constraint_ticks", json::array()}, {"constrained_ticks", json::array()},
-                      {"ac_eval_ms_median", json::array()}, {"frequency_hz", json::array()},
-                      {"seed", json::array()}};
-      std::size_t completed = 0, violations = 0, penetrations = 0, constrained = 0, false_constrained = 0;
-      double min_clear = kInf;
-      std::vector<double> ac_med, ac_mean, rate, lat_med, freq, npts, reg_mean, fpfh, d_safe;
-      std::size_t ac_size = 0;
-      for (const Entry* e : p.runs) {
-        const RunMetrics& m = e->metrics;
-        completed += m.completed ? 1 : 0;
-        violations += m.violations_true_surface;
-        penetrations += m.penetration_ticks;
-        constrained += m.constrained_ticks;
-        false_constrained += m.false_constraint_ticks;
-        if (m.clearance_true.n) min_clear = std::min(min_clear, m.clearance_true.min);
-        if (m.d_traj.n) p.d_traj.push_back(m.d_traj.mean);
-        if (m.d_phantom.n) p.d_phantom.push_back(m.d_phantom.mean);
-        p.run_time.push_back(m.end.run_time_s);
-        if (m.ac_eval.n) { ac_med.push_back(m.ac_eval.median); ac_mean.push_back(m.ac_eval.mean); }
-        if (m.haptic_rate_hz > 0.0) rate.push_back(m.haptic_rate_hz);
-        if (m.update_latency.n) lat_med.push_back(m.update_latency.median);
-        if (m.registration.n) reg_mean.push_back(m.registration.mean);
-        if (std::isfinite(m.info.fpfh_s)) fpfh.push_back(m.info.fpfh_s);
-        freq.push_back(m.frequency_hz);
-        npts.push_back(static_cast<double>(m.n_points));
-        d_safe.push_back(m.info.d_safe);
-        ac_size = std::max(ac_size, m.info.ac_model_size);
-        per_run["run"].push_back(m.info.run);
-        per_run["seed"].push_back(m.info.seed);
-        per_run["completed"].push_back(m.completed);
-        per_run["termination"].push_back(std::string(termination_name(m.end.termination)));
-        per_run["d_traj_mm"].push_back(stat(m.d_traj, &Description::mean, mm));
-        per_run["d_phantom_mm"].push_back(stat(m.d_phantom, &Description::mean, mm));
-        per_run["run_time_s"].push_back(m.end.run_time_s);
-        per_run["n_points"].push_back(m.n_points);
-        per_run["targets_reached"].push_back(m.end.targets_reached);
-        per_run["targets_reached_blocked"].push_back(m.end.targets_reached_blocked);
-        per_run["violations_true_surface"].push_back(m.violations_true_surface);
-        per_run["false_constraint_ticks"].push_back(m.false_constraint_ticks);
-        per_run["constrained_ticks"].push_back(m.constrained_ticks);
-        per_run["min_clearance_true_mm"].push_back(stat(m.clearance_true, &Description::min, mm));
-        per_run["ac_eval_ms_median"].push_back(stat(m.ac_eval, &Description::median, ms));
-        per_run["frequency_hz"].push_back(m.frequency_hz);
-      }
-      const bool any = !p.runs.empty();
-      auto mean_or_null = [&](const std::vector<double>& v, double scale) {
-        return v.empty() ? json(nullptr) : json(mean(v) * scale);
-      };
-      auto sd_or_null = [&](const std::vector<double>& v, double scale) {
-        return v.size() < 2 ? json(nullptr) : json(sd(v) * scale);
-      };
-      auto median_or_null = [&](const std::vector<double>& v, double scale) {
-        return v.empty() ? json(nullptr) : json(median(v) * scale);
-      };
-      mj["runs"] = p.runs.size();
-      mj["completed"] = completed;
-      mj["violations_true_surface"] = violations;
-      mj["penetration_ticks"] = penetrations;
-      mj["constrained_ticks"] = constrained;
-      mj["false_constraint_ticks"] = false_constrained;
-      mj["min_clearance_true_mm"] = std::isfinite(min_clear) ? json(min_clear * mm) : json(nullptr);
-      mj["d_traj_mm"] = mean_or_null(p.d_traj, mm);
-      mj["d_traj_mm_sd"] = sd_or_null(p.d_traj, mm);
-      mj["d_phantom_mm"] = mean_or_null(p.d_phantom, mm);
-      mj["d_phantom_mm_sd"] = sd_or_null(p.d_phantom, mm);
-      mj["run_time_s"] = any ? json(mean(p.run_time)) : json(nullptr);
-      mj["run_time_s_sd"] = sd_or_null(p.run_time, 1.0);
-      mj["n_points"] = any ? json(mean(npts)) : json(nullptr);
-      mj["ac_eval_ms_median"] = median_or_null(ac_med, ms);
-      mj["ac_eval_ms_mean"] = mean_or_null(ac_mean, ms);
-      mj["registration_ms_mean"] = mean_or_null(reg_mean, ms);
-      mj["fpfh_ms"] = mean_or_null(fpfh, ms);
-      mj["ac_model_size"] = ac_size;
-      mj["frequency_hz"] = any ? json(mean(freq)) : json(nullptr);
-      mj["haptic_rate_hz"] = mean_or_null(rate, 1.0);
-      mj["haptic_rate_hz_min"] = rate.empty() ? json(nullptr) : json(*std::min_element(rate.begin(), rate.end()));
-      mj["update_latency_ms_median"] = median_or_null(lat_med, ms);
-      mj["d_safe_mm"] = mean_or_null(d_safe, mm);
-      std::vector<const RunMetrics*> rm;
-      for (const Entry* e : p.runs) rm.push_back(&e->metrics);
-      add_phase_fields(mj, per_run, rm);
-      add_teleop_fields(mj, per_run, rm);
-      if (mi == 1) {
-        const auto unc = over_runs(rm, [](const RunMetrics& m) -> const Description& { return m.ac_eval_uncapped; });
-        mj["ac_eval_uncapped_ms_mean"] = mean_or_null(unc, ms);
-      }
-      mj["per_run"] = std::move(per_run);
-      sj[std::string(method_name(mi == 0 ? Method::Ours : Method::Ryden))] = std::move(mj);
-    }
-
-    // Welch tests, ours minus Rydén.
-    const bool per_run_basis = pm[0].d_traj.size() >= 2 && pm[1].d_traj.size() >= 2;
-    auto first_ticks = [&](int mi, bool traj) -> std::span<const double> {
-      if (pm[mi].runs.empty()) return {};
-      // the entry that holds the samples: the lowest-numbered run of this scenario/method
+      const Method method = mi == 0 ? Method::Ours : Method::Ryden;
+      bool found = false;
       for (const auto& e : runs_) {
-        if (e.holds_samples && e.metrics.info.scenario == name &&
-            e.metrics.info.method == (mi == 0 ? Method::Ours : Method::Ryden)) {
-          return traj ? std::span<const double>(e.d_traj_ticks) : std::span<const double>(e.d_phantom_ticks);
+        if (e.metrics.info.scenario != name || e.metrics.info.method != method) continue;
+        rm[mi].push_back(&e.metrics);
+        if (e.holds_samples && !found) {
+          found = true;
+          ticks[mi][0] = e.d_traj_ticks;
+          ticks[mi][1] = e.d_phantom_ticks;
         }
       }
-      return {};
-    };
-    TTestResult traj_test, phantom_test;
-    std::string basis;
-    if (per_run_basis) {
-      basis = "per_run_means";
-      traj_test = welch_t_test(pm[0].d_traj, pm[1].d_traj);
-      phantom_test = welch_t_test(pm[0].d_phantom, pm[1].d_phantom);
-    } else {
-      basis = "per_tick_samples_first_run";
-      traj_test = welch_t_test(first_ticks(0, true), first_ticks(1, true));
-      phantom_test = welch_t_test(first_ticks(0, false), first_ticks(1, false));
+      std::sort(rm[mi].begin(), rm[mi].end(),
+                [](const RunMetrics* a, const RunMetrics* b) { return a->info.run < b->info.run; });
     }
-    sj["p_value_d_traj"] = p_or_null(traj_test);
-    sj["t_test_d_traj"] = test_json(traj_test, basis, mm);
-    sj["p_value_d_phantom"] = p_or_null(phantom_test);
-    sj["t_test_d_phantom"] = test_json(phantom_test, basis, mm);
-    const TTestResult time_test = welch_t_test(pm[0].run_time, pm[1].run_time);
-    sj["p_value_run_time"] = p_or_null(time_test);
-    sj["t_test_run_time"] = test_json(time_test, "per_run", 1.0);
-    std::vector<const RunMetrics*> rm[2];
-    for (int mi = 0; mi < 2; ++mi)
-      for (const Entry* e : pm[mi].runs) rm[mi].push_back(&e->metrics);
+    MethodAggregate pm[2];
+    for (int mi = 0; mi < 2; ++mi) {
+      pm[mi] = method_aggregate(rm[mi], mi == 1);
+      sj[std::string(method_name(mi == 0 ? Method::Ours : Method::Ryden))] = std::move(pm[mi].j);
+    }
+    add_scenario_tests(sj, pm, ticks);
     sj["checks"] = scenario_checks(name, rm[0], rm[1]);
     scenarios[name] = std::move(sj);
   }
