@@ -30,9 +30,11 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
-# Hidden symbols: our Eigen template instantiations (built with -march=x86-64-v3, 32-byte alignment)
-# must not be exported, or a shared library built with another Eigen ABI (Debian's Open3D: SSE,
-# 16-byte alignment) binds to them and crashes (seen: FGR's LDLT solve segfaulting in our copy).
+# Hidden symbols: our Eigen template instantiations (built with whatever flags the builder chose,
+# e.g. -march=native: AVX, 32-byte alignment) must not be exported, or a shared library built with
+# another Eigen ABI (Debian's Open3D: SSE, 16-byte alignment) binds to them and crashes (seen: FGR's
+# LDLT solve segfaulting in our copy). The presets add no -march: the ISA-dependent kernels pick
+# their instruction set at run time (src/frdac/core/simd.hpp).
 set(CMAKE_CXX_VISIBILITY_PRESET hidden)
 set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
@@ -59,6 +61,10 @@ add_library(frdac::options ALIAS frdac_options)
 target_compile_options(frdac_options INTERFACE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wnon-virtual-dtor>
   $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>  # GCC's spelling; Clang (fuzz and sanitizer builds) has no such option
+  # Arithmetic as written: no multiply-add fused behind our back (GCC's C++ default fuses whenever
+  # FMA is enabled, i.e. under -march=x86-64-v3 and inside the AVX2 kernels). So results do not
+  # depend on -march or the compiler, and a kernel's two paths can be made bit-identical.
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>
   $<$<AND:$<BOOL:${FRDAC_WARNINGS_AS_ERRORS}>,$<CXX_COMPILER_ID:GNU,Clang>>:-Werror>)
 install(TARGETS frdac_options EXPORT frdacTargets)
 

@@ -6,6 +6,7 @@
 
 #include "frdac/core/downsample.hpp"
 #include "frdac/core/rng.hpp"
+#include "frdac/core/simd.hpp"
 
 namespace frdac {
 namespace {
@@ -119,6 +120,29 @@ TEST(Downsample, CloudsKeepNormalsAndStamp) {
   const PointCloud no_normals = random_cloud(100, 4, false);
   EXPECT_FALSE(downsample_uniform(no_normals, 10).has_normals());
   EXPECT_THROW((void)select(c, {0, 10000}), std::out_of_range);
+}
+
+// The farthest-point step has a portable and an AVX2 path (core/simd.hpp): both select exactly
+// the same points, in the same order, with duplicates, ties and sizes that are not multiples of 4.
+TEST(Downsample, FarthestPointIsTheSameOnBothKernelPaths) {
+  if (simd::cpu_best() != simd::Isa::Avx2) GTEST_SKIP() << "this CPU has only the portable path";
+  const simd::Isa saved = simd::active();
+  std::mt19937_64 rng(3);
+  std::uniform_int_distribution<int> grid(0, 20);  // coarse grid: many equal distances (ties)
+  for (std::size_t size : {1u, 3u, 4u, 5u, 257u, 2003u}) {
+    std::vector<Vec3> pts;
+    for (std::size_t i = 0; i < size; ++i) pts.emplace_back(0.01 * grid(rng), 0.01 * grid(rng), 0.01 * grid(rng));
+    if (size > 4) pts[size - 1] = pts[1];  // an exact duplicate
+    for (std::size_t n : {std::size_t{1}, size / 3 + 1, size}) {
+      ASSERT_TRUE(simd::set_active(simd::Isa::Portable));
+      const auto a = farthest_point_indices(pts, n, size / 2);
+      ASSERT_TRUE(simd::set_active(simd::Isa::Avx2));
+      const auto b = farthest_point_indices(pts, n, size / 2);
+      EXPECT_EQ(a, b) << "size " << size << " n " << n;
+      EXPECT_EQ(a.size(), std::min(n, size));
+    }
+  }
+  simd::set_active(saved);
 }
 
 }  // namespace
