@@ -207,3 +207,29 @@ TEST(SegTri, Float8PrefilterDegenerateInputs) {
   }
   EXPECT_EQ(checked, 4000);
 }
+
+// A segment nearly parallel to an edge whose closest point to the triangle is on that edge: the
+// float kernel's near-parallel fallback must stay a lower bound (it once used the midpoint mirrored
+// through the edge's start, and answered 1.51 mm for 1.27 mm here; found by the kernel-path test).
+TEST(SegTri, Float8NearParallelFallbackIsALowerBound) {
+  const Vec3 a(0.00221704761, -0.000511940743, 0.00110696314), b(-6.77090065e-05, 0.00105621608, -0.00227031577),
+      c(-0.0021493386, -0.000544275332, 0.00116335251);
+  const float p0[3] = {-0.00718700932f, -0.00234661647f, 0.00048919901f};
+  const float p1[3] = {0.000879714964f, -0.00170447049f, 0.000667179818f};
+  TriBlock8 blk;
+  for (int l = 0; l < 8; ++l)
+    for (int d = 0; d < 3; ++d) {
+      blk.v[d][l] = static_cast<float>(a[d]);
+      blk.v[3 + d][l] = static_cast<float>(b[d]);
+      blk.v[6 + d][l] = static_cast<float>(c[d]);
+    }
+  float out[8];
+  segment_triangle_sq_float8(p0, p1, blk, out);
+  const Vec3 q0(p0[0], p0[1], p0[2]), q1(p1[0], p1[1], p1[2]);
+  const Vec3 af(blk.v[0][0], blk.v[1][0], blk.v[2][0]), bf(blk.v[3][0], blk.v[4][0], blk.v[5][0]),
+      cf(blk.v[6][0], blk.v[7][0], blk.v[8][0]);
+  const double exact = std::sqrt(segment_triangle_sq(q0, q1, af, bf, cf));
+  EXPECT_NEAR(exact, 0.0012679, 1e-6);
+  for (int l = 0; l < 8; ++l) EXPECT_LE(std::sqrt(double(out[l])), exact + 1e-5 * 0.07 + 1e-9) << "lane " << l;
+}
+

@@ -207,10 +207,10 @@ FRDAC_TARGET_AVX2 inline F8 segment_edge(const V3& w, const V3& v, const V3& U, 
   const F8 s = clamp01v(fnmadd(splat(1.f), c, b * t) * inv_uu);
   const F8 d2 = residual2(w, s, U, t, v);
   if (_mm256_movemask_ps(ok.v) == 0xFF) return d2;  // no lane near parallel (the usual case)
-  // midpoint M relative to P0 is -(w + v / 2)
+  // the edge's midpoint relative to P0: M - P0 = v / 2 - w (w = P0 - the edge's start)
   const F8 half = splat(0.5f);
-  const V3 m{splat(0.f) - fmadd(half, v.x, w.x), splat(0.f) - fmadd(half, v.y, w.y),
-             splat(0.f) - fmadd(half, v.z, w.z)};
+  const V3 m{fmadd(half, v.x, splat(0.f) - w.x), fmadd(half, v.y, splat(0.f) - w.y),
+             fmadd(half, v.z, splat(0.f) - w.z)};
   const F8 tm = clamp01v(dot(m, U) * inv_uu);  // midpoint against the segment
   const F8 mx = fnmadd(tm, U.x, m.x), my = fnmadd(tm, U.y, m.y), mz = fnmadd(tm, U.z, m.z);
   const F8 dm = {_mm256_sqrt_ps(dot({mx, my, mz}, {mx, my, mz}).v)};
