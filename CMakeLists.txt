@@ -11,7 +11,12 @@ option(FRDAC_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks"    O
 set(FRDAC_BUILD_ROS AUTO CACHE STRING "Build the ROS 1 adapter (AUTO, ON, OFF; needs Debian's ROS 1)")
 set_property(CACHE FRDAC_BUILD_ROS PROPERTY STRINGS AUTO ON OFF)
 option(FRDAC_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (CI)"       OFF)
-option(FRDAC_WITH_ANCHORS     "Build comparison anchors (CGAL, FCL, Open3D registration)" ON)
+option(FRDAC_WITH_BASELINES     "Build comparison baselines (CGAL, Embree, FCL, Open3D registration)" ON)
+if(DEFINED FRDAC_WITH_ANCHORS)  # the option's former name
+  message(DEPRECATION "FRDAC_WITH_ANCHORS is now FRDAC_WITH_BASELINES")
+  set(FRDAC_WITH_BASELINES ${FRDAC_WITH_ANCHORS} CACHE BOOL "" FORCE)
+  unset(FRDAC_WITH_ANCHORS CACHE)
+endif()
 # libFuzzer binaries of the parsers (Clang only; fuzz/, scripts/fuzz). Their replay tests are built
 # with the tests whatever the compiler.
 # Python API (python/, docs/python.md): AUTO builds it when pybind11 and the Python headers are found.

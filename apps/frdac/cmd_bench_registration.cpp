@@ -24,7 +24,7 @@
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/phantom.hpp"
 #include "frdac/registration/affine.hpp"
-#include "frdac/registration/open3d_anchors.hpp"
+#include "frdac/registration/open3d_baselines.hpp"
 #include "frdac/registration/spatial_grid.hpp"
 #include "frdac/registration/tracker.hpp"
 #include "frdac/sim/depth_camera.hpp"
@@ -143,8 +143,8 @@ void run(const Options& o) {
     cli::progress("bench registration: model unusable: " + tracker.model_reason());
     throw CLI::RuntimeError(1);
   }
-  reg::anchors::set_open3d_threads(1);
-  const bool o3d = o.open3d && reg::anchors::open3d_available();
+  reg::baselines::set_open3d_threads(1);
+  const bool o3d = o.open3d && reg::baselines::open3d_available();
 
   nlohmann::json jf, jr, jg;
   MethodStats sf, sr, sg, s_sim;
@@ -154,7 +154,7 @@ void run(const Options& o) {
   std::size_t reextractions = 0, tracked = 0;
   std::vector<std::string> statuses, reasons;
   const double period = 0.1;
-  reg::anchors::RansacParams rp;
+  reg::baselines::RansacParams rp;
   rp.max_correspondence_distance = 2.0 * tcfg.solver.noise_bound;
   std::vector<Vec3> gt(rest.size());
   sim::CameraFrame frame;
@@ -214,11 +214,11 @@ void run(const Options& o) {
       if (o3d) {
         const auto& mf = tracker.model_features();
         const auto& cf = tracker.last_camera_features();
-        const auto a = reg::anchors::ransac_features(model.points, mf, cloud.points, cf, rp);
+        const auto a = reg::baselines::ransac_features(model.points, mf, cloud.points, cf, rp);
         jr["first_solve_ms"] = a.ms;
         jr["first_frame_error_mm"] = a.ok ? vertex_error_mm(affine_of(a.T_target_source), rest, gt) : std::nan("");
         jr["first_ok"] = a.ok;
-        const auto b = reg::anchors::fgr_features(model.points, mf, cloud.points, cf);
+        const auto b = reg::baselines::fgr_features(model.points, mf, cloud.points, cf);
         jg["first_solve_ms"] = b.ms;
         jg["first_frame_error_mm"] = b.ok ? vertex_error_mm(affine_of(b.T_target_source), rest, gt) : std::nan("");
         jg["first_ok"] = b.ok;
@@ -232,11 +232,11 @@ void run(const Options& o) {
       if (r.status == reg::TrackStatus::Tracked) ++tracked;
       if (o3d && tracker.last_pairs().size() >= 3) {
         const auto& pairs = tracker.last_pairs();
-        const auto a = reg::anchors::ransac_correspondences(model.points, tracker.last_camera_points(), pairs, rp);
+        const auto a = reg::baselines::ransac_correspondences(model.points, tracker.last_camera_points(), pairs, rp);
         sr.frame_ms.push_back(a.ms);
         if (a.ok) sr.frame_err.push_back(vertex_error_mm(affine_of(a.T_target_source), rest, gt));
         else ++sr.failures;
-        const auto b = reg::anchors::fgr_correspondences(model.points, tracker.last_camera_points(), pairs);
+        const auto b = reg::baselines::fgr_correspondences(model.points, tracker.last_camera_points(), pairs);
         sg.frame_ms.push_back(b.ms);
         if (b.ok) sg.frame_err.push_back(vertex_error_mm(affine_of(b.T_target_source), rest, gt));
         else ++sg.failures;
@@ -326,7 +326,7 @@ void add(cli::Parents& p) {
   c->add_option("--triangles", o->triangles, "phantom triangle count")->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
   c->add_flag("--paper-literal-radii", o->paper_literal_radii, "normals 0.06 m / features 0.02 m (paper's labels)");
   c->add_flag("--similarity-only", o->similarity_only, "paper-faithful: no 12-dof affine refinement");
-  c->add_flag("!--no-open3d", o->open3d, "skip the Open3D anchors");
+  c->add_flag("!--no-open3d", o->open3d, "skip the Open3D baselines");
   c->add_option("--flying-blend", o->flying_blend,
                 "probability that a flying pixel is kept at a blended depth (mixed pixel) instead of dropped")->check(frdac::cli::in_range<double>(0.0, 1.0));
   c->callback([o] { run(*o); });  // main() reports any exception and exits 1

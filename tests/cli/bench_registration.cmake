@@ -1,4 +1,4 @@
-# CTest script: `frdac bench registration` runs to the end with the Open3D anchors in the same
+# CTest script: `frdac bench registration` runs to the end with the Open3D baselines in the same
 # process and prints one JSON object with the three methods. (Regression: Open3D's FGR once bound
 # to our AVX build of an Eigen template and crashed; symbols are hidden since.)
 # Run as: cmake -DFRDAC=<exe> [-DNM=<nm>] -P bench_registration.cmake
@@ -12,7 +12,7 @@ string(FIND "${stdout}" "\"open3d_ransac\"" with_o3d)
 if(with_o3d GREATER_EQUAL 0)
   list(APPEND keys "\"open3d_fgr\"")
 else()
-  message(STATUS "no Open3D anchors in this build: only frdac's figures were checked")
+  message(STATUS "no Open3D baselines in this build: only frdac's figures were checked")
 endif()
 foreach(key ${keys})
   string(FIND "${stdout}" "${key}" at)

@@ -17,7 +17,7 @@
 #include "frdac/core/io.hpp"
 #include "frdac/core/rng.hpp"
 #include "bunny_problem.hpp"
-#include "frdac/registration/open3d_anchors.hpp"
+#include "frdac/registration/open3d_baselines.hpp"
 #include "frdac/registration/pairwise.hpp"
 
 namespace {
@@ -58,13 +58,13 @@ Errors ours(const Problem& p, bool scale, std::size_t* inliers = nullptr) {
 }
 
 Errors ransac(const Problem& p, bool scale) {
-  registration::anchors::RansacParams rp;
+  registration::baselines::RansacParams rp;
   rp.max_correspondence_distance = p.bound;
   rp.with_scaling = scale;
   rp.mutual_filter = false;
   std::vector<std::pair<int, int>> pairs;
   for (int i = 0; i < static_cast<int>(p.src.size()); ++i) pairs.emplace_back(i, i);
-  const auto r = registration::anchors::ransac_correspondences(p.src, p.dst, pairs, rp);
+  const auto r = registration::baselines::ransac_correspondences(p.src, p.dst, pairs, rp);
   if (!r.ok) return {};
   return errors_of(p, r.T_target_source);
 }
@@ -82,8 +82,8 @@ TEST_P(Bunny, RecoversTheSimilarityAndIsNoWorseThanOpen3DRansac) {
   EXPECT_LE(e.rotation_deg, 1.0);
   EXPECT_LE(e.translation_rel, 0.01);
   EXPECT_LE(e.scale_rel, 0.01);
-  if (!registration::anchors::open3d_available()) GTEST_SKIP() << "Open3D anchors not built: comparison skipped";
-  registration::anchors::set_open3d_threads(1);
+  if (!registration::baselines::open3d_available()) GTEST_SKIP() << "Open3D baselines not built: comparison skipped";
+  registration::baselines::set_open3d_threads(1);
   const Errors o = ransac(p, c.scale);
   // "No worse": below RANSAC's error, or both below half the accuracy target (0.5 deg, 0.5 % of the
   // extent), where the difference is estimation noise (RANSAC is randomised: it wins some runs by a

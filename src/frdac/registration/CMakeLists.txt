@@ -1,13 +1,13 @@
 # Registration stage: FPFH + TEASER-style robust solver + affine refinement + tracking.
 set(FRDAC_REGISTRATION_SOURCES spatial_grid.cpp features.cpp max_clique.cpp robust_solver.cpp affine.cpp tracker.cpp pairwise.cpp
-    open3d_anchors.cpp)
+    open3d_baselines.cpp)
 frdac_add_library(registration SOURCES ${FRDAC_REGISTRATION_SOURCES}
   PUBLIC_DEPS frdac::core Eigen3::Eigen
   PRIVATE_DEPS nanoflann::nanoflann nlohmann_json::nlohmann_json)
 
-# Comparison anchors (Open3D 0.16 RANSAC / FGR), private to this library: Open3D headers never
+# Comparison baselines (Open3D 0.16 RANSAC / FGR), private to this library: Open3D headers never
 # reach our public headers.
-if(FRDAC_WITH_ANCHORS)
+if(FRDAC_WITH_BASELINES)
   find_package(Open3D QUIET GLOBAL)
   find_package(OpenMP QUIET GLOBAL)
   if(Open3D_FOUND AND OpenMP_CXX_FOUND)
@@ -20,6 +20,6 @@ if(FRDAC_WITH_ANCHORS)
       target_include_directories(frdac_registration SYSTEM PRIVATE ${_o3d_inc})
     endif()
   else()
-    message(STATUS "registration: Open3D anchors disabled (Open3D or OpenMP not found)")
+    message(STATUS "registration: Open3D baselines disabled (Open3D or OpenMP not found)")
   endif()
 endif()

@@ -7,10 +7,10 @@
 #include <array>
 #include <cmath>
 
-#include "frdac/proximity/anchors/anchors.hpp"
+#include "frdac/proximity/baselines/baselines.hpp"
 #include "frdac/proximity/sphere_tree.hpp"
 
-namespace frdac::proximity::anchors {
+namespace frdac::proximity::baselines {
 namespace {
 
 class Dibs final : public Method {
@@ -35,7 +35,7 @@ class Dibs final : public Method {
     q_.reset();
   }
   void update(const std::vector<Vec3>& V, const Mat3&, const Vec3&) override { (void)model_->update(V); }
-  AnchorResult query(const Capsule& c) override {
+  BaselineResult query(const Capsule& c) override {
     last_ = q_.query(*model_, c);
     return {last_.d_min, last_.triangle, last_.p_axis, last_.p_tissue};
   }
@@ -62,7 +62,7 @@ class BruteForce final : public Method {
     T_ = rest.triangles;
   }
   void update(const std::vector<Vec3>& V, const Mat3&, const Vec3&) override { V_ = V; }
-  AnchorResult query(const Capsule& c) override {
+  BaselineResult query(const Capsule& c) override {
     const ProximityResult r = brute_force_query(V_, T_, std::span<const Capsule>(&c, 1));
     return {r.d_min, r.triangle, r.p_axis, r.p_tissue};
   }
@@ -102,7 +102,7 @@ class AffineMap final : public Method {
     for (int r = 0; r < 3; ++r) lmax = std::max(lmax, std::abs(B(r, 0)) + std::abs(B(r, 1)) + std::abs(B(r, 2)));
     sigma_min_ = (1.0 - 1e-12) / std::sqrt(lmax);
   }
-  AnchorResult query(const Capsule& c) override {
+  BaselineResult query(const Capsule& c) override {
     const Vec3 r0 = Ainv_ * (c.p0 - t_), r1 = Ainv_ * (c.p1 - t_);
     const Vec3 u = r1 - r0;
     const double uu = u.squaredNorm(), inv_uu = uu > 0 ? 1.0 / uu : 0.0;
@@ -177,4 +177,4 @@ std::unique_ptr<Method> make_dibs(SphereMode mode) { return std::make_unique<Dib
 std::unique_ptr<Method> make_brute_force() { return std::make_unique<BruteForce>(); }
 std::unique_ptr<Method> make_affine_map() { return std::make_unique<AffineMap>(); }
 
-}  // namespace frdac::proximity::anchors
+}  // namespace frdac::proximity::baselines

@@ -1,9 +1,9 @@
 #pragma once
-/// @file open3d_anchors.hpp
-/// Comparison anchors: Open3D 0.16 RANSAC-based feature matching / correspondence registration and
+/// @file open3d_baselines.hpp
+/// Comparison baselines: Open3D 0.16 RANSAC-based feature matching / correspondence registration and
 /// Fast Global Registration, fed with *our* clouds, features and correspondences (the same inputs
 /// as our solver). Only for benchmarks; Open3D stays out of this header (compile times).
-/// Built when FRDAC_WITH_ANCHORS is ON and Open3D is found; otherwise `open3d_available()` is false
+/// Built when FRDAC_WITH_BASELINES is ON and Open3D is found; otherwise `open3d_available()` is false
 /// and every call returns ok = false with a reason.
 
 #include <string>
@@ -13,9 +13,9 @@
 #include "frdac/core/types.hpp"
 #include "frdac/registration/features.hpp"
 
-namespace frdac::registration::anchors {
+namespace frdac::registration::baselines {
 
-struct AnchorResult {
+struct BaselineResult {
   bool ok = false;
   Mat4 T_target_source = Mat4::Identity();  ///< Open3D's 4x4 (similarity for RANSAC with scaling, rigid for FGR)
   double ms = 0.0;                          ///< wall time of the Open3D call only [ms]
@@ -39,18 +39,18 @@ struct RansacParams {
 };
 
 /// RegistrationRANSACBasedOnFeatureMatching on the feature points of `model` (source) and `camera`.
-[[nodiscard]] AnchorResult ransac_features(const std::vector<Vec3>& model_pts, const FeatureSet& model,
+[[nodiscard]] BaselineResult ransac_features(const std::vector<Vec3>& model_pts, const FeatureSet& model,
                                            const std::vector<Vec3>& camera_pts, const FeatureSet& camera,
                                            const RansacParams& params);
 /// FastGlobalRegistrationBasedOnFeatureMatching (default options).
-[[nodiscard]] AnchorResult fgr_features(const std::vector<Vec3>& model_pts, const FeatureSet& model,
+[[nodiscard]] BaselineResult fgr_features(const std::vector<Vec3>& model_pts, const FeatureSet& model,
                                         const std::vector<Vec3>& camera_pts, const FeatureSet& camera);
 /// RegistrationRANSACBasedOnCorrespondence on given index pairs (model index, camera index).
-[[nodiscard]] AnchorResult ransac_correspondences(const std::vector<Vec3>& model_pts, const std::vector<Vec3>& camera_pts,
+[[nodiscard]] BaselineResult ransac_correspondences(const std::vector<Vec3>& model_pts, const std::vector<Vec3>& camera_pts,
                                                   const std::vector<std::pair<int, int>>& pairs,
                                                   const RansacParams& params);
 /// FastGlobalRegistrationBasedOnCorrespondence (default options).
-[[nodiscard]] AnchorResult fgr_correspondences(const std::vector<Vec3>& model_pts, const std::vector<Vec3>& camera_pts,
+[[nodiscard]] BaselineResult fgr_correspondences(const std::vector<Vec3>& model_pts, const std::vector<Vec3>& camera_pts,
                                                const std::vector<std::pair<int, int>>& pairs);
 
-}  // namespace frdac::registration::anchors
+}  // namespace frdac::registration::baselines

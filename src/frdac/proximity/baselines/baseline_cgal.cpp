@@ -1,5 +1,5 @@
-/// @file anchor_cgal.cpp
-/// CGAL 5.5 AABB_tree anchor: rebuilt per frame, exact segment distance through the public
+/// @file baseline_cgal.cpp
+/// CGAL 5.5 AABB_tree baseline: rebuilt per frame, exact segment distance through the public
 /// (documented as internal) `traversal_with_priority` hook with custom traits.
 
 #include <CGAL/AABB_traits.h>
@@ -10,10 +10,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include "frdac/proximity/anchors/anchors.hpp"
+#include "frdac/proximity/baselines/baselines.hpp"
 #include "frdac/proximity/segment_triangle.hpp"
 
-namespace frdac::proximity::anchors {
+namespace frdac::proximity::baselines {
 namespace {
 
 using K = CGAL::Simple_cartesian<double>;
@@ -85,7 +85,7 @@ class CgalAabb final : public Method {
     fill();
     tree_.rebuild(tris_.cbegin(), tris_.cend());
   }
-  AnchorResult query(const Capsule& c) override {
+  BaselineResult query(const Capsule& c) override {
     SegTraits tr{&V_, &T_, tris_.cbegin(), c.p0, c.p1, c.p0.cwiseMin(c.p1), c.p0.cwiseMax(c.p1),
                  std::numeric_limits<double>::infinity(), -1, {}};
     if (last_ >= 0) {
@@ -118,4 +118,4 @@ class CgalAabb final : public Method {
 
 std::unique_ptr<Method> make_cgal_aabb() { return std::make_unique<CgalAabb>(); }
 
-}  // namespace frdac::proximity::anchors
+}  // namespace frdac::proximity::baselines

@@ -1,4 +1,4 @@
-#include "frdac/registration/open3d_anchors.hpp"
+#include "frdac/registration/open3d_baselines.hpp"
 
 #include "frdac/core/timer.hpp"
 
@@ -13,7 +13,7 @@
 #include <open3d/pipelines/registration/TransformationEstimation.h>
 #endif
 
-namespace frdac::registration::anchors {
+namespace frdac::registration::baselines {
 
 #if defined(FRDAC_HAVE_OPEN3D)
 namespace reg = open3d::pipelines::registration;
@@ -38,8 +38,8 @@ reg::Feature feature_of(const FeatureSet& f) {
   return out;
 }
 
-AnchorResult from(const reg::RegistrationResult& r, double ms) {
-  AnchorResult a;
+BaselineResult from(const reg::RegistrationResult& r, double ms) {
+  BaselineResult a;
   a.T_target_source = r.transformation_;
   a.ms = ms;
   a.fitness = r.fitness_;
@@ -61,7 +61,7 @@ reg::CorrespondenceSet corres_of(const std::vector<std::pair<int, int>>& pairs) 
 bool open3d_available() { return true; }
 void set_open3d_threads(int n) { omp_set_num_threads(n); }
 
-AnchorResult ransac_features(const std::vector<Vec3>& model_pts, const FeatureSet& model,
+BaselineResult ransac_features(const std::vector<Vec3>& model_pts, const FeatureSet& model,
                              const std::vector<Vec3>& camera_pts, const FeatureSet& camera, const RansacParams& p) {
   const auto src = cloud_of(model_pts, &model.indices);
   const auto tgt = cloud_of(camera_pts, &camera.indices);
@@ -76,7 +76,7 @@ AnchorResult ransac_features(const std::vector<Vec3>& model_pts, const FeatureSe
   return from(r, sw.elapsed_ms());
 }
 
-AnchorResult fgr_features(const std::vector<Vec3>& model_pts, const FeatureSet& model,
+BaselineResult fgr_features(const std::vector<Vec3>& model_pts, const FeatureSet& model,
                           const std::vector<Vec3>& camera_pts, const FeatureSet& camera) {
   const auto src = cloud_of(model_pts, &model.indices);
   const auto tgt = cloud_of(camera_pts, &camera.indices);
@@ -86,7 +86,7 @@ AnchorResult fgr_features(const std::vector<Vec3>& model_pts, const FeatureSet& 
   return from(r, sw.elapsed_ms());
 }
 
-AnchorResult ransac_correspondences(const std::vector<Vec3>& model_pts, const std::vector<Vec3>& camera_pts,
+BaselineResult ransac_correspondences(const std::vector<Vec3>& model_pts, const std::vector<Vec3>& camera_pts,
                                     const std::vector<std::pair<int, int>>& pairs, const RansacParams& p) {
   const auto src = cloud_of(model_pts, nullptr);
   const auto tgt = cloud_of(camera_pts, nullptr);
@@ -100,7 +100,7 @@ AnchorResult ransac_correspondences(const std::vector<Vec3>& model_pts, const st
   return from(r, sw.elapsed_ms());
 }
 
-AnchorResult fgr_correspondences(const std::vector<Vec3>& model_pts, const std::vector<Vec3>& camera_pts,
+BaselineResult fgr_correspondences(const std::vector<Vec3>& model_pts, const std::vector<Vec3>& camera_pts,
                                  const std::vector<std::pair<int, int>>& pairs) {
   const auto src = cloud_of(model_pts, nullptr);
   const auto tgt = cloud_of(camera_pts, nullptr);
@@ -112,29 +112,29 @@ AnchorResult fgr_correspondences(const std::vector<Vec3>& model_pts, const std::
 
 #else
 namespace {
-AnchorResult unavailable() {
-  AnchorResult a;
-  a.reason = "built without Open3D (FRDAC_WITH_ANCHORS=OFF or Open3D not found)";
+BaselineResult unavailable() {
+  BaselineResult a;
+  a.reason = "built without Open3D (FRDAC_WITH_BASELINES=OFF or Open3D not found)";
   return a;
 }
 }  // namespace
 bool open3d_available() { return false; }
 void set_open3d_threads(int) {}
-AnchorResult ransac_features(const std::vector<Vec3>&, const FeatureSet&, const std::vector<Vec3>&, const FeatureSet&,
+BaselineResult ransac_features(const std::vector<Vec3>&, const FeatureSet&, const std::vector<Vec3>&, const FeatureSet&,
                              const RansacParams&) {
   return unavailable();
 }
-AnchorResult fgr_features(const std::vector<Vec3>&, const FeatureSet&, const std::vector<Vec3>&, const FeatureSet&) {
+BaselineResult fgr_features(const std::vector<Vec3>&, const FeatureSet&, const std::vector<Vec3>&, const FeatureSet&) {
   return unavailable();
 }
-AnchorResult ransac_correspondences(const std::vector<Vec3>&, const std::vector<Vec3>&,
+BaselineResult ransac_correspondences(const std::vector<Vec3>&, const std::vector<Vec3>&,
                                     const std::vector<std::pair<int, int>>&, const RansacParams&) {
   return unavailable();
 }
-AnchorResult fgr_correspondences(const std::vector<Vec3>&, const std::vector<Vec3>&,
+BaselineResult fgr_correspondences(const std::vector<Vec3>&, const std::vector<Vec3>&,
                                  const std::vector<std::pair<int, int>>&) {
   return unavailable();
 }
 #endif
 
-}  // namespace frdac::registration::anchors
+}  // namespace frdac::registration::baselines

@@ -1,5 +1,5 @@
-/// @file anchor_embree.cpp
-/// Embree 3 anchor: rtcPointQuery with REFIT; k spheres cover the segment and share the bound;
+/// @file baseline_embree.cpp
+/// Embree 3 baseline: rtcPointQuery with REFIT; k spheres cover the segment and share the bound;
 /// the callback runs the exact double segment-triangle test on our own vertex copy.
 
 #include <embree3/rtcore.h>
@@ -7,10 +7,10 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "frdac/proximity/anchors/anchors.hpp"
+#include "frdac/proximity/baselines/baselines.hpp"
 #include "frdac/proximity/segment_triangle.hpp"
 
-namespace frdac::proximity::anchors {
+namespace frdac::proximity::baselines {
 namespace {
 
 struct Ctx {
@@ -81,7 +81,7 @@ class EmbreeRefit final : public Method {
     rtcCommitGeometry(geom_);
     rtcCommitScene(scene_);
   }
-  AnchorResult query(const Capsule& c) override {
+  BaselineResult query(const Capsule& c) override {
     Ctx ctx{&V_, &T_, c.p0, c.p1, 0.0, std::numeric_limits<double>::infinity(), -1, {}};
     if (last_ >= 0) {
       const Tri& t = T_[last_];
@@ -128,4 +128,4 @@ class EmbreeRefit final : public Method {
 
 std::unique_ptr<Method> make_embree(int spheres) { return std::make_unique<EmbreeRefit>(spheres); }
 
-}  // namespace frdac::proximity::anchors
+}  // namespace frdac::proximity::baselines

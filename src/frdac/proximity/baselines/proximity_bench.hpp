@@ -18,7 +18,7 @@
 
 #include "frdac/core/types.hpp"
 
-namespace frdac::proximity::anchors {
+namespace frdac::proximity::baselines {
 
 struct BenchOptions {
   int frames = 60;                ///< camera frames per method
@@ -45,4 +45,4 @@ struct BenchOptions {
 nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOptions& options,
                                        const std::function<void(const std::string&)>& progress);
 
-}  // namespace frdac::proximity::anchors
+}  // namespace frdac::proximity::baselines

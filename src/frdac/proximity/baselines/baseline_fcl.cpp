@@ -1,5 +1,5 @@
-/// @file anchor_fcl.cpp
-/// FCL 0.7 anchor: BVHModel<OBBRSSd> with replaceSubModel + endReplaceModel(refit, bottomup) per
+/// @file baseline_fcl.cpp
+/// FCL 0.7 baseline: BVHModel<OBBRSSd> with replaceSubModel + endReplaceModel(refit, bottomup) per
 /// frame, fcl::distance against fcl::Capsuled (GJK/libccd) with nearest points.
 
 #include <fcl/geometry/bvh/BVH_model.h>
@@ -8,9 +8,9 @@
 
 #include <memory>
 
-#include "frdac/proximity/anchors/anchors.hpp"
+#include "frdac/proximity/baselines/baselines.hpp"
 
-namespace frdac::proximity::anchors {
+namespace frdac::proximity::baselines {
 namespace {
 
 class FclObbrss final : public Method {
@@ -40,7 +40,7 @@ class FclObbrss final : public Method {
     model_->replaceSubModel(pts_);
     model_->endReplaceModel(true, bottom_up_);
   }
-  AnchorResult query(const Capsule& c) override {
+  BaselineResult query(const Capsule& c) override {
     const Vec3 u = c.p1 - c.p0;
     const double L = u.norm();
     fcl::Capsuled cap(c.radius, L);
@@ -67,4 +67,4 @@ class FclObbrss final : public Method {
 
 std::unique_ptr<Method> make_fcl_obbrss(bool bottom_up) { return std::make_unique<FclObbrss>(bottom_up); }
 
-}  // namespace frdac::proximity::anchors
+}  // namespace frdac::proximity::baselines

@@ -1,9 +1,9 @@
 #pragma once
-/// @file anchors.hpp
+/// @file baselines.hpp
 /// Comparison methods for `frdac bench proximity` (docs/proximity.md, "Benchmark"): every method sits
 /// behind the same build / update / query calls so that all run over identical frame and pose
 /// sequences. Library-backed methods (CGAL, Embree, FCL) are only linked into the benchmark
-/// target `frdac::proximity_anchors`, never into the `frdac::proximity` library.
+/// target `frdac::proximity_baselines`, never into the `frdac::proximity` library.
 ///
 /// Each query answers the capsule clearance d_min [m] (axis distance - radius) with the witness
 /// triangle; methods that cannot represent penetration (FCL) report 0 there.
@@ -16,9 +16,9 @@
 #include "frdac/core/types.hpp"
 #include "frdac/proximity/capsule_query.hpp"
 
-namespace frdac::proximity::anchors {
+namespace frdac::proximity::baselines {
 
-struct AnchorResult {
+struct BaselineResult {
   double d_min = 0.0;    ///< clearance [m]
   int triangle = -1;
   Vec3 p_axis = Vec3::Zero();    ///< witness on the axis (or on the capsule surface for FCL)
@@ -36,7 +36,7 @@ class Method {
   /// (x_world = A x_rest + t; only the affine-map method uses it).
   virtual void update(const std::vector<Vec3>& vertices, const Mat3& A, const Vec3& t) = 0;
   /// One tool query (warm start from the method's own previous query where supported).
-  virtual AnchorResult query(const Capsule& capsule) = 0;
+  virtual BaselineResult query(const Capsule& capsule) = 0;
   /// Short notes for the JSON (configuration, limits).
   [[nodiscard]] virtual std::string notes() const { return ""; }
   /// Nodes visited and exact triangle tests by the last query (0 when not reported).
@@ -56,4 +56,4 @@ std::unique_ptr<Method> make_embree(int spheres = 4);
 /// of the correct top-down refit.
 std::unique_ptr<Method> make_fcl_obbrss(bool bottom_up);
 
-}  // namespace frdac::proximity::anchors
+}  // namespace frdac::proximity::baselines
