@@ -18,7 +18,6 @@ namespace fe = frdac::experiment;
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 std::string error_of(const std::string& yaml) {
   try {
@@ -49,7 +48,7 @@ TEST(StudyConfig, DefaultsAreThePapersParameters) {
   EXPECT_DOUBLE_EQ(c.ryden.r2, 0.00501);
   EXPECT_DOUBLE_EQ(c.ryden.r3, 0.01);
   EXPECT_DOUBLE_EQ(c.ryden.rf, 0.008);
-  EXPECT_NEAR(c.ryden.theta, 1.0 * kDeg, 1e-15);
+  EXPECT_DOUBLE_EQ(c.ryden.theta_deg, 1.0);
   EXPECT_DOUBLE_EQ(c.ryden.stiffness, 600.0);
   EXPECT_EQ(c.ryden.cloud_points, 1000);
   EXPECT_EQ(c.controller.compliance, (std::array<double, 3>{1000, 1000, 1000}));
@@ -57,8 +56,8 @@ TEST(StudyConfig, DefaultsAreThePapersParameters) {
   EXPECT_DOUBLE_EQ(c.controller.sigma1, 10.0);    // 0.01 N s/mm
   EXPECT_DOUBLE_EQ(c.controller.coulomb, 10.5);
   EXPECT_DOUBLE_EQ(c.controller.transition, 0.002);
-  EXPECT_NEAR(c.controller.min_motion_angle, 80.0 * kDeg, 1e-15);
-  EXPECT_NEAR(c.controller.max_motion_angle, 110.0 * kDeg, 1e-15);
+  EXPECT_DOUBLE_EQ(c.controller.min_motion_angle_deg, 80.0);
+  EXPECT_DOUBLE_EQ(c.controller.max_motion_angle_deg, 110.0);
   EXPECT_DOUBLE_EQ(c.surgeon.stride_max, 0.002);
   EXPECT_EQ(c.runs_per_level, 12);  // the paper's 4, tripled for the checks' Welch tests
   EXPECT_EQ(c.deformation.mixed_switch, "progress");
@@ -172,10 +171,10 @@ TEST(StudyConfig, SaveLoadRoundTripIsExact) {
   c.noise_scale = 0.3;
   c.methods = {fe::Method::Ryden};
   c.ours.d_safe = 0.1 + 0.2;  // not exactly representable in short decimal
-  c.ryden.theta = 1.234567 * kDeg;
+  c.ryden.theta_deg = 1.234567 + 1e-12;  // not exactly representable in short decimal
   c.controller.compliance = {1000.0, 2000.5, 1.0 / 3.0};
   c.surgeon.constrained_step = fe::ConstrainedStep::ComplianceClipped;
-  c.camera.hfov = 0.987654321;
+  c.camera.hfov_deg = 56.58840398;
   c.loop.paper_faithful_single_loop = true;
   c.loop.single_loop_period_ryden = 0.031;
   c.phantom.source = "/data/my \"aorta\".ply";

@@ -75,13 +75,6 @@ class MapReader {
     out = v;
   }
 
-  void read_deg(const std::string& key, double& out_rad) {
-    double deg = deg_of(out_rad);
-    const YAML::Node n = lookup(key);
-    read(key, deg);
-    if (n.IsDefined() && !n.IsNull()) out_rad = deg * kDeg;
-  }
-
   void read(const std::string& key, int& out) {
     const YAML::Node n = child(key);
     if (!n.IsDefined() || n.IsNull()) return;
@@ -123,7 +116,7 @@ class MapReader {
   }
 
   /// A string restricted to `choices`.
-  void read_choice(const std::string& key, std::string& out, std::initializer_list<std::string_view> choices) {
+  void read_choice(const std::string& key, std::string& out, const std::vector<std::string_view>& choices) {
     const YAML::Node n = lookup(key);
     std::string v = out;
     read(key, v);
@@ -227,10 +220,29 @@ void section(MapReader& parent, const std::string& key, F&& body) {
   r.finish();
 }
 
-void read_level(MapReader& parent, const std::string& key, DeformationLevelConfig& lv) {
-  section(parent, key, [&](MapReader& r) {
-    r.read("magnitude_m", lv.magnitude);
-    r.read("frequency_hz", lv.frequency_hz);
+/// Reads a section's fields from its field list (config.hpp, `visit_fields`).
+template <class Section>
+void read_fields(MapReader& s, Section& c) {
+  visit_fields(c, [&](const char* key, auto& m, const char*, auto&&... extra) {
+    using M = std::decay_t<decltype(m)>;
+    if constexpr (ConfigSection<M>) {
+      section(s, key, [&](MapReader& sub) { read_fields(sub, m); });
+    } else if constexpr (std::is_enum_v<M>) {
+      const auto& names = (extra, ...).names;
+      std::string v;
+      std::vector<std::string_view> choices;
+      for (const auto& [e, n] : names) {
+        if (e == m) v = n;
+        choices.push_back(n);
+      }
+      s.read_choice(key, v, choices);
+      for (const auto& [e, n] : names)
+        if (n == v) m = e;
+    } else if constexpr ((std::is_same_v<std::decay_t<decltype(extra)>, Choices> || ...)) {
+      s.read_choice(key, m, (extra, ...).names);
+    } else {
+      s.read(key, m);
+    }
   });
 }
 
@@ -291,112 +303,13 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
   r.read("noise_scale", c.noise_scale);
   r.read("methods", c.methods);
   read_scenarios(r, c.scenarios);
-  section(r, "phantom", [&](MapReader& s) {
-    s.read("source", c.phantom.source);
-    s.read_choice("unit", c.phantom.unit, {"m", "mm"});
-    s.read("triangles", c.phantom.triangles);
-  });
-  section(r, "deformation", [&](MapReader& s) {
-    s.read_choice("profile", c.deformation.profile, {"sine", "breathing", "pump"});
-    read_level(s, "slow", c.deformation.slow);
-    read_level(s, "fast", c.deformation.fast);
-    read_level(s, "super-fast", c.deformation.super_fast);
-    s.read_choice("mixed_switch", c.deformation.mixed_switch, {"progress", "time"});
-    s.read("mixed_segment_s", c.deformation.mixed_segment_s);
-  });
-  section(r, "registration", [&](MapReader& s) {
-    s.read("n_m", c.registration.n_m);
-    s.read("n_s", c.registration.n_s);
-    s.read("fpfh_search_radius_m", c.registration.fpfh_search_radius);
-    s.read("fpfh_normal_radius_m", c.registration.fpfh_normal_radius);
-    s.read("fpfh_first_round_only", c.registration.fpfh_first_round_only);
-    s.read("affine_refinement", c.registration.affine_refinement);
-    s.read("nonrigid", c.registration.nonrigid);
-    s.read("dense_refinement", c.registration.dense_refinement);
-  });
-  section(r, "ours", [&](MapReader& s) {
-    s.read("dibs_stretch_factor", c.ours.dibs_stretch_factor);
-    s.read("ctg_radius_m", c.ours.ctg_radius);
-    s.read("ctg_length_m", c.ours.ctg_length);
-    s.read("engage_margin_m", c.ours.engage_margin);
-    s.read("predict_motion", c.ours.predict_motion);
-    s.read("error_bound", c.ours.error_bound);
-    s.read("error_bound_sigma", c.ours.error_bound_sigma);
-    s.read("robot_tip_rms_m", c.ours.robot_tip_rms);
-    s.read("error_bound_max_m", c.ours.error_bound_max);
-    s.read("residual_radius_m", c.ours.residual_radius);
-    s.read("local_correction", c.ours.local_correction);
-    s.read("d_safe_m", c.ours.d_safe);
-  });
-  section(r, "ryden", [&](MapReader& s) {
-    s.read("r1_m", c.ryden.r1);
-    s.read("r2_m", c.ryden.r2);
-    s.read("r3_m", c.ryden.r3);
-    s.read("rf_m", c.ryden.rf);
-    s.read_deg("theta_deg", c.ryden.theta);
-    s.read("stiffness_n_per_m", c.ryden.stiffness);
-    s.read("d_safe_m", c.ryden.d_safe);
-    s.read("cloud_points", c.ryden.cloud_points);
-    s.read("max_iterations", c.ryden.max_iterations);
-    s.read("uncapped_sample_every", c.ryden.uncapped_sample_every);
-  });
-  section(r, "controller", [&](MapReader& s) {
-    s.read("compliance", c.controller.compliance);
-    s.read("sigma0_n_per_m", c.controller.sigma0);
-    s.read("sigma1_ns_per_m", c.controller.sigma1);
-    s.read("coulomb_n", c.controller.coulomb);
-    s.read("transition_m", c.controller.transition);
-    s.read_deg("min_motion_angle_deg", c.controller.min_motion_angle);
-    s.read_deg("max_motion_angle_deg", c.controller.max_motion_angle);
-  });
-  section(r, "surgeon", [&](MapReader& s) {
-    s.read("stride_max_m", c.surgeon.stride_max);
-    std::string step(constrained_step_name(c.surgeon.constrained_step));
-    s.read_choice("constrained_step", step, {"stride", "unit-mm", "compliance-clipped"});
-    c.surgeon.constrained_step = step == "stride"    ? ConstrainedStep::Stride
-                                 : step == "unit-mm" ? ConstrainedStep::UnitMillimetre
-                                                     : ConstrainedStep::ComplianceClipped;
-    s.read("reset_violation_each_iteration", c.surgeon.reset_violation_each_iteration);
-  });
-  section(r, "camera", [&](MapReader& s) {
-    s.read("width_px", c.camera.width);
-    s.read("height_px", c.camera.height);
-    s.read_deg("hfov_deg", c.camera.hfov);
-    s.read("standoff_m", c.camera.standoff);
-    s.read("latency_s", c.camera.latency);
-    s.read("latency_jitter_s", c.camera.latency_jitter);
-    s.read("sigma_z_500_m", c.camera.sigma_z_500);
-    s.read("min_range_m", c.camera.min_range);
-    s.read("max_range_m", c.camera.max_range);
-    s.read("flying_blend_probability", c.camera.flying_blend_probability);
-  });
-  section(r, "robot", [&](MapReader& s) {
-    s.read("latency_s", c.robot.latency);
-    s.read("v_max_m_per_s", c.robot.v_max);
-    s.read("tau_s", c.robot.tau);
-    s.read("bias_rms_m", c.robot.bias_rms);
-    s.read("jitter_m", c.robot.jitter);
-  });
-  section(r, "calibration", [&](MapReader& s) { s.read("pairs", c.calibration.pairs); });
-  section(r, "loop", [&](MapReader& s) {
-    s.read("haptic_rate_hz", c.loop.haptic_rate_hz);
-    s.read("camera_rate_hz", c.loop.camera_rate_hz);
-    s.read("world_dt_s", c.loop.world_dt);
-    s.read("paper_faithful_single_loop", c.loop.paper_faithful_single_loop);
-    s.read("single_loop_period_ours_s", c.loop.single_loop_period_ours);
-    s.read("single_loop_period_ryden_s", c.loop.single_loop_period_ryden);
-    s.read("single_loop_periods_from", c.loop.single_loop_periods_from);
-    s.read("supervisor", c.loop.supervisor);
-  });
-  section(r, "teleop", [&](MapReader& s) {
-    visit_fields(c.teleop, [&](const char* key, auto& member, const char*, auto&&...) { s.read(key, member); });
+  visit_sections(c, [&](const char* key, auto& sec, const char*) {
+    section(r, key, [&](MapReader& s) { read_fields(s, sec); });
   });
   r.finish();
   if (std::string why = validate(c); !why.empty()) throw ConfigError(origin + ": " + why);
   return c;
 }
-
-bool angle_eq(double a, double b) { return std::fabs(a - b) <= 4.0 * std::numeric_limits<double>::epsilon() * std::fabs(a); }
 
 }  // namespace
 
@@ -597,68 +510,6 @@ std::uint64_t run_seed(const StudyConfig& config, const ScenarioConfig& scenario
   std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the name: stable across platforms
   for (unsigned char ch : scenario.name) h = (h ^ ch) * 1099511628211ull;
   return derive_seed(derive_seed(config.seed, h), static_cast<std::uint64_t>(run));
-}
-
-bool operator==(const StudyConfig& a, const StudyConfig& b) {
-  auto sc_eq = [](const ScenarioConfig& x, const ScenarioConfig& y) {
-    return x.name == y.name && x.deformation == y.deformation && x.reference == y.reference && x.d_n == y.d_n &&
-           x.n_full == y.n_full && x.epsilon == y.epsilon && x.runs == y.runs && x.d_safe_ours == y.d_safe_ours &&
-           x.d_safe_ryden == y.d_safe_ryden && x.seeds == y.seeds && x.mode == y.mode &&
-           x.reach_when_blocked == y.reach_when_blocked;
-  };
-  auto lv_eq = [](const DeformationLevelConfig& x, const DeformationLevelConfig& y) {
-    return x.magnitude == y.magnitude && x.frequency_hz == y.frequency_hz;
-  };
-  if (a.scenarios.size() != b.scenarios.size()) return false;
-  for (std::size_t i = 0; i < a.scenarios.size(); ++i) {
-    if (!sc_eq(a.scenarios[i], b.scenarios[i])) return false;
-  }
-  const auto& r1 = a.registration;
-  const auto& r2 = b.registration;
-  return a.teleop == b.teleop && a.seed == b.seed && a.runs_per_level == b.runs_per_level && a.timeout == b.timeout &&
-         a.noise_scale == b.noise_scale && a.methods == b.methods &&
-         a.phantom.source == b.phantom.source && a.phantom.unit == b.phantom.unit &&
-         a.phantom.triangles == b.phantom.triangles && a.deformation.profile == b.deformation.profile &&
-         lv_eq(a.deformation.slow, b.deformation.slow) && lv_eq(a.deformation.fast, b.deformation.fast) &&
-         lv_eq(a.deformation.super_fast, b.deformation.super_fast) &&
-         a.deformation.mixed_segment_s == b.deformation.mixed_segment_s &&
-         a.deformation.mixed_switch == b.deformation.mixed_switch && r1.n_m == r2.n_m && r1.n_s == r2.n_s &&
-         r1.dense_refinement == r2.dense_refinement && a.ryden.max_iterations == b.ryden.max_iterations &&
-         a.ryden.uncapped_sample_every == b.ryden.uncapped_sample_every &&
-         a.loop.single_loop_periods_from == b.loop.single_loop_periods_from && a.loop.supervisor == b.loop.supervisor &&
-         r1.fpfh_search_radius == r2.fpfh_search_radius && r1.fpfh_normal_radius == r2.fpfh_normal_radius &&
-         r1.fpfh_first_round_only == r2.fpfh_first_round_only && r1.affine_refinement == r2.affine_refinement &&
-         r1.nonrigid == r2.nonrigid &&
-         a.ours.dibs_stretch_factor == b.ours.dibs_stretch_factor && a.ours.ctg_radius == b.ours.ctg_radius &&
-         a.ours.ctg_length == b.ours.ctg_length && a.ours.d_safe == b.ours.d_safe &&
-         a.ours.engage_margin == b.ours.engage_margin &&
-         a.ours.predict_motion == b.ours.predict_motion && a.ours.error_bound == b.ours.error_bound &&
-         a.ours.error_bound_sigma == b.ours.error_bound_sigma && a.ours.robot_tip_rms == b.ours.robot_tip_rms &&
-         a.ours.error_bound_max == b.ours.error_bound_max && a.ours.residual_radius == b.ours.residual_radius &&
-         a.ours.local_correction == b.ours.local_correction &&
-         a.ryden.r1 == b.ryden.r1 &&
-         a.ryden.r2 == b.ryden.r2 && a.ryden.r3 == b.ryden.r3 && a.ryden.rf == b.ryden.rf &&
-         angle_eq(a.ryden.theta, b.ryden.theta) && a.ryden.stiffness == b.ryden.stiffness &&
-         a.ryden.d_safe == b.ryden.d_safe && a.ryden.cloud_points == b.ryden.cloud_points &&
-         a.controller.compliance == b.controller.compliance && a.controller.sigma0 == b.controller.sigma0 &&
-         a.controller.sigma1 == b.controller.sigma1 && a.controller.coulomb == b.controller.coulomb &&
-         a.controller.transition == b.controller.transition &&
-         angle_eq(a.controller.min_motion_angle, b.controller.min_motion_angle) &&
-         angle_eq(a.controller.max_motion_angle, b.controller.max_motion_angle) &&
-         a.surgeon.stride_max == b.surgeon.stride_max && a.surgeon.constrained_step == b.surgeon.constrained_step &&
-         a.surgeon.reset_violation_each_iteration == b.surgeon.reset_violation_each_iteration &&
-         a.camera.width == b.camera.width && a.camera.height == b.camera.height &&
-         angle_eq(a.camera.hfov, b.camera.hfov) && a.camera.standoff == b.camera.standoff &&
-         a.camera.latency == b.camera.latency && a.camera.latency_jitter == b.camera.latency_jitter &&
-         a.camera.sigma_z_500 == b.camera.sigma_z_500 && a.camera.min_range == b.camera.min_range &&
-         a.camera.max_range == b.camera.max_range &&
-         a.camera.flying_blend_probability == b.camera.flying_blend_probability && a.robot.latency == b.robot.latency &&
-         a.robot.v_max == b.robot.v_max && a.robot.tau == b.robot.tau && a.robot.bias_rms == b.robot.bias_rms &&
-         a.robot.jitter == b.robot.jitter && a.calibration.pairs == b.calibration.pairs &&
-         a.loop.haptic_rate_hz == b.loop.haptic_rate_hz && a.loop.camera_rate_hz == b.loop.camera_rate_hz &&
-         a.loop.world_dt == b.loop.world_dt && a.loop.paper_faithful_single_loop == b.loop.paper_faithful_single_loop &&
-         a.loop.single_loop_period_ours == b.loop.single_loop_period_ours &&
-         a.loop.single_loop_period_ryden == b.loop.single_loop_period_ryden;
 }
 
 }  // namespace frdac::experiment

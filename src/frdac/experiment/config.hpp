@@ -5,25 +5,32 @@
 /// read from / written to YAML.
 ///
 /// Contract:
-///  - SI units inside (m, s, N, rad, Hz). YAML keys carry their unit as a suffix (`d_safe_m`,
-///    `theta_deg`); degrees are converted to radians once, at load time, and back at save time.
+///  - SI units inside (m, s, N, Hz), except angles, which are kept in the degrees the YAML gives
+///    (`theta_deg`); the stage mapping converts them to radians. YAML keys carry their unit as a
+///    suffix (`d_safe_m`).
+///  - Each section struct declares its fields once: `visit_fields(section, v)` lists every field
+///    with its YAML key, comment and valid range (or choices), and reading, YAML output and the range
+///    checks are generated from that list; `==` is `= default`. Cross-field checks (r2 > r1, ...)
+///    are written out in `validate`.
 ///  - `load_study_config` starts from `default_study_config()` and overrides the keys the file
 ///    gives. An unknown key throws `ConfigError` naming the key path (`ours.d_saf_m`); a value of the
 ///    wrong type or out of range throws naming key and value. A key given twice in one map (at any
 ///    depth) throws naming the key and both lines: YAML parsers keep the first silently. Only a
 ///    regular file is read (a directory, FIFO or device is refused). Nothing else throws.
 ///  - `save_yaml` writes every key (the effective config of a run), so `load(save(c)) == c`
-///    (doubles are written with shortest round-trip precision; angles round-trip through degrees to
-///    within 1 ulp).
+///    exactly (doubles are written with shortest round-trip precision).
 ///  - Frame names: all lengths here are frame-free magnitudes; the pipeline applies them in the PSM
 ///    base frame R.
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace frdac::experiment {
@@ -53,6 +60,30 @@ enum class ConstrainedStep : std::uint8_t {
 };
 [[nodiscard]] std::string_view constrained_step_name(ConstrainedStep s);
 
+// ------------------------------------------------------------------------------------------------
+// Field descriptors of `visit_fields`: v(key, member, comment) for flags, free strings, lists and
+// nested sections; v(key, member, comment, FieldRange) for numbers (each element of an array);
+// v(key, member, comment, Choices) for a string restricted to names; v(key, member, comment,
+// EnumNames<E>) for an enum spelled by names.
+
+/// A numeric field's valid range: lo < v (lo_open) or lo <= v, and v <= hi.
+struct FieldRange {
+  double lo, hi;
+  bool lo_open = false;
+};
+inline constexpr double kUnbounded = std::numeric_limits<double>::infinity();
+inline constexpr FieldRange kPositive{0.0, kUnbounded, true};     ///< > 0
+inline constexpr FieldRange kNonNegative{0.0, kUnbounded, false};  ///< >= 0
+/// The names a string field may take.
+struct Choices {
+  std::vector<std::string_view> names;
+};
+/// The names of an enum field's values.
+template <class E>
+struct EnumNames {
+  std::vector<std::pair<E, std::string_view>> names;
+};
+
 /// Registration (paper Sec. III-D2, III-F).
 struct RegistrationConfig {
   int n_m = 8000;                     ///< camera cloud uniformly downsampled to N_m points [paper]
@@ -66,6 +97,7 @@ struct RegistrationConfig {
   /// true (beyond the paper): every frame's robust re-solve on the reused pairs is refined by dense
   /// similarity ICP on the whole visible surface; false: the robust solver's answer is the model (the paper).
   bool dense_refinement = true;
+  bool operator==(const RegistrationConfig&) const = default;
 };
 
 /// Mesh FRDAC ("ours", paper Sec. II, III-F).
@@ -89,6 +121,7 @@ struct OursConfig {
   /// With the bound: the local refit, the model's clearance at the tool corrected by the frame's
   /// signed local offset (pipeline/error_bound.hpp) [R].
   bool local_correction = true;
+  bool operator==(const OursConfig&) const = default;
 };
 
 /// Rydén & Chizeck proxy baseline (paper Sec. III-F, Table I).
@@ -97,7 +130,7 @@ struct RydenConfig {
   double r2 = 0.00501;          ///< [m] proxy radius r2 [paper]
   double r3 = 0.01;             ///< [m] proxy radius r3 [paper]
   double rf = 0.008;            ///< [m] forbidden-region sphere radius r_f [paper]
-  double theta = 0.017453292519943295;  ///< [rad] proxy angle θ = 1° [paper]
+  double theta_deg = 1.0;       ///< [deg] proxy angle θ [paper]
   double stiffness = 600.0;     ///< [N/m] K [paper]
   double d_safe = 0.008;        ///< [m] safety distance [paper]: the threshold the metrics count against (the proxy keeps rf from every point)
   int cloud_points = 1000;      ///< downsampled tissue cloud size for the proxy [paper Table I]
@@ -108,6 +141,7 @@ struct RydenConfig {
   /// HIP and cloud) is evaluated beside the loop and timed: the cost the paper's Rydén has (Table I,
   /// Fig. 12). It never drives the robot. 0 = never.
   int uncapped_sample_every = 10;
+  bool operator==(const RydenConfig&) const = default;
 };
 
 /// Dissipative AC controller and hybrid force-position controller, shared by both methods
@@ -118,8 +152,9 @@ struct ControllerConfig {
   double sigma1 = 10.0;         ///< [N·s/m] viscous friction Σ1 (0.01 N·s/mm) [paper]
   double coulomb = 10.5;        ///< [N] Coulomb friction [paper]
   double transition = 0.002;    ///< [m] transition region [paper]
-  double min_motion_angle = 1.3962634015954636;  ///< [rad] 80° [paper]
-  double max_motion_angle = 1.9198621771937625;  ///< [rad] 110° [paper]
+  double min_motion_angle_deg = 80.0;   ///< [deg] [paper]
+  double max_motion_angle_deg = 110.0;  ///< [deg] [paper]
+  bool operator==(const ControllerConfig&) const = default;
 };
 
 /// Virtual surgeon (paper Algorithm 1; what it leaves open: docs/control.md, 2).
@@ -127,13 +162,14 @@ struct SurgeonConfig {
   double stride_max = 0.002;                    ///< [m] max free step per iteration [A]
   ConstrainedStep constrained_step = ConstrainedStep::Stride;  ///< [A]
   bool reset_violation_each_iteration = true;   ///< Algorithm 1 never resets it; default resets [A]
+  bool operator==(const SurgeonConfig&) const = default;
 };
 
 /// Depth camera (paper Sec. III-B; the rest [A], docs/sim.md "Depth camera").
 struct CameraConfig {
   int width = 640;                 ///< [px] render resolution (sensor 1280 x 800; frame costs: docs/sim.md) [A]
   int height = 400;                ///< [px] [A]
-  double hfov = 1.1344640137963142;  ///< [rad] horizontal field of view 65° [A]
+  double hfov_deg = 65.0;          ///< [deg] horizontal field of view [A]
   double standoff = 0.55;          ///< [m] camera to phantom surface, paper: 0.5–0.6 m
   double latency = 0.060;          ///< [s] capture-to-delivery latency [A]
   double latency_jitter = 0.005;   ///< [s] ± uniform jitter [A]
@@ -142,6 +178,7 @@ struct CameraConfig {
   double max_range = 1.0;          ///< [m] [A]
   double flying_blend_probability = 0.5;  ///< a flying pixel (depth jump > 5 mm to a neighbour) is kept at a
                                           ///< blended depth with this probability, else dropped [A]
+  bool operator==(const CameraConfig&) const = default;
 };
 
 /// Simulated PSM (docs/sim.md "PSM", all [A]).
@@ -151,11 +188,13 @@ struct RobotConfig {
   double tau = 0.030;         ///< [s] first-order lag
   double bias_rms = 0.002;    ///< [m] smooth kinematic bias RMS (scaled by noise_scale)
   double jitter = 0.00005;    ///< [m] white tip jitter SD (scaled by noise_scale)
+  bool operator==(const RobotConfig&) const = default;
 };
 
 /// Hand-eye calibration (paper Sec. III-D1).
 struct CalibrationConfig {
   int pairs = 50;  ///< point pairs collected [paper]
+  bool operator==(const CalibrationConfig&) const = default;
 };
 
 /// Loop timing (the multi-rate loop and the paper's single loop: docs/pipeline.md).
@@ -178,12 +217,14 @@ struct LoopConfig {
   /// paper). false: every tick uses the newest model whatever its age (non-finite data still gives
   /// zero force and no motion).
   bool supervisor = true;
+  bool operator==(const LoopConfig&) const = default;
 };
 
 /// One deformation level of the pump (paper Sec. III-E magnitudes; rates [A]).
 struct DeformationLevelConfig {
   double magnitude = 0.0;    ///< [m] measured surface-distance range M the amplitude is calibrated to
   double frequency_hz = 1.0; ///< [Hz] pump rate
+  bool operator==(const DeformationLevelConfig&) const = default;
 };
 
 /// Deformation model shared by the dynamic scenarios (docs/phantom.md, "Deformation").
@@ -197,6 +238,7 @@ struct DeformationConfig {
   /// Either way the switch waits for the next rest phase of the profile, so the surface is continuous.
   std::string mixed_switch = "progress";
   double mixed_segment_s = 100.0;  ///< [s] mixed_switch: time: duration of the slow and the fast segment [A]
+  bool operator==(const DeformationConfig&) const = default;
 };
 
 /// The phantom whose surface is protected.
@@ -204,6 +246,7 @@ struct PhantomConfig {
   std::string source = "procedural";  ///< "procedural" or a mesh file path (.ply/.stl/.obj)
   std::string unit = "m";             ///< unit of a mesh file: m | mm
   int triangles = 122806;             ///< AC mesh polygon count [paper Table I]
+  bool operator==(const PhantomConfig&) const = default;
 };
 
 /// Haptic teleoperation scenarios (docs/teleop.md): the console mapping, the force rendering and
@@ -228,15 +271,10 @@ struct TeleopStudyConfig {
   bool operator==(const TeleopStudyConfig&) const = default;
 };
 
-/// A numeric field's valid range: lo < v (lo_open) or lo <= v, and v <= hi.
-struct FieldRange {
-  double lo, hi;
-  bool lo_open = false;
-};
-
 /// The field list of TeleopStudyConfig: v(key, member, comment, range) for numbers, v(key, member,
 /// comment) for flags. `Config` is TeleopStudyConfig, const or not.
 template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, TeleopStudyConfig>
 void visit_fields(Config& c, Visitor&& v) {
   v("scale", c.scale, "PSM motion per MTM motion (dVRK: 0.2-0.5)", FieldRange{0.0, 1.0, true});
   v("fade_time_s", c.fade_time, "[s] the force fades over this when withdrawn", FieldRange{0.0, 2.0, true});
@@ -254,6 +292,173 @@ void visit_fields(Config& c, Visitor&& v) {
   v("tremor_high_hz", c.tremor_high, "[Hz] tremor band, high end", FieldRange{0.0, 100.0, true});
   v("substeps", c.substeps, "device / arm integration steps per world step", FieldRange{1.0, 1000.0});
 }
+
+// The field lists of the other sections (see "Field descriptors" above). `Config` is the section,
+// const or not.
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, PhantomConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("source", c.source, "procedural | mesh path");
+  v("unit", c.unit, "unit of a mesh file: m | mm", Choices{{"m", "mm"}});
+  v("triangles", c.triangles, "AC mesh polygons");
+}
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, DeformationLevelConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("magnitude_m", c.magnitude, "[m] measured surface-distance range", kNonNegative);
+  v("frequency_hz", c.frequency_hz, "[Hz] pump rate", kPositive);
+}
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, DeformationConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("profile", c.profile, "sine | breathing | pump", Choices{{"sine", "breathing", "pump"}});
+  v("slow", c.slow, "");
+  v("fast", c.fast, "");
+  v("super-fast", c.super_fast, "");
+  v("mixed_switch", c.mixed_switch, "progress (thirds of the targets) | time (mixed_segment_s)",
+    Choices{{"progress", "time"}});
+  v("mixed_segment_s", c.mixed_segment_s, "[s] mixed_switch: time: per slow / fast segment", kPositive);
+}
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, RegistrationConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("n_m", c.n_m, "camera cloud downsample count", kPositive);
+  v("n_s", c.n_s, "model cloud downsample count", kPositive);
+  v("fpfh_search_radius_m", c.fpfh_search_radius, "[m]", kPositive);
+  v("fpfh_normal_radius_m", c.fpfh_normal_radius, "[m]", kPositive);
+  v("fpfh_first_round_only", c.fpfh_first_round_only, "reuse correspondences");
+  v("affine_refinement", c.affine_refinement, "12-dof affine after the similarity (beyond the paper)");
+  v("nonrigid", c.nonrigid, "BCPD++ non-rigid field per frame (beyond the paper)");
+  v("dense_refinement", c.dense_refinement, "dense similarity ICP after each frame's robust solve (beyond the paper)");
+}
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, OursConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("dibs_stretch_factor", c.dibs_stretch_factor, "", FieldRange{1.0, kUnbounded});
+  v("ctg_radius_m", c.ctg_radius, "[m]", kPositive);
+  v("ctg_length_m", c.ctg_length, "[m]", kNonNegative);
+  v("engage_margin_m", c.engage_margin, "[m] engage at d_safe + margin (true clearance >= d_safe)", kNonNegative);
+  v("predict_motion", c.predict_motion, "latency compensation: each tick uses the model predicted at its time");
+  v("error_bound", c.error_bound, "engage at d_safe + m(t), the online error bound; false = engage_margin_m");
+  v("error_bound_sigma", c.error_bound_sigma, "coverage k (sigmas)", kPositive);
+  v("robot_tip_rms_m", c.robot_tip_rms, "[m] robot tip error RMS; 0 = robot.bias_rms_m x noise_scale", kNonNegative);
+  v("error_bound_max_m", c.error_bound_max, "[m] larger: supervisor holds, then stops", kPositive);
+  v("residual_radius_m", c.residual_radius, "[m] camera points near the tool for the registration term", kPositive);
+  v("local_correction", c.local_correction, "correct the clearance at the tool by the local offset");
+  v("d_safe_m", c.d_safe, "[m]", kPositive);
+}
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, RydenConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("r1_m", c.r1, "[m]", kPositive);
+  v("r2_m", c.r2, "[m]");  // > r1_m (validate)
+  v("r3_m", c.r3, "[m]");  // > r2_m (validate)
+  v("rf_m", c.rf, "[m]", kPositive);
+  v("theta_deg", c.theta_deg, "[deg]", FieldRange{0.0, 90.0});
+  v("stiffness_n_per_m", c.stiffness, "[N/m]", kPositive);
+  v("d_safe_m", c.d_safe, "[m]", kPositive);
+  v("cloud_points", c.cloud_points, "downsampled cloud size", kPositive);
+  v("max_iterations", c.max_iterations, "proxy iterations per evaluation in the loop (real-time cap)", kPositive);
+  v("uncapped_sample_every", c.uncapped_sample_every, "ticks between timed uncapped evaluations; 0 = never",
+    kNonNegative);
+}
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, ControllerConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("compliance", c.compliance, "S = diag(s1, s2, s3)", kPositive);
+  v("sigma0_n_per_m", c.sigma0, "[N/m]", kNonNegative);
+  v("sigma1_ns_per_m", c.sigma1, "[N s/m]", kNonNegative);
+  v("coulomb_n", c.coulomb, "[N]", kNonNegative);
+  v("transition_m", c.transition, "[m]", kPositive);
+  v("min_motion_angle_deg", c.min_motion_angle_deg, "[deg]", FieldRange{0.0, 180.0});
+  v("max_motion_angle_deg", c.max_motion_angle_deg, "[deg]", FieldRange{0.0, 180.0});  // > min (validate)
+}
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, SurgeonConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("stride_max_m", c.stride_max, "[m]", kPositive);
+  v("constrained_step", c.constrained_step, "stride | unit-mm | compliance-clipped",
+    EnumNames<ConstrainedStep>{{{ConstrainedStep::Stride, "stride"},
+                                {ConstrainedStep::UnitMillimetre, "unit-mm"},
+                                {ConstrainedStep::ComplianceClipped, "compliance-clipped"}}});
+  v("reset_violation_each_iteration", c.reset_violation_each_iteration, "");
+}
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, CameraConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("width_px", c.width, "[px]", FieldRange{16.0, 8192.0});  // beyond any depth sensor
+  v("height_px", c.height, "[px]", FieldRange{16.0, 8192.0});
+  v("hfov_deg", c.hfov_deg, "[deg]", FieldRange{1.0, 179.0});
+  v("standoff_m", c.standoff, "[m]", kPositive);
+  v("latency_s", c.latency, "[s]", kNonNegative);
+  v("latency_jitter_s", c.latency_jitter, "[s]", kNonNegative);
+  v("sigma_z_500_m", c.sigma_z_500, "[m]", kNonNegative);
+  v("min_range_m", c.min_range, "[m]", kPositive);
+  v("max_range_m", c.max_range, "[m]");  // > min_range_m (validate)
+  v("flying_blend_probability", c.flying_blend_probability,
+    "a flying pixel (depth jump > 5 mm) is kept at a blended depth with this probability, else dropped",
+    FieldRange{0.0, 1.0});
+}
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, RobotConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("latency_s", c.latency, "[s]", kNonNegative);
+  v("v_max_m_per_s", c.v_max, "[m/s]", kPositive);
+  v("tau_s", c.tau, "[s]", kNonNegative);
+  v("bias_rms_m", c.bias_rms, "[m]", kNonNegative);
+  v("jitter_m", c.jitter, "[m]", kNonNegative);
+}
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, CalibrationConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("pairs", c.pairs, "hand-eye point pairs", FieldRange{3.0, kUnbounded});
+}
+
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, LoopConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("haptic_rate_hz", c.haptic_rate_hz, "[Hz]", FieldRange{1.0, 100000.0});  // haptics run at 1-10 kHz
+  v("camera_rate_hz", c.camera_rate_hz, "[Hz]", kPositive);
+  v("world_dt_s", c.world_dt, "[s]", kPositive);
+  v("paper_faithful_single_loop", c.paper_faithful_single_loop, "");
+  v("single_loop_period_ours_s", c.single_loop_period_ours, "[s]", kPositive);
+  v("single_loop_period_ryden_s", c.single_loop_period_ryden, "[s]", kPositive);
+  v("single_loop_periods_from", c.single_loop_periods_from,
+    "summary.json whose measured costs set the periods; empty = as above");
+  v("supervisor", c.supervisor, "safety supervisor (hold / stop / retreat; beyond the paper)");
+}
+
+/// The sections of StudyConfig in file order, each v(key, section, comment).
+template <class Study, class Visitor>
+void visit_sections(Study& c, Visitor&& v) {
+  v("phantom", c.phantom, "");
+  v("deformation", c.deformation, "");
+  v("registration", c.registration, "");
+  v("ours", c.ours, "");
+  v("ryden", c.ryden, "");
+  v("controller", c.controller, "");
+  v("surgeon", c.surgeon, "");
+  v("camera", c.camera, "");
+  v("robot", c.robot, "");
+  v("calibration", c.calibration, "");
+  v("loop", c.loop, "");
+  v("teleop", c.teleop, "teleoperation scenarios: mapping, rendering, simulated MTM and operator");
+}
+
+/// True for a section struct (one with a field list).
+template <class T>
+concept ConfigSection = requires(T& t) { visit_fields(t, [](const char*, auto&, const char*, auto&&...) {}); };
 
 /// One experimental condition. Names used by the CLI and files: static, dynamic-slow,
 /// dynamic-fast, dynamic-mixed and their teleoperated twins teleop-static, teleop-dynamic-slow,
@@ -278,6 +483,7 @@ struct ScenarioConfig {
   double d_safe_ours = 0.0;   ///< [m] override of ours.d_safe for this scenario; 0 = use ours.d_safe
   double d_safe_ryden = 0.0;  ///< [m] override of ryden.d_safe; 0 = use ryden.d_safe
   std::vector<std::uint64_t> seeds;  ///< explicit per-run seeds (size == runs); empty = derived from seed
+  bool operator==(const ScenarioConfig&) const = default;
 };
 
 /// The whole study.
@@ -301,6 +507,8 @@ struct StudyConfig {
   CalibrationConfig calibration;
   LoopConfig loop;
   TeleopStudyConfig teleop;
+  /// Equality of every field (exact for doubles); used by the round-trip tests.
+  bool operator==(const StudyConfig&) const = default;
 };
 
 /// The built-in scenario `name` (static, dynamic-slow, dynamic-fast, dynamic-mixed, and each with
@@ -360,7 +568,5 @@ struct LoopPeriods {
 };
 LoopPeriods resolve_loop_periods(StudyConfig& config);
 
-/// Equality of every field (exact for doubles); used by the round-trip tests.
-[[nodiscard]] bool operator==(const StudyConfig& a, const StudyConfig& b);
 
 }  // namespace frdac::experiment

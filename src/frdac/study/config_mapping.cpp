@@ -1,6 +1,7 @@
 // How a StudyConfig maps onto the simulator's and the pipeline's configs (config_mapping.hpp).
 #include "frdac/study/config_mapping.hpp"
 
+#include <numbers>
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -23,7 +24,7 @@ sim::CameraConfig camera_config(const experiment::StudyConfig& c, std::uint64_t 
   sim::CameraConfig cc;
   cc.width = c.camera.width;
   cc.height = c.camera.height;
-  cc.hfov_deg = c.camera.hfov * 180.0 / M_PI;
+  cc.hfov_deg = c.camera.hfov_deg;
   cc.z_min = c.camera.min_range;
   cc.z_max = c.camera.max_range;
   cc.sigma_z_ref = c.camera.sigma_z_500;
@@ -100,8 +101,9 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.controller.sigma1 = c.controller.sigma1;
   p.controller.coulomb_force = c.controller.coulomb;
   p.controller.transition = c.controller.transition;
-  p.controller.phi_min = c.controller.min_motion_angle;
-  p.controller.phi_max = c.controller.max_motion_angle;
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  p.controller.phi_min = c.controller.min_motion_angle_deg * kDeg;
+  p.controller.phi_max = c.controller.max_motion_angle_deg * kDeg;
   // The constraint engages `engage_margin` before d_safe so that the *true* clearance stays above
   // d_safe despite registration, calibration and robot-tracking errors and the tissue's own motion
   // (a passive controller cannot push a still tool away from approaching tissue). The paper's
@@ -122,7 +124,7 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.ryden.r2 = c.ryden.r2;
   p.ryden.r3 = c.ryden.r3;
   p.ryden.rf = c.ryden.rf;
-  p.ryden.theta = c.ryden.theta;
+  p.ryden.theta = c.ryden.theta_deg * (std::numbers::pi / 180.0);
   p.ryden.stiffness = c.ryden.stiffness;
   p.ryden.max_iterations = static_cast<std::size_t>(c.ryden.max_iterations);
   p.ryden_cloud_points = static_cast<std::size_t>(c.ryden.cloud_points);
