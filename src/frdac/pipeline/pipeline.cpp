@@ -441,15 +441,87 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
   return rep;
 }
 
+/// The values one tick's stages share.
+struct FrdacPipeline::TickState {
+  bool finite_all = false;  // every input and intermediate of this tick is usable
+  double clearance = std::numeric_limits<double>::infinity();  // the method's clearance for the supervisor
+  Vec3 outward = Vec3::Zero();  // the constraint's outward direction
+  control::TargetUpdate tu;
+  control::DissipativeInput din;
+  // What the controller integrates and its motion gate sees: the tool's own motion and the target
+  // direction (virtual surgeon), or the hand's motion mapped to R and the hand's goal (teleoperation).
+  Vec3 dx_ctl = Vec3::Zero(), v_mov = Vec3::Zero();
+  double move_distance = std::numeric_limits<double>::infinity();
+  Similarity3 dT;                // the motion prediction to this tick's time
+  bool use_prediction = false;
+  std::span<const Vec3> used_reference;  // the reference this tick tracked (for d_reference_curve)
+};
+
 TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
   TickOutput out;
   const auto t_start = std::chrono::steady_clock::now();
   double measurement_s = 0.0;             // the uncapped proxy's time: not part of this tick's cost
-  std::span<const Vec3> used_reference;   // the reference this tick tracked (for d_reference_curve)
   const bool sample_uncapped = uncapped_ && (ticks_++ % config_.ryden_uncapped_every == 0);
   out.command = in.setpoint;  // default: hold the setpoint
 
-  // 1. Newest frame event -> supervisor; newest model -> this tick.
+  adopt_newest(out, measurement_s);
+
+  const bool inputs_finite = finite(in.tip) && finite(in.setpoint) && finite(in.rcm) && std::isfinite(in.t);
+  const Vec3 dx_tool = (have_prev_tip_ && inputs_finite) ? Vec3(in.tip - prev_tip_) : Vec3::Zero();
+  if (inputs_finite) {
+    prev_tip_ = in.tip;
+    have_prev_tip_ = true;
+  }
+
+  TickState ts;
+  ts.finite_all = inputs_finite;
+  ts.outward = last_outward_;
+  ts.dx_ctl = dx_tool;
+  if (config_.teleop.enabled) teleop_begin(in, inputs_finite, ts.dx_ctl, ts.v_mov, ts.move_distance);
+  if (current_ && inputs_finite) {
+    update_target(in, ts, out);
+    // 3. AC evaluation.
+    if (config_.method == Method::Ours) evaluate_ours(in, ts, out);
+    else evaluate_ryden(in, ts, out, sample_uncapped, measurement_s);
+    // 4. Enforcement: the dissipative controller (runs every tick; releases itself outside).
+    const control::DissipativeOutput ctl = controller_.update(ts.din);
+    if (!ctl.ok() && !ts.din.none_in_range) ts.finite_all = ts.finite_all && ctl.ok();
+    out.force = ctl.force;
+    if (!finite(out.force)) {
+      out.force.setZero();
+      ts.finite_all = false;
+    }
+  }
+  if (ts.outward.allFinite() && ts.outward.squaredNorm() > 0.5) last_outward_ = ts.outward;
+  blocked_ = out.violation && ts.finite_all && ts.outward.allFinite() && ts.outward.squaredNorm() > 0.5;
+  if (blocked_) blocked_normal_ = ts.outward.normalized();
+
+  // 5. Supervisor decides what the robot may do.
+  const SafetyDecision dec = supervisor_.on_tick(in.t, ts.finite_all, ts.clearance, out.bound.total);
+  out.safety = dec.state;
+  if (teleop_) {
+    // 6'. Teleoperation: the faded force for the hand, the backstopped goal for the PSM.
+    teleop_finish(in, inputs_finite, current_ && ts.finite_all, dec,
+                  config_.controller.d_safe + (config_.bound.enabled ? out.bound.total + out.local_offset : 0.0), out);
+  } else {
+    surgeon_command(in, dec, ts, inputs_finite, out);
+  }
+  if (config_.bound.enabled && inputs_finite) {
+    // Where the camera half measures the local offset: around the tip. (Centred on the model's
+    // closest point instead, the tool's own occlusion leaves a biased sample: the misses rose
+    // 5-15x in the dynamic scenarios.)
+    tool_x_.store(in.tip.x(), std::memory_order_relaxed);
+    tool_y_.store(in.tip.y(), std::memory_order_relaxed);
+    tool_z_.store(in.tip.z(), std::memory_order_relaxed);
+  }
+  out.tick_cost_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() - measurement_s;
+  if (config_.measure_reference_curve && !ts.used_reference.empty())
+    out.d_reference_curve = distance_to_closed_polyline(in.tip, ts.used_reference);
+  return out;
+}
+
+void FrdacPipeline::adopt_newest(TickOutput& out, double& measurement_s) noexcept {
   if (auto ev = event_.load(); ev && ev->seq != seen_event_) {
     seen_event_ = ev->seq;
     supervisor_.on_frame(ev->t_capture, ev->t_delivered, ev->ok, ev->cause, ev->reason);
@@ -472,201 +544,154 @@ TickOutput FrdacPipeline::tick(const TickInput& in) noexcept {
   }
   out.have_model = current_ != nullptr;
   out.model_version = current_ ? current_->version : 0;
+}
 
-  const bool inputs_finite = finite(in.tip) && finite(in.setpoint) && finite(in.rcm) && std::isfinite(in.t);
-  const Vec3 dx_tool = (have_prev_tip_ && inputs_finite) ? Vec3(in.tip - prev_tip_) : Vec3::Zero();
-  if (inputs_finite) {
-    prev_tip_ = in.tip;
-    have_prev_tip_ = true;
-  }
-
-  bool finite_all = inputs_finite;
-  double clearance = std::numeric_limits<double>::infinity();
-  Vec3 outward = last_outward_;
-  control::TargetUpdate tu;
-  control::DissipativeOutput ctl;
-  // What the controller integrates and its motion gate sees: the tool's own motion and the target
-  // direction (virtual surgeon), or the hand's motion mapped to R and the hand's goal (teleoperation).
-  Vec3 dx_ctl = dx_tool, v_mov = Vec3::Zero();
-  double move_distance = std::numeric_limits<double>::infinity();
-  if (config_.teleop.enabled) teleop_begin(in, inputs_finite, dx_ctl, v_mov, move_distance);
-  if (current_ && inputs_finite) {
-    // 2. Target bookkeeping on the re-mapped reference (Algorithm 1), predicted to this tick's time
-    // when the motion prediction is on (ours, similarity models).
-    Similarity3 dT;
-    bool use_prediction = false;
-    if (current_->prediction && current_->prediction->ok()) dT = current_->prediction->correction(in.t, &use_prediction);
-    std::span<const Vec3> reference(current_->reference_R);
-    if (use_prediction && predicted_reference_.size() == current_->reference_R.size()) {
-      for (std::size_t i = 0; i < predicted_reference_.size(); ++i) predicted_reference_[i] = dT * current_->reference_R[i];
-      reference = std::span<const Vec3>(predicted_reference_);
-      out.predicted = true;
-    } else {
-      use_prediction = false;
-    }
-    // Teleoperation: the operator has reached a target when the hand's mapped goal has (the
-    // backstop may hold the tool itself short of a target inside the engaged zone).
-    // The virtual surgeon's blocked rule sees the constraint as it was on the previous tick.
-    tu = teleop_ ? surgeon_.update_target(reference, teleop_->goal)
-                 : surgeon_.update_target(reference, in.tip, blocked_ ? &blocked_normal_ : nullptr);
-    used_reference = reference;
-    out.reached_blocked = tu.reached_blocked;
-    out.target_index = tu.index;
-    out.target = tu.target;
-    out.finished = tu.finished;
-    if (!config_.teleop.enabled) {
-      v_mov = tu.v_mov;
-      move_distance = tu.distance;
-    }
-    // 3. AC evaluation.
-    const auto t_ac = std::chrono::steady_clock::now();
-    control::DissipativeInput din;
-    if (config_.method == Method::Ours) {
-      // The constraint engages at d_safe + give + m(t): the query must see that far (m as it is now,
-      // not capped), and the controller sees the clearance less give + m.
-      const bool bounded = config_.bound.enabled;
-      if (bounded) out.bound = error_bound(in, use_prediction);
-      const double m = bounded ? out.bound.total + config_.bound.give : 0.0;
-      if (!std::isfinite(m)) finite_all = false;  // unknown error: the supervisor holds, zero force
-      // The local refit: the model shifted by o_k along its normal at the tool (clearance - o_k).
-      const double o = bounded ? current_->local_offset : 0.0;
-      out.local_offset = o;
-      const double max_clearance =
-          config_.controller.d_safe + (std::isfinite(m) ? m : 0.0) + std::max(0.0, o) + config_.query_margin;
-      const auto q = query_tool(query_, in.tip, in.rcm, max_clearance, dT, use_prediction);
-      if (!use_prediction) out.predicted = false;
-      // Teleoperation renders the constraint at the hand's mapped goal: at the backstopped tool the
-      // penetration is gone and the hand would feel nothing (docs/teleop.md, "Rendering").
-      const proximity::ProximityResult* qr = &q;
-      if (teleop_) {
-        teleop_->dT = dT;
-        teleop_->use_prediction = use_prediction;
-        teleop_->goal_query = query_tool(teleop_->goal_query_state, teleop_->goal, in.rcm, max_clearance, dT,
-                                         teleop_->use_prediction);
-        qr = &teleop_->goal_query;
-      }
-      out.ac_eval_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ac).count();
-      din.v_mov = v_mov;
-      din.target_distance = move_distance;
-      din.dx = dx_ctl;
-      din.period = config_.tick_period;
-      if (q.status == proximity::QueryStatus::Ok) {
-        out.d_min = q.d_min - o;
-        out.d_phantom = q.d_min - o;
-        out.p_tool = q.p_tool;
-        out.p_tissue = q.p_tissue;
-        clearance = q.d_min - o;
-        outward = -q.direction;
-        out.violation = q.d_min - o <= config_.controller.d_safe + m;
-      } else if (q.status == proximity::QueryStatus::NoneInRange) {
-        out.d_phantom = max_clearance - std::max(0.0, o);  // at least this far: logged as the cut-off
-      }
-      if (qr->status == proximity::QueryStatus::Ok) {
-        din.d_min = qr->d_min - o - m;
-        din.v_pen = qr->v_pen;
-      } else if (qr->status == proximity::QueryStatus::NoneInRange) {
-        din.none_in_range = true;
-      }
-      if ((q.status != proximity::QueryStatus::Ok && q.status != proximity::QueryStatus::NoneInRange) ||
-          (qr->status != proximity::QueryStatus::Ok && qr->status != proximity::QueryStatus::NoneInRange))
-        finite_all = false;  // invalid query input or empty model: safe output
-    } else {
-      // The uncapped proxy starts from the loop proxy's state, so a sample times this one evaluation
-      // without the cap (not the motion of every tick since the last sample).
-      if (sample_uncapped) {
-        if (proxy_.has_proxy()) uncapped_->set_proxy(proxy_.proxy());
-        else uncapped_->reset();
-      }
-      // Teleoperation: the HIP is the hand's mapped goal (the proxy is then the backstopped goal).
-      const Vec3 hip = teleop_ ? teleop_->goal : in.tip;
-      const auto pr = proxy_.evaluate(hip);
-      if (teleop_) teleop_->ryden_goal = pr;
-      out.ac_eval_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ac).count();
-      if (sample_uncapped) {
-        const auto t_m = std::chrono::steady_clock::now();
-        const auto upr = uncapped_->evaluate(hip);
-        const double dt_m = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_m).count();
-        out.ac_eval_uncapped_s = dt_m;
-        out.proxy_iterations_uncapped = upr.iterations;
-        measurement_s += dt_m;
-      }
-      out.proxy_iterations = pr.iterations;
-      out.d_phantom = proxy_.nearest_point_distance(in.tip);
-      out.p_tool = pr.hip;
-      out.p_tissue = pr.proxy;
-      out.violation = pr.violation;
-      if (pr.violation) outward = pr.v_pen;
-      clearance = std::isfinite(out.d_phantom) ? out.d_phantom - config_.ctg_radius
-                                               : std::numeric_limits<double>::infinity();
-      din = control::controller_input_from_proxy(pr, config_.controller, v_mov, move_distance, dx_ctl,
-                                                 config_.tick_period);
-      if (pr.status == control::ProxyStatus::bad_input) finite_all = false;
-    }
-    // 4. Enforcement: the dissipative controller (runs every tick; releases itself outside).
-    ctl = controller_.update(din);
-    if (!ctl.ok() && !din.none_in_range) finite_all = finite_all && ctl.ok();
-    out.force = ctl.force;
-    if (!finite(out.force)) {
-      out.force.setZero();
-      finite_all = false;
-    }
-  }
-  if (outward.allFinite() && outward.squaredNorm() > 0.5) last_outward_ = outward;
-  blocked_ = out.violation && finite_all && outward.allFinite() && outward.squaredNorm() > 0.5;
-  if (blocked_) blocked_normal_ = outward.normalized();
-
-  // 5. Supervisor decides what the robot may do.
-  const SafetyDecision dec = supervisor_.on_tick(in.t, finite_all, clearance, out.bound.total);
-  out.safety = dec.state;
-  if (teleop_) {
-    // 6'. Teleoperation: the faded force for the hand, the backstopped goal for the PSM.
-    teleop_finish(in, inputs_finite, current_ && finite_all, dec,
-                  config_.controller.d_safe + (config_.bound.enabled ? out.bound.total + out.local_offset : 0.0), out);
+void FrdacPipeline::update_target(const TickInput& in, TickState& ts, TickOutput& out) noexcept {
+  if (current_->prediction && current_->prediction->ok())
+    ts.dT = current_->prediction->correction(in.t, &ts.use_prediction);
+  std::span<const Vec3> reference(current_->reference_R);
+  if (ts.use_prediction && predicted_reference_.size() == current_->reference_R.size()) {
+    for (std::size_t i = 0; i < predicted_reference_.size(); ++i)
+      predicted_reference_[i] = ts.dT * current_->reference_R[i];
+    reference = std::span<const Vec3>(predicted_reference_);
+    out.predicted = true;
   } else {
-    if (!dec.allow_constraint) out.force.setZero();
+    ts.use_prediction = false;
+  }
+  // Teleoperation: the operator has reached a target when the hand's mapped goal has (the
+  // backstop may hold the tool itself short of a target inside the engaged zone).
+  // The virtual surgeon's blocked rule sees the constraint as it was on the previous tick.
+  ts.tu = teleop_ ? surgeon_.update_target(reference, teleop_->goal)
+                  : surgeon_.update_target(reference, in.tip, blocked_ ? &blocked_normal_ : nullptr);
+  ts.used_reference = reference;
+  out.reached_blocked = ts.tu.reached_blocked;
+  out.target_index = ts.tu.index;
+  out.target = ts.tu.target;
+  out.finished = ts.tu.finished;
+  if (!config_.teleop.enabled) {
+    ts.v_mov = ts.tu.v_mov;
+    ts.move_distance = ts.tu.distance;
+  }
+}
 
-    // 6. Virtual surgeon step.
-    if (current_ && inputs_finite && dec.allow_target_motion) {
-      const auto step = surgeon_.step(in.tip, tu.target, out.violation, out.force);
-      out.step_kind = step.kind;
-      out.dx = step.dx * dec.speed_scale;
-    } else if (dec.state == SafetyState::Retreat && inputs_finite && last_outward_.squaredNorm() > 0.5) {
-      out.dx = surgeon_.config().stride_max * last_outward_.normalized();
-      out.step_kind = control::StepKind::constrained;
-    } else {
-      out.dx.setZero();
-      out.step_kind = inputs_finite ? control::StepKind::finished : control::StepKind::invalid;
-      if (!(current_ && inputs_finite)) out.step_kind = control::StepKind::invalid;
-    }
-    if (!finite(out.dx)) out.dx.setZero();
-    // The command integrates the steps. Adding dx to the *reported* setpoint instead would lose all
-    // but one step per command latency (the setpoint only moves once a command has arrived), i.e.
-    // the arm would crawl at stride / latency. The lead over the setpoint is bounded, and the command
-    // snaps back to the setpoint whenever the robot must not move.
-    if (finite(in.setpoint)) {
-      if (!have_command_ || dec.state == SafetyState::Stopped || !finite(command_)) {
-        command_ = in.setpoint;
-        have_command_ = true;
-      }
-      command_ += out.dx;
-      const Vec3 lead = command_ - in.setpoint;
-      if (lead.norm() > config_.max_command_lead) command_ = in.setpoint + lead * (config_.max_command_lead / lead.norm());
-      out.command = command_;
-    }
+void FrdacPipeline::evaluate_ours(const TickInput& in, TickState& ts, TickOutput& out) noexcept {
+  const auto t_ac = std::chrono::steady_clock::now();
+  control::DissipativeInput& din = ts.din;
+  // The constraint engages at d_safe + give + m(t): the query must see that far (m as it is now,
+  // not capped), and the controller sees the clearance less give + m.
+  const bool bounded = config_.bound.enabled;
+  if (bounded) out.bound = error_bound(in, ts.use_prediction);
+  const double m = bounded ? out.bound.total + config_.bound.give : 0.0;
+  if (!std::isfinite(m)) ts.finite_all = false;  // unknown error: the supervisor holds, zero force
+  // The local refit: the model shifted by o_k along its normal at the tool (clearance - o_k).
+  const double o = bounded ? current_->local_offset : 0.0;
+  out.local_offset = o;
+  const double max_clearance =
+      config_.controller.d_safe + (std::isfinite(m) ? m : 0.0) + std::max(0.0, o) + config_.query_margin;
+  const auto q = query_tool(query_, in.tip, in.rcm, max_clearance, ts.dT, ts.use_prediction);
+  if (!ts.use_prediction) out.predicted = false;
+  // Teleoperation renders the constraint at the hand's mapped goal: at the backstopped tool the
+  // penetration is gone and the hand would feel nothing (docs/teleop.md, "Rendering").
+  const proximity::ProximityResult* qr = &q;
+  if (teleop_) {
+    teleop_->dT = ts.dT;
+    teleop_->use_prediction = ts.use_prediction;
+    teleop_->goal_query = query_tool(teleop_->goal_query_state, teleop_->goal, in.rcm, max_clearance, ts.dT,
+                                     teleop_->use_prediction);
+    qr = &teleop_->goal_query;
   }
-  if (config_.bound.enabled && inputs_finite) {
-    // Where the camera half measures the local offset: around the tip. (Centred on the model's
-    // closest point instead, the tool's own occlusion leaves a biased sample: the misses rose
-    // 5-15x in the dynamic scenarios.)
-    tool_x_.store(in.tip.x(), std::memory_order_relaxed);
-    tool_y_.store(in.tip.y(), std::memory_order_relaxed);
-    tool_z_.store(in.tip.z(), std::memory_order_relaxed);
+  out.ac_eval_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ac).count();
+  din.v_mov = ts.v_mov;
+  din.target_distance = ts.move_distance;
+  din.dx = ts.dx_ctl;
+  din.period = config_.tick_period;
+  if (q.status == proximity::QueryStatus::Ok) {
+    out.d_min = q.d_min - o;
+    out.d_phantom = q.d_min - o;
+    out.p_tool = q.p_tool;
+    out.p_tissue = q.p_tissue;
+    ts.clearance = q.d_min - o;
+    ts.outward = -q.direction;
+    out.violation = q.d_min - o <= config_.controller.d_safe + m;
+  } else if (q.status == proximity::QueryStatus::NoneInRange) {
+    out.d_phantom = max_clearance - std::max(0.0, o);  // at least this far: logged as the cut-off
   }
-  out.tick_cost_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() - measurement_s;
-  if (config_.measure_reference_curve && !used_reference.empty())
-    out.d_reference_curve = distance_to_closed_polyline(in.tip, used_reference);
-  return out;
+  if (qr->status == proximity::QueryStatus::Ok) {
+    din.d_min = qr->d_min - o - m;
+    din.v_pen = qr->v_pen;
+  } else if (qr->status == proximity::QueryStatus::NoneInRange) {
+    din.none_in_range = true;
+  }
+  if ((q.status != proximity::QueryStatus::Ok && q.status != proximity::QueryStatus::NoneInRange) ||
+      (qr->status != proximity::QueryStatus::Ok && qr->status != proximity::QueryStatus::NoneInRange))
+    ts.finite_all = false;  // invalid query input or empty model: safe output
+}
+
+void FrdacPipeline::evaluate_ryden(const TickInput& in, TickState& ts, TickOutput& out, bool sample_uncapped,
+                                   double& measurement_s) noexcept {
+  const auto t_ac = std::chrono::steady_clock::now();
+  // The uncapped proxy starts from the loop proxy's state, so a sample times this one evaluation
+  // without the cap (not the motion of every tick since the last sample).
+  if (sample_uncapped) {
+    if (proxy_.has_proxy()) uncapped_->set_proxy(proxy_.proxy());
+    else uncapped_->reset();
+  }
+  // Teleoperation: the HIP is the hand's mapped goal (the proxy is then the backstopped goal).
+  const Vec3 hip = teleop_ ? teleop_->goal : in.tip;
+  const auto pr = proxy_.evaluate(hip);
+  if (teleop_) teleop_->ryden_goal = pr;
+  out.ac_eval_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ac).count();
+  if (sample_uncapped) {
+    const auto t_m = std::chrono::steady_clock::now();
+    const auto upr = uncapped_->evaluate(hip);
+    const double dt_m = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_m).count();
+    out.ac_eval_uncapped_s = dt_m;
+    out.proxy_iterations_uncapped = upr.iterations;
+    measurement_s += dt_m;
+  }
+  out.proxy_iterations = pr.iterations;
+  out.d_phantom = proxy_.nearest_point_distance(in.tip);
+  out.p_tool = pr.hip;
+  out.p_tissue = pr.proxy;
+  out.violation = pr.violation;
+  if (pr.violation) ts.outward = pr.v_pen;
+  ts.clearance = std::isfinite(out.d_phantom) ? out.d_phantom - config_.ctg_radius
+                                              : std::numeric_limits<double>::infinity();
+  ts.din = control::controller_input_from_proxy(pr, config_.controller, ts.v_mov, ts.move_distance, ts.dx_ctl,
+                                                config_.tick_period);
+  if (pr.status == control::ProxyStatus::bad_input) ts.finite_all = false;
+}
+
+void FrdacPipeline::surgeon_command(const TickInput& in, const SafetyDecision& dec, const TickState& ts,
+                                    bool inputs_finite, TickOutput& out) noexcept {
+  if (!dec.allow_constraint) out.force.setZero();
+  if (current_ && inputs_finite && dec.allow_target_motion) {
+    const auto step = surgeon_.step(in.tip, ts.tu.target, out.violation, out.force);
+    out.step_kind = step.kind;
+    out.dx = step.dx * dec.speed_scale;
+  } else if (dec.state == SafetyState::Retreat && inputs_finite && last_outward_.squaredNorm() > 0.5) {
+    out.dx = surgeon_.config().stride_max * last_outward_.normalized();
+    out.step_kind = control::StepKind::constrained;
+  } else {
+    out.dx.setZero();
+    out.step_kind = inputs_finite ? control::StepKind::finished : control::StepKind::invalid;
+    if (!(current_ && inputs_finite)) out.step_kind = control::StepKind::invalid;
+  }
+  if (!finite(out.dx)) out.dx.setZero();
+  // The command integrates the steps. Adding dx to the *reported* setpoint instead would lose all
+  // but one step per command latency (the setpoint only moves once a command has arrived), i.e.
+  // the arm would crawl at stride / latency. The lead over the setpoint is bounded, and the command
+  // snaps back to the setpoint whenever the robot must not move.
+  if (finite(in.setpoint)) {
+    if (!have_command_ || dec.state == SafetyState::Stopped || !finite(command_)) {
+      command_ = in.setpoint;
+      have_command_ = true;
+    }
+    command_ += out.dx;
+    const Vec3 lead = command_ - in.setpoint;
+    if (lead.norm() > config_.max_command_lead) command_ = in.setpoint + lead * (config_.max_command_lead / lead.norm());
+    out.command = command_;
+  }
 }
 
 proximity::ProximityResult FrdacPipeline::query_tool(proximity::CapsuleQuery& query, const Vec3& tip, const Vec3& rcm,

@@ -365,6 +365,20 @@ class FrdacPipeline {
   /// `force_ok`: this tick computed the constraint force from valid data.
   void teleop_finish(const TickInput& in, bool inputs_finite, bool force_ok, const SafetyDecision& dec, double engage,
                      TickOutput& out) noexcept;
+  // One tick, in its stages (pipeline.cpp). TickState carries the values the stages share.
+  struct TickState;
+  /// 1. The newest frame event to the supervisor, the newest model to this tick.
+  void adopt_newest(TickOutput& out, double& measurement_s) noexcept;
+  /// 2. Target bookkeeping on the re-mapped (predicted) reference, Algorithm 1.
+  void update_target(const TickInput& in, TickState& ts, TickOutput& out) noexcept;
+  /// 3. AC evaluation, ours: the DIBS clearance less the local offset, against d_safe + give + m(t).
+  void evaluate_ours(const TickInput& in, TickState& ts, TickOutput& out) noexcept;
+  /// 3. AC evaluation, Rydén: the proxy on the cloud (and the timed uncapped sample beside it).
+  void evaluate_ryden(const TickInput& in, TickState& ts, TickOutput& out, bool sample_uncapped,
+                      double& measurement_s) noexcept;
+  /// 6. The virtual surgeon's step under the supervisor's decision, integrated into the command.
+  void surgeon_command(const TickInput& in, const SafetyDecision& dec, const TickState& ts, bool inputs_finite,
+                       TickOutput& out) noexcept;
   /// Ours: the DIBS query of the tool capsule at `tip` (towards `rcm`), under the prediction dT when
   /// `use_prediction` (cleared when the snapshot moved on). Haptic thread.
   proximity::ProximityResult query_tool(proximity::CapsuleQuery& query, const Vec3& tip, const Vec3& rcm,
