@@ -255,31 +255,116 @@ void FrdacPipeline::drain_retired() noexcept {
   }
 }
 
+void FrdacPipeline::publish_event(const FrameReport& rep, bool ok) {
+  auto ev = std::make_shared<FrameEvent>();
+  ev->seq = next_event_++;
+  ev->t_capture = rep.t_capture;
+  ev->t_delivered = rep.t_delivered;
+  ev->ok = ok;
+  ev->cause = rep.cause;
+  ev->reason = rep.reason;
+  event_.store(std::move(ev));
+}
+
+std::string FrdacPipeline::implausible_reason(const Affine3& T_camera_model, const Affine3& T_psmbase_model) const {
+  Eigen::JacobiSVD<Mat3> svd(T_camera_model.linear());
+  const Vec3 sv = svd.singularValues();
+  const Vec3 centroid_R = T_psmbase_model * model_centroid_;
+  if (!T_psmbase_model.matrix().allFinite()) return "non-finite transform";
+  if (T_camera_model.linear().determinant() <= 0.0) return "reflection (det <= 0)";
+  if (sv(2) < config_.plausibility.min_singular || sv(0) > config_.plausibility.max_singular)
+    return fmt::format("singular values {:.3f}..{:.3f} outside [{:.2f}, {:.2f}]", sv(2), sv(0),
+                       config_.plausibility.min_singular, config_.plausibility.max_singular);
+  if (have_good_ && (centroid_R - last_centroid_R_).norm() > config_.plausibility.max_jump)
+    return fmt::format("model jumped {:.1f} mm since the last good frame", (centroid_R - last_centroid_R_).norm() * 1e3);
+  return {};
+}
+
+std::optional<Affine3> FrdacPipeline::model_used_at(double t_capture) const {
+  if (!config_.bound.enabled || !prev_model_) return std::nullopt;
+  bool predicted = false;
+  Similarity3 dT;
+  if (prev_prediction_ && prev_prediction_->ok()) dT = prev_prediction_->correction(t_capture, &predicted);
+  return predicted ? Affine3(dT.affine() * *prev_model_) : *prev_model_;
+}
+
+Vec3 FrdacPipeline::displaced(const std::vector<std::int32_t>& idx, const std::vector<double>& w, std::size_t i) const {
+  const std::size_t K = static_cast<std::size_t>(config_.nonrigid.neighbours);
+  Vec3 d = Vec3::Zero();
+  for (std::size_t j = 0; j < K; ++j) d += w[i * K + j] * nr_displacement_[static_cast<std::size_t>(idx[i * K + j])];
+  return Vec3(inputs_.T_psmbase_camera.linear() * d);  // camera -> R (a direction)
+}
+
+bool FrdacPipeline::update_ours_model(const PointCloud& cloud_ds, double t_capture, const Affine3& T_psmbase_model,
+                                      const std::optional<Affine3>& T_used_now, bool nonrigid, ModelState& state,
+                                      FrameReport& rep) {
+  const auto& V = inputs_.mesh_model.vertices;
+  const Mat3 L = T_psmbase_model.linear();
+  const Vec3 t = T_psmbase_model.translation();
+  // A similarity registration moves the AC mesh rigidly and scales it: DIBS follows it by pose
+  // (O(1), exact); anything else (affine refinement) needs the certified refit.
+  const double det = L.determinant();
+  const double scale = det > 0.0 ? std::cbrt(det) : 0.0;
+  const bool similarity =
+      !nonrigid && config_.dibs_pose_update && scale > 0.0 &&
+      (L.transpose() * L - scale * scale * Mat3::Identity()).cwiseAbs().maxCoeff() <= 1e-9 * scale * scale;
+  proximity::UpdateResult up;
+  if (similarity) {
+    if (!dibs_base_is_model_) {  // the base was overwritten by an affine frame: restore it with the pose, one publish
+      up = dibs_->update(V, {scale, L / scale, t});
+      dibs_base_is_model_ = up.status == proximity::UpdateStatus::Ok;
+    } else {
+      up = dibs_->update_pose({scale, L / scale, t});
+    }
+    rep.dibs_posed = true;
+    if (config_.bound.enabled) measure_motion(t_capture, T_psmbase_model, state);
+    if (predictor_) state.prediction = predictor_->push(t_capture, T_psmbase_model);
+    if (config_.bound.enabled) prev_prediction_ = state.prediction;
+  } else {
+    if (predictor_) predictor_->reset();  // the prediction models similarity motion only
+    prediction_errors_.clear();
+    if (config_.bound.enabled) {
+      measure_motion(t_capture, T_psmbase_model, state);
+      prev_prediction_.reset();
+    }
+  }
+  if (config_.bound.enabled) local_error(cloud_ds, T_psmbase_model, T_used_now, t_capture, state);
+  if (!similarity) {  // affine or non-rigid: transform the vertices and refit
+    for (std::size_t i = 0; i < V.size(); ++i)
+      scratch_vertices_[i] = L * V[i] + t + (nonrigid ? displaced(nr_.mesh_idx, nr_.mesh_w, i) : Vec3::Zero());
+    rep.nonrigid_applied = nonrigid;
+    up = dibs_->update(scratch_vertices_);
+    dibs_base_is_model_ = false;
+  }
+  state.dibs_version = up.version;
+  if (up.status != proximity::UpdateStatus::Ok) {
+    rep.cause = FaultCause::RegistrationImplausible;
+    rep.reason = "DIBS update rejected the model: " + up.reason;
+    return false;
+  }
+  if (config_.rebuild_on_stretch && up.rebuild_recommended) {
+    dibs_->rebuild();
+    rep.rebuilt = true;
+  }
+  return true;
+}
+
 FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, double t_delivered) noexcept {
   drain_retired();
   FrameReport rep;
   Stopwatch total;
   rep.t_capture = cloud_camera.stamp;
   rep.t_delivered = t_delivered;
-  auto publish_event = [&](bool ok) {
-    auto ev = std::make_shared<FrameEvent>();
-    ev->seq = next_event_++;
-    ev->t_capture = rep.t_capture;
-    ev->t_delivered = t_delivered;
-    ev->ok = ok;
-    ev->cause = rep.cause;
-    ev->reason = rep.reason;
-    event_.store(std::move(ev));
+  auto fail = [&](FaultCause cause, std::string reason) {
+    rep.cause = cause;
+    rep.reason = std::move(reason);
+    publish_event(rep, false);
+    rep.total_ms = total.elapsed_ms();
+    return rep;
   };
   try {
     // 1. Validate at the boundary.
-    if (cloud_camera.empty()) {
-      rep.cause = FaultCause::RegistrationFailed;
-      rep.reason = "empty camera cloud";
-      publish_event(false);
-      rep.total_ms = total.elapsed_ms();
-      return rep;
-    }
+    if (cloud_camera.empty()) return fail(FaultCause::RegistrationFailed, "empty camera cloud");
     PointCloud clean;
     const PointCloud* input = &cloud_camera;
     if (!all_finite(cloud_camera.points)) {
@@ -289,135 +374,41 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
       for (const auto& p : cloud_camera.points)
         if (p.allFinite()) clean.points.push_back(p);
       input = &clean;
-      if (clean.size() < 3) {
-        rep.cause = FaultCause::NonFiniteInput;
-        rep.reason = "camera cloud has fewer than 3 finite points";
-        publish_event(false);
-        rep.total_ms = total.elapsed_ms();
-        return rep;
-      }
+      if (clean.size() < 3) return fail(FaultCause::NonFiniteInput, "camera cloud has fewer than 3 finite points");
     }
     // 2. Registration (AC generation).
     Stopwatch sw;
     const PointCloud cloud_ds = downsample_uniform(*input, config_.camera_points);
     rep.registration = tracker_->update(cloud_ds);
     rep.registration_ms = sw.elapsed_ms();
-    if (rep.registration.status == registration::TrackStatus::Failed || !rep.registration.has_model) {
-      rep.cause = FaultCause::RegistrationFailed;
-      rep.reason = rep.registration.reason.empty() ? "registration failed" : rep.registration.reason;
-      publish_event(false);
-      rep.total_ms = total.elapsed_ms();
-      return rep;
-    }
+    if (rep.registration.status == registration::TrackStatus::Failed || !rep.registration.has_model)
+      return fail(FaultCause::RegistrationFailed,
+                  rep.registration.reason.empty() ? "registration failed" : rep.registration.reason);
     // 3. Plausibility of the new model.
     const Affine3 T_camera_model = rep.registration.T_camera_model;
     const Affine3 T_psmbase_model = inputs_.T_psmbase_camera * T_camera_model;
-    {
-      Eigen::JacobiSVD<Mat3> svd(T_camera_model.linear());
-      const Vec3 sv = svd.singularValues();
-      const Vec3 centroid_R = T_psmbase_model * model_centroid_;
-      std::string why;
-      if (!T_psmbase_model.matrix().allFinite()) {
-        why = "non-finite transform";
-      } else if (T_camera_model.linear().determinant() <= 0.0) {
-        why = "reflection (det <= 0)";
-      } else if (sv(2) < config_.plausibility.min_singular || sv(0) > config_.plausibility.max_singular) {
-        why = fmt::format("singular values {:.3f}..{:.3f} outside [{:.2f}, {:.2f}]", sv(2), sv(0),
-                          config_.plausibility.min_singular, config_.plausibility.max_singular);
-      } else if (have_good_ && (centroid_R - last_centroid_R_).norm() > config_.plausibility.max_jump) {
-        why = fmt::format("model jumped {:.1f} mm since the last good frame",
-                          (centroid_R - last_centroid_R_).norm() * 1e3);
-      }
-      if (!why.empty()) {
-        rep.cause = FaultCause::RegistrationImplausible;
-        rep.reason = why;
-        publish_event(false);
-        rep.total_ms = total.elapsed_ms();
-        return rep;
-      }
-      last_centroid_R_ = centroid_R;
-    }
+    if (std::string why = implausible_reason(T_camera_model, T_psmbase_model); !why.empty())
+      return fail(FaultCause::RegistrationImplausible, std::move(why));
+    last_centroid_R_ = T_psmbase_model * model_centroid_;
     rep.T_psmbase_model = T_psmbase_model;
-    // The model the ticks used at this capture time (the previous one, predicted), for the local
-    // one-frame-ahead error of the bound; taken before the predictor learns this frame.
-    std::optional<Affine3> T_used_now;
-    if (config_.bound.enabled && prev_model_) {
-      bool predicted = false;
-      Similarity3 dT;
-      if (prev_prediction_ && prev_prediction_->ok()) dT = prev_prediction_->correction(cloud_camera.stamp, &predicted);
-      T_used_now = predicted ? Affine3(dT.affine() * *prev_model_) : *prev_model_;
-    }
-    // 4. Model update (ours): the AC mesh in R, then the DIBS refit (double-buffered).
+    const std::optional<Affine3> T_used_now = model_used_at(cloud_camera.stamp);
+    // 4. Model update: the reference and (ours) the AC mesh in R with the DIBS refit (double-buffered),
+    // or (Rydén) the downsampled cloud in R.
     auto state = std::make_shared<ModelState>();
     state->T_psmbase_model = T_psmbase_model;
     state->t_capture = cloud_camera.stamp;
     state->registration_ms = rep.registration_ms;
     sw.reset();
     // 4a. Non-rigid refinement (optional): displacement of each registered model point vs the
-    // tracked transform, in the camera frame; applied below to the mesh and the reference.
+    // tracked transform, in the camera frame; applied to the mesh and the reference.
     const bool nonrigid = config_.method == Method::Ours && config_.nonrigid.enabled && refine_nonrigid(cloud_ds, T_camera_model, rep);
-    const std::size_t K = static_cast<std::size_t>(config_.nonrigid.neighbours);
-    const Mat3 R_pc = inputs_.T_psmbase_camera.linear();
-    auto displaced = [&](const std::vector<std::int32_t>& idx, const std::vector<double>& w, std::size_t i) {
-      Vec3 d = Vec3::Zero();
-      for (std::size_t j = 0; j < K; ++j) d += w[i * K + j] * nr_displacement_[static_cast<std::size_t>(idx[i * K + j])];
-      return Vec3(R_pc * d);  // camera -> R (a direction)
-    };
     state->reference_R.reserve(inputs_.reference_model.size());
     for (std::size_t i = 0; i < inputs_.reference_model.size(); ++i)
       state->reference_R.push_back(T_psmbase_model * inputs_.reference_model[i] +
                                    (nonrigid ? displaced(nr_.ref_idx, nr_.ref_w, i) : Vec3::Zero()));
     if (config_.method == Method::Ours) {
-      const auto& V = inputs_.mesh_model.vertices;
-      const Mat3 L = T_psmbase_model.linear();
-      const Vec3 t = T_psmbase_model.translation();
-      // A similarity registration moves the AC mesh rigidly and scales it: DIBS follows it by pose
-      // (O(1), exact); anything else (affine refinement) needs the certified refit.
-      const double det = L.determinant();
-      const double scale = det > 0.0 ? std::cbrt(det) : 0.0;
-      const bool similarity =
-          !nonrigid && config_.dibs_pose_update && scale > 0.0 &&
-          (L.transpose() * L - scale * scale * Mat3::Identity()).cwiseAbs().maxCoeff() <= 1e-9 * scale * scale;
-      proximity::UpdateResult up;
-      if (similarity) {
-        if (!dibs_base_is_model_) {  // the base was overwritten by an affine frame: restore it with the pose, one publish
-          up = dibs_->update(V, {scale, L / scale, t});
-          dibs_base_is_model_ = up.status == proximity::UpdateStatus::Ok;
-        } else {
-          up = dibs_->update_pose({scale, L / scale, t});
-        }
-        rep.dibs_posed = true;
-        if (config_.bound.enabled) measure_motion(cloud_camera.stamp, T_psmbase_model, *state);
-        if (predictor_) state->prediction = predictor_->push(cloud_camera.stamp, T_psmbase_model);
-        if (config_.bound.enabled) prev_prediction_ = state->prediction;
-      } else {
-        if (predictor_) predictor_->reset();  // the prediction models similarity motion only
-        prediction_errors_.clear();
-        if (config_.bound.enabled) {
-          measure_motion(cloud_camera.stamp, T_psmbase_model, *state);
-          prev_prediction_.reset();
-        }
-      }
-      if (config_.bound.enabled) local_error(cloud_ds, T_psmbase_model, T_used_now, cloud_camera.stamp, *state);
-      if (!similarity) {  // affine or non-rigid: transform the vertices and refit
-        for (std::size_t i = 0; i < V.size(); ++i)
-          scratch_vertices_[i] = L * V[i] + t + (nonrigid ? displaced(nr_.mesh_idx, nr_.mesh_w, i) : Vec3::Zero());
-        rep.nonrigid_applied = nonrigid;
-        up = dibs_->update(scratch_vertices_);
-        dibs_base_is_model_ = false;
-      }
-      state->dibs_version = up.version;
-      if (up.status != proximity::UpdateStatus::Ok) {
-        rep.cause = FaultCause::RegistrationImplausible;
-        rep.reason = "DIBS update rejected the model: " + up.reason;
-        publish_event(false);
-        rep.total_ms = total.elapsed_ms();
-        return rep;
-      }
-      if (config_.rebuild_on_stretch && up.rebuild_recommended) {
-        dibs_->rebuild();
-        rep.rebuilt = true;
-      }
+      if (!update_ours_model(cloud_ds, cloud_camera.stamp, T_psmbase_model, T_used_now, nonrigid, *state, rep))
+        return fail(rep.cause, rep.reason);
     } else {
       const PointCloud small = downsample_uniform(*input, config_.ryden_cloud_points);
       state->cloud_R.reserve(small.size());
@@ -430,12 +421,12 @@ FrameReport FrdacPipeline::on_camera_frame(const PointCloud& cloud_camera, doubl
     state_.store(std::move(state));
     have_good_ = true;
     rep.ok = true;
-    publish_event(true);
+    publish_event(rep, true);
   } catch (const std::exception& e) {
     rep.ok = false;
     rep.cause = FaultCause::RegistrationFailed;
     rep.reason = std::string("exception in the camera half: ") + e.what();
-    publish_event(false);
+    publish_event(rep, false);
   }
   rep.total_ms = total.elapsed_ms();
   return rep;

@@ -285,6 +285,22 @@ class FrdacPipeline {
   void drain_retired() noexcept;
   /// BCPD++ from the tracked transform; fills nr_displacement_ and returns true when usable.
   bool refine_nonrigid(const PointCloud& cloud_ds, const Affine3& T_camera_model, FrameReport& rep);
+  /// Camera half: publishes this frame's outcome for the supervisor (`rep`'s cause and reason).
+  void publish_event(const FrameReport& rep, bool ok);
+  /// Camera half: why the registered model is implausible (non-finite, reflection, singular values,
+  /// a jump of its centroid), or empty.
+  [[nodiscard]] std::string implausible_reason(const Affine3& T_camera_model, const Affine3& T_psmbase_model) const;
+  /// Camera half, ours with the bound: the model the ticks used at `t_capture` (the previous one,
+  /// predicted); taken before the predictor learns this frame.
+  [[nodiscard]] std::optional<Affine3> model_used_at(double t_capture) const;
+  /// Camera half, ours: the AC mesh in R and the DIBS refit (by pose for a similarity), the motion
+  /// prediction and the bound's camera-side terms, into `state`. False (with `rep`'s reason) when
+  /// DIBS rejects the model.
+  bool update_ours_model(const PointCloud& cloud_ds, double t_capture, const Affine3& T_psmbase_model,
+                         const std::optional<Affine3>& T_used_now, bool nonrigid, ModelState& state, FrameReport& rep);
+  /// The non-rigid displacement (camera frame field mapped to R) of item i, from its neighbours `idx`
+  /// with weights `w` (K per item).
+  [[nodiscard]] Vec3 displaced(const std::vector<std::int32_t>& idx, const std::vector<double>& w, std::size_t i) const;
   /// Error bound, camera side: the tissue's speed and the prediction's recent error (into `state`).
   void measure_motion(double t_capture, const Affine3& T_psmbase_model, ModelState& state);
   /// Error bound, camera side: the camera points near the newest tool tip against the model.
