@@ -116,6 +116,396 @@ StudyAssets prepare_assets(const experiment::StudyConfig& config, const Progress
   return a;
 }
 
+namespace {
+
+/// The simulated world of one run and the system under test.
+struct RunWorld {
+  std::unique_ptr<phantom::Deformation> deform;
+  double w_max = 0.0;  // the largest deformation weight
+  sim::ReferenceTrajectory ref;
+  std::unique_ptr<sim::DepthCamera> camera;
+  sim::FrameSchedule schedule;
+  std::unique_ptr<sim::SimulatedPsm> psm;
+  std::unique_ptr<pipeline::FrdacPipeline> pipe;
+  std::unique_ptr<sim::MtmDevice> mtm;  // teleoperation only
+  std::unique_ptr<sim::SimulatedOperator> hand;
+};
+
+/// Builds the world (deformation, reference, camera, arm), the pipeline and, for a teleoperated
+/// scenario, the master side. Empty on success, else the reason.
+std::string build_world(const experiment::StudyConfig& config, const StudyAssets& assets, const RunSpec& spec,
+                        RunWorld& w) {
+  const auto& sc = *spec.scenario;
+  const StudyAssets::Setup& setup = assets.setup(sc.reference);
+  const sim::SceneConfig& scene = setup.scene;
+  try {
+    w.deform = std::make_unique<phantom::Deformation>(assets.phantom, deformation_config(config, sc, assets.phantom));
+  } catch (const std::exception& e) {
+    return std::string("deformation: ") + e.what();
+  }
+  w.w_max = *std::max_element(w.deform->weights().begin(), w.deform->weights().end());
+  w.ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(config, sc));
+  if (!w.ref.ok()) return std::string("reference trajectory: ") + w.ref.reason;
+  try {
+    w.camera = std::make_unique<sim::DepthCamera>(camera_config(config, derive_seed(spec.seed, 1)), scene.T_world_camera);
+  } catch (const std::exception& e) {
+    return std::string("camera: ") + e.what();
+  }
+  if (auto r = w.camera->set_tissue(assets.phantom); !r.empty()) return "camera: " + r;
+  w.schedule.period = 1.0 / config.loop.camera_rate_hz;
+  w.schedule.latency = config.camera.latency;
+  w.schedule.jitter = config.camera.latency_jitter;
+  w.schedule.seed = derive_seed(spec.seed, 3);
+  if (auto r = w.schedule.validate(); !r.empty()) return "camera schedule: " + r;
+  const Vec3 tip0_R = scene.T_world_psmbase.inverse() * scene.home_tip_world;
+  w.psm = std::make_unique<sim::SimulatedPsm>(psm_config(config, derive_seed(spec.seed, 2)), tip0_R);
+
+  pipeline::PipelineInputs inputs;
+  inputs.mesh_model = assets.phantom;  // the pre-scanned model: the phantom at rest, model frame = W
+  inputs.cloud_model = assets.model_cloud;
+  inputs.reference_model = w.ref.points_model;
+  setup.apply_calibration(inputs);
+  try {
+    auto pc = pipeline_config(config, sc, spec.method);
+    pc.measure_reference_curve = true;  // the study's tip-to-curve metric (d_traj_polyline_m)
+    // The console aligns the hand with the camera view: the MTM frame is the camera frame, as the
+    // hand-eye calibration estimates it.
+    pc.teleop.map.R_psm_mtm = setup.calibration.estimate.T_psmbase_camera.linear();
+    w.pipe = std::make_unique<pipeline::FrdacPipeline>(pc, std::move(inputs));
+  } catch (const std::exception& e) {
+    return std::string("pipeline: ") + e.what();
+  }
+  if (sc.mode == "teleop") {
+    try {
+      std::tie(w.mtm, w.hand) = make_master_side(config, derive_seed(spec.seed, 5));
+    } catch (const std::exception& e) {
+      return std::string("teleop: ") + e.what();
+    }
+  }
+  return {};
+}
+
+/// Ground truth clearance: certified DIBS on the true mesh, refreshed lazily (exact near d_safe).
+class TruthClearance {
+ public:
+  TruthClearance(const TriangleMesh& rest, double w_max, double d_safe) : model_(rest), w_max_(w_max), d_safe_(d_safe) {}
+
+  /// The true tool capsule (tip and RCM in W) against the true surface at deformation scale `c_now`.
+  proximity::ProximityResult query(const Vec3& tip_W, const Vec3& rcm_W, const experiment::StudyConfig& config,
+                                   const phantom::Deformation& deform, double c_now, RunOutcome& outcome) {
+    proximity::Capsule ctg;
+    ctg.p0 = tip_W;
+    const Vec3 back = rcm_W - tip_W;
+    ctg.p1 = tip_W + back * (std::min(config.ours.ctg_length, back.norm()) / std::max(back.norm(), 1e-12));
+    ctg.radius = config.ours.ctg_radius;
+    Stopwatch sw_truth;
+    auto res = query_.query(model_, ctg);
+    const double drift = std::abs(c_now - scale_) * w_max_;
+    // Every vertex of the truth is within `drift` of the model queried, so the true clearance is
+    // in [d - drift, d + drift]: refresh when that interval is wider than the tolerance or
+    // straddles d_safe (the violation count is exact).
+    const bool ambiguous = res.d_min - drift < d_safe_ && res.d_min + drift >= d_safe_;
+    if (drift > 0.0 && (drift > kTolerance || ambiguous)) {
+      const auto& w = deform.weights();
+      const auto& n = deform.normals();
+      const auto& x0 = deform.rest().vertices;
+      vertices_.resize(x0.size());
+      for (std::size_t i = 0; i < x0.size(); ++i) vertices_[i] = x0[i] + (c_now * w[i]) * n[i];
+      model_.update(vertices_);
+      scale_ = c_now;
+      res = query_.query(model_, ctg);
+      ++outcome.truth_refreshes;
+    }
+    outcome.truth_ms += sw_truth.elapsed_ms();
+    return res;
+  }
+
+ private:
+  static constexpr double kTolerance = 2.5e-4;  // [m] largest error of a logged clearance away from d_safe
+  proximity::ProximityModel model_;
+  proximity::CapsuleQuery query_;
+  double scale_ = 0.0;
+  double w_max_, d_safe_;
+  std::vector<Vec3> vertices_;
+};
+
+/// Books one registered (or failed) frame into the run's outcome.
+void account_frame(const pipeline::FrameReport& rep, double t, RunOutcome& outcome) {
+  outcome.registration_ms += rep.total_ms;
+  outcome.nonrigid_ms += rep.nonrigid_ms;
+  outcome.nonrigid_max_displacement = std::max(outcome.nonrigid_max_displacement, rep.nonrigid_max_displacement);
+  if (rep.nonrigid_applied) ++outcome.frames_nonrigid;
+  if (!rep.nonrigid_reason.empty() && outcome.nonrigid_rejections.size() < 20)
+    outcome.nonrigid_rejections.push_back(fmt::format("{:.3f}: {}", t, rep.nonrigid_reason));
+  if (rep.ok) {
+    ++outcome.frames_registered;
+  } else {
+    ++outcome.frames_failed;
+    if (outcome.frame_failures.size() < 50)
+      outcome.frame_failures.push_back(fmt::format("{:.3f}: {}: {} [tracker: {}]", t, pipeline::to_string(rep.cause),
+                                                   rep.reason, registration::to_string(rep.registration.status)));
+  }
+}
+
+/// What a tick record needs beyond the tick's own output.
+struct TickContext {
+  double t = 0.0, wall_s = 0.0;
+  double last_model_update_ms = 0.0, last_frame_ms = 0.0, last_delivery = 0.0;
+  double mtm_port_energy = experiment::kNotMeasured;  // teleoperation: delivered up to this tick
+  bool teleoperated = false;
+};
+
+/// The per-tick CSV row of one tick (experiment/metrics.hpp, `TickRecord`).
+experiment::TickRecord tick_record(const experiment::StudyConfig& config, const RunSpec& spec,
+                                   const experiment::RunInfo& info, const StudyAssets& assets,
+                                   const pipeline::FrdacPipeline& pipe, const phantom::Deformation& deform,
+                                   const pipeline::TickInput& in, const pipeline::TickOutput& out,
+                                   const proximity::ProximityResult& truth, const TickContext& c) {
+  experiment::TickRecord rec;
+  rec.t_s = c.t;
+  rec.wall_s = c.wall_s;
+  rec.target_index = static_cast<int>(out.target_index);
+  rec.tip_R = in.tip;
+  rec.target_R = out.target;
+  rec.d_phantom_m = std::isfinite(out.d_phantom) ? out.d_phantom : experiment::kNotMeasured;
+  rec.d_traj_polyline_m = out.d_reference_curve;
+  if (std::isfinite(out.d_phantom))
+    rec.model_clearance_m = spec.method == Method::Ours ? out.d_phantom : out.d_phantom - config.ours.ctg_radius;
+  rec.ac_eval_uncapped_s = out.ac_eval_uncapped_s;
+  if (spec.method == Method::Ours) {
+    if (pipe.config().bound.enabled) {
+      rec.margin_m = out.bound.total;
+      rec.margin_registration_bias_m = out.bound.registration_bias;
+      rec.margin_registration_m = out.bound.registration;
+      rec.margin_calibration_m = out.bound.calibration;
+      rec.margin_motion_m = out.bound.motion;
+      rec.margin_robot_m = out.bound.robot;
+      rec.margin_give_m = pipe.config().bound.give;
+      rec.local_offset_m = out.local_offset;
+    } else {
+      const double fixed = experiment::engage_distance(config, *spec.scenario, Method::Ours) - info.d_safe;  // the fixed margin
+      rec.margin_m = fixed > 0.0 ? fixed : experiment::kNotMeasured;  // none in force: nothing to cover
+    }
+  }
+  if (c.teleoperated) {
+    rec.force_gain = out.force_gain;
+    rec.force_mtm = out.force_mtm;
+    rec.mtm_port_energy_J = c.mtm_port_energy;
+  }
+  rec.proxy_iterations = static_cast<std::uint32_t>(out.proxy_iterations);
+  rec.proxy_iterations_uncapped = static_cast<std::uint32_t>(out.proxy_iterations_uncapped);
+  if (std::isfinite(out.cloud_build_s)) rec.cloud_prep_s = c.last_model_update_ms * 1e-3 + out.cloud_build_s;
+  rec.clearance_true_m = truth.status == proximity::QueryStatus::Ok ? truth.d_min : experiment::kNotMeasured;
+  rec.violation = out.violation;
+  rec.ac_eval_s = out.have_model ? out.ac_eval_s : experiment::kNotMeasured;
+  if (out.new_model) {
+    rec.registration_s = out.registration_ms * 1e-3;
+    rec.update_latency_s = c.last_frame_ms * 1e-3 + (c.t - c.last_delivery);
+  }
+  rec.tick_cost_s = out.tick_cost_s;
+  rec.force_R = out.force;
+  rec.state = tick_state(out);
+  rec.level = level_code(deform.level_at(c.t));
+  rec.deform_s = deform.profile_at(c.t);
+  if (truth.triangle >= 0 && !assets.phantom.labels.empty())
+    rec.region = assets.phantom.labels[static_cast<std::size_t>(assets.phantom.triangles[truth.triangle][0])];
+  return rec;
+}
+
+/// The teleoperation statistics of a finished run (energy at the MTM port, command rate, damping).
+experiment::TeleopRunStats finish_teleop_stats(experiment::TeleopRunStats t, const teleop::PortEnergyMeter& port,
+                                               const experiment::StudyConfig& config,
+                                               const pipeline::FrdacPipeline& pipe, double run_time_s,
+                                               double haptic_period) {
+  const auto& e = port.energy();
+  t.teleop = true;
+  t.mtm_port_max_prefix_energy = e.max_prefix;
+  t.mtm_port_net_energy = e.net;
+  t.operator_work_against_constraint = e.operator_work_against;
+  t.servo_cf_rate_hz = run_time_s > 0.0 ? static_cast<double>(t.servo_cf_commands) / run_time_s
+                                        : experiment::kNotMeasured;
+  const auto& ctl = pipe.config().controller;
+  t.damping_bound_ratio =
+      config.teleop.mtm_damping / teleop::passive_damping_bound(config.teleop.scale, ctl.sigma0, ctl.sigma1, haptic_period);
+  return t;
+}
+
+/// One run's loop in simulated time: camera exposures, deliveries to the camera half, haptic ticks
+/// against the truth, the master side (teleoperation), the arm. Holds the loop's state.
+class RunLoop {
+ public:
+  RunLoop(const experiment::StudyConfig& config, const StudyAssets& assets, const RunSpec& spec,
+          const RunOptions& options, RunWorld& world, experiment::RunInfo& info, experiment::RunLog& log,
+          RunOutcome& outcome, const Stopwatch& wall, double timeout)
+      : config_(config), assets_(assets), spec_(spec), options_(options), w_(world), info_(info), log_(log),
+        outcome_(outcome), wall_(wall), scene_(assets.setup(spec.scenario->reference).scene),
+        truth_(assets.phantom, world.w_max, info.d_safe) {
+    ctx_.teleoperated = w_.mtm != nullptr;
+    // Mixed by progress: fast from a third of the targets on, super fast from two thirds.
+    mixed_by_progress_ =
+        w_.deform->config().level == phantom::Level::Mixed && w_.deform->config().mixed_segment_s == 0.0;
+    end_.termination = experiment::Termination::Timeout;
+    end_.reason = fmt::format("timeout after {:.0f} s", timeout);
+  }
+
+  /// Camera exposures due by t: geometry and tool frozen at t_k.
+  void capture(double t) {
+    while (w_.schedule.capture_time(next_frame_) <= t + 1e-12) {
+      const double tk = w_.schedule.capture_time(next_frame_);
+      w_.camera->update_tissue(w_.deform->vertices_at(tk));
+      w_.camera->set_tool(sim::ToolPose{scene_.rcm_world(), scene_.T_world_psmbase * w_.psm->true_tip()});
+      Pending p;
+      Stopwatch sw_cam;
+      w_.camera->capture(tk, static_cast<std::uint64_t>(next_frame_), p.frame);
+      outcome_.camera_ms += sw_cam.elapsed_ms();
+      p.delivery = w_.schedule.delivery_time(next_frame_);
+      ++outcome_.frames_captured;
+      if (!inside(tk, options_.faults.camera_blackout_from, options_.faults.camera_blackout_to))
+        pending_.push_back(std::move(p));
+      ++next_frame_;
+    }
+  }
+
+  /// Delivery. Multi-rate: register at the delivery tick; the model is used from the next haptic
+  /// tick. Single loop: registration is the first step of a loop iteration (Algorithm 1), so clouds
+  /// delivered since the last iteration are registered at the start of the next one, newest last.
+  void deliver(double t, std::int64_t step, bool iteration_step) {
+    const bool single_loop = config_.loop.paper_faithful_single_loop;
+    while (!pending_.empty() && pending_.front().delivery <= t + 1e-12 && (!single_loop || iteration_step)) {
+      PointCloud& cloud = pending_.front().frame.cloud;
+      const double tk = cloud.stamp;
+      if (inside(tk, options_.faults.registration_garbage_from, options_.faults.registration_garbage_to))
+        cloud = garbage_cloud(cloud.size(), derive_seed(spec_.seed, 77 + static_cast<std::uint64_t>(step)), tk);
+      if (inside(tk, options_.faults.nan_cloud_from, options_.faults.nan_cloud_to))
+        for (auto& p : cloud.points) p = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+      const auto rep = w_.pipe->on_camera_frame(cloud, t);
+      account_frame(rep, t, outcome_);
+      if (spec_.method == Method::Ours && !first_frame_features_ && rep.registration.timings.features_ms > 0.0) {
+        // The initial round's camera-side FPFH (the paper's "FPFH extraction time, initial round only").
+        first_frame_features_ = true;
+        info_.fpfh_s = rep.registration.timings.features_ms * 1e-3;
+        log_.set_info(info_);
+      }
+      ctx_.last_delivery = t;
+      ctx_.last_frame_ms = rep.total_ms;
+      ctx_.last_model_update_ms = rep.model_update_ms;
+      pending_.pop_front();
+    }
+  }
+
+  /// One haptic tick (single loop: the rest of the iteration), logged against the truth. True when
+  /// the run ends (completed, or stopped for more than 5 s).
+  bool tick(double t) {
+    pipeline::FrdacPipeline& pipe = *w_.pipe;
+    sim::MtmDevice* mtm = w_.mtm.get();
+    pipeline::TickInput in;
+    in.t = t;
+    in.tip = w_.psm->measured_cp();
+    if (inside(t, options_.faults.nan_tip_from, options_.faults.nan_tip_to))
+      in.tip = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    in.setpoint = w_.psm->setpoint_cp();
+    in.rcm = Vec3::Zero();
+    if (mtm) {
+      in.mtm = mtm->position();
+      in.clutch = inside(t, options_.faults.clutch_from, options_.faults.clutch_to);
+      in.mtm_ready = !inside(t, options_.faults.mtm_not_ready_from, options_.faults.mtm_not_ready_to);
+    }
+    const auto out = pipe.tick(in);
+    if (mtm) {
+      force_mtm_ = out.force_mtm;
+      ++tstats_.servo_cf_commands;
+      if (out.backstop_active) ++tstats_.backstop_ticks;
+      tstats_.max_force_mtm = std::max(tstats_.max_force_mtm, out.force_mtm.norm());
+      // The operator aims the hand where the mapping puts the tool on the target they see.
+      const teleop::TeleopMap* map = pipe.teleop_map();
+      intent_ = out.have_model && map && map->anchored() ? map->mtm_for(out.target) : mtm->position();
+    }
+    outcome_.tick_ms += out.tick_cost_s * 1e3;
+    if (out.safety != pipeline::SafetyState::Stopped && out.command.allFinite()) w_.psm->servo_cp(out.command);
+
+    // Truth: the true tool capsule against the true surface at t.
+    const auto res = truth_.query(scene_.T_world_psmbase * w_.psm->true_tip(), scene_.rcm_world(), config_,
+                                  *w_.deform, w_.deform->scale_at(t), outcome_);
+    ctx_.t = t;
+    ctx_.wall_s = wall_.elapsed_s();
+    if (mtm) ctx_.mtm_port_energy = port_.energy().net;  // delivered up to this tick's sample
+    if (out.have_model)  // n_points: iterations of the constraint loop with a model
+      log_.add(tick_record(config_, spec_, info_, assets_, pipe, *w_.deform, in, out, res, ctx_));
+    targets_reached_ = static_cast<int>(out.target_index) + (out.finished ? 1 : 0);
+    if (out.reached_blocked) ++targets_reached_blocked_;
+    if (mixed_by_progress_) {
+      const int n_full = spec_.scenario->n_full;
+      if (3 * targets_reached_ >= 2 * n_full) (void)w_.deform->request_level(phantom::Level::SuperFast, t);
+      else if (3 * targets_reached_ >= n_full) (void)w_.deform->request_level(phantom::Level::Fast, t);
+    }
+    if (out.finished) {
+      end_.termination = experiment::Termination::Completed;
+      end_.reason.clear();
+      return true;
+    }
+    if (out.safety == pipeline::SafetyState::Stopped) {
+      if (stopped_since_ < 0) stopped_since_ = t;
+      if (t - stopped_since_ > 5.0) {
+        end_.termination = experiment::Termination::Stopped;
+        end_.reason = "the supervisor stopped the robot for more than 5 s";
+        return true;
+      }
+    } else {
+      stopped_since_ = -1.0;
+    }
+    return false;
+  }
+
+  /// The hand and the MTM over one world step, with the force of the last tick held (teleoperation).
+  void step_master(double t, double dt) {
+    if (!w_.mtm) return;
+    w_.hand->set_intent(t, intent_);
+    const auto st = sim::hold_interval(*w_.mtm, *w_.hand, t, force_mtm_, dt, config_.teleop.substeps);
+    port_.add(st.render_applied, st.dx, st.dissipation);
+  }
+
+  /// The run's end record at simulated time `run_time_s`.
+  experiment::RunEnd finish(double run_time_s, double haptic_period) {
+    end_.run_time_s = run_time_s;
+    if (w_.mtm) end_.teleop = finish_teleop_stats(tstats_, port_, config_, *w_.pipe, end_.run_time_s, haptic_period);
+    end_.wall_time_s = wall_.elapsed_s();
+    end_.targets_reached = targets_reached_;
+    end_.targets_reached_blocked = targets_reached_blocked_;
+    return end_;
+  }
+
+ private:
+  static bool inside(double t, double a, double b) { return a >= 0 && t >= a && t < b; }
+  struct Pending {
+    sim::CameraFrame frame;
+    double delivery = 0.0;
+  };
+  const experiment::StudyConfig& config_;
+  const StudyAssets& assets_;
+  const RunSpec& spec_;
+  const RunOptions& options_;
+  RunWorld& w_;
+  experiment::RunInfo& info_;
+  experiment::RunLog& log_;
+  RunOutcome& outcome_;
+  const Stopwatch& wall_;
+  const sim::SceneConfig& scene_;
+  TruthClearance truth_;
+  std::deque<Pending> pending_;
+  std::int64_t next_frame_ = 0;
+  TickContext ctx_;
+  bool mixed_by_progress_ = false, first_frame_features_ = false;
+  int targets_reached_ = 0, targets_reached_blocked_ = 0;
+  double stopped_since_ = -1.0;
+  experiment::RunEnd end_;
+  // Teleoperation: the energy at the MTM port (frame M), the force held on the hand, the operator's aim.
+  teleop::PortEnergyMeter port_;
+  experiment::TeleopRunStats tstats_;
+  Vec3 force_mtm_ = Vec3::Zero(), intent_ = Vec3::Zero();
+};
+
+}  // namespace
+
 RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& assets, const RunSpec& spec,
                    const RunOptions& options) {
   if (!spec.scenario) throw std::invalid_argument("run_one: no scenario");
@@ -125,7 +515,6 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
 
   experiment::RunInfo info = experiment::make_run_info(config, sc, spec.method, spec.run);
   info.seed = spec.seed;  // the RunSpec's seed (equal to run_seed unless the caller chose another)
-  const bool single_loop = config.loop.paper_faithful_single_loop;
   info.ac_model_size = spec.method == Method::Ours ? assets.phantom.num_triangles()
                                                    : static_cast<std::size_t>(config.ryden.cloud_points);
   if (spec.method == Method::Ours) info.registration_source = assets.model_cloud.size();
@@ -135,325 +524,46 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   auto log = std::make_unique<experiment::RunLog>(
       info, static_cast<std::size_t>(std::min(timeout, 120.0) / haptic_period) + 16);
 
-  auto fail = [&](const std::string& reason) {
+  // ---- The world (truths) and the system under test.
+  RunWorld world;
+  if (std::string why = build_world(config, assets, spec, world); !why.empty()) {
     experiment::RunEnd end;
     end.termination = experiment::Termination::Error;
-    end.reason = reason;
+    end.reason = why;
     end.wall_time_s = wall.elapsed_s();
     log->finish(end);
     outcome.log = std::move(log);
-    return std::move(outcome);
-  };
-
-  // ---- The world (truths).
-  const StudyAssets::Setup& setup = assets.setup(sc.reference);
-  const sim::SceneConfig& scene = setup.scene;
-  const Rigid3 T_psmbase_world = scene.T_world_psmbase.inverse();
-  std::unique_ptr<phantom::Deformation> deform;
-  try {
-    deform = std::make_unique<phantom::Deformation>(assets.phantom, deformation_config(config, sc, assets.phantom));
-  } catch (const std::exception& e) {
-    return fail(std::string("deformation: ") + e.what());
+    return outcome;
   }
-  const double w_max = *std::max_element(deform->weights().begin(), deform->weights().end());
-  const sim::ReferenceTrajectory ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(config, sc));
-  if (!ref.ok()) return fail(std::string("reference trajectory: ") + ref.reason);
-
-  sim::CameraConfig cam_cfg = camera_config(config, derive_seed(spec.seed, 1));
-  std::unique_ptr<sim::DepthCamera> camera;
-  try {
-    camera = std::make_unique<sim::DepthCamera>(cam_cfg, scene.T_world_camera);
-  } catch (const std::exception& e) {
-    return fail(std::string("camera: ") + e.what());
-  }
-  if (auto r = camera->set_tissue(assets.phantom); !r.empty()) return fail("camera: " + r);
-  sim::FrameSchedule schedule;
-  schedule.period = 1.0 / config.loop.camera_rate_hz;
-  schedule.latency = config.camera.latency;
-  schedule.jitter = config.camera.latency_jitter;
-  schedule.seed = derive_seed(spec.seed, 3);
-  if (auto r = schedule.validate(); !r.empty()) return fail("camera schedule: " + r);
-
-  const Vec3 tip0_R = T_psmbase_world * scene.home_tip_world;
-  sim::SimulatedPsm psm(psm_config(config, derive_seed(spec.seed, 2)), tip0_R);
-
-  // ---- The system under test.
-  pipeline::PipelineInputs inputs;
-  inputs.mesh_model = assets.phantom;  // the pre-scanned model: the phantom at rest, model frame = W
-  inputs.cloud_model = assets.model_cloud;
-  inputs.reference_model = ref.points_model;
-  setup.apply_calibration(inputs);
-  std::unique_ptr<pipeline::FrdacPipeline> pipe;
-  try {
-    auto pc = pipeline_config(config, sc, spec.method);
-    pc.measure_reference_curve = true;  // the study's tip-to-curve metric (d_traj_polyline_m)
-    // The console aligns the hand with the camera view: the MTM frame is the camera frame, as the
-    // hand-eye calibration estimates it.
-    pc.teleop.map.R_psm_mtm = setup.calibration.estimate.T_psmbase_camera.linear();
-    pipe = std::make_unique<pipeline::FrdacPipeline>(pc, std::move(inputs));
-  } catch (const std::exception& e) {
-    return fail(std::string("pipeline: ") + e.what());
-  }
-  outcome.fpfh_ms = pipe->model_features_ms();
+  pipeline::FrdacPipeline& pipe = *world.pipe;
+  outcome.fpfh_ms = pipe.model_features_ms();
   if (spec.method == Method::Ours) {
     info.fpfh_model_s = outcome.fpfh_ms * 1e-3;
-    log->set_info(info);
   } else {
-    info.proxy_max_iterations = pipe->config().ryden.max_iterations;
+    info.proxy_max_iterations = pipe.config().ryden.max_iterations;
     info.proxy_max_iterations_uncapped =
-        pipe->config().ryden_uncapped_every > 0 ? pipe->config().ryden_uncapped_max_iterations : 0;
-    log->set_info(info);
+        pipe.config().ryden_uncapped_every > 0 ? pipe.config().ryden_uncapped_max_iterations : 0;
   }
-  // ---- Teleoperation: the simulated MTM and operator (frame M), the energy at the MTM port.
-  const bool teleoperated = sc.mode == "teleop";
-  std::unique_ptr<sim::MtmDevice> mtm;
-  std::unique_ptr<sim::SimulatedOperator> hand;
-  teleop::PortEnergyMeter port;
-  experiment::TeleopRunStats tstats;
-  Vec3 force_mtm = Vec3::Zero(), intent = Vec3::Zero();  // the force held on the hand; the operator's aim
-  if (teleoperated) {
-    try {
-      std::tie(mtm, hand) = make_master_side(config, derive_seed(spec.seed, 5));
-    } catch (const std::exception& e) {
-      return fail(std::string("teleop: ") + e.what());
-    }
-  }
-  // Mixed by progress: fast from a third of the targets on, super fast from two thirds.
-  const bool mixed_by_progress = deform->config().level == phantom::Level::Mixed && deform->config().mixed_segment_s == 0.0;
-  bool first_frame_features = false;
+  log->set_info(info);
 
-  // ---- Ground truth clearance: certified DIBS on the true mesh, refreshed lazily (exact near d_safe).
-  proximity::ProximityModel truth(assets.phantom);
-  proximity::CapsuleQuery truth_query;
-  double truth_scale = 0.0;
-  const double truth_tolerance = 2.5e-4;  // [m] largest error of a logged clearance away from d_safe
-  std::vector<Vec3> truth_vertices;
-
-  struct Pending {
-    sim::CameraFrame frame;
-    double delivery = 0.0;
-  };
-  std::deque<Pending> pending;
-  std::int64_t next_frame = 0;
-  double last_delivery = 0.0, last_frame_ms = 0.0, last_model_update_ms = 0.0;
-  int targets_reached = 0, targets_reached_blocked = 0;
-  double stopped_since = -1.0;
-  experiment::RunEnd end;
-  end.termination = experiment::Termination::Timeout;
-  end.reason = fmt::format("timeout after {:.0f} s", timeout);
+  // ---- The loop in simulated time.
+  RunLoop loop(config, assets, spec, options, world, info, *log, outcome, wall, timeout);
   const std::int64_t ticks_per_haptic = std::max<std::int64_t>(1, std::llround(haptic_period / dt));
-  const auto inside = [](double t, double a, double b) { return a >= 0 && t >= a && t < b; };
-
-  pipe->reset(0.0);
+  pipe.reset(0.0);
   std::int64_t step = 0;
   for (;; ++step) {
     const double t = static_cast<double>(step) * dt;
     if (t > timeout) break;
-    // Camera exposure: geometry and tool frozen at t_k.
-    while (schedule.capture_time(next_frame) <= t + 1e-12) {
-      const double tk = schedule.capture_time(next_frame);
-      camera->update_tissue(deform->vertices_at(tk));
-      camera->set_tool(sim::ToolPose{scene.rcm_world(), scene.T_world_psmbase * psm.true_tip()});
-      Pending p;
-      Stopwatch sw_cam;
-      camera->capture(tk, static_cast<std::uint64_t>(next_frame), p.frame);
-      outcome.camera_ms += sw_cam.elapsed_ms();
-      p.delivery = schedule.delivery_time(next_frame);
-      ++outcome.frames_captured;
-      if (!inside(tk, options.faults.camera_blackout_from, options.faults.camera_blackout_to))
-        pending.push_back(std::move(p));
-      ++next_frame;
-    }
-    // Delivery. Multi-rate: register at the delivery tick; the model is used from the next haptic
-    // tick. Single loop: registration is the first step of a loop iteration (Algorithm 1), so clouds
-    // delivered since the last iteration are registered at the start of the next one, newest last.
+    loop.capture(t);
     const bool iteration_step = step % ticks_per_haptic == 0;
-    while (!pending.empty() && pending.front().delivery <= t + 1e-12 && (!single_loop || iteration_step)) {
-      PointCloud& cloud = pending.front().frame.cloud;
-      const double tk = cloud.stamp;
-      if (inside(tk, options.faults.registration_garbage_from, options.faults.registration_garbage_to))
-        cloud = garbage_cloud(cloud.size(), derive_seed(spec.seed, 77 + static_cast<std::uint64_t>(step)), tk);
-      if (inside(tk, options.faults.nan_cloud_from, options.faults.nan_cloud_to))
-        for (auto& p : cloud.points) p = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
-      const auto rep = pipe->on_camera_frame(cloud, t);
-      outcome.registration_ms += rep.total_ms;
-      outcome.nonrigid_ms += rep.nonrigid_ms;
-      outcome.nonrigid_max_displacement = std::max(outcome.nonrigid_max_displacement, rep.nonrigid_max_displacement);
-      if (rep.nonrigid_applied) ++outcome.frames_nonrigid;
-      if (!rep.nonrigid_reason.empty() && outcome.nonrigid_rejections.size() < 20)
-        outcome.nonrigid_rejections.push_back(fmt::format("{:.3f}: {}", t, rep.nonrigid_reason));
-      if (rep.ok) {
-        ++outcome.frames_registered;
-      } else {
-        ++outcome.frames_failed;
-        if (outcome.frame_failures.size() < 50)
-          outcome.frame_failures.push_back(fmt::format("{:.3f}: {}: {} [tracker: {}]", t, pipeline::to_string(rep.cause),
-                                                       rep.reason, registration::to_string(rep.registration.status)));
-      }
-      if (spec.method == Method::Ours && !first_frame_features && rep.registration.timings.features_ms > 0.0) {
-        // The initial round's camera-side FPFH (the paper's "FPFH extraction time, initial round only").
-        first_frame_features = true;
-        info.fpfh_s = rep.registration.timings.features_ms * 1e-3;
-        log->set_info(info);
-      }
-      last_delivery = t;
-      last_frame_ms = rep.total_ms;
-      last_model_update_ms = rep.model_update_ms;
-      pending.pop_front();
-    }
-    // Haptic tick (single loop: the rest of the iteration).
-    if (iteration_step) {
-      pipeline::TickInput in;
-      in.t = t;
-      in.tip = psm.measured_cp();
-      if (inside(t, options.faults.nan_tip_from, options.faults.nan_tip_to))
-        in.tip = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
-      in.setpoint = psm.setpoint_cp();
-      in.rcm = Vec3::Zero();
-      if (mtm) {
-        in.mtm = mtm->position();
-        in.clutch = inside(t, options.faults.clutch_from, options.faults.clutch_to);
-        in.mtm_ready = !inside(t, options.faults.mtm_not_ready_from, options.faults.mtm_not_ready_to);
-      }
-      const auto out = pipe->tick(in);
-      if (mtm) {
-        force_mtm = out.force_mtm;
-        ++tstats.servo_cf_commands;
-        if (out.backstop_active) ++tstats.backstop_ticks;
-        tstats.max_force_mtm = std::max(tstats.max_force_mtm, out.force_mtm.norm());
-        // The operator aims the hand where the mapping puts the tool on the target they see.
-        const teleop::TeleopMap* map = pipe->teleop_map();
-        intent = out.have_model && map && map->anchored() ? map->mtm_for(out.target) : mtm->position();
-      }
-      outcome.tick_ms += out.tick_cost_s * 1e3;
-      if (out.safety != pipeline::SafetyState::Stopped && out.command.allFinite()) psm.servo_cp(out.command);
-
-      // Truth: the true tool capsule against the true surface at t.
-      const Vec3 tip_W = scene.T_world_psmbase * psm.true_tip();
-      const Vec3 rcm_W = scene.rcm_world();
-      proximity::Capsule ctg;
-      ctg.p0 = tip_W;
-      const Vec3 back = rcm_W - tip_W;
-      ctg.p1 = tip_W + back * (std::min(config.ours.ctg_length, back.norm()) / std::max(back.norm(), 1e-12));
-      ctg.radius = config.ours.ctg_radius;
-      Stopwatch sw_truth;
-      const double c_now = deform->scale_at(t);
-      auto res = truth_query.query(truth, ctg);
-      const double drift = std::abs(c_now - truth_scale) * w_max;
-      // Every vertex of the truth is within `drift` of the model queried, so the true clearance is
-      // in [d - drift, d + drift]: refresh when that interval is wider than the tolerance or
-      // straddles d_safe (the violation count is exact).
-      const bool ambiguous = res.d_min - drift < info.d_safe && res.d_min + drift >= info.d_safe;
-      if (drift > 0.0 && (drift > truth_tolerance || ambiguous)) {
-        truth_vertices.resize(assets.phantom.vertices.size());
-        const auto& w = deform->weights();
-        const auto& n = deform->normals();
-        const auto& x0 = deform->rest().vertices;
-        for (std::size_t i = 0; i < x0.size(); ++i) truth_vertices[i] = x0[i] + (c_now * w[i]) * n[i];
-        truth.update(truth_vertices);
-        truth_scale = c_now;
-        res = truth_query.query(truth, ctg);
-        ++outcome.truth_refreshes;
-      }
-      outcome.truth_ms += sw_truth.elapsed_ms();
-      experiment::TickRecord rec;
-      rec.t_s = t;
-      rec.wall_s = wall.elapsed_s();
-      rec.target_index = static_cast<int>(out.target_index);
-      rec.tip_R = in.tip;
-      rec.target_R = out.target;
-      rec.d_phantom_m = std::isfinite(out.d_phantom) ? out.d_phantom : experiment::kNotMeasured;
-      rec.d_traj_polyline_m = out.d_reference_curve;
-      if (std::isfinite(out.d_phantom))
-        rec.model_clearance_m = spec.method == Method::Ours ? out.d_phantom : out.d_phantom - config.ours.ctg_radius;
-      rec.ac_eval_uncapped_s = out.ac_eval_uncapped_s;
-      if (spec.method == Method::Ours) {
-        if (pipe->config().bound.enabled) {
-          rec.margin_m = out.bound.total;
-          rec.margin_registration_bias_m = out.bound.registration_bias;
-          rec.margin_registration_m = out.bound.registration;
-          rec.margin_calibration_m = out.bound.calibration;
-          rec.margin_motion_m = out.bound.motion;
-          rec.margin_robot_m = out.bound.robot;
-          rec.margin_give_m = pipe->config().bound.give;
-          rec.local_offset_m = out.local_offset;
-        } else {
-          const double fixed = experiment::engage_distance(config, sc, Method::Ours) - info.d_safe;  // the fixed margin
-          rec.margin_m = fixed > 0.0 ? fixed : experiment::kNotMeasured;  // none in force: nothing to cover
-        }
-      }
-      if (mtm) {
-        rec.force_gain = out.force_gain;
-        rec.force_mtm = out.force_mtm;
-        rec.mtm_port_energy_J = port.energy().net;  // delivered up to this tick's sample
-      }
-      rec.proxy_iterations = static_cast<std::uint32_t>(out.proxy_iterations);
-      rec.proxy_iterations_uncapped = static_cast<std::uint32_t>(out.proxy_iterations_uncapped);
-      if (std::isfinite(out.cloud_build_s)) rec.cloud_prep_s = last_model_update_ms * 1e-3 + out.cloud_build_s;
-      rec.clearance_true_m = res.status == proximity::QueryStatus::Ok ? res.d_min : experiment::kNotMeasured;
-      rec.violation = out.violation;
-      rec.ac_eval_s = out.have_model ? out.ac_eval_s : experiment::kNotMeasured;
-      if (out.new_model) {
-        rec.registration_s = out.registration_ms * 1e-3;
-        rec.update_latency_s = last_frame_ms * 1e-3 + (t - last_delivery);
-      }
-      rec.tick_cost_s = out.tick_cost_s;
-      rec.force_R = out.force;
-      rec.state = tick_state(out);
-      rec.level = level_code(deform->level_at(t));
-      rec.deform_s = deform->profile_at(t);
-      if (res.triangle >= 0 && !assets.phantom.labels.empty())
-        rec.region = assets.phantom.labels[static_cast<std::size_t>(assets.phantom.triangles[res.triangle][0])];
-      if (out.have_model) log->add(rec);  // n_points: iterations of the constraint loop with a model
-      targets_reached = static_cast<int>(out.target_index) + (out.finished ? 1 : 0);
-      if (out.reached_blocked) ++targets_reached_blocked;
-      if (mixed_by_progress) {
-        if (3 * targets_reached >= 2 * sc.n_full) (void)deform->request_level(phantom::Level::SuperFast, t);
-        else if (3 * targets_reached >= sc.n_full) (void)deform->request_level(phantom::Level::Fast, t);
-      }
-      if (out.finished) {
-        end.termination = experiment::Termination::Completed;
-        end.reason.clear();
-        break;
-      }
-      if (out.safety == pipeline::SafetyState::Stopped) {
-        if (stopped_since < 0) stopped_since = t;
-        if (t - stopped_since > 5.0) {
-          end.termination = experiment::Termination::Stopped;
-          end.reason = "the supervisor stopped the robot for more than 5 s";
-          break;
-        }
-      } else {
-        stopped_since = -1.0;
-      }
-    }
-    if (mtm) {  // the hand and the MTM over this world step, with the force of the last tick held
-      hand->set_intent(t, intent);
-      const auto st = sim::hold_interval(*mtm, *hand, t, force_mtm, dt, config.teleop.substeps);
-      port.add(st.render_applied, st.dx, st.dissipation);
-    }
-    psm.tick();
+    loop.deliver(t, step, iteration_step);
+    if (iteration_step && loop.tick(t)) break;
+    loop.step_master(t, dt);
+    world.psm->tick();
   }
-  end.run_time_s = static_cast<double>(step) * dt;
-  if (mtm) {
-    const auto& e = port.energy();
-    tstats.teleop = true;
-    tstats.mtm_port_max_prefix_energy = e.max_prefix;
-    tstats.mtm_port_net_energy = e.net;
-    tstats.operator_work_against_constraint = e.operator_work_against;
-    tstats.servo_cf_rate_hz = end.run_time_s > 0.0 ? static_cast<double>(tstats.servo_cf_commands) / end.run_time_s
-                                                   : experiment::kNotMeasured;
-    const auto& ctl = pipe->config().controller;
-    tstats.damping_bound_ratio =
-        config.teleop.mtm_damping / teleop::passive_damping_bound(config.teleop.scale, ctl.sigma0, ctl.sigma1, haptic_period);
-    end.teleop = tstats;
-  }
-  end.wall_time_s = wall.elapsed_s();
-  end.targets_reached = targets_reached;
-  end.targets_reached_blocked = targets_reached_blocked;
-  log->finish(end);
+  log->finish(loop.finish(static_cast<double>(step) * dt, haptic_period));
   if (options.keep_safety_events)
-    for (const auto& e : pipe->supervisor().events())
+    for (const auto& e : pipe.supervisor().events())
       outcome.safety_events.push_back(fmt::format("{:.3f} {} {}->{}: {}", e.t, pipeline::to_string(e.cause),
                                                   pipeline::to_string(e.from), pipeline::to_string(e.to), e.detail));
   outcome.log = std::move(log);
