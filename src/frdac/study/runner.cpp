@@ -622,6 +622,80 @@ void prepare_study_dir(const std::string& out_dir, bool force) {
   }
 }
 
+namespace {
+
+/// The phantom in frame R of a reference's placement (the report draws it next to the logged tips).
+TriangleMesh phantom_in_R(const StudyAssets& assets, const std::string& reference) {
+  TriangleMesh m = assets.phantom;
+  const Rigid3 T_psmbase_world = assets.setup(reference).scene.T_world_psmbase.inverse();
+  for (auto& v : m.vertices) v = T_psmbase_world * v;
+  for (auto& n : m.vertex_normals) n = T_psmbase_world.linear() * n;
+  return m;
+}
+
+/// Writes each scenario's reference CSV and phantom in R, and returns the work list in the config's
+/// order (both methods of a run share its seed); `order` gets the scenario names.
+std::vector<RunSpec> work_list(const experiment::StudyConfig& config, const StudyAssets& assets,
+                               const std::string& out_dir, std::vector<std::string>& order) {
+  namespace fs = std::filesystem;
+  std::vector<RunSpec> specs;
+  for (const auto& sc : config.scenarios) {
+    order.push_back(sc.name);
+    const auto ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(config, sc));
+    if (ref.ok()) {
+      std::vector<Vec3> ref_R;
+      const Rigid3 T_psmbase_world = assets.setup(sc.reference).scene.T_world_psmbase.inverse();
+      for (const auto& p : ref.points_model) ref_R.push_back(T_psmbase_world * p);
+      experiment::write_reference_csv(out_dir, sc.name, ref_R);
+      write_mesh((fs::path(out_dir) / "runs" / sc.name / "phantom.ply").string(), phantom_in_R(assets, sc.reference));
+    }
+    const int runs = experiment::effective_runs(config, sc);
+    for (int r = 1; r <= runs; ++r)
+      for (const auto m : config.methods) specs.push_back({&sc, m, r, experiment::run_seed(config, sc, r)});
+  }
+  return specs;
+}
+
+/// A run's camera frames for study_extra.json.
+nlohmann::json frames_json(const RunOutcome& o) {
+  return {{"captured", o.frames_captured}, {"registered", o.frames_registered}, {"failed", o.frames_failed},
+          {"failures", o.frame_failures}, {"nonrigid", o.frames_nonrigid},
+          {"nonrigid_ms_mean", o.frames_registered ? o.nonrigid_ms / static_cast<double>(o.frames_registered) : 0.0},
+          {"nonrigid_max_displacement_mm", o.nonrigid_max_displacement * 1e3},
+          {"nonrigid_rejections", o.nonrigid_rejections}};
+}
+
+/// The progress line of a finished run.
+std::string run_line(const experiment::StudyConfig& config, const RunSpec& s, const RunOutcome& o,
+                     const experiment::RunMetrics& m, std::size_t k, std::size_t n) {
+  const bool nr = config.registration.nonrigid && s.method == Method::Ours;
+  return fmt::format("[{}/{}] {} {} run {}: {} in {:.1f} s simulated ({:.1f} s wall), {} targets, d_traj {:.2f} mm, "
+                     "min true clearance {:.2f} mm, {} ticks below d_safe{}",
+                     k, n, s.scenario->name, experiment::method_name(s.method), s.run,
+                     experiment::termination_name(m.end.termination), m.end.run_time_s, m.end.wall_time_s,
+                     m.end.targets_reached, m.d_traj.mean * 1e3, m.clearance_true.min * 1e3, m.violations_true_surface,
+                     nr ? fmt::format(", non-rigid on {} of {} frames", o.frames_nonrigid, o.frames_registered) : "");
+}
+
+/// study_extra.json: calibration errors, the phantom, and per run the safety events and frames.
+nlohmann::json study_extra(const StudyAssets& assets, nlohmann::json safety, nlohmann::json frames,
+                           const std::vector<std::string>& errors) {
+  nlohmann::json extra;
+  for (const auto* setup : {&assets.ref1, &assets.ref2})
+    extra["calibration"][setup == &assets.ref1 ? "ref1" : "ref2"] = {
+        {"rotation_error_deg", setup->calibration.error.rotation * 180.0 / M_PI},
+        {"translation_error_mm", setup->calibration.error.translation * 1e3},
+        {"rms_residual_mm", setup->calibration.estimate.rms_residual * 1e3}};
+  extra["phantom"] = {{"triangles", assets.phantom.num_triangles()}, {"vertices", assets.phantom.num_vertices()},
+                      {"generation_ms", assets.phantom_ms}};
+  extra["safety_events"] = std::move(safety);
+  extra["frames"] = std::move(frames);
+  extra["errors"] = errors;
+  return extra;
+}
+
+}  // namespace
+
 nlohmann::json run_study(const experiment::StudyConfig& study_config, const std::string& out_dir, int jobs,
                          const Progress& progress, bool force) {
   namespace fs = std::filesystem;
@@ -633,32 +707,9 @@ nlohmann::json run_study(const experiment::StudyConfig& study_config, const std:
   const StudyAssets assets = prepare_assets(config, progress);
   // The report draws the phantom next to tips and references logged in frame R, whose placement
   // depends on the reference: DIR/phantom.ply in the dynamic (Ref2) placement, and one per scenario.
-  auto phantom_in_R = [&](const std::string& reference) {
-    TriangleMesh m = assets.phantom;
-    const Rigid3 T_psmbase_world = assets.setup(reference).scene.T_world_psmbase.inverse();
-    for (auto& v : m.vertices) v = T_psmbase_world * v;
-    for (auto& n : m.vertex_normals) n = T_psmbase_world.linear() * n;
-    return m;
-  };
-  write_mesh((fs::path(out_dir) / "phantom.ply").string(), phantom_in_R("ref2"));
-
-  // The work list, in the config's order; both methods of a run share its seed.
-  std::vector<RunSpec> specs;
+  write_mesh((fs::path(out_dir) / "phantom.ply").string(), phantom_in_R(assets, "ref2"));
   std::vector<std::string> order;
-  for (const auto& sc : config.scenarios) {
-    order.push_back(sc.name);
-    const auto ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(config, sc));
-    if (ref.ok()) {
-      std::vector<Vec3> ref_R;
-      const Rigid3 T_psmbase_world = assets.setup(sc.reference).scene.T_world_psmbase.inverse();
-      for (const auto& p : ref.points_model) ref_R.push_back(T_psmbase_world * p);
-      experiment::write_reference_csv(out_dir, sc.name, ref_R);
-      write_mesh((fs::path(out_dir) / "runs" / sc.name / "phantom.ply").string(), phantom_in_R(sc.reference));
-    }
-    const int runs = experiment::effective_runs(config, sc);
-    for (int r = 1; r <= runs; ++r)
-      for (const auto m : config.methods) specs.push_back({&sc, m, r, experiment::run_seed(config, sc, r)});
-  }
+  const std::vector<RunSpec> specs = work_list(config, assets, out_dir, order);
 
   experiment::StudySummary summary(order);
   summary.set_extra("deviations", experiment::deviations(config));
@@ -697,21 +748,9 @@ nlohmann::json run_study(const experiment::StudyConfig& study_config, const std:
       logs[i] = std::move(o.log);
       const std::string key = fmt::format("{}/{}/run{}", s.scenario->name, experiment::method_name(s.method), s.run);
       safety[key] = o.safety_events;
-      frames[key] = {{"captured", o.frames_captured}, {"registered", o.frames_registered}, {"failed", o.frames_failed},
-                     {"failures", o.frame_failures}, {"nonrigid", o.frames_nonrigid},
-                     {"nonrigid_ms_mean", o.frames_registered ? o.nonrigid_ms / static_cast<double>(o.frames_registered) : 0.0},
-                     {"nonrigid_max_displacement_mm", o.nonrigid_max_displacement * 1e3},
-                     {"nonrigid_rejections", o.nonrigid_rejections}};
+      frames[key] = frames_json(o);
       const std::size_t k = ++done;
-      const bool nr = config.registration.nonrigid && s.method == Method::Ours;
-      if (progress)
-        progress(fmt::format("[{}/{}] {} {} run {}: {} in {:.1f} s simulated ({:.1f} s wall), {} targets, d_traj {:.2f} mm, "
-                             "min true clearance {:.2f} mm, {} ticks below d_safe{}",
-                             k, specs.size(), s.scenario->name, experiment::method_name(s.method), s.run,
-                             experiment::termination_name(m.end.termination), m.end.run_time_s, m.end.wall_time_s,
-                             m.end.targets_reached, m.d_traj.mean * 1e3, m.clearance_true.min * 1e3,
-                             m.violations_true_surface,
-                             nr ? fmt::format(", non-rigid on {} of {} frames", o.frames_nonrigid, o.frames_registered) : ""));
+      if (progress) progress(run_line(config, s, o, m, k, specs.size()));
     }
   };
   const int n = std::max(1, jobs);
@@ -735,18 +774,8 @@ nlohmann::json run_study(const experiment::StudyConfig& study_config, const std:
   summary.set_extra("failures", failures);
   summary.write(out_dir);
   nlohmann::json j = summary.to_json();
-  nlohmann::json extra;
-  for (const auto* setup : {&assets.ref1, &assets.ref2})
-    extra["calibration"][setup == &assets.ref1 ? "ref1" : "ref2"] = {
-        {"rotation_error_deg", setup->calibration.error.rotation * 180.0 / M_PI},
-        {"translation_error_mm", setup->calibration.error.translation * 1e3},
-        {"rms_residual_mm", setup->calibration.estimate.rms_residual * 1e3}};
-  extra["phantom"] = {{"triangles", assets.phantom.num_triangles()}, {"vertices", assets.phantom.num_vertices()},
-                      {"generation_ms", assets.phantom_ms}};
-  extra["safety_events"] = safety;
-  extra["frames"] = frames;
-  extra["errors"] = errors;
-  write_file_atomic((fs::path(out_dir) / "study_extra.json").string(), extra.dump(2) + "\n");
+  write_file_atomic((fs::path(out_dir) / "study_extra.json").string(),
+                    study_extra(assets, std::move(safety), std::move(frames), errors).dump(2) + "\n");
   return j;
 }
 
