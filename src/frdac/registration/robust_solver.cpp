@@ -353,6 +353,183 @@ double collinearity_ratio(const std::vector<Vec3>& pts, const std::vector<int>& 
 }
 
 // ------------------------------------------------------------------------------------------------
+namespace {
+
+/// Why the input cannot be solved (with its status), or empty.
+std::string check_input(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, const RobustSolverConfig& cfg,
+                        RegistrationStatus& status) {
+  const std::size_t N = src.size();
+  status = RegistrationStatus::InvalidInput;
+  if (dst.size() != N) return "source and target sizes differ";
+  if (!(cfg.noise_bound > 0.0) || !std::isfinite(cfg.noise_bound) || !(cfg.cbar2 > 0.0))
+    return "noise_bound and cbar2 must be finite and > 0";
+  if (cfg.estimate_scale && !(cfg.scale_min > 0.0 && cfg.scale_min <= cfg.scale_max))
+    return "scale prior must satisfy 0 < scale_min <= scale_max";
+  if (!cfg.estimate_scale && !(cfg.known_scale > 0.0)) return "known_scale must be > 0";
+  for (std::size_t i = 0; i < N; ++i)
+    if (!src[i].allFinite() || !dst[i].allFinite()) return "non-finite point in correspondence " + std::to_string(i);
+  status = RegistrationStatus::TooFewCorrespondences;
+  if (N < 3) return "fewer than 3 correspondences (" + std::to_string(N) + ")";
+  std::vector<int> all(N);
+  std::iota(all.begin(), all.end(), 0);
+  status = RegistrationStatus::Degenerate;
+  if (collinearity_ratio(src, all) < cfg.collinear_tolerance) return "all source points collinear or coincident";
+  if (collinearity_ratio(dst, all) < cfg.collinear_tolerance) return "all target points collinear or coincident";
+  return {};
+}
+
+/// 1. The scale: TLS vote over the pair length ratios (every pair, or a seeded subset above
+/// max_scale_pairs), and with the clique the other consensus peaks to judge by their max clique.
+/// False when no pair scale lies inside the prior.
+bool vote_scale(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, const RobustSolverConfig& cfg,
+                double pair_bound, double& s_hat, std::vector<double>& alternatives) {
+  const double min_len = 1e-9;
+  const std::size_t N = src.size();
+  const std::size_t M = N * (N - 1) / 2;
+  std::vector<double> x, hw;
+  const bool sub = M > cfg.max_scale_pairs;
+  const std::size_t K = sub ? cfg.max_scale_pairs : M;
+  x.reserve(K);
+  hw.reserve(K);
+  auto add = [&](std::size_t i, std::size_t j) {
+    const double la = (src[j] - src[i]).norm();
+    if (la < min_len) return;
+    const double lb = (dst[j] - dst[i]).norm();
+    const double xi = lb / la, h = pair_bound / la;
+    if (xi + h < cfg.scale_min || xi - h > cfg.scale_max) return;  // cannot be an inlier within the prior
+    x.push_back(xi);
+    hw.push_back(h);
+  };
+  if (!sub) {
+    for (std::size_t i = 0; i < N; ++i)
+      for (std::size_t j = i + 1; j < N; ++j) add(i, j);
+  } else {
+    Rng rng(derive_seed(cfg.seed, 3));
+    std::uniform_int_distribution<std::size_t> pick(0, N - 1);
+    for (std::size_t k = 0; k < K; ++k) {
+      std::size_t i = pick(rng), j = pick(rng);
+      if (i == j) continue;
+      add(std::min(i, j), std::max(i, j));
+    }
+  }
+  const ScalarTlsResult r = scalar_tls(x, hw, 1.0, cfg.scale_min, cfg.scale_max);
+  if (!r.valid) return false;
+  s_hat = r.estimate;
+  if (cfg.use_clique && cfg.scale_hypotheses > 0 && cfg.scale_min > 0.0) {
+    // The peak width follows the pairs' relative half-widths (their median, in log units): a
+    // wide inlier plateau needs a wide core and background window, a sharp one a narrow one.
+    std::vector<double> rel;
+    rel.reserve(x.size());
+    for (std::size_t k = 0; k < x.size(); ++k)
+      if (x[k] > 0.0) rel.push_back(hw[k] / x[k]);
+    double core = 0.0125;
+    if (!rel.empty()) {
+      std::nth_element(rel.begin(), rel.begin() + static_cast<std::ptrdiff_t>(rel.size() / 2), rel.end());
+      core = std::clamp(rel[rel.size() / 2], 0.0125, 0.1);
+    }
+    // Peaks within the TLS estimate's own window are the same hypothesis.
+    for (double c : consensus_peaks(x, hw, cfg.scale_min, cfg.scale_max, cfg.scale_hypotheses + 1, 0.0025, core,
+                                    8.0 * core))
+      if (std::abs(std::log(c / s_hat)) > core) alternatives.push_back(c);
+    if (alternatives.size() > cfg.scale_hypotheses) alternatives.resize(cfg.scale_hypotheses);
+  }
+  return true;
+}
+
+/// 2. + 3. The inlier graph at each scale hypothesis and its max clique; the largest wins (and sets
+/// s_hat).
+CliqueResult largest_clique(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, const RobustSolverConfig& cfg,
+                            double pair_bound, double& s_hat, const std::vector<double>& alternatives,
+                            RegistrationResult& res) {
+  const std::size_t N = src.size();
+  // With several scale hypotheses every graph needs the same pair lengths: computed once (up to
+  // 4e6 pairs, 64 MB), the same expressions as below, so the graphs are identical.
+  std::vector<double> la_all, lb_all;
+  if (!alternatives.empty() && N * (N - 1) / 2 <= 4'000'000) {
+    Stopwatch gw;
+    la_all.reserve(N * (N - 1) / 2);
+    lb_all.reserve(N * (N - 1) / 2);
+    for (std::size_t i = 0; i < N; ++i)
+      for (std::size_t j = i + 1; j < N; ++j) {
+        la_all.push_back((src[j] - src[i]).norm());
+        lb_all.push_back((dst[j] - dst[i]).norm());
+      }
+    res.timings.graph_ms += gw.elapsed_ms();
+  }
+  auto clique_at = [&](double scale) {
+    Stopwatch gw;
+    BitGraph g(N);
+    if (!la_all.empty()) {
+      std::size_t m = 0;
+      for (std::size_t i = 0; i < N; ++i)
+        for (std::size_t j = i + 1; j < N; ++j, ++m)
+          if (std::abs(lb_all[m] - scale * la_all[m]) <= pair_bound) g.add_edge(i, j);
+    } else {
+      for (std::size_t i = 0; i < N; ++i)
+        for (std::size_t j = i + 1; j < N; ++j) {
+          const double la = (src[j] - src[i]).norm();
+          const double lb = (dst[j] - dst[i]).norm();
+          if (std::abs(lb - scale * la) <= pair_bound) g.add_edge(i, j);
+        }
+    }
+    res.timings.graph_ms += gw.elapsed_ms();
+    Stopwatch cw;
+    CliqueResult cr = max_clique(g, cfg.clique);
+    res.timings.clique_ms += cw.elapsed_ms();
+    return cr;
+  };
+  CliqueResult best = clique_at(s_hat);
+  for (double c : alternatives) {
+    CliqueResult cr = clique_at(c);
+    if (cr.vertices.size() > best.vertices.size()) {
+      best = std::move(cr);
+      s_hat = c;
+    }
+  }
+  return best;
+}
+
+/// Least-squares similarity on a subset; in known-scale mode the scale is fixed and t recomputed for it.
+bool fit_subset(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, const RobustSolverConfig& cfg,
+                const std::vector<int>& idx, Similarity3& out) {
+  if (!fit_similarity(src, dst, idx, nullptr, cfg.estimate_scale, out)) return false;
+  if (!cfg.estimate_scale) {
+    Vec3 ma = Vec3::Zero(), mb = Vec3::Zero();
+    for (int i : idx) {
+      ma += src[static_cast<std::size_t>(i)];
+      mb += dst[static_cast<std::size_t>(i)];
+    }
+    ma /= static_cast<double>(idx.size());
+    mb /= static_cast<double>(idx.size());
+    out.s = cfg.known_scale;
+    out.t = mb - cfg.known_scale * (out.R * ma);
+  }
+  return true;
+}
+
+/// 6. LS polish on the inliers, then re-selection of every pair within the gate until it settles.
+void polish_and_reselect(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, const RobustSolverConfig& cfg,
+                         std::vector<int>& inl, Similarity3& T) {
+  if (!cfg.polish || inl.size() < 3) return;
+  Similarity3 Tp;
+  if (fit_subset(src, dst, cfg, inl, Tp)) T = Tp;
+  const double gate2 = cfg.noise_bound * cfg.noise_bound * cfg.cbar2;
+  for (int it = 0; it < cfg.reselect_iterations; ++it) {
+    std::vector<int> sel;
+    for (std::size_t i = 0; i < src.size(); ++i)
+      if ((dst[i] - T * src[i]).squaredNorm() <= gate2) sel.push_back(static_cast<int>(i));
+    if (sel.size() < 3) break;
+    const bool same = sel == inl;
+    Similarity3 Tn;
+    if (!fit_subset(src, dst, cfg, sel, Tn)) break;
+    T = Tn;
+    inl = sel;
+    if (same) break;
+  }
+}
+
+}  // namespace
+
 RegistrationResult solve_robust(const std::vector<Vec3>& src, const std::vector<Vec3>& dst,
                                 const RobustSolverConfig& cfg) {
   RegistrationResult res;
@@ -367,86 +544,23 @@ RegistrationResult solve_robust(const std::vector<Vec3>& src, const std::vector<
     res.timings.total_ms = total.elapsed_ms();
     return res;
   };
-  const std::size_t N = src.size();
-  if (dst.size() != N) return fail(RegistrationStatus::InvalidInput, "source and target sizes differ");
-  if (!(cfg.noise_bound > 0.0) || !std::isfinite(cfg.noise_bound) || !(cfg.cbar2 > 0.0))
-    return fail(RegistrationStatus::InvalidInput, "noise_bound and cbar2 must be finite and > 0");
-  if (cfg.estimate_scale && !(cfg.scale_min > 0.0 && cfg.scale_min <= cfg.scale_max))
-    return fail(RegistrationStatus::InvalidInput, "scale prior must satisfy 0 < scale_min <= scale_max");
-  if (!cfg.estimate_scale && !(cfg.known_scale > 0.0))
-    return fail(RegistrationStatus::InvalidInput, "known_scale must be > 0");
-  for (std::size_t i = 0; i < N; ++i)
-    if (!src[i].allFinite() || !dst[i].allFinite())
-      return fail(RegistrationStatus::InvalidInput, "non-finite point in correspondence " + std::to_string(i));
-  if (N < 3) return fail(RegistrationStatus::TooFewCorrespondences, "fewer than 3 correspondences (" + std::to_string(N) + ")");
   {
-    std::vector<int> all(N);
-    std::iota(all.begin(), all.end(), 0);
-    if (collinearity_ratio(src, all) < cfg.collinear_tolerance)
-      return fail(RegistrationStatus::Degenerate, "all source points collinear or coincident");
-    if (collinearity_ratio(dst, all) < cfg.collinear_tolerance)
-      return fail(RegistrationStatus::Degenerate, "all target points collinear or coincident");
+    RegistrationStatus st = RegistrationStatus::InvalidInput;
+    if (std::string why = check_input(src, dst, cfg, st); !why.empty()) return fail(st, std::move(why));
   }
+  const std::size_t N = src.size();
   const double beta = cfg.noise_bound;
   const double cbar = std::sqrt(cfg.cbar2);
   const double pair_bound = 2.0 * beta * cbar;  // bound on | |b_ij| - s|a_ij| |
-  const double min_len = 1e-9;
 
   // --- 1. scale ---
   Stopwatch sw;
   double s_hat = cfg.estimate_scale ? 1.0 : cfg.known_scale;
   std::vector<double> alternatives;  // other scales to judge by their max clique
   if (cfg.estimate_scale) {
-    const std::size_t M = N * (N - 1) / 2;
-    std::vector<double> x, hw;
-    const bool sub = M > cfg.max_scale_pairs;
-    const std::size_t K = sub ? cfg.max_scale_pairs : M;
-    x.reserve(K);
-    hw.reserve(K);
-    auto add = [&](std::size_t i, std::size_t j) {
-      const double la = (src[j] - src[i]).norm();
-      if (la < min_len) return;
-      const double lb = (dst[j] - dst[i]).norm();
-      const double xi = lb / la, h = pair_bound / la;
-      if (xi + h < cfg.scale_min || xi - h > cfg.scale_max) return;  // cannot be an inlier within the prior
-      x.push_back(xi);
-      hw.push_back(h);
-    };
-    if (!sub) {
-      for (std::size_t i = 0; i < N; ++i)
-        for (std::size_t j = i + 1; j < N; ++j) add(i, j);
-    } else {
-      Rng rng(derive_seed(cfg.seed, 3));
-      std::uniform_int_distribution<std::size_t> pick(0, N - 1);
-      for (std::size_t k = 0; k < K; ++k) {
-        std::size_t i = pick(rng), j = pick(rng);
-        if (i == j) continue;
-        add(std::min(i, j), std::max(i, j));
-      }
-    }
-    const ScalarTlsResult r = scalar_tls(x, hw, 1.0, cfg.scale_min, cfg.scale_max);
+    const bool ok = vote_scale(src, dst, cfg, pair_bound, s_hat, alternatives);
     res.timings.scale_ms = sw.elapsed_ms();
-    if (!r.valid) return fail(RegistrationStatus::ScaleOutOfPrior, "no consistent pair scale inside the prior interval");
-    s_hat = r.estimate;
-    if (cfg.use_clique && cfg.scale_hypotheses > 0 && cfg.scale_min > 0.0) {
-      // The peak width follows the pairs' relative half-widths (their median, in log units): a
-      // wide inlier plateau needs a wide core and background window, a sharp one a narrow one.
-      std::vector<double> rel;
-      rel.reserve(x.size());
-      for (std::size_t k = 0; k < x.size(); ++k)
-        if (x[k] > 0.0) rel.push_back(hw[k] / x[k]);
-      double core = 0.0125;
-      if (!rel.empty()) {
-        std::nth_element(rel.begin(), rel.begin() + static_cast<std::ptrdiff_t>(rel.size() / 2), rel.end());
-        core = std::clamp(rel[rel.size() / 2], 0.0125, 0.1);
-      }
-      // Peaks within the TLS estimate's own window are the same hypothesis.
-      for (double c : consensus_peaks(x, hw, cfg.scale_min, cfg.scale_max, cfg.scale_hypotheses + 1, 0.0025, core,
-                                      8.0 * core))
-        if (std::abs(std::log(c / s_hat)) > core) alternatives.push_back(c);
-      if (alternatives.size() > cfg.scale_hypotheses) alternatives.resize(cfg.scale_hypotheses);
-    }
-    res.timings.scale_ms = sw.elapsed_ms();
+    if (!ok) return fail(RegistrationStatus::ScaleOutOfPrior, "no consistent pair scale inside the prior interval");
   }
   res.voted_scale = s_hat;
 
@@ -454,50 +568,7 @@ RegistrationResult solve_robust(const std::vector<Vec3>& src, const std::vector<
   sw.reset();
   std::vector<int> clique;
   if (cfg.use_clique) {
-    // With several scale hypotheses every graph needs the same pair lengths: computed once (up to
-    // 4e6 pairs, 64 MB), the same expressions as below, so the graphs are identical.
-    std::vector<double> la_all, lb_all;
-    if (!alternatives.empty() && N * (N - 1) / 2 <= 4'000'000) {
-      Stopwatch gw;
-      la_all.reserve(N * (N - 1) / 2);
-      lb_all.reserve(N * (N - 1) / 2);
-      for (std::size_t i = 0; i < N; ++i)
-        for (std::size_t j = i + 1; j < N; ++j) {
-          la_all.push_back((src[j] - src[i]).norm());
-          lb_all.push_back((dst[j] - dst[i]).norm());
-        }
-      res.timings.graph_ms += gw.elapsed_ms();
-    }
-    auto clique_at = [&](double scale) {
-      Stopwatch gw;
-      BitGraph g(N);
-      if (!la_all.empty()) {
-        std::size_t m = 0;
-        for (std::size_t i = 0; i < N; ++i)
-          for (std::size_t j = i + 1; j < N; ++j, ++m)
-            if (std::abs(lb_all[m] - scale * la_all[m]) <= pair_bound) g.add_edge(i, j);
-      } else {
-        for (std::size_t i = 0; i < N; ++i)
-          for (std::size_t j = i + 1; j < N; ++j) {
-            const double la = (src[j] - src[i]).norm();
-            const double lb = (dst[j] - dst[i]).norm();
-            if (std::abs(lb - scale * la) <= pair_bound) g.add_edge(i, j);
-          }
-      }
-      res.timings.graph_ms += gw.elapsed_ms();
-      Stopwatch cw;
-      CliqueResult cr = max_clique(g, cfg.clique);
-      res.timings.clique_ms += cw.elapsed_ms();
-      return cr;
-    };
-    CliqueResult best = clique_at(s_hat);
-    for (double c : alternatives) {
-      CliqueResult cr = clique_at(c);
-      if (cr.vertices.size() > best.vertices.size()) {
-        best = std::move(cr);
-        s_hat = c;
-      }
-    }
+    CliqueResult best = largest_clique(src, dst, cfg, pair_bound, s_hat, alternatives, res);
     clique = std::move(best.vertices);
     res.clique_optimal = best.optimal;
   } else {
@@ -542,39 +613,7 @@ RegistrationResult solve_robust(const std::vector<Vec3>& src, const std::vector<
 
   // --- 6. polish and re-selection ---
   sw.reset();
-  // LS fit on a subset; in known-scale mode the scale is fixed and t recomputed for it.
-  auto fit = [&](const std::vector<int>& idx, Similarity3& out) {
-    if (!fit_similarity(src, dst, idx, nullptr, cfg.estimate_scale, out)) return false;
-    if (!cfg.estimate_scale) {
-      Vec3 ma = Vec3::Zero(), mb = Vec3::Zero();
-      for (int i : idx) {
-        ma += src[static_cast<std::size_t>(i)];
-        mb += dst[static_cast<std::size_t>(i)];
-      }
-      ma /= static_cast<double>(idx.size());
-      mb /= static_cast<double>(idx.size());
-      out.s = cfg.known_scale;
-      out.t = mb - cfg.known_scale * (out.R * ma);
-    }
-    return true;
-  };
-  if (cfg.polish && inl.size() >= 3) {
-    Similarity3 Tp;
-    if (fit(inl, Tp)) T = Tp;
-    const double gate2 = beta * beta * cfg.cbar2;
-    for (int it = 0; it < cfg.reselect_iterations; ++it) {
-      std::vector<int> sel;
-      for (std::size_t i = 0; i < N; ++i)
-        if ((dst[i] - T * src[i]).squaredNorm() <= gate2) sel.push_back(static_cast<int>(i));
-      if (sel.size() < 3) break;
-      const bool same = sel == inl;
-      Similarity3 Tn;
-      if (!fit(sel, Tn)) break;
-      T = Tn;
-      inl = sel;
-      if (same) break;
-    }
-  }
+  polish_and_reselect(src, dst, cfg, inl, T);
   res.timings.polish_ms = sw.elapsed_ms();
   std::sort(inl.begin(), inl.end());
   if (inl.size() < std::max<std::size_t>(3, cfg.min_inliers))
