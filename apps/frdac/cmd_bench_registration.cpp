@@ -89,6 +89,119 @@ nlohmann::json summary(const MethodStats& s) {
   return j;
 }
 
+/// The default scene's camera, perturbed by a seeded small motion about the ROI (~6 deg, ~1 cm).
+Rigid3 perturbed_camera(const sim::SceneConfig& scene, std::uint64_t seed) {
+  Rng rng(derive_seed(seed, 2));
+  std::normal_distribution<double> G(0.0, 1.0);
+  const Vec3 axis = Vec3(G(rng), G(rng), G(rng)).normalized();
+  const double ang = 0.10 * G(rng);  // ~6 deg
+  Rigid3 d = Rigid3::Identity();
+  d.linear() = Eigen::AngleAxisd(ang, axis).toRotationMatrix();
+  d.translation() = scene.roi_world - d.linear() * scene.roi_world + 0.01 * Vec3(G(rng), G(rng), G(rng));
+  return d * scene.T_world_camera;
+}
+
+/// The per-frame ground truth and its oracles.
+struct FrameTruth {
+  std::vector<Vec3> gt;  // the true deformed vertices in the camera frame
+  double oracle_mm = 0.0, oracle_visible_mm = 0.0, max_displacement_mm = 0.0;
+};
+
+/// The oracles of one frame: the best (LS) affine from every ground-truth vertex pair, and from the
+/// vertices the camera saw (within 1.5 mm of a cloud point), both evaluated on every vertex: the
+/// floor for an affine fitted to a one-sided view.
+void frame_truth(const std::vector<Vec3>& rest, const std::vector<Vec3>& v_world, const Rigid3& T_camera_world,
+                 const PointCloud& seen, FrameTruth& ft) {
+  ft.gt.resize(rest.size());
+  for (std::size_t i = 0; i < rest.size(); ++i) ft.gt[i] = T_camera_world * v_world[i];
+  Affine3 oracle;
+  ft.oracle_mm = reg::fit_affine_ls(rest, ft.gt, oracle) ? vertex_error_mm(oracle, rest, ft.gt) : std::nan("");
+  reg::SpatialGrid vis_grid;
+  vis_grid.build(seen.points, 0.0015);
+  std::vector<Vec3> vis_rest, vis_gt;
+  for (std::size_t i = 0; i < rest.size(); ++i)
+    if (vis_grid.nearest(ft.gt[i], 0.0015) >= 0) {
+      vis_rest.push_back(rest[i]);
+      vis_gt.push_back(ft.gt[i]);
+    }
+  Affine3 oracle_vis;
+  ft.oracle_visible_mm =
+      reg::fit_affine_ls(vis_rest, vis_gt, oracle_vis) ? vertex_error_mm(oracle_vis, rest, ft.gt) : std::nan("");
+  double disp = 0.0;
+  for (std::size_t i = 0; i < rest.size(); ++i) disp = std::max(disp, (v_world[i] - rest[i]).norm());
+  ft.max_displacement_mm = 1e3 * disp;
+}
+
+/// The first round's figures: ours (features, matching, solver stages, error) and, with Open3D, its
+/// RANSAC and FGR on our features.
+void first_round(const reg::TrackingResult& r, const reg::RegistrationTracker& tracker, const PointCloud& model,
+                 const PointCloud& cloud, const std::vector<Vec3>& rest, const std::vector<Vec3>& gt, double err,
+                 double err_sim, bool o3d, const reg::baselines::RansacParams& rp, nlohmann::json& jf,
+                 nlohmann::json& jr, nlohmann::json& jg) {
+  jf["fpfh_ms"] = r.timings.features_ms;
+  jf["model_fpfh_ms_offline"] = tracker.model_features_ms();
+  jf["match_ms"] = r.timings.match_ms;
+  jf["first_solve_ms"] = r.frame_ms - r.timings.features_ms - r.timings.match_ms;
+  jf["first_round_ms"] = r.frame_ms;
+  jf["first_solver_stages_ms"] = {{"scale", r.timings.scale_ms},       {"graph", r.timings.graph_ms},
+                                  {"clique", r.timings.clique_ms},     {"rotation", r.timings.rotation_ms},
+                                  {"translation", r.timings.translation_ms}, {"polish", r.timings.polish_ms},
+                                  {"affine_icp", r.timings.affine_ms}};
+  jf["first_correspondences"] = r.correspondences;
+  jf["first_inliers"] = r.inliers;
+  jf["camera_features"] = tracker.last_camera_features().size();
+  jf["first_frame_error_mm"] = err;
+  jf["first_frame_similarity_error_mm"] = err_sim;
+  jf["first_status"] = reg::to_string(r.status);
+  jf["first_reason"] = r.reason;
+  jf["affine_applied_first"] = r.affine_applied;
+  if (!o3d) return;
+  const auto& mf = tracker.model_features();
+  const auto& cf = tracker.last_camera_features();
+  const auto a = reg::baselines::ransac_features(model.points, mf, cloud.points, cf, rp);
+  jr["first_solve_ms"] = a.ms;
+  jr["first_frame_error_mm"] = a.ok ? vertex_error_mm(affine_of(a.T_target_source), rest, gt) : std::nan("");
+  jr["first_ok"] = a.ok;
+  const auto b = reg::baselines::fgr_features(model.points, mf, cloud.points, cf);
+  jg["first_solve_ms"] = b.ms;
+  jg["first_frame_error_mm"] = b.ok ? vertex_error_mm(affine_of(b.T_target_source), rest, gt) : std::nan("");
+  jg["first_ok"] = b.ok;
+}
+
+/// A later frame of Open3D's RANSAC and FGR on our reused correspondences.
+void baselines_frame(const reg::RegistrationTracker& tracker, const PointCloud& model, const std::vector<Vec3>& rest,
+                     const std::vector<Vec3>& gt, const reg::baselines::RansacParams& rp, MethodStats& sr,
+                     MethodStats& sg) {
+  const auto& pairs = tracker.last_pairs();
+  const auto a = reg::baselines::ransac_correspondences(model.points, tracker.last_camera_points(), pairs, rp);
+  sr.frame_ms.push_back(a.ms);
+  if (a.ok) sr.frame_err.push_back(vertex_error_mm(affine_of(a.T_target_source), rest, gt));
+  else ++sr.failures;
+  const auto b = reg::baselines::fgr_correspondences(model.points, tracker.last_camera_points(), pairs);
+  sg.frame_ms.push_back(b.ms);
+  if (b.ok) sg.frame_err.push_back(vertex_error_mm(affine_of(b.T_target_source), rest, gt));
+  else ++sg.failures;
+}
+
+/// Mean over every frame (frame 0 included) of the per-frame vertex error.
+double sequence_error(double first, const std::vector<double>& later) {
+  std::vector<double> all{first};
+  all.insert(all.end(), later.begin(), later.end());
+  return mean(all);
+}
+
+/// An Open3D method's record: its frame statistics, first round and sequence error.
+nlohmann::json baseline_json(const MethodStats& s, const nlohmann::json& first, double oracle_mean, const char* inputs) {
+  nlohmann::json r = summary(s);
+  r.update(first);
+  r["mean_vertex_error_mm"] = first["first_ok"].get<bool>()
+                                  ? sequence_error(first["first_frame_error_mm"].get<double>(), s.frame_err)
+                                  : std::nan("");
+  r["oracle_affine_error_mm"] = oracle_mean;
+  r["inputs"] = inputs;
+  return r;
+}
+
 void run(const Options& o) {
   const phantom::Level level = phantom::parse_level(o.level);
   cli::progress("bench registration: phantom (" + std::to_string(o.triangles) + " triangles)");
@@ -103,20 +216,7 @@ void run(const Options& o) {
 
   // Model cloud (model frame = phantom frame W at rest).
   const PointCloud model = sample_surface(mesh, o.model_points, derive_seed(o.seed, 1));
-
-  // Camera pose: the default scene's camera, perturbed by a seeded small motion about the ROI.
-  const sim::SceneConfig scene = sim::SceneConfig::default_scene();
-  Rng rng(derive_seed(o.seed, 2));
-  std::normal_distribution<double> G(0.0, 1.0);
-  const Vec3 axis = Vec3(G(rng), G(rng), G(rng)).normalized();
-  const double ang = 0.10 * G(rng);  // ~6 deg
-  Rigid3 T_world_camera = scene.T_world_camera;
-  {
-    Rigid3 d = Rigid3::Identity();
-    d.linear() = Eigen::AngleAxisd(ang, axis).toRotationMatrix();
-    d.translation() = scene.roi_world - d.linear() * scene.roi_world + 0.01 * Vec3(G(rng), G(rng), G(rng));
-    T_world_camera = d * T_world_camera;
-  }
+  const Rigid3 T_world_camera = perturbed_camera(sim::SceneConfig::default_scene(), o.seed);
   const Rigid3 T_camera_world = T_world_camera.inverse();
   sim::CameraConfig ccfg;
   ccfg.seed = derive_seed(o.seed, 3);
@@ -149,14 +249,12 @@ void run(const Options& o) {
   nlohmann::json jf, jr, jg;
   MethodStats sf, sr, sg, s_sim;
   std::vector<double> oracle_err, oracle_vis_err, camera_sizes, max_disp;
-  reg::SpatialGrid vis_grid;
-  std::vector<Vec3> vis_rest, vis_gt;
   std::size_t reextractions = 0, tracked = 0;
   std::vector<std::string> statuses, reasons;
   const double period = 0.1;
   reg::baselines::RansacParams rp;
   rp.max_correspondence_distance = 2.0 * tcfg.solver.noise_bound;
-  std::vector<Vec3> gt(rest.size());
+  FrameTruth ft;
   sim::CameraFrame frame;
   for (int k = 0; k < o.frames; ++k) {
     const double t = period * k;
@@ -165,64 +263,18 @@ void run(const Options& o) {
     camera.capture(t, static_cast<std::uint64_t>(k), frame);
     const PointCloud cloud = downsample_uniform(frame.cloud, o.camera_points);
     camera_sizes.push_back(static_cast<double>(frame.cloud.size()));
-    for (std::size_t i = 0; i < rest.size(); ++i) gt[i] = T_camera_world * v_world[i];
-    Affine3 oracle;
-    const bool have_oracle = reg::fit_affine_ls(rest, gt, oracle);
-    const double e_oracle = have_oracle ? vertex_error_mm(oracle, rest, gt) : std::nan("");
-    oracle_err.push_back(e_oracle);
-    // Visible-side oracle: the best affine from ground-truth pairs of the vertices the camera saw
-    // (within 1.5 mm of a cloud point), evaluated on every vertex: the floor for an affine fitted to
-    // a one-sided view.
-    vis_grid.build(frame.cloud.points, 0.0015);
-    vis_rest.clear();
-    vis_gt.clear();
-    for (std::size_t i = 0; i < rest.size(); ++i)
-      if (vis_grid.nearest(gt[i], 0.0015) >= 0) {
-        vis_rest.push_back(rest[i]);
-        vis_gt.push_back(gt[i]);
-      }
-    Affine3 oracle_vis;
-    oracle_vis_err.push_back(reg::fit_affine_ls(vis_rest, vis_gt, oracle_vis) ? vertex_error_mm(oracle_vis, rest, gt)
-                                                                                : std::nan(""));
-    double disp = 0.0;
-    for (std::size_t i = 0; i < rest.size(); ++i) disp = std::max(disp, (v_world[i] - rest[i]).norm());
-    max_disp.push_back(1e3 * disp);
+    frame_truth(rest, v_world, T_camera_world, frame.cloud, ft);
+    oracle_err.push_back(ft.oracle_mm);
+    oracle_vis_err.push_back(ft.oracle_visible_mm);
+    max_disp.push_back(ft.max_displacement_mm);
 
     const reg::TrackingResult r = tracker.update(cloud);
     statuses.emplace_back(reg::to_string(r.status));
     reasons.emplace_back(r.reason);
-    const double err = vertex_error_mm(r.T_camera_model, rest, gt);
-    const double err_sim = vertex_error_mm(r.S_camera_model.affine(), rest, gt);
+    const double err = vertex_error_mm(r.T_camera_model, rest, ft.gt);
+    const double err_sim = vertex_error_mm(r.S_camera_model.affine(), rest, ft.gt);
     if (k == 0) {
-      jf["fpfh_ms"] = r.timings.features_ms;
-      jf["model_fpfh_ms_offline"] = tracker.model_features_ms();
-      jf["match_ms"] = r.timings.match_ms;
-      jf["first_solve_ms"] = r.frame_ms - r.timings.features_ms - r.timings.match_ms;
-      jf["first_round_ms"] = r.frame_ms;
-      jf["first_solver_stages_ms"] = {{"scale", r.timings.scale_ms},       {"graph", r.timings.graph_ms},
-                                      {"clique", r.timings.clique_ms},     {"rotation", r.timings.rotation_ms},
-                                      {"translation", r.timings.translation_ms}, {"polish", r.timings.polish_ms},
-                                      {"affine_icp", r.timings.affine_ms}};
-      jf["first_correspondences"] = r.correspondences;
-      jf["first_inliers"] = r.inliers;
-      jf["camera_features"] = tracker.last_camera_features().size();
-      jf["first_frame_error_mm"] = err;
-      jf["first_frame_similarity_error_mm"] = err_sim;
-      jf["first_status"] = reg::to_string(r.status);
-      jf["first_reason"] = r.reason;
-      jf["affine_applied_first"] = r.affine_applied;
-      if (o3d) {
-        const auto& mf = tracker.model_features();
-        const auto& cf = tracker.last_camera_features();
-        const auto a = reg::baselines::ransac_features(model.points, mf, cloud.points, cf, rp);
-        jr["first_solve_ms"] = a.ms;
-        jr["first_frame_error_mm"] = a.ok ? vertex_error_mm(affine_of(a.T_target_source), rest, gt) : std::nan("");
-        jr["first_ok"] = a.ok;
-        const auto b = reg::baselines::fgr_features(model.points, mf, cloud.points, cf);
-        jg["first_solve_ms"] = b.ms;
-        jg["first_frame_error_mm"] = b.ok ? vertex_error_mm(affine_of(b.T_target_source), rest, gt) : std::nan("");
-        jg["first_ok"] = b.ok;
-      }
+      first_round(r, tracker, model, cloud, rest, ft.gt, err, err_sim, o3d, rp, jf, jr, jg);
     } else {
       sf.frame_ms.push_back(r.frame_ms);
       sf.frame_err.push_back(err);
@@ -230,33 +282,18 @@ void run(const Options& o) {
       if (r.status == reg::TrackStatus::Failed) ++sf.failures;
       if (r.status == reg::TrackStatus::ReExtracted) ++reextractions;
       if (r.status == reg::TrackStatus::Tracked) ++tracked;
-      if (o3d && tracker.last_pairs().size() >= 3) {
-        const auto& pairs = tracker.last_pairs();
-        const auto a = reg::baselines::ransac_correspondences(model.points, tracker.last_camera_points(), pairs, rp);
-        sr.frame_ms.push_back(a.ms);
-        if (a.ok) sr.frame_err.push_back(vertex_error_mm(affine_of(a.T_target_source), rest, gt));
-        else ++sr.failures;
-        const auto b = reg::baselines::fgr_correspondences(model.points, tracker.last_camera_points(), pairs);
-        sg.frame_ms.push_back(b.ms);
-        if (b.ok) sg.frame_err.push_back(vertex_error_mm(affine_of(b.T_target_source), rest, gt));
-        else ++sg.failures;
-      }
+      if (o3d && tracker.last_pairs().size() >= 3) baselines_frame(tracker, model, rest, ft.gt, rp, sr, sg);
     }
     cli::progress("frame " + std::to_string(k) + ": " + reg::to_string(r.status) + " " + std::to_string(r.frame_ms) +
                   " ms, err " + std::to_string(err) + " mm (sim " + std::to_string(err_sim) + "), oracle " +
-                  std::to_string(e_oracle) + " mm, max disp " + std::to_string(max_disp.back()) + " mm" + (r.reason.empty() ? "" : " | " + r.reason));
+                  std::to_string(ft.oracle_mm) + " mm, max disp " + std::to_string(max_disp.back()) + " mm" +
+                  (r.reason.empty() ? "" : " | " + r.reason));
   }
   const double oracle_mean = mean(oracle_err);
-  // Sequence error: mean over every frame (frame 0 included) of the per-frame vertex error.
-  auto seq_err = [&](double first, const std::vector<double>& rest_frames) {
-    std::vector<double> all{first};
-    all.insert(all.end(), rest_frames.begin(), rest_frames.end());
-    return mean(all);
-  };
   nlohmann::json f = summary(sf);
   f.update(jf);
-  f["mean_vertex_error_mm"] = seq_err(jf["first_frame_error_mm"].get<double>(), sf.frame_err);
-  f["similarity_only_error_mm"] = seq_err(jf["first_frame_similarity_error_mm"].get<double>(), s_sim.frame_err);
+  f["mean_vertex_error_mm"] = sequence_error(jf["first_frame_error_mm"].get<double>(), sf.frame_err);
+  f["similarity_only_error_mm"] = sequence_error(jf["first_frame_similarity_error_mm"].get<double>(), s_sim.frame_err);
   f["oracle_affine_error_mm"] = oracle_mean;
   f["oracle_visible_affine_error_mm"] = mean(oracle_vis_err);
   f["error_over_visible_oracle"] = f["mean_vertex_error_mm"].get<double>() / mean(oracle_vis_err);
@@ -270,22 +307,14 @@ void run(const Options& o) {
   nlohmann::json methods;
   methods["frdac"] = f;
   if (o3d) {
-    nlohmann::json r = summary(sr);
-    r.update(jr);
-    r["mean_vertex_error_mm"] = jr["first_ok"].get<bool>() ? seq_err(jr["first_frame_error_mm"].get<double>(), sr.frame_err)
-                                                           : std::nan("");
-    r["oracle_affine_error_mm"] = oracle_mean;
-    r["inputs"] = "first round: our FPFH features (RegistrationRANSACBasedOnFeatureMatching, mutual filter, "
-                  "with_scaling=true); frames: our reused correspondences (RegistrationRANSACBasedOnCorrespondence)";
-    methods["open3d_ransac"] = r;
-    nlohmann::json g = summary(sg);
-    g.update(jg);
-    g["mean_vertex_error_mm"] = jg["first_ok"].get<bool>() ? seq_err(jg["first_frame_error_mm"].get<double>(), sg.frame_err)
-                                                           : std::nan("");
-    g["oracle_affine_error_mm"] = oracle_mean;
-    g["inputs"] = "first round: our FPFH features (FastGlobalRegistrationBasedOnFeatureMatching, default options, rigid); "
-                  "frames: our reused correspondences (FastGlobalRegistrationBasedOnCorrespondence)";
-    methods["open3d_fgr"] = g;
+    methods["open3d_ransac"] = baseline_json(
+        sr, jr, oracle_mean,
+        "first round: our FPFH features (RegistrationRANSACBasedOnFeatureMatching, mutual filter, "
+        "with_scaling=true); frames: our reused correspondences (RegistrationRANSACBasedOnCorrespondence)");
+    methods["open3d_fgr"] = baseline_json(
+        sg, jg, oracle_mean,
+        "first round: our FPFH features (FastGlobalRegistrationBasedOnFeatureMatching, default options, rigid); "
+        "frames: our reused correspondences (FastGlobalRegistrationBasedOnCorrespondence)");
   }
   nlohmann::json j;
   j["machine"] = cli::machine_description() + "; single-threaded (Open3D OMP threads = 1)";
