@@ -44,19 +44,17 @@ nlohmann::json describe(const std::vector<double>& v) {
   return {{"n", d.n}, {"mean", d.mean}, {"sd", d.sd}, {"min", d.min}, {"max", d.max}, {"median", d.median}};
 }
 
-void run(const Options& o) {
-  Stopwatch total;
-  cli::progress("study registration: phantom (" + std::to_string(o.triangles) + " triangles)");
-  const StudyModels m = make_study_models(o.triangles);
-  const std::size_t V = m.rest.vertices.size();
-  const BcppConfig bc = phantom_bcpp_config();
-  auto gt_of = [&](const std::vector<Vec3>& dv, const Scenario& sc) {
-    std::vector<Vec3> gt(V);
-    for (std::size_t i = 0; i < V; ++i) gt[i] = sc.T_camera_world * dv[i];
-    return gt;
-  };
+/// The true deformed vertices `dv` in a scenario's camera frame.
+std::vector<Vec3> gt_of(const std::vector<Vec3>& dv, const Scenario& sc) {
+  std::vector<Vec3> gt(dv.size());
+  for (std::size_t i = 0; i < dv.size(); ++i) gt[i] = sc.T_camera_world * dv[i];
+  return gt;
+}
 
-  // ---- 1. affine vs non-rigid table -----------------------------------------------------------
+/// 1. The paper's Sec. II-A table: affine (ours) vs non-rigid (BCPD++) error at inspiration and
+/// expiration, at 8,000 and 2,000 points.
+nlohmann::json affine_vs_nonrigid(const Options& o, const StudyModels& m, const BcppConfig& bc) {
+  const std::size_t V = m.rest.vertices.size();
   nlohmann::json table = nlohmann::json::array();
   for (const bool insp : {true, false}) {
     const std::vector<Vec3>& dv = insp ? m.inspiration : m.expiration;
@@ -103,11 +101,13 @@ void run(const Options& o) {
       table.push_back(row);
     }
   }
-  nlohmann::json paper_table = nlohmann::json::array(
-      {{{"level", "expiration"}, {"teaser_8000_mm", 2.52}, {"bcpdpp_2000_mm", 2.55}},
-       {{"level", "inspiration"}, {"teaser_8000_mm", 2.40}, {"bcpdpp_2000_mm", 2.34}}});
+  return table;
+}
 
-  // ---- 2. FPFH_old vs FPFH_new -----------------------------------------------------------------
+/// 2. Fig. 2: FPFH_old (the first round's pairs reused) vs FPFH_new (features on every frame), with
+/// a Welch test per size.
+nlohmann::json fpfh_reuse(const Options& o, const StudyModels& m) {
+  const std::size_t V = m.rest.vertices.size();
   nlohmann::json reuse = nlohmann::json::array();
   for (const std::size_t n : o.sizes) {
     std::vector<double> e_old, e_new, t_old, t_new, f_new;
@@ -159,6 +159,44 @@ void run(const Options& o) {
     reuse.push_back(row);
   }
 
+  return reuse;
+}
+
+/// The table of (1) as Markdown, ours beside the paper's.
+std::string table_markdown(const Options& o, const nlohmann::json& table) {
+  std::ostringstream f;
+  auto cell = [](const nlohmann::json& d) {
+    return d.value("n", 0) > 0 ? fmt::format("{:.2f} ± {:.2f}", d["mean"].get<double>(), d["sd"].get<double>())
+                               : std::string("n/a");
+  };
+  f << "# Affine vs non-rigid registration error (mean vertex error over all phantom vertices, mm)\n\n"
+    << "Seeds per row: " << o.table_seeds << " (mean ± SD). Paper (Sec. II-A): TEASER++ at 8,000 points "
+    << "2.52 / 2.40 mm, BCPD++ at 2,000 points 2.55 / 2.34 mm (expiration / inspiration).\n\n"
+    << "| level | points (model, camera) | similarity | affine (ours) | non-rigid (BCPD++) | affine ms | non-rigid ms | failures |\n"
+    << "|---|---|---|---|---|---|---|---|\n";
+  for (const auto& row : table)
+    f << "| " << row["level"].get<std::string>() << " | " << row["sizes"][0].get<std::size_t>() << ", "
+      << row["sizes"][1].get<std::size_t>() << " | " << cell(row["similarity_error_mm"]) << " | "
+      << cell(row["affine_error_mm"]) << " | " << cell(row["nonrigid_error_mm"]) << " | "
+      << cell(row["affine_online_ms"]) << " | " << cell(row["nonrigid_ms"]) << " | "
+      << row["failures"].get<std::size_t>() << " |\n";
+  return f.str();
+}
+
+void run(const Options& o) {
+  Stopwatch total;
+  cli::progress("study registration: phantom (" + std::to_string(o.triangles) + " triangles)");
+  const StudyModels m = make_study_models(o.triangles);
+  const std::size_t V = m.rest.vertices.size();
+  const BcppConfig bc = phantom_bcpp_config();
+
+  const nlohmann::json table = affine_vs_nonrigid(o, m, bc);
+  nlohmann::json paper_table = nlohmann::json::array(
+      {{{"level", "expiration"}, {"teaser_8000_mm", 2.52}, {"bcpdpp_2000_mm", 2.55}},
+       {{"level", "inspiration"}, {"teaser_8000_mm", 2.40}, {"bcpdpp_2000_mm", 2.34}}});
+
+  const nlohmann::json reuse = fpfh_reuse(o, m);
+
   nlohmann::json j;
   j["study"] = "registration";
   j["machine"] = cli::machine_description() + "; single-threaded";
@@ -195,25 +233,7 @@ void run(const Options& o) {
   write(json_path, j.dump(2) + "\n");
   // The paper's Sec. II-A table (affine vs non-rigid), ours beside the paper's, as Markdown.
   const std::string table_path = (std::filesystem::path(o.out) / "table_affine_vs_nonrigid.md").string();
-  {
-    std::ostringstream f;
-    auto cell = [](const nlohmann::json& d) {
-      return d.value("n", 0) > 0 ? fmt::format("{:.2f} ± {:.2f}", d["mean"].get<double>(), d["sd"].get<double>())
-                                 : std::string("n/a");
-    };
-    f << "# Affine vs non-rigid registration error (mean vertex error over all phantom vertices, mm)\n\n"
-      << "Seeds per row: " << o.table_seeds << " (mean ± SD). Paper (Sec. II-A): TEASER++ at 8,000 points "
-      << "2.52 / 2.40 mm, BCPD++ at 2,000 points 2.55 / 2.34 mm (expiration / inspiration).\n\n"
-      << "| level | points (model, camera) | similarity | affine (ours) | non-rigid (BCPD++) | affine ms | non-rigid ms | failures |\n"
-      << "|---|---|---|---|---|---|---|---|\n";
-    for (const auto& row : table)
-      f << "| " << row["level"].get<std::string>() << " | " << row["sizes"][0].get<std::size_t>() << ", "
-        << row["sizes"][1].get<std::size_t>() << " | " << cell(row["similarity_error_mm"]) << " | "
-        << cell(row["affine_error_mm"]) << " | " << cell(row["nonrigid_error_mm"]) << " | "
-        << cell(row["affine_online_ms"]) << " | " << cell(row["nonrigid_ms"]) << " | "
-        << row["failures"].get<std::size_t>() << " |\n";
-    write(table_path, f.str());
-  }
+  write(table_path, table_markdown(o, table));
   j["table"] = table_path;
   if (o.plot) {
     const std::string script = std::string(FRDAC_SOURCE_DIR) + "/scripts/plot_registration_study.py";
