@@ -202,6 +202,41 @@ nlohmann::json baseline_json(const MethodStats& s, const nlohmann::json& first, 
   return r;
 }
 
+/// The tracker's config: the defaults, or the paper's literal radii; affine unless --similarity-only.
+reg::TrackerConfig tracker_config(const Options& o) {
+  reg::TrackerConfig tcfg;
+  if (o.paper_literal_radii) {
+    const auto lit = reg::FeatureConfig::paper_literal();
+    tcfg.model_features.normal_radius = tcfg.camera_features.normal_radius = lit.normal_radius;
+    tcfg.model_features.feature_radius = tcfg.camera_features.feature_radius = lit.feature_radius;
+  }
+  tcfg.refine_affine = !o.similarity_only;
+  return tcfg;
+}
+
+/// The bench's "config" record: what ran.
+nlohmann::json config_json(const Options& o, phantom::Level level, double period, std::size_t model_points,
+                           double camera_points_mean, std::size_t vertices, double max_disp_mm,
+                           const reg::TrackerConfig& tcfg) {
+  return {{"seed", o.seed},
+          {"noise_scale", o.noise_scale}, {"flying_blend_probability", o.flying_blend},
+          {"level", phantom::level_name(level)},
+          {"frames", o.frames},
+          {"frame_period_s", period},
+          {"model_points", model_points},
+          {"camera_points", o.camera_points},
+          {"camera_cloud_points_mean", camera_points_mean},
+          {"phantom_vertices", vertices},
+          {"max_vertex_displacement_mm", max_disp_mm},
+          {"camera_source", "frdac::sim::DepthCamera (Embree ray casting, noise, dropouts)"},
+          {"normal_radius_m", tcfg.camera_features.normal_radius},
+          {"feature_radius_m", tcfg.camera_features.feature_radius},
+          {"feature_surface_spacing_m", tcfg.camera_features.surface_spacing},
+          {"noise_bound_m", tcfg.solver.noise_bound},
+          {"max_correspondences", tcfg.match.max_correspondences},
+          {"affine_refinement", tcfg.refine_affine}};
+}
+
 void run(const Options& o) {
   const phantom::Level level = phantom::parse_level(o.level);
   cli::progress("bench registration: phantom (" + std::to_string(o.triangles) + " triangles)");
@@ -230,13 +265,7 @@ void run(const Options& o) {
   }
 
   // Tracker (model features computed here: offline cost).
-  reg::TrackerConfig tcfg;
-  if (o.paper_literal_radii) {
-    const auto lit = reg::FeatureConfig::paper_literal();
-    tcfg.model_features.normal_radius = tcfg.camera_features.normal_radius = lit.normal_radius;
-    tcfg.model_features.feature_radius = tcfg.camera_features.feature_radius = lit.feature_radius;
-  }
-  tcfg.refine_affine = !o.similarity_only;
+  const reg::TrackerConfig tcfg = tracker_config(o);
   cli::progress("bench registration: model features");
   reg::RegistrationTracker tracker(model, tcfg);
   if (!tracker.model_reason().empty()) {
@@ -320,23 +349,7 @@ void run(const Options& o) {
   j["machine"] = cli::machine_description() + "; single-threaded (Open3D OMP threads = 1)";
   j["simd"] = simd::to_string(simd::active());  // the kernel path in use (core/simd.hpp)
   j["bench"] = "registration";
-  j["config"] = {{"seed", o.seed},
-                 {"noise_scale", o.noise_scale}, {"flying_blend_probability", o.flying_blend},
-                 {"level", phantom::level_name(level)},
-                 {"frames", o.frames},
-                 {"frame_period_s", period},
-                 {"model_points", model.size()},
-                 {"camera_points", o.camera_points},
-                 {"camera_cloud_points_mean", mean(camera_sizes)},
-                 {"phantom_vertices", rest.size()},
-                 {"max_vertex_displacement_mm", maxv(max_disp)},
-                 {"camera_source", "frdac::sim::DepthCamera (Embree ray casting, noise, dropouts)"},
-                 {"normal_radius_m", tcfg.camera_features.normal_radius},
-                 {"feature_radius_m", tcfg.camera_features.feature_radius},
-                 {"feature_surface_spacing_m", tcfg.camera_features.surface_spacing},
-                 {"noise_bound_m", tcfg.solver.noise_bound},
-                 {"max_correspondences", tcfg.match.max_correspondences},
-                 {"affine_refinement", tcfg.refine_affine}};
+  j["config"] = config_json(o, level, period, model.size(), mean(camera_sizes), rest.size(), maxv(max_disp), tcfg);
   j["methods"] = methods;
   cli::print_json(j);
 }
