@@ -62,6 +62,79 @@ class ToolSeqlock {
 
 }  // namespace
 
+namespace {
+
+/// What the two threads measured (each vector is written by one thread only).
+struct RealtimeSamples {
+  std::vector<double> starts, costs, acs, latencies;  // haptic: tick start [s], cost [s], AC [s]; delivery -> use [s]
+  std::vector<double> render_ms, reg_ms, upd_ms;      // camera
+  std::size_t missed = 0, reached = 0, frames = 0, failed = 0;
+};
+
+/// The report from the samples (medians, p99, jitter), in µs and ms.
+RealtimeReport summarize(RealtimeSamples& m, bool pinned) {
+  RealtimeReport r;
+  const auto& starts = m.starts;
+  r.ticks = starts.size();
+  r.duration_s = starts.empty() ? 0.0 : starts.back() - starts.front();
+  r.rate_hz = r.duration_s > 0 ? static_cast<double>(r.ticks - 1) / r.duration_s : 0.0;
+  std::vector<double> periods;
+  for (std::size_t i = 1; i < starts.size(); ++i) periods.push_back((starts[i] - starts[i - 1]) * 1e6);
+  r.period_us_median = percentile(periods, 0.5);
+  r.period_us_p99 = percentile(periods, 0.99);
+  r.period_us_max = periods.empty() ? 0.0 : *std::max_element(periods.begin(), periods.end());
+  double mean = 0, s2 = 0;
+  for (double p : periods) mean += p;
+  mean /= std::max<std::size_t>(1, periods.size());
+  for (double p : periods) s2 += (p - mean) * (p - mean);
+  r.jitter_us_sd = periods.size() > 1 ? std::sqrt(s2 / static_cast<double>(periods.size() - 1)) : 0.0;
+  for (auto& c : m.costs) c *= 1e6;
+  for (auto& a : m.acs) a *= 1e6;
+  r.tick_cost_us_median = percentile(m.costs, 0.5);
+  r.tick_cost_us_p99 = percentile(m.costs, 0.99);
+  r.tick_cost_us_max = m.costs.empty() ? 0.0 : *std::max_element(m.costs.begin(), m.costs.end());
+  r.ac_eval_us_median = percentile(m.acs, 0.5);
+  r.ac_eval_us_p99 = percentile(m.acs, 0.99);
+  r.missed_deadlines = m.missed;
+  r.frames = m.frames;
+  r.frames_failed = m.failed;
+  r.render_ms_median = percentile(m.render_ms, 0.5);
+  r.registration_ms_median = percentile(m.reg_ms, 0.5);
+  r.model_update_ms_median = percentile(m.upd_ms, 0.5);
+  for (auto& l : m.latencies) l *= 1e3;
+  r.latency_ms_median = percentile(m.latencies, 0.5);
+  r.latency_ms_p99 = percentile(m.latencies, 0.99);
+  r.targets_reached = m.reached;
+  r.note = std::string(pinned ? "haptic thread pinned to core 0 (PSM sim + pipeline tick), camera thread pinned to core 1 "
+                               "(Embree render + registration + DIBS pose update or refit)"
+                             : "threads not pinned (haptic: PSM sim + pipeline tick; camera: Embree render + registration + "
+                               "DIBS pose update or refit)") +
+           "; latency = frame delivery -> first tick using its model";
+  return r;
+}
+
+/// The pipeline of a real-time run: the multi-rate design by definition, at the run's haptic rate,
+/// without the uncapped cost sampler (it is for the simulated study, not a real-time loop).
+std::unique_ptr<pipeline::FrdacPipeline> realtime_pipeline(const experiment::StudyConfig& config,
+                                                           const experiment::ScenarioConfig& sc,
+                                                           const StudyAssets::Setup& setup, const StudyAssets& assets,
+                                                           const sim::ReferenceTrajectory& ref,
+                                                           const RealtimeOptions& opt) {
+  experiment::StudyConfig multi_rate = config;
+  multi_rate.loop.paper_faithful_single_loop = false;
+  multi_rate.loop.haptic_rate_hz = opt.haptic_rate_hz;
+  auto pcfg = mapping::pipeline_config(multi_rate, sc, opt.method);
+  pcfg.ryden_uncapped_every = 0;
+  pipeline::PipelineInputs inputs;
+  inputs.mesh_model = assets.phantom;
+  inputs.cloud_model = assets.model_cloud;
+  inputs.reference_model = ref.points_model;
+  setup.apply_calibration(inputs);
+  return std::make_unique<pipeline::FrdacPipeline>(pcfg, std::move(inputs));
+}
+
+}  // namespace
+
 RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAssets& assets,
                             const RealtimeOptions& opt) {
   const auto* sc = experiment::find_scenario(config, opt.scenario);
@@ -84,17 +157,8 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   psm_cfg.dt = 1.0 / opt.haptic_rate_hz;  // the arm advances once per haptic tick: keep robot time = wall time
   sim::SimulatedPsm psm(psm_cfg, T_psmbase_world * scene.home_tip_world);
 
-  experiment::StudyConfig multi_rate = config;  // this mode is the multi-rate design by definition
-  multi_rate.loop.paper_faithful_single_loop = false;
-  multi_rate.loop.haptic_rate_hz = opt.haptic_rate_hz;
-  auto pcfg = mapping::pipeline_config(multi_rate, *sc, opt.method);
-  pcfg.ryden_uncapped_every = 0;  // the uncapped cost sampler is for the simulated study, not a real-time loop
-  pipeline::PipelineInputs inputs;
-  inputs.mesh_model = assets.phantom;
-  inputs.cloud_model = assets.model_cloud;
-  inputs.reference_model = ref.points_model;
-  setup.apply_calibration(inputs);
-  pipeline::FrdacPipeline pipe(pcfg, std::move(inputs));
+  const auto pipe_ptr = realtime_pipeline(config, *sc, setup, assets, ref, opt);
+  pipeline::FrdacPipeline& pipe = *pipe_ptr;
 
   const double period = 1.0 / opt.haptic_rate_hz;
   const double cam_period = 1.0 / config.loop.camera_rate_hz;
@@ -106,14 +170,11 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   std::atomic<bool> stop{false};
   std::atomic<double> last_delivery_s{-1.0};
 
-  std::vector<double> starts, costs, acs, latencies;
-  starts.reserve(max_ticks);
-  costs.reserve(max_ticks);
-  acs.reserve(max_ticks);
-  latencies.reserve(1024);
-  std::size_t missed = 0, reached = 0;
-  std::vector<double> render_ms, reg_ms, upd_ms;
-  std::size_t frames = 0, failed = 0;
+  RealtimeSamples ms;
+  ms.starts.reserve(max_ticks);
+  ms.costs.reserve(max_ticks);
+  ms.acs.reserve(max_ticks);
+  ms.latencies.reserve(1024);
 
   pipe.reset(0.0);
   const auto t0 = Clock::now() + std::chrono::milliseconds(20);
@@ -132,7 +193,7 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
       const auto start = Clock::now();
       const double t = secs(start);
       if (t > opt.duration_s) break;
-      if (t - static_cast<double>(k) * period > period) ++missed;
+      if (t - static_cast<double>(k) * period > period) ++ms.missed;
       psm.tick();
       pipeline::TickInput in;
       in.t = t;
@@ -142,18 +203,18 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
       if (out.safety != pipeline::SafetyState::Stopped) psm.servo_cp(out.command);
       tool.write(psm.true_tip());
       const auto end = Clock::now();
-      starts.push_back(t);
-      costs.push_back(std::chrono::duration<double>(end - start).count());
-      if (out.have_model) acs.push_back(out.ac_eval_s);
+      ms.starts.push_back(t);
+      ms.costs.push_back(std::chrono::duration<double>(end - start).count());
+      if (out.have_model) ms.acs.push_back(out.ac_eval_s);
       if (out.new_model) {
         const double d = last_delivery_s.load();
-        if (d >= 0) latencies.push_back(secs(end) - d);
+        if (d >= 0) ms.latencies.push_back(secs(end) - d);
       }
-      reached = out.target_index + (out.finished ? 1 : 0);
+      ms.reached = out.target_index + (out.finished ? 1 : 0);
       if (mixed_by_progress) {  // as in the simulated-time runner: a third, two thirds of the targets
         const auto n = static_cast<std::size_t>(sc->n_full);
-        if (3 * reached >= 2 * n) (void)deform.request_level(phantom::Level::SuperFast, t);
-        else if (3 * reached >= n) (void)deform.request_level(phantom::Level::Fast, t);
+        if (3 * ms.reached >= 2 * n) (void)deform.request_level(phantom::Level::SuperFast, t);
+        else if (3 * ms.reached >= n) (void)deform.request_level(phantom::Level::Fast, t);
       }
       if (out.finished) {
         pipe.reset(t);  // keep going: a second lap, so the measurement lasts the whole duration
@@ -171,16 +232,16 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
       camera.update_tissue(deform.vertices_at(tk));
       camera.set_tool(sim::ToolPose{scene.rcm_world(), scene.T_world_psmbase * tool.read()});
       camera.capture(tk, static_cast<std::uint64_t>(k), frame);
-      render_ms.push_back(frame.render_ms);
+      ms.render_ms.push_back(frame.render_ms);
       std::this_thread::sleep_until(t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(tk + latency)));
       if (stop.load()) break;
       const double td = secs(Clock::now());
       last_delivery_s.store(td);
       const auto rep = pipe.on_camera_frame(frame.cloud, td);
-      ++frames;
-      if (!rep.ok) ++failed;
-      reg_ms.push_back(rep.registration_ms);
-      upd_ms.push_back(rep.model_update_ms);
+      ++ms.frames;
+      if (!rep.ok) ++ms.failed;
+      ms.reg_ms.push_back(rep.registration_ms);
+      ms.upd_ms.push_back(rep.model_update_ms);
     }
   });
   bool pinned = false;
@@ -192,43 +253,7 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
   stop.store(true);
   cam.join();
 
-  RealtimeReport r;
-  r.ticks = starts.size();
-  r.duration_s = starts.empty() ? 0.0 : starts.back() - starts.front();
-  r.rate_hz = r.duration_s > 0 ? static_cast<double>(r.ticks - 1) / r.duration_s : 0.0;
-  std::vector<double> periods;
-  for (std::size_t i = 1; i < starts.size(); ++i) periods.push_back((starts[i] - starts[i - 1]) * 1e6);
-  r.period_us_median = percentile(periods, 0.5);
-  r.period_us_p99 = percentile(periods, 0.99);
-  r.period_us_max = periods.empty() ? 0.0 : *std::max_element(periods.begin(), periods.end());
-  double m = 0, s2 = 0;
-  for (double p : periods) m += p;
-  m /= std::max<std::size_t>(1, periods.size());
-  for (double p : periods) s2 += (p - m) * (p - m);
-  r.jitter_us_sd = periods.size() > 1 ? std::sqrt(s2 / static_cast<double>(periods.size() - 1)) : 0.0;
-  for (auto& c : costs) c *= 1e6;
-  for (auto& a : acs) a *= 1e6;
-  r.tick_cost_us_median = percentile(costs, 0.5);
-  r.tick_cost_us_p99 = percentile(costs, 0.99);
-  r.tick_cost_us_max = costs.empty() ? 0.0 : *std::max_element(costs.begin(), costs.end());
-  r.ac_eval_us_median = percentile(acs, 0.5);
-  r.ac_eval_us_p99 = percentile(acs, 0.99);
-  r.missed_deadlines = missed;
-  r.frames = frames;
-  r.frames_failed = failed;
-  r.render_ms_median = percentile(render_ms, 0.5);
-  r.registration_ms_median = percentile(reg_ms, 0.5);
-  r.model_update_ms_median = percentile(upd_ms, 0.5);
-  for (auto& l : latencies) l *= 1e3;
-  r.latency_ms_median = percentile(latencies, 0.5);
-  r.latency_ms_p99 = percentile(latencies, 0.99);
-  r.targets_reached = reached;
-  r.note = std::string(pinned ? "haptic thread pinned to core 0 (PSM sim + pipeline tick), camera thread pinned to core 1 "
-                               "(Embree render + registration + DIBS pose update or refit)"
-                             : "threads not pinned (haptic: PSM sim + pipeline tick; camera: Embree render + registration + "
-                               "DIBS pose update or refit)") +
-           "; latency = frame delivery -> first tick using its model";
-  return r;
+  return summarize(ms, pinned);
 }
 
 }  // namespace frdac::study
