@@ -45,6 +45,15 @@ struct SurfaceNets {
   Vec3 node_pos(int gx, int gy, int gz) const { return origin + h * Vec3(gx, gy, gz); }
 
   void run() {
+    activate_blocks();
+    sample_blocks();
+    place_cell_vertices();
+    emit_quads();
+  }
+
+  /// The coarse grid over the SDF's bounds; the blocks whose corner values come within reach of the
+  /// surface are active.
+  void activate_blocks() {
     const double H = kBlock * h;
     const Aabb& b = sdf.bounds();
     origin = b.min - Vec3::Constant(2.0 * H) + shift;
@@ -76,7 +85,10 @@ struct SurfaceNets {
             blocks.push_back({x, y, z});
           }
         }
-    // Fine values in active blocks.
+  }
+
+  /// The fine SDF values of every active block.
+  void sample_blocks() {
     values.resize(blocks.size() * N1 * N1 * N1);
     for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
       const auto& bk = blocks[bi];
@@ -86,21 +98,25 @@ struct SurfaceNets {
           for (int x = 0; x < N1; ++x)
             v[x + N1 * (y + N1 * z)] = static_cast<float>(sdf(node_pos(kBlock * bk[0] + x, kBlock * bk[1] + y, kBlock * bk[2] + z)));
     }
-    // One vertex per surface patch of each sign-changing fine cell (usually one per cell): the
-    // patches are the cell's sign-changing edges grouped through its faces; an ambiguous face
-    // (diagonal corners of equal sign) is resolved with the asymptotic decider, identically for
-    // the two cells that share it, so the net stays manifold. Vertex = mean of the crossings.
-    cell_vertex.assign(blocks.size() * kBlock * kBlock * kBlock, -1);
-    static constexpr int kEdges[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
-                                          {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  }
+
+  /// The fine cell's edges as corner pairs (corner k = (k & 1, (k >> 1) & 1, (k >> 2) & 1)).
+  static constexpr int kEdges[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
+                                        {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  /// The cell's faces as cyclic corner lists and the edges between consecutive corners.
+  struct FaceTables {
+    std::array<std::array<int, 4>, 6> corners{};
+    std::array<std::array<int, 4>, 6> edges{};
+  };
+  static FaceTables face_tables() {
     auto edge_of = [](int c1, int c2) {
       for (int e = 0; e < 12; ++e)
         if ((kEdges[e][0] == c1 && kEdges[e][1] == c2) || (kEdges[e][0] == c2 && kEdges[e][1] == c1)) return e;
       return -1;
     };
-    // Faces as cyclic corner lists and the edges between consecutive corners.
-    std::array<std::array<int, 4>, 6> face_corners{};
-    std::array<std::array<int, 4>, 6> face_edges{};
+    FaceTables t;
+    auto& face_corners = t.corners;
+    auto& face_edges = t.edges;
     for (int axis = 0, fi = 0; axis < 3; ++axis)
       for (int side = 0; side < 2; ++side, ++fi) {
         const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
@@ -116,87 +132,109 @@ struct SurfaceNets {
               edge_of(face_corners[static_cast<std::size_t>(fi)][static_cast<std::size_t>(k)],
                       face_corners[static_cast<std::size_t>(fi)][static_cast<std::size_t>((k + 1) % 4)]);
       }
-    for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
-      const auto& bk = blocks[bi];
-      const float* v = &values[bi * N1 * N1 * N1];
+    return t;
+  }
+
+  /// One vertex per surface patch of each sign-changing fine cell (usually one per cell): the
+  /// patches are the cell's sign-changing edges grouped through its faces; an ambiguous face
+  /// (diagonal corners of equal sign) is resolved with the asymptotic decider, identically for
+  /// the two cells that share it, so the net stays manifold. Vertex = mean of the crossings.
+  void place_cell_vertices() {
+    cell_vertex.assign(blocks.size() * kBlock * kBlock * kBlock, -1);
+    const FaceTables ft = face_tables();
+    for (std::size_t bi = 0; bi < blocks.size(); ++bi)
       for (int z = 0; z < kBlock; ++z)
         for (int y = 0; y < kBlock; ++y)
           for (int x = 0; x < kBlock; ++x) {
-            std::array<float, 8> c{};
-            int inside = 0;
-            for (int k = 0; k < 8; ++k) {
-              c[static_cast<std::size_t>(k)] = v[(x + (k & 1)) + N1 * ((y + ((k >> 1) & 1)) + N1 * (z + ((k >> 2) & 1)))];
-              inside += c[static_cast<std::size_t>(k)] < 0.0f;
-            }
-            if (inside == 0 || inside == 8) continue;
-            auto in = [&](int k) { return c[static_cast<std::size_t>(k)] < 0.0f; };
-            std::array<int, 12> parent{};
-            for (int e = 0; e < 12; ++e) parent[static_cast<std::size_t>(e)] = e;
-            auto find = [&](int e) {
-              while (parent[static_cast<std::size_t>(e)] != e) e = parent[static_cast<std::size_t>(e)];
-              return e;
-            };
-            auto unite = [&](int a, int b2) {
-              a = find(a);
-              b2 = find(b2);
-              if (a != b2) parent[static_cast<std::size_t>(std::max(a, b2))] = std::min(a, b2);
-            };
-            for (int fi = 0; fi < 6; ++fi) {
-              const auto& fc = face_corners[static_cast<std::size_t>(fi)];
-              const auto& fe = face_edges[static_cast<std::size_t>(fi)];
-              std::array<int, 4> cross{};
-              int n = 0;
-              for (int k = 0; k < 4; ++k)
-                if (in(fc[static_cast<std::size_t>(k)]) != in(fc[static_cast<std::size_t>((k + 1) % 4)]))
-                  cross[static_cast<std::size_t>(n++)] = k;
-              if (n == 2) {
-                unite(fe[static_cast<std::size_t>(cross[0])], fe[static_cast<std::size_t>(cross[1])]);
-              } else if (n == 4) {
-                const double a0 = c[static_cast<std::size_t>(fc[0])], a1 = c[static_cast<std::size_t>(fc[1])];
-                const double a2 = c[static_cast<std::size_t>(fc[2])], a3 = c[static_cast<std::size_t>(fc[3])];
-                const double saddle = (a0 * a2 - a1 * a3) / (a0 + a2 - a1 - a3);
-                if ((saddle < 0.0) == (a0 < 0.0)) {
-                  // Corners 0 and 2 connected through the face: the curves cut off corners 1 and 3.
-                  unite(fe[0], fe[1]);
-                  unite(fe[2], fe[3]);
-                } else {
-                  unite(fe[3], fe[0]);
-                  unite(fe[1], fe[2]);
-                }
-              }
-            }
-            const int record = static_cast<int>(cell_records.size());
-            CellRecord rec;
-            rec.comp.fill(-1);
-            std::array<Vec3, 12> acc;
-            acc.fill(Vec3::Zero());
-            std::array<int, 12> cnt{};
-            int ncomp = 0;
-            std::array<int, 12> root_comp{};
-            root_comp.fill(-1);
-            for (int e = 0; e < 12; ++e) {
-              const int c0 = kEdges[e][0], c1 = kEdges[e][1];
-              if (in(c0) == in(c1)) continue;
-              const int r = find(e);
-              if (root_comp[static_cast<std::size_t>(r)] < 0) root_comp[static_cast<std::size_t>(r)] = ncomp++;
-              const int comp = root_comp[static_cast<std::size_t>(r)];
-              rec.comp[static_cast<std::size_t>(e)] = static_cast<std::int8_t>(comp);
-              const double a = c[static_cast<std::size_t>(c0)], b2 = c[static_cast<std::size_t>(c1)];
-              const double t = a / (a - b2);
-              const Vec3 pa(c0 & 1, (c0 >> 1) & 1, (c0 >> 2) & 1);
-              const Vec3 pb(c1 & 1, (c1 >> 1) & 1, (c1 >> 2) & 1);
-              acc[static_cast<std::size_t>(comp)] += pa + t * (pb - pa);
-              ++cnt[static_cast<std::size_t>(comp)];
-            }
-            rec.base = static_cast<int>(vertices.size());
-            const Vec3 corner = node_pos(kBlock * bk[0] + x, kBlock * bk[1] + y, kBlock * bk[2] + z);
-            for (int k = 0; k < ncomp; ++k)
-              vertices.push_back(corner + h * acc[static_cast<std::size_t>(k)] / cnt[static_cast<std::size_t>(k)]);
-            cell_records.push_back(rec);
-            cell_vertex[bi * kBlock * kBlock * kBlock + static_cast<std::size_t>(x + kBlock * (y + kBlock * z))] = record;
+            const int record = cell_patches(bi, x, y, z, ft);
+            if (record >= 0)
+              cell_vertex[bi * kBlock * kBlock * kBlock + static_cast<std::size_t>(x + kBlock * (y + kBlock * z))] = record;
           }
+  }
+
+  /// The patches and vertices of fine cell (x, y, z) of block bi; the index of its record, or -1
+  /// when the surface does not cross it.
+  int cell_patches(std::size_t bi, int x, int y, int z, const FaceTables& ft) {
+    const auto& bk = blocks[bi];
+    const float* v = &values[bi * N1 * N1 * N1];
+    const auto& face_corners = ft.corners;
+    const auto& face_edges = ft.edges;
+    std::array<float, 8> c{};
+    int inside = 0;
+    for (int k = 0; k < 8; ++k) {
+      c[static_cast<std::size_t>(k)] = v[(x + (k & 1)) + N1 * ((y + ((k >> 1) & 1)) + N1 * (z + ((k >> 2) & 1)))];
+      inside += c[static_cast<std::size_t>(k)] < 0.0f;
     }
-    // One quad per sign-changing fine edge, owned by the block holding its start node.
+    if (inside == 0 || inside == 8) return -1;
+    auto in = [&](int k) { return c[static_cast<std::size_t>(k)] < 0.0f; };
+    std::array<int, 12> parent{};
+    for (int e = 0; e < 12; ++e) parent[static_cast<std::size_t>(e)] = e;
+    auto find = [&](int e) {
+      while (parent[static_cast<std::size_t>(e)] != e) e = parent[static_cast<std::size_t>(e)];
+      return e;
+    };
+    auto unite = [&](int a, int b2) {
+      a = find(a);
+      b2 = find(b2);
+      if (a != b2) parent[static_cast<std::size_t>(std::max(a, b2))] = std::min(a, b2);
+    };
+    for (int fi = 0; fi < 6; ++fi) {
+      const auto& fc = face_corners[static_cast<std::size_t>(fi)];
+      const auto& fe = face_edges[static_cast<std::size_t>(fi)];
+      std::array<int, 4> cross{};
+      int n = 0;
+      for (int k = 0; k < 4; ++k)
+        if (in(fc[static_cast<std::size_t>(k)]) != in(fc[static_cast<std::size_t>((k + 1) % 4)]))
+          cross[static_cast<std::size_t>(n++)] = k;
+      if (n == 2) {
+        unite(fe[static_cast<std::size_t>(cross[0])], fe[static_cast<std::size_t>(cross[1])]);
+      } else if (n == 4) {
+        const double a0 = c[static_cast<std::size_t>(fc[0])], a1 = c[static_cast<std::size_t>(fc[1])];
+        const double a2 = c[static_cast<std::size_t>(fc[2])], a3 = c[static_cast<std::size_t>(fc[3])];
+        const double saddle = (a0 * a2 - a1 * a3) / (a0 + a2 - a1 - a3);
+        if ((saddle < 0.0) == (a0 < 0.0)) {
+          // Corners 0 and 2 connected through the face: the curves cut off corners 1 and 3.
+          unite(fe[0], fe[1]);
+          unite(fe[2], fe[3]);
+        } else {
+          unite(fe[3], fe[0]);
+          unite(fe[1], fe[2]);
+        }
+      }
+    }
+    const int record = static_cast<int>(cell_records.size());
+    CellRecord rec;
+    rec.comp.fill(-1);
+    std::array<Vec3, 12> acc;
+    acc.fill(Vec3::Zero());
+    std::array<int, 12> cnt{};
+    int ncomp = 0;
+    std::array<int, 12> root_comp{};
+    root_comp.fill(-1);
+    for (int e = 0; e < 12; ++e) {
+      const int c0 = kEdges[e][0], c1 = kEdges[e][1];
+      if (in(c0) == in(c1)) continue;
+      const int r = find(e);
+      if (root_comp[static_cast<std::size_t>(r)] < 0) root_comp[static_cast<std::size_t>(r)] = ncomp++;
+      const int comp = root_comp[static_cast<std::size_t>(r)];
+      rec.comp[static_cast<std::size_t>(e)] = static_cast<std::int8_t>(comp);
+      const double a = c[static_cast<std::size_t>(c0)], b2 = c[static_cast<std::size_t>(c1)];
+      const double t = a / (a - b2);
+      const Vec3 pa(c0 & 1, (c0 >> 1) & 1, (c0 >> 2) & 1);
+      const Vec3 pb(c1 & 1, (c1 >> 1) & 1, (c1 >> 2) & 1);
+      acc[static_cast<std::size_t>(comp)] += pa + t * (pb - pa);
+      ++cnt[static_cast<std::size_t>(comp)];
+    }
+    rec.base = static_cast<int>(vertices.size());
+    const Vec3 corner = node_pos(kBlock * bk[0] + x, kBlock * bk[1] + y, kBlock * bk[2] + z);
+    for (int k = 0; k < ncomp; ++k)
+      vertices.push_back(corner + h * acc[static_cast<std::size_t>(k)] / cnt[static_cast<std::size_t>(k)]);
+    cell_records.push_back(rec);
+    return record;
+  }
+
+  /// One quad per sign-changing fine edge, owned by the block holding its start node.
+  void emit_quads() {
     auto vertex_of = [&](int gx, int gy, int gz, int local_edge) {
       const int bx = gx / kBlock, by = gy / kBlock, bz = gz / kBlock;
       const int b_id = block_of[coarse_id(bx, by, bz)];
@@ -245,7 +283,7 @@ struct SurfaceNets {
             }
           }
     }
-  }
+    }
 };
 
 // Compressed vertex -> neighbour lists.
