@@ -154,6 +154,44 @@ double smin(double a, double b, double k, double* wb) {
   return b - h * h * k * 0.25;
 }
 
+/// The main aorta's dense centreline: the spline through the control points, re-parametrised
+/// uniformly at 0.25 mm and smoothed by a Gaussian with odd reflection at the ends (keeps the end
+/// points and end tangents).
+std::vector<DenseSample> smoothed_centreline(const std::vector<Vec3>& cp) {
+  const auto dense = catmull_rom(cp, 400);
+  std::vector<double> cum0(dense.size(), 0.0);
+  for (std::size_t i = 1; i < dense.size(); ++i) cum0[i] = cum0[i - 1] + (dense[i].p - dense[i - 1].p).norm();
+  const double ds = 0.25;
+  std::vector<DenseSample> uni;
+  std::size_t jj = 0;
+  for (double s = 0.0; s <= cum0.back(); s += ds) {
+    while (jj + 2 < dense.size() && cum0[jj + 1] < s) ++jj;
+    const double seg = cum0[jj + 1] - cum0[jj];
+    const double f = seg > 0.0 ? std::clamp((s - cum0[jj]) / seg, 0.0, 1.0) : 0.0;
+    uni.push_back({(1.0 - f) * dense[jj].p + f * dense[jj + 1].p, (1.0 - f) * dense[jj].q + f * dense[jj + 1].q});
+  }
+  const double sigma = kCentrelineSmoothingFwhm / 2.35482;
+  const int half = static_cast<int>(std::ceil(3.0 * sigma / ds));
+  const int n = static_cast<int>(uni.size());
+  std::vector<DenseSample> sm(uni.size());
+  for (int i = 0; i < n; ++i) {
+    Vec3 acc = Vec3::Zero();
+    double wsum = 0.0;
+    for (int k = -half; k <= half; ++k) {
+      const double w = std::exp(-0.5 * std::pow(k * ds / sigma, 2));
+      int j2 = i + k;
+      Vec3 p;
+      if (j2 < 0) p = 2.0 * uni.front().p - uni[static_cast<std::size_t>(std::min(-j2, n - 1))].p;
+      else if (j2 >= n) p = 2.0 * uni.back().p - uni[static_cast<std::size_t>(std::max(2 * (n - 1) - j2, 0))].p;
+      else p = uni[static_cast<std::size_t>(j2)].p;
+      acc += w * p;
+      wsum += w;
+    }
+    sm[static_cast<std::size_t>(i)] = {acc / wsum, uni[static_cast<std::size_t>(i)].q};
+  }
+  return sm;
+}
+
 }  // namespace
 
 Anatomy build_anatomy(std::uint64_t seed, double step) {
@@ -175,42 +213,7 @@ Anatomy build_anatomy(std::uint64_t seed, double step) {
   // Main aorta: spline, smoothed (the control points make a tight kink at the arch top,
   // bend radius ~17 mm for a 13.6 mm lumen, which would fold under outward offsets), then
   // arc-length resampling.
-  auto dense = catmull_rom(cp, 400);
-  {
-    std::vector<double> cum0(dense.size(), 0.0);
-    for (std::size_t i = 1; i < dense.size(); ++i) cum0[i] = cum0[i - 1] + (dense[i].p - dense[i - 1].p).norm();
-    // Uniform re-parametrisation at 0.25 mm, then Gaussian smoothing with odd reflection at the ends
-    // (keeps the end points and end tangents).
-    const double ds = 0.25;
-    std::vector<DenseSample> uni;
-    std::size_t jj = 0;
-    for (double s = 0.0; s <= cum0.back(); s += ds) {
-      while (jj + 2 < dense.size() && cum0[jj + 1] < s) ++jj;
-      const double seg = cum0[jj + 1] - cum0[jj];
-      const double f = seg > 0.0 ? std::clamp((s - cum0[jj]) / seg, 0.0, 1.0) : 0.0;
-      uni.push_back({(1.0 - f) * dense[jj].p + f * dense[jj + 1].p, (1.0 - f) * dense[jj].q + f * dense[jj + 1].q});
-    }
-    const double sigma = kCentrelineSmoothingFwhm / 2.35482;
-    const int half = static_cast<int>(std::ceil(3.0 * sigma / ds));
-    const int n = static_cast<int>(uni.size());
-    std::vector<DenseSample> sm(uni.size());
-    for (int i = 0; i < n; ++i) {
-      Vec3 acc = Vec3::Zero();
-      double wsum = 0.0;
-      for (int k = -half; k <= half; ++k) {
-        const double w = std::exp(-0.5 * std::pow(k * ds / sigma, 2));
-        int j2 = i + k;
-        Vec3 p;
-        if (j2 < 0) p = 2.0 * uni.front().p - uni[static_cast<std::size_t>(std::min(-j2, n - 1))].p;
-        else if (j2 >= n) p = 2.0 * uni.back().p - uni[static_cast<std::size_t>(std::max(2 * (n - 1) - j2, 0))].p;
-        else p = uni[static_cast<std::size_t>(j2)].p;
-        acc += w * p;
-        wsum += w;
-      }
-      sm[static_cast<std::size_t>(i)] = {acc / wsum, uni[static_cast<std::size_t>(i)].q};
-    }
-    dense = std::move(sm);
-  }
+  auto dense = smoothed_centreline(cp);
   std::vector<double> cum(dense.size(), 0.0);
   for (std::size_t i = 1; i < dense.size(); ++i) cum[i] = cum[i - 1] + (dense[i].p - dense[i - 1].p).norm();
   Vessel main;
