@@ -116,6 +116,53 @@ PlyHeader parse_ply_header(const std::string& path, const std::string& data) {
 }
 
 
+namespace {
+
+/// Where an element's properties of interest are (-1: absent): the vertex coordinates, normals and
+/// label, or the face's index list.
+struct PropertyLayout {
+  int x = -1, y = -1, z = -1, nx = -1, ny = -1, nz = -1, label = -1, indices = -1;
+};
+
+PropertyLayout layout_of(const PlyElement& e, bool is_vertex, bool is_face) {
+  PropertyLayout L;
+  for (int k = 0; k < static_cast<int>(e.props.size()); ++k) {
+    const auto& pr = e.props[static_cast<std::size_t>(k)];
+    if (is_vertex && !pr.is_list) {
+      if (pr.name == "x") L.x = k;
+      else if (pr.name == "y") L.y = k;
+      else if (pr.name == "z") L.z = k;
+      else if (pr.name == "nx" || pr.name == "normal_x") L.nx = k;
+      else if (pr.name == "ny" || pr.name == "normal_y") L.ny = k;
+      else if (pr.name == "nz" || pr.name == "normal_z") L.nz = k;
+      else if (pr.name == "label") L.label = k;
+    }
+    if (is_face && pr.is_list && (pr.name == "vertex_indices" || pr.name == "vertex_index")) L.indices = k;
+  }
+  return L;
+}
+
+/// Vertex i from its property values: finite coordinates (scaled), finite normals, a label in 0..255.
+void store_vertex(const std::string& path, const double* vals, const PropertyLayout& L, bool normals, std::uint64_t i,
+                  double scale, PlyData& out) {
+  const Vec3 x(vals[L.x], vals[L.y], vals[L.z]);
+  if (!x.allFinite()) fail(path, fmt::format("vertex {} has a non-finite coordinate (NaN or Inf)", i));
+  out.vertices.push_back(scale * x);
+  if (normals) {
+    const Vec3 n(vals[L.nx], vals[L.ny], vals[L.nz]);
+    if (!n.allFinite()) fail(path, fmt::format("vertex {} has a non-finite normal (NaN or Inf)", i));
+    out.normals.push_back(n);
+  }
+  if (L.label >= 0) {
+    const double l = vals[L.label];
+    if (!(l >= 0.0 && l <= 255.0) || l != std::floor(l))
+      fail(path, fmt::format("vertex {} has label {} outside 0..255", i, l));
+    out.labels.push_back(static_cast<std::uint8_t>(l));
+  }
+}
+
+}  // namespace
+
 PlyData read_ply(const std::string& path, const std::string& data, bool want_faces, double scale) {
   const PlyHeader h = parse_ply_header(path, data);
   BodyReader r;
@@ -151,22 +198,10 @@ PlyData read_ply(const std::string& path, const std::string& data, bool want_fac
   for (const auto& e : h.elements) {
     const bool is_vertex = &e == vertex_el;
     const bool is_face = (e.name == "face") && want_faces;
-    int ix = -1, iy = -1, iz = -1, inx = -1, iny = -1, inz = -1, ilabel = -1, iindices = -1;
-    for (int k = 0; k < static_cast<int>(e.props.size()); ++k) {
-      const auto& pr = e.props[static_cast<std::size_t>(k)];
-      if (is_vertex && !pr.is_list) {
-        if (pr.name == "x") ix = k;
-        else if (pr.name == "y") iy = k;
-        else if (pr.name == "z") iz = k;
-        else if (pr.name == "nx" || pr.name == "normal_x") inx = k;
-        else if (pr.name == "ny" || pr.name == "normal_y") iny = k;
-        else if (pr.name == "nz" || pr.name == "normal_z") inz = k;
-        else if (pr.name == "label") ilabel = k;
-      }
-      if (is_face && pr.is_list && (pr.name == "vertex_indices" || pr.name == "vertex_index")) iindices = k;
-    }
-    if (is_vertex && (ix < 0 || iy < 0 || iz < 0)) fail(path, "bad PLY header: vertex element lacks x, y or z");
-    const bool normals = is_vertex && inx >= 0 && iny >= 0 && inz >= 0;
+    const PropertyLayout L = layout_of(e, is_vertex, is_face);
+    const int iindices = L.indices;
+    if (is_vertex && (L.x < 0 || L.y < 0 || L.z < 0)) fail(path, "bad PLY header: vertex element lacks x, y or z");
+    const bool normals = is_vertex && L.nx >= 0 && L.ny >= 0 && L.nz >= 0;
     if (is_face) {
       out.has_faces_element = true;
       if (iindices < 0) fail(path, "bad PLY header: face element has no 'vertex_indices' list");
@@ -174,10 +209,10 @@ PlyData read_ply(const std::string& path, const std::string& data, bool want_fac
     if (is_vertex) {
       out.vertices.reserve(e.count);
       if (normals) out.normals.reserve(e.count);
-      if (ilabel >= 0) out.labels.reserve(e.count);
+      if (L.label >= 0) out.labels.reserve(e.count);
     }
     if (is_face) out.triangles.reserve(e.count);
-    if (is_vertex && std::max({ix, iy, iz, inx, iny, inz, ilabel}) >= 16)
+    if (is_vertex && std::max({L.x, L.y, L.z, L.nx, L.ny, L.nz, L.label}) >= 16)
       fail(path, "unsupported PLY layout: x/y/z/normals/label must be among the first 16 vertex properties");
 
     double vals[16];
@@ -215,22 +250,7 @@ PlyData read_ply(const std::string& path, const std::string& data, bool want_fac
             out.triangles.emplace_back(static_cast<int>(poly[0]), static_cast<int>(poly[j]), static_cast<int>(poly[j + 1]));
         }
       }
-      if (is_vertex) {
-        const Vec3 x(vals[ix], vals[iy], vals[iz]);
-        if (!x.allFinite()) fail(path, fmt::format("vertex {} has a non-finite coordinate (NaN or Inf)", i));
-        out.vertices.push_back(scale * x);
-        if (normals) {
-          const Vec3 n(vals[inx], vals[iny], vals[inz]);
-          if (!n.allFinite()) fail(path, fmt::format("vertex {} has a non-finite normal (NaN or Inf)", i));
-          out.normals.push_back(n);
-        }
-        if (ilabel >= 0) {
-          const double l = vals[ilabel];
-          if (!(l >= 0.0 && l <= 255.0) || l != std::floor(l))
-            fail(path, fmt::format("vertex {} has label {} outside 0..255", i, l));
-          out.labels.push_back(static_cast<std::uint8_t>(l));
-        }
-      }
+      if (is_vertex) store_vertex(path, vals, L, normals, i, scale, out);
     }
   }
   if (!r.exhausted())
