@@ -15,6 +15,7 @@
 // loop iteration: the pipeline's (faded) force while the MTM is ENABLED with fresh data and the
 // PSM gate is open, zero force otherwise. The hand position that puts the tool on the current
 // target is published on ~target_mtm_topic (the surgeon display's overlay; mock_mtm's operator aims at it).
+#include <optional>
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -120,64 +121,17 @@ class FrdacNode {
       ROS_FATAL("frdac_node: %s", e.what());
       return false;
     }
-    frdac::Rigid3 T_psmbase_camera = frdac::Rigid3::Identity();
-    // T_psmbase_camera: a parameter, else tf (robot_frame <- camera_frame).
-    std::vector<double> T_list;
-    if (pnh_.getParam("T_psmbase_camera", T_list)) {
-      std::string err;
-      auto T = fr::rigid_from_list(T_list, &err);
-      if (!T) {
-        ROS_FATAL("frdac_node: ~T_psmbase_camera: %s", err.c_str());
-        return false;
-      }
-      T_psmbase_camera = *T;
-      ROS_INFO("frdac_node: T_psmbase_camera from the parameter");
-    } else {
-      const double timeout = param<double>(pnh_, "tf_timeout_s", 30.0);
-      tf2_ros::Buffer buffer;
-      tf2_ros::TransformListener listener(buffer);
-      ROS_INFO("frdac_node: waiting up to %.0f s for tf %s <- %s", timeout, robot_frame_.c_str(), camera_frame_.c_str());
-      try {
-        const auto tf = buffer.lookupTransform(robot_frame_, camera_frame_, ros::Time(0), ros::Duration(timeout));
-        auto T = fr::to_rigid(tf.transform);
-        if (!T) throw std::runtime_error("non-finite transform");
-        T_psmbase_camera = *T;
-      } catch (const std::exception& e) {
-        ROS_FATAL("frdac_node: no transform %s <- %s: %s (set ~T_psmbase_camera or publish it on tf)",
-                  robot_frame_.c_str(), camera_frame_.c_str(), e.what());
-        return false;
-      }
-      ROS_INFO("frdac_node: T_psmbase_camera from tf");
-    }
-    // The calibration's point pairs (R) and residual, for the error bound's calibration term: on the
-    // parameter server under ~calibration_ns (a calibration tool, or sim_camera, puts them there
-    // before it publishes the transform).
-    fr::CalibrationFiducials fiducials;
-    const std::string cal_ns = param<std::string>(pnh_, "calibration_ns", "/frdac/calibration");
-    std::vector<double> fid_list;
-    if (ros::param::get(cal_ns + "/fiducials_m", fid_list)) {
-      double fre = std::numeric_limits<double>::quiet_NaN();
-      ros::param::get(cal_ns + "/fre_m", fre);
-      std::string err;
-      const auto f = fr::fiducials_from_list(fid_list, fre, &err);
-      if (!f) {
-        ROS_FATAL("frdac_node: %s: %s", cal_ns.c_str(), err.c_str());
-        return false;
-      }
-      fiducials = *f;
-      ROS_INFO("frdac_node: %zu calibration fiducials from %s (residual %.2f mm)", fiducials.points_R.size(), cal_ns.c_str(),
-               fiducials.fre_m * 1e3);
-    } else {
-      ROS_WARN("frdac_node: no calibration fiducials under %s: the error bound's calibration term takes its fallback",
-               cal_ns.c_str());
-    }
+    const auto T_psmbase_camera = hand_eye_transform();
+    if (!T_psmbase_camera) return false;
+    const auto fiducials = calibration_fiducials();
+    if (!fiducials) return false;
     marker_cfg_.frame_id = robot_frame_;
     marker_cfg_.ctg_radius = pipe_->ctg_radius();
     marker_cfg_.ctg_length = pipe_->ctg_length();
     marker_cfg_.force_scale = param<double>(pnh_, "force_arrow_m_per_n", marker_cfg_.force_scale);
     display_mesh_ = fr::decimate_for_display(pipe_->model_mesh(), static_cast<std::size_t>(mesh_tris));
     try {
-      pipe_->start(T_psmbase_camera, fiducials);
+      pipe_->start(*T_psmbase_camera, *fiducials);
     } catch (const std::exception& e) {
       ROS_FATAL("frdac_node: %s", e.what());
       return false;
@@ -200,6 +154,67 @@ class FrdacNode {
     sub_cloud_ = nh_.subscribe(cloud_topic_, 1, &FrdacNode::on_cloud, this);
     if (pipe_->teleop() && !init_teleop(hints)) return false;
     return true;
+  }
+
+  /// T_psmbase_camera: the ~T_psmbase_camera parameter, else tf (robot_frame <- camera_frame);
+  /// nullopt (logged) when neither gives a valid transform.
+  std::optional<frdac::Rigid3> hand_eye_transform() {
+    frdac::Rigid3 T_psmbase_camera = frdac::Rigid3::Identity();
+    std::vector<double> T_list;
+    if (pnh_.getParam("T_psmbase_camera", T_list)) {
+      std::string err;
+      auto T = fr::rigid_from_list(T_list, &err);
+      if (!T) {
+        ROS_FATAL("frdac_node: ~T_psmbase_camera: %s", err.c_str());
+        return std::nullopt;
+      }
+      T_psmbase_camera = *T;
+      ROS_INFO("frdac_node: T_psmbase_camera from the parameter");
+    } else {
+      const double timeout = param<double>(pnh_, "tf_timeout_s", 30.0);
+      tf2_ros::Buffer buffer;
+      tf2_ros::TransformListener listener(buffer);
+      ROS_INFO("frdac_node: waiting up to %.0f s for tf %s <- %s", timeout, robot_frame_.c_str(), camera_frame_.c_str());
+      try {
+        const auto tf = buffer.lookupTransform(robot_frame_, camera_frame_, ros::Time(0), ros::Duration(timeout));
+        auto T = fr::to_rigid(tf.transform);
+        if (!T) throw std::runtime_error("non-finite transform");
+        T_psmbase_camera = *T;
+      } catch (const std::exception& e) {
+        ROS_FATAL("frdac_node: no transform %s <- %s: %s (set ~T_psmbase_camera or publish it on tf)",
+                  robot_frame_.c_str(), camera_frame_.c_str(), e.what());
+        return std::nullopt;
+      }
+      ROS_INFO("frdac_node: T_psmbase_camera from tf");
+    }
+    return T_psmbase_camera;
+  }
+
+  /// The calibration's point pairs (R) and residual, for the error bound's calibration term: on the
+  /// parameter server under ~calibration_ns (a calibration tool, or sim_camera, puts them there
+  /// before it publishes the transform). Absent: empty (the term takes its fallback); malformed:
+  /// nullopt (logged).
+  std::optional<fr::CalibrationFiducials> calibration_fiducials() {
+    fr::CalibrationFiducials fiducials;
+    const std::string cal_ns = param<std::string>(pnh_, "calibration_ns", "/frdac/calibration");
+    std::vector<double> fid_list;
+    if (ros::param::get(cal_ns + "/fiducials_m", fid_list)) {
+      double fre = std::numeric_limits<double>::quiet_NaN();
+      ros::param::get(cal_ns + "/fre_m", fre);
+      std::string err;
+      const auto f = fr::fiducials_from_list(fid_list, fre, &err);
+      if (!f) {
+        ROS_FATAL("frdac_node: %s: %s", cal_ns.c_str(), err.c_str());
+        return std::nullopt;
+      }
+      fiducials = *f;
+      ROS_INFO("frdac_node: %zu calibration fiducials from %s (residual %.2f mm)", fiducials.points_R.size(), cal_ns.c_str(),
+               fiducials.fre_m * 1e3);
+    } else {
+      ROS_WARN("frdac_node: no calibration fiducials under %s: the error bound's calibration term takes its fallback",
+               cal_ns.c_str());
+    }
+    return fiducials;
   }
 
   /// Teleoperation: the MTM's topics, the clutch pedal, the force and target publishers.
