@@ -348,6 +348,78 @@ Sphere leaf_sphere(const SphereTopology& topo, std::size_t leaf, const Vec3* P) 
   return leaf_pass(&topo.leaf_lane_verts[24 * leaf], P, nullptr);
 }
 
+namespace {
+
+/// Refit groups: maximal subtrees of <= group_triangles triangles (every leaf is in one), with
+/// their sorted unique vertex lists padded to whole blocks of 4; `tri_count` per node.
+void build_refit_groups(SphereTopology& t, const std::vector<int>& tri_count) {
+  SphereTopology* topo = &t;
+  const SphereTreeConfig& config = t.config;
+  const int N = static_cast<int>(topo->nodes.size());
+  std::vector<int> node_end(N);
+  for (int i = N - 1; i >= 0; --i) node_end[i] = topo->nodes[i].is_leaf() ? i + 1 : node_end[topo->nodes[i].right];
+  topo->node_group.assign(N, -1);
+  topo->group_vert_first.assign(1, 0);
+  for (int j = 0; j < N;) {
+    if (tri_count[static_cast<std::size_t>(j)] > config.group_triangles) {
+      ++j;
+      continue;
+    }
+    const int g = static_cast<int>(topo->groups.size());
+    SphereTopology::Group grp{j, node_end[j], -1, -1, 0};
+    std::vector<int> verts;
+    for (int k = j; k < node_end[j]; ++k) {
+      topo->node_group[k] = g;
+      const int leaf = topo->nodes[k].leaf;
+      if (leaf < 0) continue;
+      if (grp.leaf_begin < 0) grp.leaf_begin = leaf;
+      grp.leaf_end = leaf + 1;
+      verts.insert(verts.end(), topo->leaf_verts.begin() + topo->leaf_vert_first[leaf],
+                   topo->leaf_verts.begin() + topo->leaf_vert_first[leaf + 1]);
+    }
+    std::sort(verts.begin(), verts.end());
+    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+    grp.vert_count = static_cast<int>(verts.size());
+    while (verts.size() % 4 != 0) verts.push_back(verts.front());
+    topo->group_verts.insert(topo->group_verts.end(), verts.begin(), verts.end());
+    topo->group_vert_first.push_back(static_cast<std::int32_t>(topo->group_verts.size()));
+    topo->groups.push_back(grp);
+    j = node_end[j];
+  }
+  for (int i = N - 1; i >= 0; --i)
+    if (topo->node_group[i] < 0) topo->upper.push_back(i);  // internal: every leaf is in a group
+}
+
+/// Certification lists of the upper nodes: descendants `certify_depth` levels down, stopping at
+/// group roots (group roots and the nodes inside groups get exact radii, no list).
+void build_certification_lists(SphereTopology& t) {
+  SphereTopology* topo = &t;
+  const SphereTreeConfig& config = t.config;
+  topo->cert_first.assign(1, 0);
+  for (std::size_t i = 0; i < topo->nodes.size(); ++i) {
+    const SphereNode& n = topo->nodes[i];
+    if (!n.is_leaf() && topo->node_group[i] < 0) {
+      const std::size_t first = topo->cert_ids.size();
+      std::vector<std::pair<int, int>> stack = {{static_cast<int>(i) + 1, 1}, {n.right, 1}};
+      while (!stack.empty()) {
+        const auto [j, d] = stack.back();
+        stack.pop_back();
+        const SphereNode& nj = topo->nodes[j];
+        if (d >= config.certify_depth || nj.is_leaf() || topo->node_group[j] >= 0) {
+          topo->cert_ids.push_back(j);
+        } else {
+          stack.push_back({j + 1, d + 1});
+          stack.push_back({nj.right, d + 1});
+        }
+      }
+      while ((topo->cert_ids.size() - first) % 4 != 0) topo->cert_ids.push_back(topo->cert_ids[first]);
+    }
+    topo->cert_first.push_back(static_cast<std::int32_t>(topo->cert_ids.size()));
+  }
+}
+
+}  // namespace
+
 std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Vec3>& vertices,
                                                            const std::vector<Tri>& triangles,
                                                            const SphereTreeConfig& config) {
@@ -402,63 +474,8 @@ std::shared_ptr<const SphereTopology> build_sphere_topology(const std::vector<Ve
   }
   for (int i = static_cast<int>(topo->nodes.size()) - 1; i >= 0; --i)
     if (!topo->nodes[i].is_leaf() && !topo->nodes[i].anchored()) topo->unanchored.push_back(i);
-  // Refit groups: maximal subtrees of <= group_triangles triangles (every leaf is in one).
-  const int N = static_cast<int>(topo->nodes.size());
-  std::vector<int> node_end(N);
-  for (int i = N - 1; i >= 0; --i) node_end[i] = topo->nodes[i].is_leaf() ? i + 1 : node_end[topo->nodes[i].right];
-  topo->node_group.assign(N, -1);
-  topo->group_vert_first.assign(1, 0);
-  for (int j = 0; j < N;) {
-    if (b.tri_count[j] > config.group_triangles) {
-      ++j;
-      continue;
-    }
-    const int g = static_cast<int>(topo->groups.size());
-    SphereTopology::Group grp{j, node_end[j], -1, -1, 0};
-    std::vector<int> verts;
-    for (int k = j; k < node_end[j]; ++k) {
-      topo->node_group[k] = g;
-      const int leaf = topo->nodes[k].leaf;
-      if (leaf < 0) continue;
-      if (grp.leaf_begin < 0) grp.leaf_begin = leaf;
-      grp.leaf_end = leaf + 1;
-      verts.insert(verts.end(), topo->leaf_verts.begin() + topo->leaf_vert_first[leaf],
-                   topo->leaf_verts.begin() + topo->leaf_vert_first[leaf + 1]);
-    }
-    std::sort(verts.begin(), verts.end());
-    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
-    grp.vert_count = static_cast<int>(verts.size());
-    while (verts.size() % 4 != 0) verts.push_back(verts.front());
-    topo->group_verts.insert(topo->group_verts.end(), verts.begin(), verts.end());
-    topo->group_vert_first.push_back(static_cast<std::int32_t>(topo->group_verts.size()));
-    topo->groups.push_back(grp);
-    j = node_end[j];
-  }
-  for (int i = N - 1; i >= 0; --i)
-    if (topo->node_group[i] < 0) topo->upper.push_back(i);  // internal: every leaf is in a group
-  // Certification lists of the upper nodes: descendants `certify_depth` levels down, stopping at
-  // group roots (group roots and the nodes inside groups get exact radii, no list).
-  topo->cert_first.assign(1, 0);
-  for (std::size_t i = 0; i < topo->nodes.size(); ++i) {
-    const SphereNode& n = topo->nodes[i];
-    if (!n.is_leaf() && topo->node_group[i] < 0) {
-      const std::size_t first = topo->cert_ids.size();
-      std::vector<std::pair<int, int>> stack = {{static_cast<int>(i) + 1, 1}, {n.right, 1}};
-      while (!stack.empty()) {
-        const auto [j, d] = stack.back();
-        stack.pop_back();
-        const SphereNode& nj = topo->nodes[j];
-        if (d >= config.certify_depth || nj.is_leaf() || topo->node_group[j] >= 0) {
-          topo->cert_ids.push_back(j);
-        } else {
-          stack.push_back({j + 1, d + 1});
-          stack.push_back({nj.right, d + 1});
-        }
-      }
-      while ((topo->cert_ids.size() - first) % 4 != 0) topo->cert_ids.push_back(topo->cert_ids[first]);
-    }
-    topo->cert_first.push_back(static_cast<std::int32_t>(topo->cert_ids.size()));
-  }
+  build_refit_groups(*topo, b.tri_count);
+  build_certification_lists(*topo);
   // rho_C: the certified rule at the build pose, so that kappa^C = 1 there.
   for (auto& n : topo->nodes) n.rho_C = 1.0;
   refit_spheres(*topo, vertices.data(), SphereMode::Certified, spheres);
