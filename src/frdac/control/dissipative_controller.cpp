@@ -49,6 +49,60 @@ Vec3 clamp_norm(const Vec3& v, double limit, bool& clamped) noexcept {
   return v;
 }
 
+/// Step 5, the predictor: a = z_prev + dx, attenuated along z^ by Dupont's alpha above the breakaway
+/// displacement (scaled to the ceiling zeta) while loading; `dupont` tells whether it was.
+Vec3 dupont_predictor(const Vec3& a, const Vec3& z_prev, const Vec3& dx, double z_ba, double z_ss, double zeta,
+                      bool& dupont) noexcept {
+  dupont = false;
+  const double z_norm = z_prev.norm();
+  if (!(z_ba < z_ss && zeta > 0.0 && z_norm > 0.0)) return a;
+  const Vec3 z_hat = z_prev / z_norm;
+  const double load = z_hat.dot(dx);
+  const double z_ba_eff = z_ba * zeta / z_ss;
+  if (!(load > 0.0 && z_norm > z_ba_eff)) return a;
+  const double alpha = dupont_alpha_m(z_norm, z_ba_eff, zeta);
+  dupont = alpha > 0.0;
+  return a - (alpha * (z_norm / zeta) * load) * z_hat;
+}
+
+/// Step 6, the corrector: the prediction projected onto the admissible set (the cone of half-angle
+/// theta about n, clamped to |z| <= zeta), with its regime and whether the cone moved it.
+Vec3 correct(const Vec3& pred, const Vec3& n, double theta, double zeta, Regime& regime, bool& redirected) noexcept {
+  redirected = false;
+  if (!(zeta > 0.0)) {
+    regime = Regime::released;
+    return Vec3::Zero();
+  }
+  const ConeProjection cone = project_cone(pred, n, theta);
+  bool clamped = false;
+  const Vec3 zn = clamp_norm(cone.point, zeta, clamped);
+  redirected = cone.moved;
+  if (zn.squaredNorm() == 0.0)
+    regime = Regime::released;
+  else if (clamped)
+    regime = Regime::slip;
+  else
+    regime = Regime::elastic;
+  return zn;
+}
+
+/// Step 7: the damping force on the elastic rate (z_new - b) / period, zeroed when it would feed
+/// energy into the motion or push towards the anatomy (the dissipativity guard), clipped at the
+/// Coulomb force.
+Vec3 damping_force(const DissipativeConfig& c, const Vec3& z_new, const Vec3& b, const Vec3& dx, const Vec3& n,
+                   double period, std::uint32_t& flags) noexcept {
+  Vec3 f_d = (-c.sigma1 / period) * (z_new - b);
+  if (f_d.dot(dx) > 0.0 || f_d.dot(n) > 0.0) {
+    if (f_d.squaredNorm() > 0.0) flags |= dissipative_flags::kDampingRejected;
+    f_d.setZero();
+  }
+  if (const double fd2 = f_d.squaredNorm(); fd2 > c.coulomb_force * c.coulomb_force) {
+    f_d *= c.coulomb_force / std::sqrt(fd2);
+    flags |= dissipative_flags::kDampingClipped;
+  }
+  return f_d;
+}
+
 }  // namespace
 
 std::string validate(const DissipativeConfig& c) {
@@ -185,49 +239,20 @@ DissipativeOutput DissipativeController::update(const DissipativeInput& in) noex
 
   // ---- step 5: predictor (optional Dupont attenuation) ----
   const Vec3 a = z_prev + dx;
-  Vec3 a_tilde = a;
   bool dupont = false;
-  const double z_norm = z_prev.norm();
-  if (z_ba_ < z_ss_ && zeta > 0.0 && z_norm > 0.0) {
-    const Vec3 z_hat = z_prev / z_norm;
-    const double load = z_hat.dot(dx);
-    const double z_ba_eff = z_ba_ * zeta / z_ss_;
-    if (load > 0.0 && z_norm > z_ba_eff) {
-      const double alpha = dupont_alpha_m(z_norm, z_ba_eff, zeta);
-      a_tilde = a - (alpha * (z_norm / zeta) * load) * z_hat;
-      dupont = alpha > 0.0;
-    }
-  }
+  const Vec3 a_tilde = dupont_predictor(a, z_prev, dx, z_ba_, z_ss_, zeta, dupont);
 
   // ---- step 6: corrector = projection onto the admissible set ----
-  auto correct = [&](const Vec3& pred, Regime& regime, bool& redirected) {
-    redirected = false;
-    if (!(zeta > 0.0)) {
-      regime = Regime::released;
-      return Vec3(Vec3::Zero());
-    }
-    const ConeProjection cone = project_cone(pred, n, theta);
-    bool clamped = false;
-    const Vec3 zn = clamp_norm(cone.point, zeta, clamped);
-    redirected = cone.moved;
-    if (zn.squaredNorm() == 0.0)
-      regime = Regime::released;
-    else if (clamped)
-      regime = Regime::slip;
-    else
-      regime = Regime::elastic;
-    return zn;
-  };
   auto dissipation = [&](const Vec3& zn) {
     return c.sigma0 * zn.dot(a - zn) + 0.5 * c.sigma0 * (zn - z_prev).squaredNorm();
   };
   Regime regime = Regime::elastic;
   bool redirected = false;
-  Vec3 z_new = correct(a_tilde, regime, redirected);
+  Vec3 z_new = correct(a_tilde, n, theta, zeta, regime, redirected);
   double D = dissipation(z_new);
   if (dupont) {
     if (D < 0.0) {  // skip the alpha step on a tick where it would break D_k >= 0 (docs/control.md 1.4)
-      z_new = correct(a, regime, redirected);
+      z_new = correct(a, n, theta, zeta, regime, redirected);
       D = dissipation(z_new);
       flags |= kDupontSkipped;
     } else {
@@ -238,15 +263,7 @@ DissipativeOutput DissipativeController::update(const DissipativeInput& in) noex
   const Vec3 b = project(z_prev, n, theta, zeta);
 
   // ---- step 7: damping on the elastic rate, with the dissipativity guard ----
-  Vec3 f_d = (-c.sigma1 / in.period) * (z_new - b);
-  if (f_d.dot(dx) > 0.0 || f_d.dot(n) > 0.0) {
-    if (f_d.squaredNorm() > 0.0) flags |= kDampingRejected;
-    f_d.setZero();
-  }
-  if (const double fd2 = f_d.squaredNorm(); fd2 > c.coulomb_force * c.coulomb_force) {
-    f_d *= c.coulomb_force / std::sqrt(fd2);
-    flags |= kDampingClipped;
-  }
+  const Vec3 f_d = damping_force(c, z_new, b, dx, n, in.period, flags);
 
   // ---- steps 8 and 9: output and energy bookkeeping ----
   z_ = z_new;
