@@ -48,6 +48,73 @@ void merge(PassivityResult& into, const PassivityResult& r) {
 
 }  // namespace
 
+namespace {
+
+/// The tool's motion of one trial: a random walk, a circle, a zig-zag or a closed loop (a walk and
+/// its exact reverse).
+struct Excitation {
+  int family = 0;
+  double step = 0.0;
+  Vec3 c_u = Vec3::Zero(), c_v = Vec3::Zero();
+  double c_r = 0.0, c_w = 0.0;
+  Vec3 z_dir = Vec3::Zero();
+  int z_half = 1;
+  std::vector<Vec3> loop;
+
+  template <class Gauss, class Uniform>
+  Vec3 motion(std::size_t k, std::size_t ticks, const Vec3& n, Rng& rng, Gauss& g, Uniform& U) {
+    switch (family) {
+      case 0: return step * Vec3(g(rng), g(rng), g(rng)) + U(-1.0, 1.0) * step * n;
+      case 1: {
+        const double a0 = c_w * static_cast<double>(k);
+        const double a1 = c_w * static_cast<double>(k + 1);
+        return c_r * ((std::cos(a1) - std::cos(a0)) * c_u + (std::sin(a1) - std::sin(a0)) * c_v);
+      }
+      case 2: {
+        const double sgn = ((static_cast<int>(k) / z_half) % 2 == 0) ? 1.0 : -1.0;
+        return sgn * step * z_dir + 0.1 * step * Vec3(g(rng), g(rng), g(rng));
+      }
+      default: {
+        if (k < ticks / 2) {
+          const Vec3 dx = step * Vec3(g(rng), g(rng), g(rng)) + U(-1.0, 1.0) * step * n;
+          loop.push_back(dx);
+          return dx;
+        }
+        const std::size_t j = ticks - 1 - k;
+        return j < loop.size() ? Vec3(-loop[j]) : Vec3::Zero();
+      }
+    }
+  }
+};
+
+/// The independent checks of one tick: finite outputs, the energy delivered to the tool over its
+/// true displacement, dissipation, the force into the tissue, damping power and the energy identity.
+void check_tick(const DissipativeOutput& out, const Vec3& dx, const Vec3& n, const DissipativeConfig& cc,
+                double& prefix, double& v_prev, Vec3& last_n, PassivityResult& res) {
+  const bool finite = out.force.allFinite() && out.z.allFinite() && std::isfinite(out.dissipation) &&
+                      std::isfinite(out.stored_energy) && std::isfinite(out.delivered_energy);
+  res.all_finite = res.all_finite && finite;
+  ++res.ticks;
+  if (out.flags & dissipative_flags::kActive) ++res.active_ticks;
+  if (out.flags & dissipative_flags::kEngaged) ++res.engaged_ticks;
+  prefix += out.force.dot(dx);  // energy delivered to the tool over its true displacement
+  res.max_prefix_energy = std::max(res.max_prefix_energy, prefix);
+  res.min_dissipation = std::min(res.min_dissipation, out.dissipation);
+  const Vec3 axis_used = (out.flags & dissipative_flags::kAxisFallback) ? last_n : n;
+  if (out.ok() && (out.flags & dissipative_flags::kActive)) {
+    res.max_force_into_tissue = std::max(res.max_force_into_tissue, out.force.dot(axis_used));
+    if (!(out.flags & dissipative_flags::kAxisFallback)) last_n = n;
+  }
+  res.max_damping_power = std::max(res.max_damping_power, out.damping_force.dot(out.dx_port));
+  res.max_force = std::max(res.max_force, out.force.norm());
+  const double v_now = 0.5 * cc.sigma0 * out.z.squaredNorm();
+  const double identity = cc.sigma0 * out.z.dot(out.dx_port) - (v_now - v_prev) - out.dissipation;
+  res.max_identity_residual = std::max(res.max_identity_residual, std::abs(identity));
+  v_prev = v_now;
+}
+
+}  // namespace
+
 PassivityResult random_passivity_trial(std::uint64_t seed, const PassivityTrialConfig& cfg) {
   Rng rng(seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
@@ -67,22 +134,22 @@ PassivityResult random_passivity_trial(std::uint64_t seed, const PassivityTrialC
   DissipativeController ctl(cc);
 
   // ---- excitation ----
-  const int family = static_cast<int>(rng() % 4);  // 0 walk, 1 circle, 2 zig-zag, 3 closed loop
-  const double step = std::exp(U(std::log(1e-5), std::log(3e-3)));  // typical step length [m]
+  Excitation ex;
+  ex.family = static_cast<int>(rng() % 4);  // 0 walk, 1 circle, 2 zig-zag, 3 closed loop
+  ex.step = std::exp(U(std::log(1e-5), std::log(3e-3)));  // typical step length [m]
   Vec3 n = random_unit(rng);  // tool -> anatomy
   Vec3 x = Vec3::Zero();
   double d = cc.d_safe + U(-0.01, 0.01);
   Vec3 target = x + 0.05 * U(0.0, 1.0) * random_unit(rng);
   // circle
-  const Vec3 c_u = random_unit(rng);
-  const Vec3 c_v = any_perpendicular(c_u, rng);
-  const double c_r = U(0.002, 0.03);
-  const double c_w = U(0.01, 0.5);
+  ex.c_u = random_unit(rng);
+  ex.c_v = any_perpendicular(ex.c_u, rng);
+  ex.c_r = U(0.002, 0.03);
+  ex.c_w = U(0.01, 0.5);
   // zig-zag
-  const Vec3 z_dir = (U(-1.0, 1.0) * n + any_perpendicular(n, rng)).normalized();
-  const int z_half = 1 + static_cast<int>(rng() % 40);
-  std::vector<Vec3> loop;
-  loop.reserve(cfg.ticks);
+  ex.z_dir = (U(-1.0, 1.0) * n + any_perpendicular(n, rng)).normalized();
+  ex.z_half = 1 + static_cast<int>(rng() % 40);
+  ex.loop.reserve(cfg.ticks);
 
   PassivityResult res;
   res.runs = 1;
@@ -91,30 +158,7 @@ PassivityResult random_passivity_trial(std::uint64_t seed, const PassivityTrialC
   Vec3 last_n = n;
   for (std::size_t k = 0; k < cfg.ticks; ++k) {
     // tool motion
-    Vec3 dx;
-    switch (family) {
-      case 0: dx = step * Vec3(g(rng), g(rng), g(rng)) + U(-1.0, 1.0) * step * n; break;
-      case 1: {
-        const double a0 = c_w * static_cast<double>(k);
-        const double a1 = c_w * static_cast<double>(k + 1);
-        dx = c_r * ((std::cos(a1) - std::cos(a0)) * c_u + (std::sin(a1) - std::sin(a0)) * c_v);
-        break;
-      }
-      case 2: {
-        const double sgn = ((static_cast<int>(k) / z_half) % 2 == 0) ? 1.0 : -1.0;
-        dx = sgn * step * z_dir + 0.1 * step * Vec3(g(rng), g(rng), g(rng));
-        break;
-      }
-      default: {
-        if (k < cfg.ticks / 2) {
-          dx = step * Vec3(g(rng), g(rng), g(rng)) + U(-1.0, 1.0) * step * n;
-          loop.push_back(dx);
-        } else {
-          const std::size_t j = cfg.ticks - 1 - k;
-          dx = j < loop.size() ? Vec3(-loop[j]) : Vec3::Zero();
-        }
-      }
-    }
+    Vec3 dx = ex.motion(k, cfg.ticks, n, rng, g, U);
     if (coin(0.02)) dx *= U(3.0, 10.0);  // jerks
     x += dx;
 
@@ -162,27 +206,7 @@ PassivityResult random_passivity_trial(std::uint64_t seed, const PassivityTrialC
 
     const DissipativeOutput out = ctl.update(in);
 
-    // ---- independent checks ----
-    const bool finite = out.force.allFinite() && out.z.allFinite() && std::isfinite(out.dissipation) &&
-                        std::isfinite(out.stored_energy) && std::isfinite(out.delivered_energy);
-    res.all_finite = res.all_finite && finite;
-    ++res.ticks;
-    if (out.flags & dissipative_flags::kActive) ++res.active_ticks;
-    if (out.flags & dissipative_flags::kEngaged) ++res.engaged_ticks;
-    prefix += out.force.dot(dx);  // energy delivered to the tool over its true displacement
-    res.max_prefix_energy = std::max(res.max_prefix_energy, prefix);
-    res.min_dissipation = std::min(res.min_dissipation, out.dissipation);
-    const Vec3 axis_used = (out.flags & dissipative_flags::kAxisFallback) ? last_n : n;
-    if (out.ok() && (out.flags & dissipative_flags::kActive)) {
-      res.max_force_into_tissue = std::max(res.max_force_into_tissue, out.force.dot(axis_used));
-      if (!(out.flags & dissipative_flags::kAxisFallback)) last_n = n;
-    }
-    res.max_damping_power = std::max(res.max_damping_power, out.damping_force.dot(out.dx_port));
-    res.max_force = std::max(res.max_force, out.force.norm());
-    const double v_now = 0.5 * cc.sigma0 * out.z.squaredNorm();
-    const double identity = cc.sigma0 * out.z.dot(out.dx_port) - (v_now - v_prev) - out.dissipation;
-    res.max_identity_residual = std::max(res.max_identity_residual, std::abs(identity));
-    v_prev = v_now;
+    check_tick(out, dx, n, cc, prefix, v_prev, last_n, res);
   }
   return res;
 }
