@@ -211,6 +211,13 @@ struct DepthCamera::Impl {
   }
 
   void capture(double t_capture, std::uint64_t frame_index, CameraFrame& out);
+  /// The pixel window [r0, r1) x [c0, c1) that can hit anything: the projection of the scene's
+  /// bounding box when it lies entirely in front of the camera (exact culling), else the image.
+  void visible_window(int& r0, int& r1, int& c0, int& c1) const;
+  /// Pass 1: primary rays, the exact first-hit depth, source, incidence and normal per pixel.
+  void primary_rays(int r0, int r1, int c0, int c1, CameraFrame& out);
+  /// Pass 2: dropouts and noise, row by row with one random stream per row, into `out.cloud`.
+  void dropouts_and_noise(int r0, int r1, int c0, int c1, std::uint64_t frame_index, CameraFrame& out);
 };
 
 DepthCamera::DepthCamera(const CameraConfig& config, const Rigid3& T_world_camera)
@@ -319,43 +326,11 @@ CameraFrame DepthCamera::capture(double t, std::uint64_t frame_index) {
 
 void DepthCamera::capture(double t, std::uint64_t frame_index, CameraFrame& out) { impl_->capture(t, frame_index, out); }
 
-void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, CameraFrame& out) {
-  Stopwatch sw;
-  out.cloud.points.clear();
-  out.cloud.normals.clear();
-  out.pixel.clear();
-  out.source.clear();
-  out.cloud.stamp = t_capture;
-  out.frame_index = frame_index;
-  out.hits = out.tool_hits = out.candidates = 0;
-  out.dropped_range = out.dropped_grazing = out.dropped_random = out.dropped_shadow = out.dropped_flying = 0;
-  out.blended_flying = 0;
-  out.outliers = 0;
+void DepthCamera::Impl::visible_window(int& r0, int& r1, int& c0, int& c1) const {
   const int W = cfg.width, H = cfg.height;
-  out.rays = static_cast<std::size_t>(W) * static_cast<std::size_t>(H);
-
-  const bool have_tissue = tissue_geom != nullptr;
-  if (!have_tissue && !tool_on && fiducials.empty()) {
-    out.status = CaptureStatus::NoGeometry;
-    out.render_ms = sw.elapsed_ms();
-    return;
-  }
-  if (dirty) {
-    rtcCommitScene(scene);
-    dirty = false;
-  }
-
   const Mat3 R = T_world_camera.linear();
   const Vec3 o = T_world_camera.translation();
-  const Vec3f of = o.cast<float>();
-
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-
-  // Only pixels inside the projection of the scene's bounding box can hit anything: when the box
-  // is entirely in front of the camera, cast rays only in its projected rectangle (exact culling).
-  int r0 = 0, r1 = H, c0 = 0, c1 = W;
+  r0 = 0; r1 = H; c0 = 0; c1 = W;
   {
     RTCBounds b;
     rtcGetSceneBounds(scene, &b);
@@ -377,9 +352,16 @@ void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, Cam
       r1 = static_cast<int>(std::clamp(std::ceil(vmax) + 2.0, 0.0, static_cast<double>(H)));
     }
   }
-  std::fill(src.begin(), src.end(), kNoHit);
+}
 
-  // Pass 1: primary rays, exact first-hit depth per pixel.
+void DepthCamera::Impl::primary_rays(int r0, int r1, int c0, int c1, CameraFrame& out) {
+  const int W = cfg.width;
+  const Mat3 R = T_world_camera.linear();
+  const Vec3 o = T_world_camera.translation();
+  const Vec3f of = o.cast<float>();
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   for (int r = r0; r < r1; ++r) {
     const double yr = ray_y[static_cast<std::size_t>(r)];
     for (int c = c0; c < c1; ++c) {
@@ -429,7 +411,13 @@ void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, Cam
     }
   }
 
-  // Pass 2: dropouts and noise, row by row with one random stream per row.
+}
+
+void DepthCamera::Impl::dropouts_and_noise(int r0, int r1, int c0, int c1, std::uint64_t frame_index,
+                                           CameraFrame& out) {
+  const int W = cfg.width, H = cfg.height;
+  const Mat3 R = T_world_camera.linear();
+  const Vec3 o = T_world_camera.translation();
   const std::uint64_t frame_seed = derive_seed(cfg.seed, frame_index);
   const double f = cfg.focal_px();
   const double cx = 0.5 * W, cy = 0.5 * H;
@@ -513,6 +501,39 @@ void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, Cam
       out.source.push_back(static_cast<HitSource>(s));
     }
   }
+}
+
+void DepthCamera::Impl::capture(double t_capture, std::uint64_t frame_index, CameraFrame& out) {
+  Stopwatch sw;
+  out.cloud.points.clear();
+  out.cloud.normals.clear();
+  out.pixel.clear();
+  out.source.clear();
+  out.cloud.stamp = t_capture;
+  out.frame_index = frame_index;
+  out.hits = out.tool_hits = out.candidates = 0;
+  out.dropped_range = out.dropped_grazing = out.dropped_random = out.dropped_shadow = out.dropped_flying = 0;
+  out.blended_flying = 0;
+  out.outliers = 0;
+  const int W = cfg.width, H = cfg.height;
+  out.rays = static_cast<std::size_t>(W) * static_cast<std::size_t>(H);
+
+  const bool have_tissue = tissue_geom != nullptr;
+  if (!have_tissue && !tool_on && fiducials.empty()) {
+    out.status = CaptureStatus::NoGeometry;
+    out.render_ms = sw.elapsed_ms();
+    return;
+  }
+  if (dirty) {
+    rtcCommitScene(scene);
+    dirty = false;
+  }
+
+  int r0 = 0, r1 = 0, c0 = 0, c1 = 0;
+  visible_window(r0, r1, c0, c1);
+  std::fill(src.begin(), src.end(), kNoHit);
+  primary_rays(r0, r1, c0, c1, out);
+  dropouts_and_noise(r0, r1, c0, c1, frame_index, out);
   out.status = out.cloud.points.empty() ? CaptureStatus::NoHits : CaptureStatus::Ok;
   out.render_ms = sw.elapsed_ms();
 }
