@@ -102,23 +102,139 @@ std::vector<int> grid_subsample(const std::vector<Vec3>& points, double spacing)
   return out;
 }
 
+namespace {
+
+/// Why compute_fpfh cannot run on this input, or empty.
+std::string fpfh_input_reason(const std::vector<Vec3>& points, const std::vector<Vec3>* reference_normals,
+                              const FeatureConfig& cfg) {
+  if (points.empty()) return "empty cloud";
+  if (!finite_points(points)) return "non-finite point coordinates";
+  if (reference_normals && reference_normals->size() != points.size()) return "reference normals size differs from points";
+  if (!(cfg.normal_radius > 0.0) || !(cfg.feature_radius > 0.0)) return "radii must be > 0";
+  return {};
+}
+
+/// The PCA normal (smallest eigenvector of the covariance) of the surface points within `radius` of
+/// p, unoriented; false with fewer than 3 neighbours or a degenerate result.
+bool pca_normal(const SpatialGrid& grid, const std::vector<Vec3>& sp, const Vec3& p, double radius, Vec3& n) {
+  Vec3 sum = Vec3::Zero();
+  Mat3 sxx = Mat3::Zero();
+  int k = 0;
+  grid.for_each_in_radius(p, radius, [&](int i, double) {
+    const Vec3 x = sp[static_cast<std::size_t>(i)] - p;  // local coordinates for conditioning
+    sum += x;
+    sxx.noalias() += x * x.transpose();
+    ++k;
+  });
+  if (k < 3) return false;
+  const Vec3 mean = sum / k;
+  const Mat3 cov = sxx / k - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Mat3> es;
+  es.compute(cov);
+  n = es.eigenvectors().col(0);
+  if (!n.allFinite() || n.norm() < 0.5) return false;
+  n.normalize();
+  return true;
+}
+
+/// Each of the three 11-bin blocks of an FPFH scaled to sum to 100 (an empty block stays 0).
+void normalise_blocks(double* acc) {
+  for (int blk = 0; blk < 3; ++blk) {
+    double sum = 0.0;
+    for (int b = 0; b < 11; ++b) sum += acc[blk * 11 + b];
+    const double sc = sum > 0.0 ? 100.0 / sum : 0.0;
+    for (int b = 0; b < 11; ++b) acc[blk * 11 + b] *= sc;
+  }
+}
+
+/// The surface points' normals from the query points' (every point is a query point with
+/// FeaturePoints::All; else the queries are the surface points).
+void surface_normals(bool all, const std::vector<int>& surf, const std::vector<Vec3>& qn, const std::vector<char>& qn_ok,
+                     std::vector<Vec3>& sn, std::vector<char>& sn_ok) {
+  const std::size_t ns = surf.size();
+  if (!all) {
+    sn = qn;
+    sn_ok = qn_ok;
+    return;
+  }
+  sn.assign(ns, Vec3::Zero());
+  sn_ok.assign(ns, 0);
+  for (std::size_t k = 0; k < ns; ++k) {
+    sn[k] = qn[static_cast<std::size_t>(surf[k])];
+    sn_ok[k] = qn_ok[static_cast<std::size_t>(surf[k])];
+  }
+}
+
+/// The feature neighbourhood of a point: the surface points within the feature radius (not the
+/// point itself), with usable normals, on the same side when configured; and its SPFH.
+struct Neighbourhood {
+  const SpatialGrid& grid;
+  const std::vector<Vec3>& sp;
+  const std::vector<Vec3>& sn;
+  const std::vector<char>& sn_ok;
+  const FeatureConfig& cfg;
+  double rf;
+  std::vector<int>& nb;
+  std::vector<double>& nbd2;
+
+  void gather(const Vec3& p, const Vec3& n) {
+    nb.clear();
+    nbd2.clear();
+    grid.for_each_in_radius(p, rf, [&](int i, double d2) {
+      if (d2 <= 0.0) return;
+      const auto u = static_cast<std::size_t>(i);
+      if (!sn_ok[u]) return;
+      if (cfg.same_side_neighbours && sn[u].dot(n) <= 0.0) return;
+      nb.push_back(i);
+      nbd2.push_back(d2);
+    });
+  }
+  /// The SPFH of (p, n) over the gathered neighbours into h (added); false with too few of them.
+  bool spfh(const Vec3& p, const Vec3& n, double* h) const {
+    if (nb.size() < cfg.min_neighbours) return false;
+    const double inc = 100.0 / static_cast<double>(nb.size());
+    for (int i : nb) add_pair(p, n, sp[static_cast<std::size_t>(i)], sn[static_cast<std::size_t>(i)], inc, h);
+    return true;
+  }
+};
+
+/// The SPFH of every surface point with a usable normal, and its neighbour lists (CSR: nb_off,
+/// nb_all, nbd2_all) for the FPFH pass.
+void surface_spfh(Neighbourhood& nbh, std::vector<double>& spfh, std::vector<char>& spfh_ok,
+                  std::vector<std::uint32_t>& nb_off, std::vector<int>& nb_all, std::vector<float>& nbd2_all) {
+  const std::size_t ns = nbh.sp.size();
+  for (std::size_t k = 0; k < ns; ++k) {
+    nb_off[k] = static_cast<std::uint32_t>(nb_all.size());
+    if (!nbh.sn_ok[k]) continue;
+    nbh.gather(nbh.sp[k], nbh.sn[k]);
+    spfh_ok[k] = nbh.spfh(nbh.sp[k], nbh.sn[k], &spfh[k * kFpfhDim]) ? 1 : 0;
+    nb_all.insert(nb_all.end(), nbh.nb.begin(), nbh.nb.end());
+    for (double d : nbh.nbd2) nbd2_all.push_back(static_cast<float>(d));
+  }
+  nb_off[ns] = static_cast<std::uint32_t>(nb_all.size());
+}
+
+/// The 1/d^2-weighted sum of the neighbours' SPFHs, each block normalised to 100, into acc.
+void weighted_neighbour_sum(const int* nbp, const float* dp, std::size_t cnt, const std::vector<double>& spfh,
+                            const std::vector<char>& spfh_ok, double* acc) {
+  std::fill_n(acc, kFpfhDim, 0.0);
+  for (std::size_t t = 0; t < cnt; ++t) {
+    const auto u = static_cast<std::size_t>(nbp[t]);
+    if (!spfh_ok[u]) continue;
+    const double w = 1.0 / static_cast<double>(dp[t]);
+    const double* h = &spfh[u * kFpfhDim];
+    for (int b = 0; b < kFpfhDim; ++b) acc[b] += w * h[b];
+  }
+  normalise_blocks(acc);
+}
+
+}  // namespace
+
 FeatureSet compute_fpfh(const std::vector<Vec3>& points, const std::vector<Vec3>* reference_normals,
                         const FeatureConfig& cfg) {
   FeatureSet fs;
-  if (points.empty()) {
-    fs.reason = "empty cloud";
-    return fs;
-  }
-  if (!finite_points(points)) {
-    fs.reason = "non-finite point coordinates";
-    return fs;
-  }
-  if (reference_normals && reference_normals->size() != points.size()) {
-    fs.reason = "reference normals size differs from points";
-    return fs;
-  }
-  if (!(cfg.normal_radius > 0.0) || !(cfg.feature_radius > 0.0)) {
-    fs.reason = "radii must be > 0";
+  if (std::string why = fpfh_input_reason(points, reference_normals, cfg); !why.empty()) {
+    fs.reason = std::move(why);
     return fs;
   }
   Stopwatch sw;
@@ -154,23 +270,8 @@ FeatureSet compute_fpfh(const std::vector<Vec3>& points, const std::vector<Vec3>
       }
       continue;
     }
-    Vec3 sum = Vec3::Zero();
-    Mat3 sxx = Mat3::Zero();
-    int k = 0;
-    grid_n.for_each_in_radius(p, cfg.normal_radius, [&](int i, double) {
-      const Vec3 x = sp[static_cast<std::size_t>(i)] - p;  // local coordinates for conditioning
-      sum += x;
-      sxx.noalias() += x * x.transpose();
-      ++k;
-    });
-    if (k < 3) continue;
-    const Vec3 mean = sum / k;
-    const Mat3 cov = sxx / k - mean * mean.transpose();
-    Eigen::SelfAdjointEigenSolver<Mat3> es;
-    es.compute(cov);
-    Vec3 n = es.eigenvectors().col(0);
-    if (!n.allFinite() || n.norm() < 0.5) continue;
-    n.normalize();
+    Vec3 n;
+    if (!pca_normal(grid_n, sp, p, cfg.normal_radius, n)) continue;
     const int in = query_input_index(q);
     if (reference_normals) {
       const Vec3& r = (*reference_normals)[static_cast<std::size_t>(in)];
@@ -182,17 +283,9 @@ FeatureSet compute_fpfh(const std::vector<Vec3>& points, const std::vector<Vec3>
     qn_ok[q] = 1;
   }
   // Surface normals.
-  std::vector<Vec3> sn(ns, Vec3::Zero());
-  std::vector<char> sn_ok(ns, 0);
-  if (all) {
-    for (std::size_t k = 0; k < ns; ++k) {
-      sn[k] = qn[static_cast<std::size_t>(surf[k])];
-      sn_ok[k] = qn_ok[static_cast<std::size_t>(surf[k])];
-    }
-  } else {
-    sn = qn;
-    sn_ok = qn_ok;
-  }
+  std::vector<Vec3> sn;
+  std::vector<char> sn_ok;
+  surface_normals(all, surf, qn, qn_ok, sn, sn_ok);
   fs.normals_ms = sw.elapsed_ms();
   sw.reset();
 
@@ -209,33 +302,8 @@ FeatureSet compute_fpfh(const std::vector<Vec3>& points, const std::vector<Vec3>
   std::vector<float> nbd2_all;
   nb_all.reserve(ns * 64);
   nbd2_all.reserve(ns * 64);
-  auto gather = [&](const Vec3& p, const Vec3& n) {
-    nb.clear();
-    nbd2.clear();
-    grid_f.for_each_in_radius(p, rf, [&](int i, double d2) {
-      if (d2 <= 0.0) return;
-      const auto u = static_cast<std::size_t>(i);
-      if (!sn_ok[u]) return;
-      if (cfg.same_side_neighbours && sn[u].dot(n) <= 0.0) return;
-      nb.push_back(i);
-      nbd2.push_back(d2);
-    });
-  };
-  auto compute_spfh = [&](const Vec3& p, const Vec3& n, double* h) -> bool {
-    if (nb.size() < cfg.min_neighbours) return false;
-    const double inc = 100.0 / static_cast<double>(nb.size());
-    for (int i : nb) add_pair(p, n, sp[static_cast<std::size_t>(i)], sn[static_cast<std::size_t>(i)], inc, h);
-    return true;
-  };
-  for (std::size_t k = 0; k < ns; ++k) {
-    nb_off[k] = static_cast<std::uint32_t>(nb_all.size());
-    if (!sn_ok[k]) continue;
-    gather(sp[k], sn[k]);
-    spfh_ok[k] = compute_spfh(sp[k], sn[k], &spfh[k * kFpfhDim]) ? 1 : 0;
-    nb_all.insert(nb_all.end(), nb.begin(), nb.end());
-    for (double d : nbd2) nbd2_all.push_back(static_cast<float>(d));
-  }
-  nb_off[ns] = static_cast<std::uint32_t>(nb_all.size());
+  Neighbourhood nbh{grid_f, sp, sn, sn_ok, cfg, rf, nb, nbd2};
+  surface_spfh(nbh, spfh, spfh_ok, nb_off, nb_all, nbd2_all);
 
   // --- FPFH of every query point: own SPFH + per-block-normalised 1/d^2-weighted sum of neighbours ---
   fs.indices.reserve(nq);
@@ -259,28 +327,15 @@ FeatureSet compute_fpfh(const std::vector<Vec3>& points, const std::vector<Vec3>
       cnt = e - b;
       std::copy_n(&spfh[static_cast<std::size_t>(s) * kFpfhDim], kFpfhDim, own);
     } else {
-      gather(p, qn[q]);
+      nbh.gather(p, qn[q]);
       std::fill_n(own, kFpfhDim, 0.0);
-      if (!compute_spfh(p, qn[q], own)) continue;
+      if (!nbh.spfh(p, qn[q], own)) continue;
       tmpd.assign(nbd2.begin(), nbd2.end());
       nbp = nb.data();
       dp = tmpd.data();
       cnt = nb.size();
     }
-    std::fill_n(acc, kFpfhDim, 0.0);
-    for (std::size_t t = 0; t < cnt; ++t) {
-      const auto u = static_cast<std::size_t>(nbp[t]);
-      if (!spfh_ok[u]) continue;
-      const double w = 1.0 / static_cast<double>(dp[t]);
-      const double* h = &spfh[u * kFpfhDim];
-      for (int b = 0; b < kFpfhDim; ++b) acc[b] += w * h[b];
-    }
-    for (int blk = 0; blk < 3; ++blk) {
-      double sum = 0.0;
-      for (int b = 0; b < 11; ++b) sum += acc[blk * 11 + b];
-      const double sc = sum > 0.0 ? 100.0 / sum : 0.0;
-      for (int b = 0; b < 11; ++b) acc[blk * 11 + b] *= sc;
-    }
+    weighted_neighbour_sum(nbp, dp, cnt, spfh, spfh_ok, acc);
     fs.indices.push_back(query_input_index(q));
     fs.normals.push_back(qn[q]);
     for (int b = 0; b < kFpfhDim; ++b) fs.data.push_back(static_cast<float>(acc[b] + own[b]));
