@@ -177,11 +177,17 @@ struct Core {
 
   Core(const BcpdConfig& cfg, const Mat3X& y, const Mat3X& x) : c(cfg), Y(y), X(x) {}
 
-  void run() {
-    const Eigen::Index M = Y.cols(), N = X.cols();
-    const double D = 3.0;
+  std::vector<std::pair<std::uint32_t, double>> nbrs;  // radius-search scratch
+  ColsAdaptor adaptor{&Yhat};                          // the k-d tree's view of Yhat
+
+  // Low-rank kernel: G ≈ Q diag(lam) Q^T (Q = U_K exactly, or Nyström from L nodes), the prior
+  // lambda Λ^{-1} and the interpolation map U_K Λ^{-1}. False (with `fail`) when unusable.
+  MatX Q, ULinv;
+  VecX prior;
+  Eigen::Index K = 0;
+  bool low_rank_kernel() {
+    const Eigen::Index M = Y.cols();
     Stopwatch kw;
-    // --- low-rank G: Nyström (or exact) -------------------------------------------------------
     const std::size_t Ms = static_cast<std::size_t>(M);
     const std::size_t L = (c.nystrom_samples == 0 || c.nystrom_samples >= Ms) ? Ms : c.nystrom_samples;
     node_idx.resize(L);
@@ -211,16 +217,16 @@ struct Core {
     Eigen::SelfAdjointEigenSolver<MatX> es(Gll);
     if (es.info() != Eigen::Success) {
       fail = "eigendecomposition of the kernel failed";
-      return;
+      return false;
     }
     const VecX& ev = es.eigenvalues();  // ascending
     const double emax = ev[Li - 1];
-    Eigen::Index K = 0;
+    K = 0;
     const Eigen::Index kcap = c.rank == 0 ? Li : std::min<Eigen::Index>(Li, static_cast<Eigen::Index>(c.rank));
     while (K < kcap && ev[Li - 1 - K] > c.eigen_cutoff * emax && ev[Li - 1 - K] > 0.0) ++K;
     if (K == 0) {
       fail = "kernel has no usable eigenvalue";
-      return;
+      return false;
     }
     rank = static_cast<std::size_t>(K);
     VecX lam(K);
@@ -229,10 +235,100 @@ struct Core {
       lam[k] = ev[Li - 1 - k];
       UK.col(k) = es.eigenvectors().col(Li - 1 - k);
     }
-    const MatX ULinv = UK * lam.cwiseInverse().asDiagonal();  // L x K
-    const MatX Q = (L == Ms) ? UK : MatX(Gml * ULinv);        // M x K: G ≈ Q diag(lam) Q^T
-    const VecX prior = c.lambda * lam.cwiseInverse();          // lambda Λ^{-1}
+    ULinv = UK * lam.cwiseInverse().asDiagonal();  // L x K
+    Q = (L == Ms) ? UK : MatX(Gml * ULinv);        // M x K: G ≈ Q diag(lam) Q^T
+    prior = c.lambda * lam.cwiseInverse();          // lambda Λ^{-1}
     kernel_ms = ms_since(kw);
+
+    return true;
+  }
+
+  // P step, radius search on the current Yhat (truncated at `radius`): nu, PX and sum_n nu'_n |x_n|^2.
+  double p_step_tree(const VecX& c_m, double inv2s2, double out_term, double radius, VecX& nu, Mat3X& PX) {
+    const Eigen::Index N = X.cols();
+    double sum_xnu = 0.0;
+    used_kdtree = true;
+    KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    tree.buildIndex();
+    nanoflann::SearchParams sp(32, 0.0, false);
+    const double r2 = radius * radius;
+    for (Eigen::Index n = 0; n < N; ++n) {
+      const Vec3 x = X.col(n);
+      nbrs.clear();
+      tree.radiusSearch(x.data(), r2, nbrs, sp);
+      double sum = 0.0;
+      for (auto& [m, dd] : nbrs) {
+        const double w = c_m[m] * std::exp(-dd * inv2s2);
+        dd = w;
+        sum += w;
+      }
+      const double den = sum + out_term;
+      if (!(den > 1e-300) || sum <= 0.0) continue;
+      const double inv = 1.0 / den;
+      double pn = 0.0;
+      for (const auto& [m, w] : nbrs) {
+        const double p = w * inv;
+        nu[m] += p;
+        PX.col(m) += p * x;
+        pn += p;
+      }
+      sum_xnu += pn * x.squaredNorm();
+    }
+    return sum_xnu;
+  }
+
+  // P step, dense over every source point.
+  double p_step_dense(const VecX& c_m, double inv2s2, double out_term, VecX& nu, Mat3X& PX) {
+    const Eigen::Index M = Y.cols(), N = X.cols();
+    Eigen::ArrayXd d2(M), e(M);
+    double sum_xnu = 0.0;
+    for (Eigen::Index n = 0; n < N; ++n) {
+      const double x0 = X(0, n), x1 = X(1, n), x2 = X(2, n);
+      d2 = (Yhat.row(0).array() - x0).square() + (Yhat.row(1).array() - x1).square() +
+           (Yhat.row(2).array() - x2).square();
+      e = -inv2s2 * d2;
+      kernels::exp_inplace(e.data(), static_cast<std::size_t>(M));
+      e *= c_m.array();
+      const double sum = e.sum();
+      const double den = sum + out_term;
+      if (!(den > 1e-300) || sum <= 0.0) continue;
+      e *= 1.0 / den;
+      nu.array() += e;
+      PX.row(0).array() += x0 * e.transpose();
+      PX.row(1).array() += x1 * e.transpose();
+      PX.row(2).array() += x2 * e.transpose();
+      sum_xnu += (sum / den) * (x0 * x0 + x1 * x1 + x2 * x2);
+    }
+    return sum_xnu;
+  }
+
+  // The s, R, t update from the posterior moments (U = y + v, weights nu). False when degenerate.
+  bool update_similarity(const Mat3X& PX, const Mat3X& U, const VecX& nu, double sbar2) {
+    const Vec3 xbar = PX.rowwise().sum() / n_hat;
+    const Vec3 ubar = (U * nu) / n_hat;
+    const Mat3 Sxu = (PX * U.transpose()) / n_hat - xbar * ubar.transpose();
+    const Mat3 Suu = (U * nu.asDiagonal() * U.transpose()) / n_hat - ubar * ubar.transpose() +
+                     sbar2 * Mat3::Identity();
+    Eigen::JacobiSVD<Mat3> svd(Sxu, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Mat3 Dg = Mat3::Identity();
+    Dg(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+    R = svd.matrixU() * Dg * svd.matrixV().transpose();
+    if (c.estimate_scale) {
+      const double tr = Suu.trace();
+      s = tr > 1e-300 ? (R.transpose() * Sxu).trace() / tr : 1.0;
+    }
+    t = xbar - s * R * ubar;
+    if (!(s > 1e-6) || !std::isfinite(s) || !R.allFinite() || !t.allFinite()) {
+      fail = "similarity update degenerate (s = " + std::to_string(s) + ")";
+      return false;
+    }
+    return true;
+  }
+
+  void run() {
+    const Eigen::Index M = Y.cols();
+    const double D = 3.0;
+    if (!low_rank_kernel()) return;
 
     // --- initialisation -------------------------------------------------------------------------
     Yhat = Y;
@@ -250,11 +346,6 @@ struct Core {
 
     VecX nu(M), c_m(M);
     Mat3X PX(3, M);
-    Eigen::ArrayXd d2(M), e(M);
-    const double xnorm_all = 0.0;
-    (void)xnorm_all;
-    std::vector<std::pair<std::uint32_t, double>> nbrs;
-    ColsAdaptor adaptor{&Yhat};
 
     for (iterations = 1; iterations <= c.max_iterations; ++iterations) {
       // ---- P step ----
@@ -270,53 +361,8 @@ struct Core {
       double sum_xnu = 0.0;  // sum_n nu'_n |x_n|^2
       const double radius = c.truncation_sigmas * std::sqrt(sigma2);
       const bool use_tree = c.kdtree && radius < c.kdtree_switch;
-      if (use_tree) {
-        used_kdtree = true;
-        KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
-        tree.buildIndex();
-        nanoflann::SearchParams sp(32, 0.0, false);
-        const double r2 = radius * radius;
-        for (Eigen::Index n = 0; n < N; ++n) {
-          const Vec3 x = X.col(n);
-          nbrs.clear();
-          tree.radiusSearch(x.data(), r2, nbrs, sp);
-          double sum = 0.0;
-          for (auto& [m, dd] : nbrs) {
-            const double w = c_m[m] * std::exp(-dd * inv2s2);
-            dd = w;
-            sum += w;
-          }
-          const double den = sum + out_term;
-          if (!(den > 1e-300) || sum <= 0.0) continue;
-          const double inv = 1.0 / den;
-          double pn = 0.0;
-          for (const auto& [m, w] : nbrs) {
-            const double p = w * inv;
-            nu[m] += p;
-            PX.col(m) += p * x;
-            pn += p;
-          }
-          sum_xnu += pn * x.squaredNorm();
-        }
-      } else {
-        for (Eigen::Index n = 0; n < N; ++n) {
-          const double x0 = X(0, n), x1 = X(1, n), x2 = X(2, n);
-          d2 = (Yhat.row(0).array() - x0).square() + (Yhat.row(1).array() - x1).square() +
-               (Yhat.row(2).array() - x2).square();
-          e = -inv2s2 * d2;
-          kernels::exp_inplace(e.data(), static_cast<std::size_t>(M));
-          e *= c_m.array();
-          const double sum = e.sum();
-          const double den = sum + out_term;
-          if (!(den > 1e-300) || sum <= 0.0) continue;
-          e *= 1.0 / den;
-          nu.array() += e;
-          PX.row(0).array() += x0 * e.transpose();
-          PX.row(1).array() += x1 * e.transpose();
-          PX.row(2).array() += x2 * e.transpose();
-          sum_xnu += (sum / den) * (x0 * x0 + x1 * x1 + x2 * x2);
-        }
-      }
+      if (use_tree) used_kdtree = true;
+      sum_xnu = use_tree ? p_step_tree(c_m, inv2s2, out_term, radius, nu, PX) : p_step_dense(c_m, inv2s2, out_term, nu, PX);
       n_hat = nu.sum();
       if (!(n_hat > 1e-9) || !std::isfinite(n_hat)) {
         fail = "no target point is explained by the source (N_hat = 0)";
@@ -355,27 +401,7 @@ struct Core {
 
       // ---- s, R, t ----
       const double sbar2 = nu.dot(sig_m) / n_hat;
-      if (c.estimate_similarity) {
-        const Vec3 xbar = PX.rowwise().sum() / n_hat;
-        const Vec3 ubar = (U * nu) / n_hat;
-        const Mat3 Sxu = (PX * U.transpose()) / n_hat - xbar * ubar.transpose();
-        const Mat3 Suu = (U * nu.asDiagonal() * U.transpose()) / n_hat - ubar * ubar.transpose() +
-                         sbar2 * Mat3::Identity();
-        Eigen::JacobiSVD<Mat3> svd(Sxu, Eigen::ComputeFullU | Eigen::ComputeFullV);
-        Mat3 Dg = Mat3::Identity();
-        Dg(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
-        R = svd.matrixU() * Dg * svd.matrixV().transpose();
-        if (c.estimate_scale) {
-          const double tr = Suu.trace();
-          s = tr > 1e-300 ? (R.transpose() * Sxu).trace() / tr : 1.0;
-        }
-        t = xbar - s * R * ubar;
-        if (!(s > 1e-6) || !std::isfinite(s) || !R.allFinite() || !t.allFinite()) {
-          fail = "similarity update degenerate (s = " + std::to_string(s) + ")";
-          return;
-        }
-      }
-
+      if (c.estimate_similarity && !update_similarity(PX, U, nu, sbar2)) return;
       // ---- Yhat, sigma^2 ----
       Mat3X Ynew = (s * R) * U;
       Ynew.colwise() += t;
