@@ -19,6 +19,7 @@
 #include "frdac/core/downsample.hpp"
 #include "frdac/core/rng.hpp"
 #include "frdac/core/timer.hpp"
+#include "frdac/experiment/statistics.hpp"
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/phantom.hpp"
 #include "frdac/sim/depth_camera.hpp"
@@ -54,14 +55,7 @@ double mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : s / static_cast<double>(v.size());
 }
 
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const auto hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
+double quantile(const std::vector<double>& v, double q) { return frdac::experiment::percentile(v, q); }
 
 // ------------------------------------------------------------------------------------------------
 // Dissipative controller: per-tick cost on a realistic input stream (approach, contact, sliding,
