@@ -179,6 +179,7 @@ struct Core {
 
   std::vector<std::pair<std::uint32_t, double>> nbrs;  // radius-search scratch
   ColsAdaptor adaptor{&Yhat};                          // the k-d tree's view of Yhat
+  Eigen::ArrayXd d2, e;                                // dense P-step scratch (M each)
 
   // Low-rank kernel: G ≈ Q diag(lam) Q^T (Q = U_K exactly, or Nyström from L nodes), the prior
   // lambda Λ^{-1} and the interpolation map U_K Λ^{-1}. False (with `fail`) when unusable.
@@ -247,7 +248,6 @@ struct Core {
   double p_step_tree(const VecX& c_m, double inv2s2, double out_term, double radius, VecX& nu, Mat3X& PX) {
     const Eigen::Index N = X.cols();
     double sum_xnu = 0.0;
-    used_kdtree = true;
     KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     tree.buildIndex();
     nanoflann::SearchParams sp(32, 0.0, false);
@@ -280,7 +280,10 @@ struct Core {
   // P step, dense over every source point.
   double p_step_dense(const VecX& c_m, double inv2s2, double out_term, VecX& nu, Mat3X& PX) {
     const Eigen::Index M = Y.cols(), N = X.cols();
-    Eigen::ArrayXd d2(M), e(M);
+    if (d2.size() != M) {  // once per run: overwritten for every target point
+      d2.resize(M);
+      e.resize(M);
+    }
     double sum_xnu = 0.0;
     for (Eigen::Index n = 0; n < N; ++n) {
       const double x0 = X(0, n), x1 = X(1, n), x2 = X(2, n);
