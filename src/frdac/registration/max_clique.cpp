@@ -187,6 +187,7 @@ CliqueResult max_clique(const BitGraph& g, const CliqueConfig& config) {
   const std::vector<int> core = core_numbers(g);
   const int kmax = *std::max_element(core.begin(), core.end());
   res.core_bound = kmax + 1;
+  if (static_cast<std::size_t>(res.core_bound) <= config.must_exceed) return res;
 
   // --- heuristic (greedy by core number from each start vertex, highest core first) ---
   std::vector<int> by_core(n);

@@ -48,6 +48,9 @@ enum class CliqueMode { Exact, Heuristic };
 struct CliqueConfig {
   CliqueMode mode = CliqueMode::Exact;
   double time_budget_s = 0.05;  ///< [s] wall-time budget of the exact search (heuristic always completes)
+  /// Only a clique larger than this matters to the caller: when the core bound (k_max + 1) is not
+  /// larger, no search runs and the result is empty (`optimal` false). 0 = always search.
+  std::size_t must_exceed = 0;
 };
 
 struct CliqueResult {

@@ -437,55 +437,38 @@ bool vote_scale(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, cons
 }
 
 /// 2. + 3. The inlier graph at each scale hypothesis and its max clique; the largest wins (and sets
-/// s_hat).
+/// s_hat; a tie keeps the earlier hypothesis, the TLS estimate first).
 CliqueResult largest_clique(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, const RobustSolverConfig& cfg,
                             double pair_bound, double& s_hat, const std::vector<double>& alternatives,
                             RegistrationResult& res) {
   const std::size_t N = src.size();
-  // With several scale hypotheses every graph needs the same pair lengths: computed once (up to
-  // 4e6 pairs, 64 MB), the same expressions as below, so the graphs are identical.
-  std::vector<double> la_all, lb_all;
-  if (!alternatives.empty() && N * (N - 1) / 2 <= 4'000'000) {
-    Stopwatch gw;
-    la_all.reserve(N * (N - 1) / 2);
-    lb_all.reserve(N * (N - 1) / 2);
-    for (std::size_t i = 0; i < N; ++i)
-      for (std::size_t j = i + 1; j < N; ++j) {
-        la_all.push_back((src[j] - src[i]).norm());
-        lb_all.push_back((dst[j] - dst[i]).norm());
-      }
-    res.timings.graph_ms += gw.elapsed_ms();
-  }
-  auto clique_at = [&](double scale) {
-    Stopwatch gw;
-    BitGraph g(N);
-    if (!la_all.empty()) {
-      std::size_t m = 0;
-      for (std::size_t i = 0; i < N; ++i)
-        for (std::size_t j = i + 1; j < N; ++j, ++m)
-          if (std::abs(lb_all[m] - scale * la_all[m]) <= pair_bound) g.add_edge(i, j);
-    } else {
-      for (std::size_t i = 0; i < N; ++i)
-        for (std::size_t j = i + 1; j < N; ++j) {
-          const double la = (src[j] - src[i]).norm();
-          const double lb = (dst[j] - dst[i]).norm();
-          if (std::abs(lb - scale * la) <= pair_bound) g.add_edge(i, j);
-        }
+  std::vector<double> scales{s_hat};
+  scales.insert(scales.end(), alternatives.begin(), alternatives.end());
+  // Every hypothesis's graph in one pass over the pairs: each pair length is computed once.
+  Stopwatch gw;
+  std::vector<BitGraph> graphs(scales.size(), BitGraph(N));
+  for (std::size_t i = 0; i < N; ++i)
+    for (std::size_t j = i + 1; j < N; ++j) {
+      const double la = (src[j] - src[i]).norm();
+      const double lb = (dst[j] - dst[i]).norm();
+      for (std::size_t h = 0; h < scales.size(); ++h)
+        if (std::abs(lb - scales[h] * la) <= pair_bound) graphs[h].add_edge(i, j);
     }
-    res.timings.graph_ms += gw.elapsed_ms();
-    Stopwatch cw;
-    CliqueResult cr = max_clique(g, cfg.clique);
-    res.timings.clique_ms += cw.elapsed_ms();
-    return cr;
-  };
-  CliqueResult best = clique_at(s_hat);
-  for (double c : alternatives) {
-    CliqueResult cr = clique_at(c);
+  res.timings.graph_ms += gw.elapsed_ms();
+  Stopwatch cw;
+  CliqueResult best = max_clique(graphs[0], cfg.clique);
+  for (std::size_t h = 1; h < scales.size(); ++h) {
+    // Only a strictly larger clique replaces the incumbent: a graph whose core bound cannot
+    // exceed it is not searched.
+    CliqueConfig cc = cfg.clique;
+    cc.must_exceed = best.vertices.size();
+    CliqueResult cr = max_clique(graphs[h], cc);
     if (cr.vertices.size() > best.vertices.size()) {
       best = std::move(cr);
-      s_hat = c;
+      s_hat = scales[h];
     }
   }
+  res.timings.clique_ms += cw.elapsed_ms();
   return best;
 }
 
