@@ -106,6 +106,9 @@ std::vector<Case> cases() {
     for (double o : {0.5, 0.8, 0.9, 0.95}) v.push_back({o, true, seed});
     for (double o : {0.5, 0.9, 0.95, 0.99}) v.push_back({o, false, seed});
   }
+  // Of 120 cases at 90 and 95 % with scale (seeds 1-60), the one whose true scale is not among the
+  // five strongest histogram peaks (robust_solver.hpp, histogram_hypotheses).
+  v.push_back({0.95, true, 44});
   return v;
 }
 

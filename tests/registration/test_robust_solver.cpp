@@ -404,14 +404,30 @@ TEST(RobustSolver, BadInputs) {
   EXPECT_FALSE(rq.ok());
 }
 
-TEST(RobustSolver, DeterministicForAFixedSeed) {
+TEST(RobustSolver, LargeSetsUseTheHistogramVoteAndAreDeterministic) {
   Problem P = make_problem(400, 0.8, 1.0, 0.002, 40);
   RobustSolverConfig cfg;
   cfg.noise_bound = 0.002;
-  cfg.max_scale_pairs = 20000;  // forces the seeded pair subset
+  cfg.max_scale_pairs = 20000;  // 79,800 pairs: the histogram vote
   const auto r1 = solve_robust(P.src, P.dst, cfg);
   const auto r2 = solve_robust(P.src, P.dst, cfg);
-  ASSERT_TRUE(r1.ok());
+  ASSERT_TRUE(r1.ok()) << r1.reason;
   EXPECT_EQ(r1.inliers, r2.inliers);
   EXPECT_EQ(r1.T_target_source.R, r2.T_target_source.R);
+  // The same answer as the TLS sweep over every pair, to the noise.
+  RobustSolverConfig tls = cfg;
+  tls.max_scale_pairs = 100000;
+  const auto r3 = solve_robust(P.src, P.dst, tls);
+  ASSERT_TRUE(r3.ok()) << r3.reason;
+  EXPECT_NEAR(r1.scale, r3.scale, 0.005);
+  EXPECT_LT(rot_err_deg(r1.T_target_source.R, r3.T_target_source.R), 0.2);
+  EXPECT_LT(rot_err_deg(r1.T_target_source.R, P.T.R), 1.0);
+  EXPECT_NEAR(r1.scale, P.T.s, 0.01);
+  // A prior far from the truth: a failure status, not a wrong answer.
+  RobustSolverConfig off = cfg;
+  off.scale_min = 50.0;
+  off.scale_max = 60.0;
+  const auto r4 = solve_robust(P.src, P.dst, off);
+  EXPECT_FALSE(r4.ok());
+  EXPECT_FALSE(r4.reason.empty());
 }

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <numeric>
 
+#include "frdac/core/simd.hpp"
+
 namespace frdac::registration {
 
 void BitGraph::resize(std::size_t n) {
@@ -19,11 +21,40 @@ void BitGraph::add_edge(std::size_t a, std::size_t b) {
   rows_[b * words_ + (a >> 6)] |= std::uint64_t{1} << (a & 63);
 }
 
-std::size_t BitGraph::degree(std::size_t a) const {
+void BitGraph::mirror_upper() {
+  for (std::size_t a = 0; a < n_; ++a)
+    for (std::size_t w = a / 64; w < words_; ++w) {
+      std::uint64_t bits = rows_[a * words_ + w];
+      if (w == a / 64) bits &= ~((std::uint64_t{2} << (a & 63)) - 1);  // columns > a only
+      while (bits) {
+        const std::size_t b = w * 64 + static_cast<std::size_t>(std::countr_zero(bits));
+        bits &= bits - 1;
+        rows_[b * words_ + (a >> 6)] |= std::uint64_t{1} << (a & 63);
+      }
+    }
+}
+
+namespace {
+// The bit count of a row, with the POPCNT instruction when the CPU has it (every x86-64-v3 CPU
+// does; a baseline build otherwise calls libgcc's bit-twiddling popcount).
+[[gnu::always_inline]] inline std::size_t count_bits_body(const std::uint64_t* r, std::size_t words) {
   std::size_t d = 0;
-  const auto* r = row(a);
-  for (std::size_t w = 0; w < words_; ++w) d += static_cast<std::size_t>(std::popcount(r[w]));
+  for (std::size_t w = 0; w < words; ++w) d += static_cast<std::size_t>(std::popcount(r[w]));
   return d;
+}
+std::size_t count_bits_portable(const std::uint64_t* r, std::size_t words) { return count_bits_body(r, words); }
+#if FRDAC_SIMD_X86
+[[gnu::target("popcnt")]] std::size_t count_bits_popcnt(const std::uint64_t* r, std::size_t words) {
+  return count_bits_body(r, words);
+}
+#endif
+}  // namespace
+
+std::size_t BitGraph::degree(std::size_t a) const {
+#if FRDAC_SIMD_X86
+  if (simd::avx2()) return count_bits_popcnt(row(a), words_);
+#endif
+  return count_bits_portable(row(a), words_);
 }
 
 std::size_t BitGraph::num_edges() const {
@@ -177,6 +208,10 @@ struct Search {
 }  // namespace
 
 CliqueResult max_clique(const BitGraph& g, const CliqueConfig& config) {
+  return g.size() == 0 ? max_clique(g, config, {}) : max_clique(g, config, core_numbers(g));
+}
+
+CliqueResult max_clique(const BitGraph& g, const CliqueConfig& config, const std::vector<int>& core) {
   CliqueResult res;
   const std::size_t n = g.size();
   if (n == 0) {
@@ -184,7 +219,7 @@ CliqueResult max_clique(const BitGraph& g, const CliqueConfig& config) {
     return res;
   }
   const auto t0 = Clock::now();
-  const std::vector<int> core = core_numbers(g);
+  if (core.size() != n) return max_clique(g, config);
   const int kmax = *std::max_element(core.begin(), core.end());
   res.core_bound = kmax + 1;
   if (static_cast<std::size_t>(res.core_bound) <= config.must_exceed) return res;

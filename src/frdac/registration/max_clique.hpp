@@ -29,6 +29,11 @@ class BitGraph {
   explicit BitGraph(std::size_t n = 0) { resize(n); }
   void resize(std::size_t n);
   void add_edge(std::size_t a, std::size_t b);
+  /// Row-wise construction: ORs `bits` into word `w` of row `a` (only bits of columns b > a), then
+  /// `mirror_upper()` once sets every (b, a) for a set (a, b). Why: a pair loop sets a row's bits a
+  /// word at a time.
+  void or_row_word(std::size_t a, std::size_t w, std::uint64_t bits) { rows_[a * words_ + w] |= bits; }
+  void mirror_upper();
   [[nodiscard]] bool has_edge(std::size_t a, std::size_t b) const {
     return (rows_[a * words_ + (b >> 6)] >> (b & 63)) & 1u;
   }
@@ -68,5 +73,8 @@ struct CliqueResult {
 /// Maximum clique (exact with budget, or heuristic). Empty graph -> empty clique; a graph with
 /// vertices but no edges -> a single vertex.
 [[nodiscard]] CliqueResult max_clique(const BitGraph& g, const CliqueConfig& config = {});
+/// The same with the core numbers of `g` given (core_numbers(g)); why: a caller that ranks
+/// several graphs by their core bound first does not compute them twice.
+[[nodiscard]] CliqueResult max_clique(const BitGraph& g, const CliqueConfig& config, const std::vector<int>& core);
 
 }  // namespace frdac::registration

@@ -6,10 +6,10 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <numeric>
-#include <random>
 
-#include "frdac/core/rng.hpp"
+#include "frdac/core/simd.hpp"
 #include "frdac/core/timer.hpp"
 
 namespace frdac::registration {
@@ -144,30 +144,16 @@ ScalarTlsResult scalar_tls(const std::vector<double>& x, const std::vector<doubl
 }
 
 // ------------------------------------------------------------------------------------------------
-std::vector<double> consensus_peaks(const std::vector<double>& x, const std::vector<double>& hw, double lo, double hi,
-                                    std::size_t count, double log_step, double core, double background) {
-  std::vector<double> out;
-  if (count == 0 || x.empty() || hw.size() != x.size() || !(lo > 0.0) || !(hi > lo) || !(log_step > 0.0)) return out;
-  const double l0 = std::log(lo);
-  const auto bins = static_cast<std::size_t>(std::ceil((std::log(hi) - l0) / log_step)) + 1;
-  if (bins > 1'000'000) return out;
-  std::vector<double> diff(bins + 1, 0.0);
-  for (std::size_t k = 0; k < x.size(); ++k) {
-    const double a = std::max(x[k] - hw[k], lo), b = std::min(x[k] + hw[k], hi);
-    if (!(b >= a) || !(hw[k] > 0.0)) continue;
-    const auto i0 = static_cast<std::size_t>(std::max(0.0, std::ceil((std::log(a) - l0) / log_step)));
-    const auto i1 = static_cast<std::size_t>(std::max(0.0, std::floor((std::log(b) - l0) / log_step)));
-    if (i0 > i1 || i0 >= bins) continue;
-    diff[i0] += 1.0;
-    diff[std::min(i1 + 1, bins)] -= 1.0;
-  }
-  std::vector<double> c(bins), prefix(bins + 1, 0.0);
-  double run = 0.0;
-  for (std::size_t i = 0; i < bins; ++i) {
-    run += diff[i];
-    c[i] = run;
-    prefix[i + 1] = prefix[i] + run;
-  }
+namespace {
+
+/// The `count` highest local maxima (at least `core` apart, log units) of the counts `c` on a log
+/// grid of step `log_step`, after subtracting each bin's mean over +-`background` excluding
+/// +-`core`; best first, ties to the lower bin.
+std::vector<std::ptrdiff_t> peak_bins(const std::vector<double>& c, std::size_t count, double log_step, double core,
+                                      double background) {
+  const std::size_t bins = c.size();
+  std::vector<double> prefix(bins + 1, 0.0);
+  for (std::size_t i = 0; i < bins; ++i) prefix[i + 1] = prefix[i] + c[i];
   const auto nc = static_cast<std::ptrdiff_t>(std::ceil(core / log_step));
   const auto nb = static_cast<std::ptrdiff_t>(std::ceil(background / log_step));
   const auto nbins = static_cast<std::ptrdiff_t>(bins);
@@ -198,6 +184,35 @@ std::vector<double> consensus_peaks(const std::vector<double>& x, const std::vec
     return score[static_cast<std::size_t>(a)] > score[static_cast<std::size_t>(b)];
   });
   if (peaks.size() > count) peaks.resize(count);
+  return peaks;
+}
+
+}  // namespace
+
+std::vector<double> consensus_peaks(const std::vector<double>& x, const std::vector<double>& hw, double lo, double hi,
+                                    std::size_t count, double log_step, double core, double background) {
+  std::vector<double> out;
+  if (count == 0 || x.empty() || hw.size() != x.size() || !(lo > 0.0) || !(hi > lo) || !(log_step > 0.0)) return out;
+  const double l0 = std::log(lo);
+  const auto bins = static_cast<std::size_t>(std::ceil((std::log(hi) - l0) / log_step)) + 1;
+  if (bins > 1'000'000) return out;
+  std::vector<double> diff(bins + 1, 0.0);
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    const double a = std::max(x[k] - hw[k], lo), b = std::min(x[k] + hw[k], hi);
+    if (!(b >= a) || !(hw[k] > 0.0)) continue;
+    const auto i0 = static_cast<std::size_t>(std::max(0.0, std::ceil((std::log(a) - l0) / log_step)));
+    const auto i1 = static_cast<std::size_t>(std::max(0.0, std::floor((std::log(b) - l0) / log_step)));
+    if (i0 > i1 || i0 >= bins) continue;
+    diff[i0] += 1.0;
+    diff[std::min(i1 + 1, bins)] -= 1.0;
+  }
+  std::vector<double> c(bins);
+  double run = 0.0;
+  for (std::size_t i = 0; i < bins; ++i) {
+    run += diff[i];
+    c[i] = run;
+  }
+  const std::vector<std::ptrdiff_t> peaks = peak_bins(c, count, log_step, core, background);
   for (std::ptrdiff_t i : peaks) {
     const double v = std::exp(l0 + static_cast<double>(i) * log_step);
     double s0 = 0.0, s1 = 0.0;
@@ -378,40 +393,197 @@ std::string check_input(const std::vector<Vec3>& src, const std::vector<Vec3>& d
   return {};
 }
 
-/// 1. The scale: TLS vote over the pair length ratios (every pair, or a seeded subset above
-/// max_scale_pairs), and with the clique the other consensus peaks to judge by their max clique.
+/// The pair lengths of row i: la[j] = |a_j - a_i|, lb[j] = |b_j - b_i| for j in (i, n), from
+/// coordinates stored by component, with the arithmetic of Vec3::norm() (x^2 + (y^2 + z^2)).
+/// Compiled twice (baseline and AVX2 without FMA, so both round alike) and picked by simd::avx2().
+struct PairCoords {
+  const double *ax, *ay, *az, *bx, *by, *bz;
+};
+[[gnu::always_inline]] inline void pair_lengths_body(const PairCoords& c, std::size_t i, std::size_t n,
+                                                     double* __restrict la, double* __restrict lb) {
+  const double* __restrict ax = c.ax;
+  const double* __restrict ay = c.ay;
+  const double* __restrict az = c.az;
+  const double* __restrict bx = c.bx;
+  const double* __restrict by = c.by;
+  const double* __restrict bz = c.bz;
+  const double axi = ax[i], ayi = ay[i], azi = az[i], bxi = bx[i], byi = by[i], bzi = bz[i];
+  for (std::size_t j = i + 1; j < n; ++j) {
+    const double dx = ax[j] - axi, dy = ay[j] - ayi, dz = az[j] - azi;
+    const double ex = bx[j] - bxi, ey = by[j] - byi, ez = bz[j] - bzi;
+    la[j] = std::sqrt(dx * dx + (dy * dy + dz * dz));
+    lb[j] = std::sqrt(ex * ex + (ey * ey + ez * ez));
+  }
+}
+void pair_lengths_portable(const PairCoords& c, std::size_t i, std::size_t n, double* la, double* lb) {
+  pair_lengths_body(c, i, n, la, lb);
+}
+/// Bits j - w0 of the word for columns [max(w0, i + 1), min(w0 + 64, n)): | lb_j - s la_j | <= bound.
+[[gnu::always_inline]] inline std::uint64_t edge_word_body(const double* __restrict la, const double* __restrict lb,
+                                                           std::size_t j0, std::size_t j1, std::size_t w0, double s,
+                                                           double bound) {
+  std::uint64_t word = 0;
+  for (std::size_t j = j0; j < j1; ++j)
+    word |= static_cast<std::uint64_t>(std::abs(lb[j] - s * la[j]) <= bound) << (j - w0);
+  return word;
+}
+std::uint64_t edge_word_portable(const double* la, const double* lb, std::size_t j0, std::size_t j1, std::size_t w0,
+                                 double s, double bound) {
+  return edge_word_body(la, lb, j0, j1, w0, s, bound);
+}
+#if FRDAC_SIMD_X86
+[[gnu::target("avx2")]] void pair_lengths_avx2(const PairCoords& c, std::size_t i, std::size_t n, double* la,
+                                               double* lb) {
+  pair_lengths_body(c, i, n, la, lb);
+}
+[[gnu::target("avx2")]] std::uint64_t edge_word_avx2(const double* la, const double* lb, std::size_t j0,
+                                                     std::size_t j1, std::size_t w0, double s, double bound) {
+  return edge_word_body(la, lb, j0, j1, w0, s, bound);
+}
+#endif
+
+/// Row-by-row pair lengths of (a, b) (see pair_lengths_body).
+class PairRows {
+ public:
+  PairRows(const std::vector<Vec3>& a, const std::vector<Vec3>& b) : n_(a.size()), avx2_(simd::avx2()) {
+    for (auto* v : {&ax_, &ay_, &az_, &bx_, &by_, &bz_, &la_, &lb_}) v->resize(n_);
+    for (std::size_t k = 0; k < n_; ++k) {
+      ax_[k] = a[k].x(), ay_[k] = a[k].y(), az_[k] = a[k].z();
+      bx_[k] = b[k].x(), by_[k] = b[k].y(), bz_[k] = b[k].z();
+    }
+  }
+  /// Fills la(), lb() for j in (i, n); entries <= i are stale.
+  void row(std::size_t i) {
+    const PairCoords c{ax_.data(), ay_.data(), az_.data(), bx_.data(), by_.data(), bz_.data()};
+#if FRDAC_SIMD_X86
+    if (avx2_) return pair_lengths_avx2(c, i, n_, la_.data(), lb_.data());
+#endif
+    pair_lengths_portable(c, i, n_, la_.data(), lb_.data());
+  }
+  /// The edge bits of word w0 / 64 of row i at scale s (after row(i)).
+  [[nodiscard]] std::uint64_t edge_word(std::size_t i, std::size_t w0, double s, double bound) const {
+    const std::size_t j0 = std::max(w0, i + 1), j1 = std::min(w0 + 64, n_);
+#if FRDAC_SIMD_X86
+    if (avx2_) return edge_word_avx2(la_.data(), lb_.data(), j0, j1, w0, s, bound);
+#endif
+    return edge_word_portable(la_.data(), lb_.data(), j0, j1, w0, s, bound);
+  }
+  [[nodiscard]] const double* la() const { return la_.data(); }
+  [[nodiscard]] const double* lb() const { return lb_.data(); }
+
+ private:
+  std::size_t n_;
+  bool avx2_;
+  std::vector<double> ax_, ay_, az_, bx_, by_, bz_, la_, lb_;
+};
+
+/// ln v for a positive normal v, to 1e-8 absolute: the histogram vote's bin index only (no libm
+/// call per pair). v = m 2^e, m in [1, 2); ln m interpolated in a table of ln(1 + k / 4096).
+class BinningLog {
+ public:
+  BinningLog() : t_(kSize + 1) {
+    for (std::size_t k = 0; k <= kSize; ++k) t_[k] = std::log1p(static_cast<double>(k) / kSize);
+  }
+  [[nodiscard]] double operator()(double v) const {
+    const auto u = std::bit_cast<std::uint64_t>(v);
+    const int e = static_cast<int>((u >> 52) & 0x7ff) - 1023;
+    const std::uint64_t mant = u & ((std::uint64_t{1} << 52) - 1);
+    const auto k = static_cast<std::size_t>(mant >> 40);
+    const double f = static_cast<double>(mant & ((std::uint64_t{1} << 40) - 1)) * 0x1p-40;
+    return static_cast<double>(e) * std::numbers::ln2 + t_[k] + f * (t_[k + 1] - t_[k]);
+  }
+
+ private:
+  static constexpr std::size_t kSize = 4096;
+  std::vector<double> t_;
+};
+
+/// 1. (large sets, more than max_scale_pairs pairs) The scale hypotheses without a sort: every
+/// pair's scale interval [(|b_ij| - pair_bound) / |a_ij|, (|b_ij| + pair_bound) / |a_ij|] is counted
+/// on the log grid of consensus_peaks, in one pass (O(M + bins)); the strongest background-subtracted
+/// peaks, best first (histogram_hypotheses of them), are the hypotheses (the first is s_hat). Their
+/// max cliques decide: a TLS vote on these sets is outvoted by the outliers' broad scale
+/// distribution at >= 90 % outliers anyway.
+bool histogram_scale_hypotheses(const std::vector<Vec3>& src, const std::vector<Vec3>& dst,
+                                const RobustSolverConfig& cfg, double pair_bound, double& s_hat,
+                                std::vector<double>& alternatives) {
+  constexpr double kLogStep = 0.0025;  // the grid of consensus_peaks
+  const double lo = cfg.scale_min, hi = cfg.scale_max;
+  if (!(lo > 0.0) || !(hi > lo)) return false;
+  const double l0 = std::log(lo);
+  const auto bins = static_cast<std::size_t>(std::ceil((std::log(hi) - l0) / kLogStep)) + 1;
+  if (bins > 1'000'000) return false;
+  std::vector<double> diff(bins + 1, 0.0);
+  std::vector<double> rel;  // relative half-widths of every 64th counted pair, for the peak width
+  const std::size_t N = src.size();
+  const BinningLog ln;
+  const double inv_step = 1.0 / kLogStep;
+  PairRows rows(src, dst);
+  std::size_t counted = 0;
+  for (std::size_t i = 0; i < N; ++i) {
+    rows.row(i);
+    const double* la = rows.la();
+    const double* lb = rows.lb();
+    for (std::size_t j = i + 1; j < N; ++j) {
+      if (la[j] < 1e-9) continue;
+      const double inv = 1.0 / la[j];
+      const double a = std::max((lb[j] - pair_bound) * inv, lo), b = std::min((lb[j] + pair_bound) * inv, hi);
+      if (!(b >= a)) continue;  // cannot be an inlier within the prior
+      // Grid points k with a <= v_k <= b: k in [ceil(fa), floor(fb)]; fa, fb >= 0 up to rounding.
+      const double fa = std::max((ln(a) - l0) * inv_step, 0.0), fb = (ln(b) - l0) * inv_step;
+      if (!(fb >= 0.0)) continue;
+      const auto ta = static_cast<std::size_t>(fa), tb = static_cast<std::size_t>(fb);
+      const std::size_t i0 = ta + (fa > static_cast<double>(ta) ? 1 : 0);
+      if (tb < i0 || i0 >= bins) continue;
+      diff[i0] += 1.0;
+      diff[std::min(tb + 1, bins)] -= 1.0;
+      if ((counted++ & 63u) == 0 && lb[j] > 0.0) rel.push_back(pair_bound / lb[j]);
+    }
+  }
+  if (counted == 0) return false;
+  std::vector<double> c(bins);
+  double run = 0.0;
+  for (std::size_t k = 0; k < bins; ++k) {
+    run += diff[k];
+    c[k] = run;
+  }
+  double core = 0.0125;  // the peak width follows the pairs' relative half-widths, as in vote_scale
+  if (!rel.empty()) {
+    std::nth_element(rel.begin(), rel.begin() + static_cast<std::ptrdiff_t>(rel.size() / 2), rel.end());
+    core = std::clamp(rel[rel.size() / 2], 0.0125, 0.1);
+  }
+  const std::size_t count = cfg.use_clique ? std::max<std::size_t>(cfg.histogram_hypotheses, 1) : 1;
+  const std::vector<std::ptrdiff_t> peaks = peak_bins(c, count, kLogStep, core, 8.0 * core);
+  if (peaks.empty()) return false;
+  s_hat = std::exp(l0 + static_cast<double>(peaks.front()) * kLogStep);
+  for (std::size_t k = 1; k < peaks.size(); ++k)
+    alternatives.push_back(std::exp(l0 + static_cast<double>(peaks[k]) * kLogStep));
+  return true;
+}
+
+/// 1. The scale: TLS vote over every pair's length ratio, and with the clique the other consensus
+/// peaks to judge by their max clique. Above max_scale_pairs pairs: histogram_scale_hypotheses.
 /// False when no pair scale lies inside the prior.
 bool vote_scale(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, const RobustSolverConfig& cfg,
                 double pair_bound, double& s_hat, std::vector<double>& alternatives) {
   const double min_len = 1e-9;
   const std::size_t N = src.size();
   const std::size_t M = N * (N - 1) / 2;
+  if (M > cfg.max_scale_pairs)
+    return histogram_scale_hypotheses(src, dst, cfg, pair_bound, s_hat, alternatives);
   std::vector<double> x, hw;
-  const bool sub = M > cfg.max_scale_pairs;
-  const std::size_t K = sub ? cfg.max_scale_pairs : M;
-  x.reserve(K);
-  hw.reserve(K);
-  auto add = [&](std::size_t i, std::size_t j) {
-    const double la = (src[j] - src[i]).norm();
-    if (la < min_len) return;
-    const double lb = (dst[j] - dst[i]).norm();
-    const double xi = lb / la, h = pair_bound / la;
-    if (xi + h < cfg.scale_min || xi - h > cfg.scale_max) return;  // cannot be an inlier within the prior
-    x.push_back(xi);
-    hw.push_back(h);
-  };
-  if (!sub) {
-    for (std::size_t i = 0; i < N; ++i)
-      for (std::size_t j = i + 1; j < N; ++j) add(i, j);
-  } else {
-    Rng rng(derive_seed(cfg.seed, 3));
-    std::uniform_int_distribution<std::size_t> pick(0, N - 1);
-    for (std::size_t k = 0; k < K; ++k) {
-      std::size_t i = pick(rng), j = pick(rng);
-      if (i == j) continue;
-      add(std::min(i, j), std::max(i, j));
+  x.reserve(M);
+  hw.reserve(M);
+  for (std::size_t i = 0; i < N; ++i)
+    for (std::size_t j = i + 1; j < N; ++j) {
+      const double la = (src[j] - src[i]).norm();
+      if (la < min_len) continue;
+      const double lb = (dst[j] - dst[i]).norm();
+      const double xi = lb / la, h = pair_bound / la;
+      if (xi + h < cfg.scale_min || xi - h > cfg.scale_max) continue;  // cannot be an inlier within the prior
+      x.push_back(xi);
+      hw.push_back(h);
     }
-  }
   const ScalarTlsResult r = scalar_tls(x, hw, 1.0, cfg.scale_min, cfg.scale_max);
   if (!r.valid) return false;
   s_hat = r.estimate;
@@ -444,30 +616,47 @@ CliqueResult largest_clique(const std::vector<Vec3>& src, const std::vector<Vec3
   const std::size_t N = src.size();
   std::vector<double> scales{s_hat};
   scales.insert(scales.end(), alternatives.begin(), alternatives.end());
-  // Every hypothesis's graph in one pass over the pairs: each pair length is computed once.
+  // Every hypothesis's graph in one pass over the pairs: each pair length is computed once, and
+  // each row's upper bits are set a word at a time, then mirrored.
   Stopwatch gw;
   std::vector<BitGraph> graphs(scales.size(), BitGraph(N));
-  for (std::size_t i = 0; i < N; ++i)
-    for (std::size_t j = i + 1; j < N; ++j) {
-      const double la = (src[j] - src[i]).norm();
-      const double lb = (dst[j] - dst[i]).norm();
-      for (std::size_t h = 0; h < scales.size(); ++h)
-        if (std::abs(lb - scales[h] * la) <= pair_bound) graphs[h].add_edge(i, j);
-    }
+  PairRows rows(src, dst);
+  for (std::size_t i = 0; i + 1 < N; ++i) {
+    rows.row(i);
+    for (std::size_t h = 0; h < scales.size(); ++h)
+      for (std::size_t w0 = (i + 1) & ~std::size_t{63}; w0 < N; w0 += 64)
+        graphs[h].or_row_word(i, w0 >> 6, rows.edge_word(i, w0, scales[h], pair_bound));
+  }
+  for (BitGraph& g : graphs) g.mirror_upper();
   res.timings.graph_ms += gw.elapsed_ms();
+  // The largest clique wins, a tie goes to the earlier hypothesis. The graphs are searched in
+  // decreasing order of their core bound, so that a graph that cannot beat the incumbent (by its
+  // bound) is not searched at all; the answer is the one of searching them all in order.
   Stopwatch cw;
-  CliqueResult best = max_clique(graphs[0], cfg.clique);
-  for (std::size_t h = 1; h < scales.size(); ++h) {
-    // Only a strictly larger clique replaces the incumbent: a graph whose core bound cannot
-    // exceed it is not searched.
+  std::vector<std::vector<int>> cores(graphs.size());
+  std::vector<std::size_t> order(graphs.size());
+  std::vector<int> bound(graphs.size(), 0);
+  for (std::size_t h = 0; h < graphs.size(); ++h) {
+    cores[h] = core_numbers(graphs[h]);
+    bound[h] = cores[h].empty() ? 0 : *std::max_element(cores[h].begin(), cores[h].end()) + 1;
+    order[h] = h;
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return bound[a] > bound[b]; });
+  CliqueResult best;
+  std::size_t best_h = graphs.size();
+  for (std::size_t h : order) {
     CliqueConfig cc = cfg.clique;
-    cc.must_exceed = best.vertices.size();
-    CliqueResult cr = max_clique(graphs[h], cc);
-    if (cr.vertices.size() > best.vertices.size()) {
+    if (best_h < graphs.size() && !best.vertices.empty())
+      cc.must_exceed = best.vertices.size() - (h < best_h ? 1 : 0);
+    CliqueResult cr = max_clique(graphs[h], cc, cores[h]);
+    const bool wins = best_h == graphs.size() || cr.vertices.size() > best.vertices.size() ||
+                      (cr.vertices.size() == best.vertices.size() && h < best_h && !cr.vertices.empty());
+    if (wins) {
       best = std::move(cr);
-      s_hat = scales[h];
+      best_h = h;
     }
   }
+  s_hat = scales[best_h];
   res.timings.clique_ms += cw.elapsed_ms();
   return best;
 }

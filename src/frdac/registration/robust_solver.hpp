@@ -9,15 +9,18 @@
 ///
 /// Cascade (each stage documented at its function below):
 ///  1. TRIMs s_ij = |b_ij| / |a_ij| and scale by 1-D TLS adaptive voting (O(K log K)) restricted to a
-///     prior interval (or a known scale);
-///  2. inlier graph: edge (i, j) when | |b_ij| - s |a_ij| | <= 2 beta cbar;
-///  3. maximum clique (exact bitset branch and bound with a time budget, or heuristic);
+///     prior interval (or a known scale), plus the other consensus peaks as hypotheses; above
+///     `max_scale_pairs` pairs, the peaks of a histogram vote over every pair (O(K), no sort);
+///  2. inlier graph at each scale hypothesis: edge (i, j) when | |b_ij| - s |a_ij| | <= 2 beta cbar;
+///  3. maximum clique of each (exact bitset branch and bound with a time budget, or heuristic); the
+///     largest wins;
 ///  4. GNC-TLS rotation on the clique's chain TIMs;
 ///  5. component-wise TLS translation on the clique;
 ///  6. LS (Umeyama) polish on the final inliers, and (optionally) re-selection of all correspondences
 ///     within beta of the polished estimate, iterated until stable. TEASER++ itself returns the
 ///     pre-clique voted scale; the polish re-estimates all seven parameters from every inlier.
-/// Guarantees: never throws on bad data; returns a status and a reason. Deterministic for a seed.
+/// Guarantees: never throws on bad data; returns a status and a reason. Deterministic (no random
+/// sampling).
 /// Not guaranteed: optimality when the clique search times out (`clique_optimal == false`).
 
 #include <cstddef>
@@ -63,13 +66,21 @@ struct RobustSolverConfig {
   double known_scale = 1.0;
   double scale_min = 0.8;       ///< prior interval of the scale (unknown-scale mode)
   double scale_max = 1.25;
-  std::size_t max_scale_pairs = 200'000; ///< vote on a seeded random subset of the pairs above this
+  /// Up to this many pairs, the TLS sweep over all of them (a sort, O(K log K)); above, the
+  /// histogram vote over all of them, its top `histogram_hypotheses` peaks judged by their max
+  /// clique (O(K); why: at 1,000 correspondences the sort was half the solve).
+  std::size_t max_scale_pairs = 200'000;
   /// Other scales tried besides the TLS vote: the strongest local peaks of the pair-scale consensus
   /// over its smooth background (`scale_hypotheses`), each judged by the size of its max clique;
   /// the TLS vote is kept unless another clique is strictly larger. Why: with >= 90 % outliers the
   /// outlier pairs' broad scale distribution outvotes the inliers' narrow spike (the vote alone then
   /// fails on the bunny at 95 %), but a wrong scale has no large mutually consistent set.
   std::size_t scale_hypotheses = 4;   ///< 0 = the TLS vote alone
+  /// Above max_scale_pairs: the histogram's strongest peaks judged by their max clique (the top one
+  /// included). More than the TLS mode's: the histogram has no winner of its own, and a graph that
+  /// cannot beat the incumbent clique costs only its core numbers (in 1 of 120 bunny cases at 95 %
+  /// outliers the truth is not among the five strongest).
+  std::size_t histogram_hypotheses = 8;
   CliqueConfig clique{};
   bool use_clique = true;       ///< false: all correspondences go to rotation (TEASER "NONE")
   double gnc_factor = 1.4;
@@ -79,7 +90,7 @@ struct RobustSolverConfig {
   int reselect_iterations = 2;  ///< re-select all correspondences within beta of the polished fit (0 = off)
   std::size_t min_inliers = 3;
   double collinear_tolerance = 1e-3; ///< sigma_2 / sigma_1 of the centred inlier sources below = degenerate
-  std::uint64_t seed = 1;
+  std::uint64_t seed = 1;       ///< unused: the solver draws no random numbers (kept for callers that set it)
 };
 
 struct RegistrationResult {
@@ -91,7 +102,8 @@ struct RegistrationResult {
   std::vector<int> inliers;           ///< indices into the correspondence list, sorted
   std::size_t clique_size = 0;
   bool clique_optimal = false;
-  double voted_scale = 1.0;           ///< the TLS-voted scale before the polish
+  double voted_scale = 1.0;           ///< the voted scale before the clique and the polish (TLS, or the
+                                      ///< histogram's top peak above max_scale_pairs)
   double rms_residual = 0.0;          ///< [m] over the inliers
   StageTimings timings;
 
