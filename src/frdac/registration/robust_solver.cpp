@@ -473,7 +473,7 @@ class PairRows {
 
  private:
   std::size_t n_;
-  bool avx2_;
+  [[maybe_unused]] bool avx2_;  // read only on x86-64
   std::vector<double> ax_, ay_, az_, bx_, by_, bz_, la_, lb_;
 };
 
