@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "frdac/registration/affine.hpp"
@@ -40,6 +42,25 @@ TEST(SpatialGrid, RadiusSearchAndNearestMatchBruteForce) {
   SpatialGrid h;
   h.build(far, 1e-4, 1000);
   EXPECT_EQ(h.nearest(Vec3(999.9, 0, 0), 1.0), 1);
+}
+
+TEST(SpatialGrid, QueriesOutsideTheBoxOnOneAxisOrNonFiniteFindNothingAndStayInBounds) {
+  // A ball inside the box's y and z range but beyond it in x (either side), far away, or NaN:
+  // no point, and no read outside the cell table (this once indexed before the table's start).
+  const PointCloud pc = sample_surface(2000, 3);
+  SpatialGrid g;
+  g.build(pc.points, 0.005);
+  const Vec3 c = 0.5 * (bounding_box(pc.points).min + bounding_box(pc.points).max);
+  for (double dx : {-1.0, -0.3, 0.3, 1.0, 1e12, -1e300}) {
+    const Vec3 q(c.x() + dx, c.y(), c.z());
+    EXPECT_EQ(g.nearest(q, 0.01), -1) << dx;
+    std::vector<int> out;
+    g.radius_search(q, 0.01, out);
+    EXPECT_TRUE(out.empty()) << dx;
+  }
+  EXPECT_EQ(g.nearest(Vec3(std::nan(""), c.y(), c.z()), 0.01), -1);
+  EXPECT_EQ(g.nearest(c, std::numeric_limits<double>::infinity()), -1);  // an unbounded radius is refused
+  EXPECT_EQ(g.nearest(pc.points[7], 1e-9), 7);
 }
 
 TEST(Fpfh, InvariantUnderRigidMotion) {

@@ -48,8 +48,12 @@ class SpatialGrid {
   [[nodiscard]] bool empty() const { return size() == 0; }
 
  private:
+  /// The cell index along `axis`, clamped to [-1, cells] (a coordinate outside the grid's range
+  /// maps just outside it, NaN to -1; no overflow for far coordinates).
   [[nodiscard]] long cell_coord(double x, int axis) const {
-    return static_cast<long>(std::floor((x - origin_[axis]) * inv_h_));
+    const double c = std::floor((x - origin_[axis]) * inv_h_);
+    const double n = static_cast<double>(axis == 0 ? nx_ : axis == 1 ? ny_ : nz_);
+    return !(c >= -1.0) ? -1L : c > n ? static_cast<long>(n) : static_cast<long>(c);
   }
   const std::vector<Vec3>* pts_ = nullptr;
   Vec3 origin_ = Vec3::Zero();
@@ -62,11 +66,14 @@ class SpatialGrid {
 
 template <typename F>
 void SpatialGrid::for_each_in_radius(const Vec3& q, double radius, F&& f) const {
-  if (!pts_ || pts_->empty() || !(radius >= 0.0)) return;
+  if (!pts_ || pts_->empty() || !(radius >= 0.0) || !std::isfinite(radius) || !q.allFinite()) return;
   const double r2 = radius * radius;
+  // A ball outside the grid's box on any axis holds no point (and must not index outside it);
+  // far queries are clamped before the conversion to cells.
   const long x0 = std::max(0L, cell_coord(q.x() - radius, 0)), x1 = std::min(nx_ - 1, cell_coord(q.x() + radius, 0));
   const long y0 = std::max(0L, cell_coord(q.y() - radius, 1)), y1 = std::min(ny_ - 1, cell_coord(q.y() + radius, 1));
   const long z0 = std::max(0L, cell_coord(q.z() - radius, 2)), z1 = std::min(nz_ - 1, cell_coord(q.z() + radius, 2));
+  if (x0 > x1 || y0 > y1 || z0 > z1) return;
   const auto& P = *pts_;
   for (long z = z0; z <= z1; ++z)
     for (long y = y0; y <= y1; ++y) {
