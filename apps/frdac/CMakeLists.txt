@@ -1,6 +1,6 @@
 # The `frdac` CLI. Each sub-command is a cmd_*.cpp file that registers itself (command.hpp).
 file(GLOB FRDAC_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(frdac main.cpp ${FRDAC_CLI_COMMANDS})
+add_executable(frdac main.cpp register_inputs.cpp ${FRDAC_CLI_COMMANDS})
 target_link_libraries(frdac PRIVATE frdac::options CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
   ${FRDAC_STAGE_TARGETS} ${FRDAC_CLI_EXTRA_LIBS})
 target_compile_definitions(frdac PRIVATE FRDAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

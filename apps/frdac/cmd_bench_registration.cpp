@@ -1,5 +1,12 @@
-/// `frdac bench registration --json [--seed S] [--noise-scale K] [--level L]`
+/// `frdac bench registration --json [--seed S] [--noise-scale K] [--level L]`, or
+/// `frdac bench registration --source FILE --target FILE [--voxel M] [the other options of frdac register]`
 ///
+/// With --source/--target (run_files): the user's pair registered exactly as `frdac register` does,
+/// against Open3D's RANSAC and FGR on the same clouds, features and pairs, in the same run
+/// (registration::bench_pair); no ground truth, so each is scored by fitness and RMSE against the
+/// target and by its difference from ours.
+///
+/// Without:
 /// AC-generation benchmark at the paper's registration size (8,000, 8,000): the procedural phantom
 /// (model: 8,000 points sampled on the rest mesh), the simulated depth camera (partial view, noise,
 /// dropouts) on the deforming phantom, camera clouds uniformly downsampled to 8,000 points, and a
@@ -16,6 +23,7 @@
 #include <random>
 
 #include "command.hpp"
+#include "register_inputs.hpp"
 #include "frdac/core/simd.hpp"
 #include "frdac/core/downsample.hpp"
 #include "frdac/core/mesh_ops.hpp"
@@ -25,6 +33,7 @@
 #include "frdac/phantom/phantom.hpp"
 #include "frdac/registration/affine.hpp"
 #include "frdac/registration/open3d_baselines.hpp"
+#include "frdac/registration/pairwise.hpp"
 #include "frdac/registration/spatial_grid.hpp"
 #include "frdac/registration/tracker.hpp"
 #include "frdac/sim/depth_camera.hpp"
@@ -48,6 +57,7 @@ struct Options {
   bool open3d = true;
   bool json = false;
   double flying_blend = sim::CameraConfig{}.flying_blend_probability;
+  cli::RegisterInputOptions files;  ///< --source/--target: the user's pair instead of the phantom
 };
 
 double median(std::vector<double> v) {
@@ -237,7 +247,73 @@ nlohmann::json config_json(const Options& o, phantom::Level level, double period
           {"affine_refinement", tcfg.refine_affine}};
 }
 
+nlohmann::json matrix_json(const Mat4& M) {
+  nlohmann::json T = nlohmann::json::array();
+  for (int i = 0; i < 4; ++i) T.push_back({M(i, 0), M(i, 1), M(i, 2), M(i, 3)});
+  return T;
+}
+
+/// `--source/--target`: the user's pair, registered as `frdac register` does, and Open3D's solvers on
+/// the same downsampled clouds, features and pairs in the same run (registration::bench_pair).
+/// Exit 1 when the inputs cannot be read or ours does not register.
+void run_files(const Options& o) {
+  cli::RegisterInputs in;
+  try {
+    in = cli::load_register_inputs(o.files, o.seed);
+  } catch (const std::exception& e) {
+    cli::progress(std::string("bench registration: ") + e.what());
+    throw CLI::RuntimeError(1);
+  }
+  reg::PairwiseConfig cfg = in.config;
+  reg::PairwiseBench b;
+  if (o.open3d) {
+    b = reg::bench_pair(in.source, in.target, cfg);
+  } else {
+    b.ours = reg::register_pair(in.source, in.target, cfg);
+    b.open3d_reason = "--no-open3d";
+  }
+  nlohmann::json methods;
+  nlohmann::json ours = nlohmann::json::parse(reg::to_json(b.ours, cfg));
+  // Like for like with the baselines, which are given our features (feature mode) or pairs: ours
+  // without the features either.
+  ours["comparable_ms"] = b.ours.timing_ms.matching + b.ours.timing_ms.solve + b.ours.timing_ms.refine;
+  methods["frdac"] = ours;
+  for (const reg::PairwiseBaseline& e : b.baselines) {
+    nlohmann::json j;
+    j["ok"] = e.ok;
+    j["reason"] = e.reason;
+    j["T_target_source"] = matrix_json(e.T_target_source.matrix());
+    j["solve_ms"] = e.solve_ms;
+    j["fitness"] = e.fitness;
+    j["rmse_m"] = e.rmse_m;
+    j["rotation_to_ours_deg"] = std::isfinite(e.rotation_to_ours_deg) ? nlohmann::json(e.rotation_to_ours_deg) : nlohmann::json();
+    j["translation_to_ours_m"] =
+        std::isfinite(e.translation_to_ours_m) ? nlohmann::json(e.translation_to_ours_m) : nlohmann::json();
+    methods[e.method] = j;
+  }
+  nlohmann::json j;
+  j["machine"] = cli::machine_description() + "; single-threaded (Open3D OMP threads = 1)";
+  j["simd"] = simd::to_string(simd::active());
+  j["bench"] = "registration-files";
+  j["source"] = o.files.source;
+  j["target"] = o.files.target;
+  j["units"] = o.files.units;
+  j["source_points_read"] = in.source.size();
+  j["target_points_read"] = in.target.size();
+  j["parameters"] = ours["parameters"];
+  j["parameters"]["voxel_auto"] = in.voxel_auto;
+  j["open3d"] = !b.baselines.empty();
+  if (b.baselines.empty()) j["open3d_reason"] = b.open3d_reason;
+  j["methods"] = methods;
+  cli::print_json(j);
+  if (!b.ours.ok) {
+    cli::progress("bench registration: ours did not register: " + b.ours.status + " (" + b.ours.reason + ")");
+    throw CLI::RuntimeError(1);
+  }
+}
+
 void run(const Options& o) {
+  if (!o.files.source.empty()) return run_files(o);
   const phantom::Level level = phantom::parse_level(o.level);
   cli::progress("bench registration: phantom (" + std::to_string(o.triangles) + " triangles)");
   phantom::PhantomConfig pcfg;
@@ -371,6 +447,7 @@ void add(cli::Parents& p) {
   c->add_flag("!--no-open3d", o->open3d, "skip the Open3D baselines");
   c->add_option("--flying-blend", o->flying_blend,
                 "probability that a flying pixel is kept at a blended depth (mixed pixel) instead of dropped")->check(frdac::cli::in_range<double>(0.0, 1.0));
+  cli::add_register_input_options(c, o->files, false);
   c->callback([o] { run(*o); });  // main() reports any exception and exits 1
 }
 

@@ -3,6 +3,7 @@
 #    --out holds the same JSON object as stdout;
 #  - feature mode registers the phantom mesh to a simulated camera frame of it (the mesh-to-cloud
 #    case of the study), with the fitness and the interface's keys;
+#  - `frdac bench registration --source/--target` on the same pair: ours and Open3D's baselines;
 #  - bad input gets a clear message and exit 1 (2 for a bad option), and --out is not written:
 #    a missing file, a directory, too few points, a degenerate (coincident) cloud, correspondences
 #    without --noise-bound or with different counts, an unknown unit, a NaN option.
@@ -98,4 +99,40 @@ foreach(c IN LISTS cases)
     message(FATAL_ERROR "register ${args}: --out written although the options were refused")
   endif()
 endforeach()
+# --- the same pair as a bench: `frdac bench registration --source/--target`, ours and (when built)
+# Open3D's RANSAC / FGR on the same clouds, features and pairs, each with fitness, RMSE and time
+run_ok(bench bench registration --source "${OUT}/mesh.ply" --target "${OUT}/frame.ply" --voxel 0.006)
+string(JSON kind GET "${stdout}" bench)
+string(JSON ours_ok GET "${stdout}" methods frdac ok)
+string(JSON ours_fit GET "${stdout}" methods frdac fitness)
+string(JSON ours_ms GET "${stdout}" methods frdac comparable_ms)
+string(JSON with_o3d GET "${stdout}" open3d)
+if(NOT kind STREQUAL "registration-files" OR NOT ours_ok STREQUAL "ON" OR ours_fit LESS 0.3 OR NOT ours_ms GREATER 0)
+  message(FATAL_ERROR "bench registration --source/--target: ${kind}, ours ok ${ours_ok}, fitness ${ours_fit}\n${stdout}")
+endif()
+if(with_o3d STREQUAL "ON")
+  foreach(m open3d_ransac_features open3d_fgr_features open3d_ransac_correspondences)
+    foreach(key ok solve_ms fitness rmse_m T_target_source rotation_to_ours_deg)
+      string(JSON v ERROR_VARIABLE err GET "${stdout}" methods ${m} ${key})
+      if(err)
+        message(FATAL_ERROR "bench registration --source/--target: no methods.${m}.${key}\n${stdout}")
+      endif()
+    endforeach()
+    string(JSON ms GET "${stdout}" methods ${m} solve_ms)
+    if(NOT ms GREATER 0)
+      message(FATAL_ERROR "bench registration: ${m} took ${ms} ms")
+    endif()
+  endforeach()
+else()
+  message(STATUS "no Open3D baselines in this build: only ours was checked")
+endif()
+execute_process(COMMAND "${FRDAC}" bench registration --source "${OUT}/missing.ply" --target "${OUT}/frame.ply"
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE se)
+if(NOT rc EQUAL 1 OR NOT se MATCHES "no such file")
+  message(FATAL_ERROR "bench registration with a missing source: exit ${rc}\n${se}")
+endif()
+execute_process(COMMAND "${FRDAC}" bench registration --source "${OUT}/mesh.ply" RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
+if(NOT rc EQUAL 2)
+  message(FATAL_ERROR "bench registration --source without --target: exit ${rc} (want 2)")
+endif()
 message(STATUS "register: all checks passed")

@@ -1,11 +1,17 @@
 #include "frdac/registration/pairwise.hpp"
 
+#include <Eigen/SVD>
 #include <cmath>
+#include <functional>
+#include <numbers>
 #include <nlohmann/json.hpp>
+#include <tuple>
+#include <utility>
 
 #include "frdac/core/downsample.hpp"
 #include "frdac/core/timer.hpp"
 #include "frdac/registration/features.hpp"
+#include "frdac/registration/open3d_baselines.hpp"
 #include "frdac/registration/spatial_grid.hpp"
 
 namespace frdac::registration {
@@ -56,21 +62,39 @@ TrackerConfig tracker_config(const PairwiseConfig& c) {
   return t;
 }
 
-/// Fitness and RMSE of the map over the (downsampled) source against the target (feature mode).
-void score_against_target(PairwiseResult& out, const PointCloud& source, const PointCloud& target, double bound) {
+/// Fitness and RMSE of the map T over the (downsampled) source against the target (feature mode):
+/// the share of source points whose nearest target point lies within `bound`, and their RMS.
+std::pair<double, double> fitness_rmse(const Affine3& T, const PointCloud& source, const PointCloud& target,
+                                       double bound) {
   SpatialGrid grid;
   grid.build(target.points, bound);
   std::size_t within = 0;
   double sum2 = 0.0;
   for (const Vec3& p : source.points) {
     double d2 = 0.0;
-    if (grid.nearest(out.T_target_source * p, bound, &d2) >= 0) {
+    if (grid.nearest(T * p, bound, &d2) >= 0) {
       ++within;
       sum2 += d2;
     }
   }
-  out.fitness = source.empty() ? 0.0 : static_cast<double>(within) / static_cast<double>(source.size());
-  out.rmse_m = within > 0 ? std::sqrt(sum2 / static_cast<double>(within)) : 0.0;
+  const double fitness = source.empty() ? 0.0 : static_cast<double>(within) / static_cast<double>(source.size());
+  return {fitness, within > 0 ? std::sqrt(sum2 / static_cast<double>(within)) : 0.0};
+}
+
+/// The same over pairs i -> i (correspondence mode).
+std::pair<double, double> pair_fitness_rmse(const Affine3& T, const std::vector<Vec3>& src,
+                                            const std::vector<Vec3>& dst, double bound) {
+  std::size_t within = 0;
+  double sum2 = 0.0;
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    const double d2 = (T * src[i] - dst[i]).squaredNorm();
+    if (d2 <= bound * bound) {
+      ++within;
+      sum2 += d2;
+    }
+  }
+  const double fitness = src.empty() ? 0.0 : static_cast<double>(within) / static_cast<double>(src.size());
+  return {fitness, within > 0 ? std::sqrt(sum2 / static_cast<double>(within)) : 0.0};
 }
 
 }  // namespace
@@ -114,17 +138,7 @@ PairwiseResult register_correspondences(const std::vector<Vec3>& src, const std:
   if (out.ok) {
     out.similarity = r.T_target_source;
     out.T_target_source = r.T_target_source.affine();
-    std::size_t within = 0;
-    double sum2 = 0.0;
-    for (std::size_t i = 0; i < src.size(); ++i) {
-      const double d2 = (out.T_target_source * src[i] - dst[i]).squaredNorm();
-      if (d2 <= sc.noise_bound * sc.noise_bound) {
-        ++within;
-        sum2 += d2;
-      }
-    }
-    out.fitness = src.empty() ? 0.0 : static_cast<double>(within) / static_cast<double>(src.size());
-    out.rmse_m = within > 0 ? std::sqrt(sum2 / static_cast<double>(within)) : 0.0;
+    std::tie(out.fitness, out.rmse_m) = pair_fitness_rmse(out.T_target_source, src, dst, sc.noise_bound);
   }
   out.timing_ms.total = total.elapsed_ms();
   return out;
@@ -132,7 +146,15 @@ PairwiseResult register_correspondences(const std::vector<Vec3>& src, const std:
 
 }  // namespace
 
-PairwiseResult register_pair(const PointCloud& source_in, const PointCloud& target_in, const PairwiseConfig& config) {
+namespace {
+
+/// What a bench of the same run needs from the feature mode: the downsampled clouds and the tracker
+/// (its features and putative pairs).
+using AfterFeatureRound =
+    std::function<void(const PointCloud& source, const PointCloud& target, const RegistrationTracker& tracker)>;
+
+PairwiseResult register_pair_impl(const PointCloud& source_in, const PointCloud& target_in,
+                                  const PairwiseConfig& config, const AfterFeatureRound& after) {
   if (const std::string why = validate(config); !why.empty()) throw std::invalid_argument("register: " + why);
   Stopwatch total;
   PairwiseResult out;
@@ -171,6 +193,7 @@ PairwiseResult register_pair(const PointCloud& source_in, const PointCloud& targ
   out.correspondences = r.correspondences;
   out.inliers = r.inliers;
   out.icp_rms_m = r.icp_rms;
+  if (after) after(source, target, tracker);
   if (r.status == TrackStatus::Failed) return fail(to_string(r.detail), r.reason);
 
   out.ok = true;
@@ -179,9 +202,95 @@ PairwiseResult register_pair(const PointCloud& source_in, const PointCloud& targ
   out.similarity = r.S_camera_model;
   out.affine_applied = r.affine_applied;
 
-  score_against_target(out, source, target, tcfg.solver.noise_bound);
+  std::tie(out.fitness, out.rmse_m) = fitness_rmse(out.T_target_source, source, target, tcfg.solver.noise_bound);
   out.timing_ms.total = total.elapsed_ms();
   return out;
+}
+
+/// The rotation part of an affine map (the polar factor of its linear part).
+Mat3 rotation_of(const Affine3& A) {
+  Eigen::JacobiSVD<Mat3> svd(A.linear(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 D = Mat3::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  return svd.matrixU() * D * svd.matrixV().transpose();
+}
+
+PairwiseBaseline baseline_entry(const std::string& method, const baselines::BaselineResult& b,
+                                const std::function<std::pair<double, double>(const Affine3&)>& score) {
+  PairwiseBaseline e;
+  e.method = method;
+  e.ok = b.ok && b.T_target_source.allFinite();
+  e.reason = b.ok && !e.ok ? "non-finite transform" : b.reason;
+  e.solve_ms = b.ms;
+  if (e.ok) {
+    e.T_target_source.matrix() = b.T_target_source;
+    std::tie(e.fitness, e.rmse_m) = score(e.T_target_source);
+  }
+  return e;
+}
+
+}  // namespace
+
+PairwiseResult register_pair(const PointCloud& source, const PointCloud& target, const PairwiseConfig& config) {
+  return register_pair_impl(source, target, config, {});
+}
+
+PairwiseBench bench_pair(const PointCloud& source_in, const PointCloud& target_in, const PairwiseConfig& config) {
+  PairwiseBench bench;
+  bench.open3d = baselines::open3d_available();
+  const TrackerConfig tcfg = tracker_config(config);
+  const double bound = tcfg.solver.noise_bound;
+  baselines::RansacParams rp;
+  rp.max_correspondence_distance = 2.0 * bound;
+  rp.with_scaling = config.scale;
+  if (bench.open3d) baselines::set_open3d_threads(1);
+  if (config.correspondences) {
+    bench.ours = register_pair(source_in, target_in, config);
+    if (bench.open3d && source_in.size() == target_in.size() && source_in.size() >= 3) {
+      std::vector<std::pair<int, int>> pairs;
+      for (std::size_t i = 0; i < source_in.size(); ++i) pairs.emplace_back(static_cast<int>(i), static_cast<int>(i));
+      auto score = [&](const Affine3& T) { return pair_fitness_rmse(T, source_in.points, target_in.points, bound); };
+      rp.mutual_filter = false;
+      bench.baselines.push_back(baseline_entry(
+          "open3d_ransac_correspondences",
+          baselines::ransac_correspondences(source_in.points, target_in.points, pairs, rp), score));
+      bench.baselines.push_back(baseline_entry(
+          "open3d_fgr_correspondences", baselines::fgr_correspondences(source_in.points, target_in.points, pairs),
+          score));
+    }
+  } else {
+    bench.ours = register_pair_impl(
+        source_in, target_in, config,
+        [&](const PointCloud& source, const PointCloud& target, const RegistrationTracker& tracker) {
+          if (!bench.open3d) return;
+          const std::vector<Vec3>& cam = tracker.last_camera_points();
+          auto score = [&](const Affine3& T) { return fitness_rmse(T, source, target, bound); };
+          const FeatureSet& mf = tracker.model_features();
+          const FeatureSet& cf = tracker.last_camera_features();
+          baselines::BaselineResult none;
+          none.reason = "fewer than 3 features or pairs on a side: not run";
+          const bool features = mf.size() >= 3 && cf.size() >= 3;
+          bench.baselines.push_back(baseline_entry(
+              "open3d_ransac_features", features ? baselines::ransac_features(source.points, mf, cam, cf, rp) : none,
+              score));
+          bench.baselines.push_back(baseline_entry(
+              "open3d_fgr_features", features ? baselines::fgr_features(source.points, mf, cam, cf) : none, score));
+          baselines::RansacParams rc = rp;
+          rc.mutual_filter = false;
+          const auto& pairs = tracker.last_pairs();
+          bench.baselines.push_back(baseline_entry(
+              "open3d_ransac_correspondences",
+              pairs.size() >= 3 ? baselines::ransac_correspondences(source.points, cam, pairs, rc) : none, score));
+        });
+  }
+  if (!bench.open3d) bench.open3d_reason = "the Open3D baselines are not in this build (FRDAC_WITH_BASELINES, Open3D)";
+  const Mat3 R_ours = rotation_of(bench.ours.T_target_source);
+  for (PairwiseBaseline& e : bench.baselines)
+    if (e.ok && bench.ours.ok) {
+      e.rotation_to_ours_deg = rotation_angle(rotation_of(e.T_target_source) * R_ours.transpose()) * 180.0 / std::numbers::pi;
+      e.translation_to_ours_m = (e.T_target_source.translation() - bench.ours.T_target_source.translation()).norm();
+    }
+  return bench;
 }
 
 std::string to_json(const PairwiseResult& r, const PairwiseConfig& c) {

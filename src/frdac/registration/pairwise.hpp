@@ -21,7 +21,9 @@
 /// Why a function and not only the tracker: users register one pair of files far more often than
 /// they track a stream, and the answer needs the fitness, which the tracker does not compute.
 
+#include <limits>
 #include <string>
+#include <vector>
 
 #include "frdac/core/transforms.hpp"
 #include "frdac/core/types.hpp"
@@ -88,6 +90,33 @@ struct PairwiseResult {
 /// normals when present.
 [[nodiscard]] PairwiseResult register_pair(const PointCloud& source, const PointCloud& target,
                                            const PairwiseConfig& config = {});
+
+/// One Open3D 0.16 baseline of `bench_pair`.
+struct PairwiseBaseline {
+  std::string method;  ///< open3d_ransac_features | open3d_fgr_features | open3d_ransac_correspondences | open3d_fgr_correspondences
+  bool ok = false;
+  std::string reason;  ///< Open3D's, when not ok
+  Affine3 T_target_source = Affine3::Identity();
+  double solve_ms = 0.0;            ///< [ms] the Open3D call only: the features and pairs are ours, not charged
+  double fitness = 0.0, rmse_m = 0.0;  ///< as PairwiseResult's (same clouds, same bound)
+  double rotation_to_ours_deg = std::numeric_limits<double>::quiet_NaN();  ///< when both are ok
+  double translation_to_ours_m = std::numeric_limits<double>::quiet_NaN();
+};
+struct PairwiseBench {
+  PairwiseResult ours;
+  std::vector<PairwiseBaseline> baselines;  ///< empty without the Open3D baselines
+  bool open3d = false;
+  std::string open3d_reason;                ///< why there are none
+};
+/// `register_pair`, and in the same run Open3D's solvers on the same inputs, one thread:
+///  - feature mode: RANSAC on our FPFH features (feature matching, mutual filter, with scaling when
+///    `config.scale`), FGR on the same features (rigid), RANSAC on our putative pairs, all on our
+///    downsampled clouds (the target after the tracker's own cap), scored like ours;
+///  - correspondence mode: RANSAC and FGR on the pairs i -> i.
+/// Max correspondence distance of RANSAC: 2 x the noise bound. Why: a user's own pair is where a
+/// solver is chosen, and a comparison needs the same features, pairs and score.
+[[nodiscard]] PairwiseBench bench_pair(const PointCloud& source, const PointCloud& target,
+                                       const PairwiseConfig& config = {});
 
 /// The result and the parameters as one JSON object (keys: docs/python.md), serialised.
 [[nodiscard]] std::string to_json(const PairwiseResult& result, const PairwiseConfig& config);
