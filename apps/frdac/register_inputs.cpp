@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
 
@@ -13,15 +14,29 @@
 namespace frdac::cli {
 namespace {
 
+/// True when a PLY file's header declares faces (element face N, N > 0).
+bool ply_has_faces(const std::string& bytes) {
+  const std::size_t end = bytes.find("end_header");
+  const std::string header = bytes.substr(0, end == std::string::npos ? std::min<std::size_t>(bytes.size(), 4096) : end);
+  const std::size_t at = header.find("element face ");
+  if (at == std::string::npos) return false;
+  return std::strtoll(header.c_str() + at + 13, nullptr, 10) > 0;
+}
+
 /// A cloud from a .ply/.pcd (its points) or a .stl/.obj mesh (its vertices, or `samples`
-/// area-weighted surface samples). PLY files with faces are read as clouds of their vertices.
+/// area-weighted surface samples). A PLY file with faces is a mesh when `samples` > 0, else the
+/// cloud of its vertices; one without faces is always a cloud (--samples applies to meshes only).
 PointCloud load(const std::string& path, LengthUnit unit, std::size_t samples, std::uint64_t seed) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext == ".stl" || ext == ".obj" || (ext == ".ply" && samples > 0)) {
+  if (ext == ".stl" || ext == ".obj") {
     const TriangleMesh mesh = read_mesh(path, unit);
-    if (samples > 0) return sample_surface(mesh, samples, seed);
-    return vertices_as_cloud(mesh);
+    return samples > 0 ? sample_surface(mesh, samples, seed) : vertices_as_cloud(mesh);
+  }
+  if (ext == ".ply" && samples > 0) {
+    const std::string bytes = read_file_bytes(path);
+    if (ply_has_faces(bytes)) return sample_surface(parse_mesh(bytes, "ply", unit, path), samples, seed);
+    return parse_cloud(bytes, "ply", unit, path);
   }
   return read_cloud(path, unit);
 }

@@ -36,7 +36,7 @@ struct RegisterInputs {
 };
 
 /// Loads both files (a .ply/.pcd cloud's points, or a .stl/.obj mesh's vertices or `samples`
-/// area-weighted surface samples) and builds the config; `seed` seeds the samples and the solver.
+/// area-weighted surface samples; a PLY with faces is a mesh when `samples` > 0) and builds the config; `seed` seeds the samples and the solver.
 /// Throws std::runtime_error with a one-line reason (unreadable file, non-finite or empty input, a
 /// degenerate extent, --correspondences without --noise-bound, an invalid config).
 [[nodiscard]] RegisterInputs load_register_inputs(const RegisterInputOptions& o, std::uint64_t seed);

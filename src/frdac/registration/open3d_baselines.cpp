@@ -5,6 +5,7 @@
 #if defined(FRDAC_HAVE_OPEN3D)
 #include <omp.h>
 
+#include <open3d/utility/Random.h>
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/pipelines/registration/CorrespondenceChecker.h>
 #include <open3d/pipelines/registration/FastGlobalRegistration.h>
@@ -60,6 +61,7 @@ reg::CorrespondenceSet corres_of(const std::vector<std::pair<int, int>>& pairs) 
 
 bool open3d_available() { return true; }
 void set_open3d_threads(int n) { omp_set_num_threads(n); }
+void set_open3d_seed(int seed) { open3d::utility::random::Seed(seed); }
 
 BaselineResult ransac_features(const std::vector<Vec3>& model_pts, const FeatureSet& model,
                              const std::vector<Vec3>& camera_pts, const FeatureSet& camera, const RansacParams& p) {
@@ -120,6 +122,7 @@ BaselineResult unavailable() {
 }  // namespace
 bool open3d_available() { return false; }
 void set_open3d_threads(int) {}
+void set_open3d_seed(int) {}
 BaselineResult ransac_features(const std::vector<Vec3>&, const FeatureSet&, const std::vector<Vec3>&, const FeatureSet&,
                              const RansacParams&) {
   return unavailable();

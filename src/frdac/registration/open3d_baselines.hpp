@@ -28,6 +28,9 @@ struct BaselineResult {
 
 /// Limits Open3D's OpenMP threads (the benchmark uses 1: "one core").
 void set_open3d_threads(int n);
+/// Seeds Open3D's random generator (RANSAC's samples): with one thread a seeded call repeats
+/// exactly. Why: a comparison with a randomised baseline must be reproducible.
+void set_open3d_seed(int seed);
 
 struct RansacParams {
   double max_correspondence_distance = 0.005;  ///< [m]

@@ -244,6 +244,7 @@ PairwiseBench bench_pair(const PointCloud& source_in, const PointCloud& target_i
   rp.max_correspondence_distance = 2.0 * bound;
   rp.with_scaling = config.scale;
   if (bench.open3d) baselines::set_open3d_threads(1);
+  const int seed = static_cast<int>(config.seed % 2147483647u);
   if (config.correspondences) {
     bench.ours = register_pair(source_in, target_in, config);
     if (bench.open3d && source_in.size() == target_in.size() && source_in.size() >= 3) {
@@ -251,6 +252,7 @@ PairwiseBench bench_pair(const PointCloud& source_in, const PointCloud& target_i
       for (std::size_t i = 0; i < source_in.size(); ++i) pairs.emplace_back(static_cast<int>(i), static_cast<int>(i));
       auto score = [&](const Affine3& T) { return pair_fitness_rmse(T, source_in.points, target_in.points, bound); };
       rp.mutual_filter = false;
+      baselines::set_open3d_seed(seed);
       bench.baselines.push_back(baseline_entry(
           "open3d_ransac_correspondences",
           baselines::ransac_correspondences(source_in.points, target_in.points, pairs, rp), score));
@@ -259,29 +261,38 @@ PairwiseBench bench_pair(const PointCloud& source_in, const PointCloud& target_i
           score));
     }
   } else {
-    bench.ours = register_pair_impl(
-        source_in, target_in, config,
-        [&](const PointCloud& source, const PointCloud& target, const RegistrationTracker& tracker) {
-          if (!bench.open3d) return;
-          const std::vector<Vec3>& cam = tracker.last_camera_points();
-          auto score = [&](const Affine3& T) { return fitness_rmse(T, source, target, bound); };
-          const FeatureSet& mf = tracker.model_features();
-          const FeatureSet& cf = tracker.last_camera_features();
-          baselines::BaselineResult none;
-          none.reason = "fewer than 3 features or pairs on a side: not run";
-          const bool features = mf.size() >= 3 && cf.size() >= 3;
-          bench.baselines.push_back(baseline_entry(
-              "open3d_ransac_features", features ? baselines::ransac_features(source.points, mf, cam, cf, rp) : none,
-              score));
-          bench.baselines.push_back(baseline_entry(
-              "open3d_fgr_features", features ? baselines::fgr_features(source.points, mf, cam, cf) : none, score));
-          baselines::RansacParams rc = rp;
-          rc.mutual_filter = false;
-          const auto& pairs = tracker.last_pairs();
-          bench.baselines.push_back(baseline_entry(
-              "open3d_ransac_correspondences",
-              pairs.size() >= 3 ? baselines::ransac_correspondences(source.points, cam, pairs, rc) : none, score));
-        });
+    // What the baselines get, copied from ours' run; they run after it, so ours' times are its own.
+    PointCloud source, target;
+    std::vector<Vec3> cam;
+    FeatureSet mf, cf;
+    std::vector<std::pair<int, int>> pairs;
+    bench.ours = register_pair_impl(source_in, target_in, config,
+                                    [&](const PointCloud& s, const PointCloud& t, const RegistrationTracker& tracker) {
+                                      source = s;
+                                      target = t;
+                                      cam = tracker.last_camera_points();
+                                      mf = tracker.model_features();
+                                      cf = tracker.last_camera_features();
+                                      pairs = tracker.last_pairs();
+                                    });
+    if (bench.open3d && !source.empty()) {
+      auto score = [&](const Affine3& T) { return fitness_rmse(T, source, target, bound); };
+      baselines::BaselineResult none;
+      none.reason = "fewer than 3 features or pairs on a side: not run";
+      const bool features = mf.size() >= 3 && cf.size() >= 3;
+      baselines::set_open3d_seed(seed);
+      bench.baselines.push_back(baseline_entry(
+          "open3d_ransac_features", features ? baselines::ransac_features(source.points, mf, cam, cf, rp) : none,
+          score));
+      bench.baselines.push_back(baseline_entry(
+          "open3d_fgr_features", features ? baselines::fgr_features(source.points, mf, cam, cf) : none, score));
+      baselines::RansacParams rc = rp;
+      rc.mutual_filter = false;
+      baselines::set_open3d_seed(seed);
+      bench.baselines.push_back(baseline_entry(
+          "open3d_ransac_correspondences",
+          pairs.size() >= 3 ? baselines::ransac_correspondences(source.points, cam, pairs, rc) : none, score));
+    }
   }
   if (!bench.open3d) bench.open3d_reason = "the Open3D baselines are not in this build (FRDAC_WITH_BASELINES, Open3D)";
   const Mat3 R_ours = rotation_of(bench.ours.T_target_source);

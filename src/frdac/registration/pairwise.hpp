@@ -113,7 +113,8 @@ struct PairwiseBench {
 ///    `config.scale`), FGR on the same features (rigid), RANSAC on our putative pairs, all on our
 ///    downsampled clouds (the target after the tracker's own cap), scored like ours;
 ///  - correspondence mode: RANSAC and FGR on the pairs i -> i.
-/// Max correspondence distance of RANSAC: 2 x the noise bound. Why: a user's own pair is where a
+/// Max correspondence distance of RANSAC: 2 x the noise bound; Open3D is seeded with `config.seed`
+/// before each RANSAC, so a run repeats. The baselines run after ours (ours' times are its own). Why: a user's own pair is where a
 /// solver is chosen, and a comparison needs the same features, pairs and score.
 [[nodiscard]] PairwiseBench bench_pair(const PointCloud& source, const PointCloud& target,
                                        const PairwiseConfig& config = {});
