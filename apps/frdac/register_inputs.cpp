@@ -63,6 +63,8 @@ CLI::Option* add_register_input_options(CLI::App* c, RegisterInputOptions& o, bo
   auto* sc = c->add_flag("--scale", o.scale, "estimate the scale (the default)");
   c->add_flag("--no-scale", o.no_scale, "known scale 1 (rigid)")->excludes(sc);
   c->add_flag("--affine", o.affine, "add the guarded 12-dof affine refinement");
+  c->add_flag("--no-scale-search", o.no_scale_search,
+              "with the scale: no retry of a failed round on the source scaled by 1.41, 0.71, 2, 0.5");
   c->add_option("--voxel", o.voxel,
                 "[m] grid downsampling of both sides and the length unit of every radius and gate "
                 "(default: the target's bounding-box diagonal / 100; 0 = no downsampling)")
@@ -105,6 +107,7 @@ RegisterInputs load_register_inputs(const RegisterInputOptions& o, std::uint64_t
   cfg.scale_min = o.scale_min;
   cfg.scale_max = o.scale_max;
   cfg.model_views = o.views;
+  cfg.scale_search = !o.no_scale_search;
   cfg.seed = seed;
   const double diagonal = bounding_box(in.target.points).diagonal();
   in.unit_length = o.voxel;

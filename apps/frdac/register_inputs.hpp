@@ -15,7 +15,7 @@ namespace frdac::cli {
 
 struct RegisterInputOptions {
   std::string source, target, units = "m";
-  bool no_scale = false, scale = false, affine = false, correspondences = false;
+  bool no_scale = false, scale = false, affine = false, correspondences = false, no_scale_search = false;
   double voxel = -1.0, fpfh_radius = 0.0, normal_radius = 0.0, noise_bound = 0.0;  ///< voxel < 0: default
   double scale_min = 0.1, scale_max = 10.0;
   std::size_t samples = 0;
@@ -23,7 +23,7 @@ struct RegisterInputOptions {
 };
 
 /// Adds --source, --target (required when `required`), --units, --scale / --no-scale, --affine,
-/// --voxel, --normal-radius, --fpfh-radius, --noise-bound, --correspondences, --scale-min,
+/// --no-scale-search, --voxel, --normal-radius, --fpfh-radius, --noise-bound, --correspondences, --scale-min,
 /// --scale-max, --samples and --views to `c`, bound to `o`. Returns the --source option.
 CLI::Option* add_register_input_options(CLI::App* c, RegisterInputOptions& o, bool required);
 

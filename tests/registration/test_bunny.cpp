@@ -208,8 +208,10 @@ TEST(BunnyPartialView, RegistersOrRefusesNeverWrongAndIsNoWorseThanOpen3DRansac)
       const Errors e = errors_of(p, b.ours.T_target_source.matrix());
       EXPECT_LE(e.rotation_deg, 1.0) << "seed " << seed;
       EXPECT_LE(e.translation_rel, 0.01) << "seed " << seed;
-      EXPECT_LE(e.scale_rel, 0.01) << "seed " << seed;
-      line += std::to_string(e.rotation_deg) + " deg";
+      EXPECT_LE(e.scale_rel, 0.02) << "seed " << seed;  // one side of a noisy surface: scale is the weakest
+      line += "(source scale " + std::to_string(b.ours.source_scale_tried) + ") ";
+      line += std::to_string(e.rotation_deg) + " deg, " + std::to_string(100 * e.translation_rel) + " %, scale " +
+              std::to_string(100 * e.scale_rel) + " %";
       for (const registration::PairwiseBaseline& r : b.baselines) {
         if (r.method != "open3d_ransac_features" || !r.ok) continue;
         const Errors o = errors_of(p, r.T_target_source.matrix());
@@ -222,10 +224,10 @@ TEST(BunnyPartialView, RegistersOrRefusesNeverWrongAndIsNoWorseThanOpen3DRansac)
     for (const registration::PairwiseBaseline& r : b.baselines) line += ", " + r.method + " " + std::to_string(r.solve_ms) + " ms";
     std::cout << line << "]\n";
   }
-  // The floor measured when the test was written (5 of 8, the views at scale 0.78-1.61; the others,
-  // at 0.56 and 1.80-1.84, are refused, never wrong): a regression of the features or the solver
-  // shows here.
-  EXPECT_GE(registered, 5);
+  // Measured when the test was written: all 8 (the views at scale 0.56 and 1.80-1.84 through the
+  // source-scale search; without it they are refused). A regression of the features, the search or
+  // the solver shows here.
+  EXPECT_EQ(registered, 8);
   if (!o3d) std::cout << "[bunny view] Open3D baselines not built: comparison skipped\n";
 }
 

@@ -178,29 +178,56 @@ PairwiseResult register_pair_impl(const PointCloud& source_in, const PointCloud&
                                      ", target " + std::to_string(target.size()) + "; at least " +
                                      std::to_string(tcfg.min_camera_points) + " each)");
 
-  RegistrationTracker tracker(source, tcfg);
-  if (!tracker.model_reason().empty()) return fail("invalid_input", "source: " + tracker.model_reason());
-  const TrackingResult r = tracker.update(target);
-  const FeatureSet& mf = tracker.model_features();
-  const FeatureSet& cf = tracker.last_camera_features();
-  out.timing_ms.normals = mf.normals_ms + cf.normals_ms;
-  out.timing_ms.fpfh = mf.fpfh_ms + cf.fpfh_ms;
-  out.timing_ms.matching = r.timings.match_ms;
-  const StageTimings& t = r.timings;
-  out.timing_ms.solve = t.scale_ms + t.graph_ms + t.clique_ms + t.rotation_ms + t.translation_ms + t.polish_ms;
-  out.timing_ms.solver = t;
-  out.timing_ms.refine = t.affine_ms;
-  out.correspondences = r.correspondences;
-  out.inliers = r.inliers;
-  out.icp_rms_m = r.icp_rms;
-  if (after) after(source, target, tracker);
-  if (r.status == TrackStatus::Failed) return fail(to_string(r.detail), r.reason);
-
-  out.ok = true;
-  out.status = to_string(RegistrationStatus::Ok);
-  out.T_target_source = r.T_camera_model;
-  out.similarity = r.S_camera_model;
-  out.affine_applied = r.affine_applied;
+  // FPFH radii are absolute lengths: two clouds' features match only near scale 1. With the scale
+  // estimated, a failed round is tried again on the source scaled by k (its radii, relative to its
+  // shape, change by 1/k), nearest k first; the first that registers is composed with its k.
+  std::vector<double> ks{1.0};
+  if (config.scale && config.scale_search)
+    ks.insert(ks.end(), {std::numbers::sqrt2, 1.0 / std::numbers::sqrt2, 2.0, 0.5});
+  std::string first_status, first_reason;
+  for (const double k : ks) {
+    PointCloud src_k = source;
+    for (Vec3& p : src_k.points) p *= k;
+    TrackerConfig tk = tcfg;
+    tk.solver.scale_min = tcfg.solver.scale_min / k;
+    tk.solver.scale_max = tcfg.solver.scale_max / k;
+    RegistrationTracker tracker(src_k, tk);
+    if (!tracker.model_reason().empty()) {
+      if (k == 1.0) return fail("invalid_input", "source: " + tracker.model_reason());
+      continue;
+    }
+    const TrackingResult r = tracker.update(target);
+    const FeatureSet& mf = tracker.model_features();
+    const FeatureSet& cf = tracker.last_camera_features();
+    out.timing_ms.normals += mf.normals_ms + cf.normals_ms;
+    out.timing_ms.fpfh += mf.fpfh_ms + cf.fpfh_ms;
+    out.timing_ms.matching += r.timings.match_ms;
+    const StageTimings& t = r.timings;
+    out.timing_ms.solve += t.scale_ms + t.graph_ms + t.clique_ms + t.rotation_ms + t.translation_ms + t.polish_ms;
+    out.timing_ms.solver = t;
+    out.timing_ms.refine += t.affine_ms;
+    out.correspondences = r.correspondences;
+    out.inliers = r.inliers;
+    out.icp_rms_m = r.icp_rms;
+    out.source_scale_tried = k;
+    if (k == 1.0 && after) after(source, target, tracker);  // the baselines see the plain problem
+    if (r.status == TrackStatus::Failed) {
+      if (k == 1.0) {
+        first_status = to_string(r.detail);
+        first_reason = r.reason;
+      }
+      continue;
+    }
+    out.ok = true;
+    out.status = to_string(RegistrationStatus::Ok);
+    out.T_target_source = r.T_camera_model * Eigen::Scaling(k);
+    out.similarity = r.S_camera_model;
+    out.similarity.s *= k;
+    out.affine_applied = r.affine_applied;
+    break;
+  }
+  if (!out.ok)
+    return fail(first_status, first_reason + (ks.size() > 1 ? " (also at source scales 1.41, 0.71, 2, 0.5)" : ""));
 
   std::tie(out.fitness, out.rmse_m) = fitness_rmse(out.T_target_source, source, target, tcfg.solver.noise_bound);
   out.timing_ms.total = total.elapsed_ms();
@@ -327,6 +354,7 @@ std::string to_json(const PairwiseResult& r, const PairwiseConfig& c) {
   j["fitness"] = r.fitness;
   j["rmse_m"] = r.rmse_m;
   j["icp_rms_m"] = r.icp_rms_m;
+  j["source_scale_tried"] = r.source_scale_tried;
   j["timing_ms"] = {{"normals", r.timing_ms.normals}, {"fpfh", r.timing_ms.fpfh},   {"matching", r.timing_ms.matching},
                     {"solve", r.timing_ms.solve},     {"refine", r.timing_ms.refine}, {"total", r.timing_ms.total}};
   const StageTimings& st = r.timing_ms.solver;
@@ -345,6 +373,7 @@ std::string to_json(const PairwiseResult& r, const PairwiseConfig& c) {
                      {"scale_max", c.scale_max},
                      {"length_scale_m", c.length_scale > 0.0 ? c.length_scale : kStudyLength},
                      {"model_views", c.model_views},
+                     {"scale_search", c.scale && c.scale_search && !c.correspondences},
                      {"seed", c.seed}};
   return j.dump();
 }

@@ -47,6 +47,10 @@ struct PairwiseConfig {
   double scale_min = 0.1;        ///< scale prior (scale = true)
   double scale_max = 10.0;
   int model_views = 26;          ///< source features per virtual view (26) or on the whole cloud (0)
+  /// With `scale` (feature mode): a failed round is tried again on the source scaled by sqrt 2,
+  /// 1/sqrt 2, 2 and 1/2, the first that registers wins. Why: FPFH radii are absolute lengths, so
+  /// features match only near scale 1; scaling the source moves its radii relative to its shape.
+  bool scale_search = true;
   Vec3 viewpoint = Vec3::Zero(); ///< [m] target frame: where the target was seen from (normals face it)
   std::uint64_t seed = 1;
 };
@@ -83,6 +87,7 @@ struct PairwiseResult {
   double fitness = 0.0;
   double rmse_m = 0.0;
   double icp_rms_m = 0.0;
+  double source_scale_tried = 1.0;      ///< the last source scale k of the scale search (1 = none)
   PairwiseTimings timing_ms;
 };
 
