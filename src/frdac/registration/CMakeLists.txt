@@ -1,11 +1,11 @@
 # Registration stage: FPFH + TEASER-style robust solver + affine refinement + tracking.
-set(FRDAC_REGISTRATION_SOURCES spatial_grid.cpp features.cpp max_clique.cpp robust_solver.cpp affine.cpp tracker.cpp pairwise.cpp
+set(FRDAC_REGISTRATION_SOURCES spatial_grid.cpp features.cpp max_clique.cpp pair_rows.cpp robust_solver.cpp affine.cpp tracker.cpp pairwise.cpp
     open3d_baselines.cpp)
 frdac_add_library(registration SOURCES ${FRDAC_REGISTRATION_SOURCES}
   PUBLIC_DEPS frdac::core Eigen3::Eigen
   PRIVATE_DEPS nanoflann::nanoflann nlohmann_json::nlohmann_json)
 # The pair loops' square roots take non-negative arguments: without the errno branch they vectorise.
-set_source_files_properties(robust_solver.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+set_source_files_properties(pair_rows.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 # Comparison baselines (Open3D 0.16 RANSAC / FGR), private to this library: Open3D headers never
 # reach our public headers.

@@ -9,8 +9,8 @@
 #include <numbers>
 #include <numeric>
 
-#include "frdac/core/simd.hpp"
 #include "frdac/core/timer.hpp"
+#include "frdac/registration/pair_rows.hpp"
 
 namespace frdac::registration {
 
@@ -393,111 +393,6 @@ std::string check_input(const std::vector<Vec3>& src, const std::vector<Vec3>& d
   return {};
 }
 
-/// The pair lengths of row i: la[j] = |a_j - a_i|, lb[j] = |b_j - b_i| for j in (i, n), from
-/// coordinates stored by component, with the arithmetic of Vec3::norm() (x^2 + (y^2 + z^2)).
-/// Compiled twice (baseline and AVX2 without FMA, so both round alike) and picked by simd::avx2().
-struct PairCoords {
-  const double *ax, *ay, *az, *bx, *by, *bz;
-};
-[[gnu::always_inline]] inline void pair_lengths_body(const PairCoords& c, std::size_t i, std::size_t n,
-                                                     double* __restrict la, double* __restrict lb) {
-  const double* __restrict ax = c.ax;
-  const double* __restrict ay = c.ay;
-  const double* __restrict az = c.az;
-  const double* __restrict bx = c.bx;
-  const double* __restrict by = c.by;
-  const double* __restrict bz = c.bz;
-  const double axi = ax[i], ayi = ay[i], azi = az[i], bxi = bx[i], byi = by[i], bzi = bz[i];
-  for (std::size_t j = i + 1; j < n; ++j) {
-    const double dx = ax[j] - axi, dy = ay[j] - ayi, dz = az[j] - azi;
-    const double ex = bx[j] - bxi, ey = by[j] - byi, ez = bz[j] - bzi;
-    la[j] = std::sqrt(dx * dx + (dy * dy + dz * dz));
-    lb[j] = std::sqrt(ex * ex + (ey * ey + ez * ez));
-  }
-}
-void pair_lengths_portable(const PairCoords& c, std::size_t i, std::size_t n, double* la, double* lb) {
-  pair_lengths_body(c, i, n, la, lb);
-}
-/// Bits j - w0 of the word for columns [max(w0, i + 1), min(w0 + 64, n)): | lb_j - s la_j | <= bound.
-[[gnu::always_inline]] inline std::uint64_t edge_word_body(const double* __restrict la, const double* __restrict lb,
-                                                           std::size_t j0, std::size_t j1, std::size_t w0, double s,
-                                                           double bound) {
-  std::uint64_t word = 0;
-  for (std::size_t j = j0; j < j1; ++j)
-    word |= static_cast<std::uint64_t>(std::abs(lb[j] - s * la[j]) <= bound) << (j - w0);
-  return word;
-}
-std::uint64_t edge_word_portable(const double* la, const double* lb, std::size_t j0, std::size_t j1, std::size_t w0,
-                                 double s, double bound) {
-  return edge_word_body(la, lb, j0, j1, w0, s, bound);
-}
-#if FRDAC_SIMD_X86
-[[gnu::target("avx2")]] void pair_lengths_avx2(const PairCoords& c, std::size_t i, std::size_t n, double* la,
-                                               double* lb) {
-  pair_lengths_body(c, i, n, la, lb);
-}
-[[gnu::target("avx2")]] std::uint64_t edge_word_avx2(const double* la, const double* lb, std::size_t j0,
-                                                     std::size_t j1, std::size_t w0, double s, double bound) {
-  return edge_word_body(la, lb, j0, j1, w0, s, bound);
-}
-#endif
-
-/// Row-by-row pair lengths of (a, b) (see pair_lengths_body).
-class PairRows {
- public:
-  PairRows(const std::vector<Vec3>& a, const std::vector<Vec3>& b) : n_(a.size()), avx2_(simd::avx2()) {
-    for (auto* v : {&ax_, &ay_, &az_, &bx_, &by_, &bz_, &la_, &lb_}) v->resize(n_);
-    for (std::size_t k = 0; k < n_; ++k) {
-      ax_[k] = a[k].x(), ay_[k] = a[k].y(), az_[k] = a[k].z();
-      bx_[k] = b[k].x(), by_[k] = b[k].y(), bz_[k] = b[k].z();
-    }
-  }
-  /// Fills la(), lb() for j in (i, n); entries <= i are stale.
-  void row(std::size_t i) {
-    const PairCoords c{ax_.data(), ay_.data(), az_.data(), bx_.data(), by_.data(), bz_.data()};
-#if FRDAC_SIMD_X86
-    if (avx2_) return pair_lengths_avx2(c, i, n_, la_.data(), lb_.data());
-#endif
-    pair_lengths_portable(c, i, n_, la_.data(), lb_.data());
-  }
-  /// The edge bits of word w0 / 64 of row i at scale s (after row(i)).
-  [[nodiscard]] std::uint64_t edge_word(std::size_t i, std::size_t w0, double s, double bound) const {
-    const std::size_t j0 = std::max(w0, i + 1), j1 = std::min(w0 + 64, n_);
-#if FRDAC_SIMD_X86
-    if (avx2_) return edge_word_avx2(la_.data(), lb_.data(), j0, j1, w0, s, bound);
-#endif
-    return edge_word_portable(la_.data(), lb_.data(), j0, j1, w0, s, bound);
-  }
-  [[nodiscard]] const double* la() const { return la_.data(); }
-  [[nodiscard]] const double* lb() const { return lb_.data(); }
-
- private:
-  std::size_t n_;
-  [[maybe_unused]] bool avx2_;  // read only on x86-64
-  std::vector<double> ax_, ay_, az_, bx_, by_, bz_, la_, lb_;
-};
-
-/// ln v for a positive normal v, to 1e-8 absolute: the histogram vote's bin index only (no libm
-/// call per pair). v = m 2^e, m in [1, 2); ln m interpolated in a table of ln(1 + k / 4096).
-class BinningLog {
- public:
-  BinningLog() : t_(kSize + 1) {
-    for (std::size_t k = 0; k <= kSize; ++k) t_[k] = std::log1p(static_cast<double>(k) / kSize);
-  }
-  [[nodiscard]] double operator()(double v) const {
-    const auto u = std::bit_cast<std::uint64_t>(v);
-    const int e = static_cast<int>((u >> 52) & 0x7ff) - 1023;
-    const std::uint64_t mant = u & ((std::uint64_t{1} << 52) - 1);
-    const auto k = static_cast<std::size_t>(mant >> 40);
-    const double f = static_cast<double>(mant & ((std::uint64_t{1} << 40) - 1)) * 0x1p-40;
-    return static_cast<double>(e) * std::numbers::ln2 + t_[k] + f * (t_[k + 1] - t_[k]);
-  }
-
- private:
-  static constexpr std::size_t kSize = 4096;
-  std::vector<double> t_;
-};
-
 /// 1. (large sets, more than max_scale_pairs pairs) The scale hypotheses without a sort: every
 /// pair's scale interval [(|b_ij| - pair_bound) / |a_ij|, (|b_ij| + pair_bound) / |a_ij|] is counted
 /// on the log grid of consensus_peaks, in one pass (O(M + bins)); the strongest background-subtracted
@@ -516,9 +411,9 @@ bool histogram_scale_hypotheses(const std::vector<Vec3>& src, const std::vector<
   std::vector<double> diff(bins + 1, 0.0);
   std::vector<double> rel;  // relative half-widths of every 64th counted pair, for the peak width
   const std::size_t N = src.size();
-  const BinningLog ln;
+  const detail::BinningLog ln;
   const double inv_step = 1.0 / kLogStep;
-  PairRows rows(src, dst);
+  detail::PairRows rows(src, dst);
   std::size_t counted = 0;
   for (std::size_t i = 0; i < N; ++i) {
     rows.row(i);
@@ -620,7 +515,7 @@ CliqueResult largest_clique(const std::vector<Vec3>& src, const std::vector<Vec3
   // each row's upper bits are set a word at a time, then mirrored.
   Stopwatch gw;
   std::vector<BitGraph> graphs(scales.size(), BitGraph(N));
-  PairRows rows(src, dst);
+  detail::PairRows rows(src, dst);
   for (std::size_t i = 0; i + 1 < N; ++i) {
     rows.row(i);
     for (std::size_t h = 0; h < scales.size(); ++h)
