@@ -26,16 +26,18 @@ bool ply_has_faces(const std::string& bytes) {
 /// A cloud from a .ply/.pcd (its points) or a .stl/.obj mesh (its vertices, or `samples`
 /// area-weighted surface samples). A PLY file with faces is a mesh when `samples` > 0, else the
 /// cloud of its vertices; one without faces is always a cloud (--samples applies to meshes only).
-PointCloud load(const std::string& path, LengthUnit unit, std::size_t samples, std::uint64_t seed) {
+PointCloud load(const std::string& path, LengthUnit unit, std::size_t samples, std::uint64_t seed, bool& is_mesh) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext == ".stl" || ext == ".obj") {
+  is_mesh = ext == ".stl" || ext == ".obj";
+  if (is_mesh) {
     const TriangleMesh mesh = read_mesh(path, unit);
     return samples > 0 ? sample_surface(mesh, samples, seed) : vertices_as_cloud(mesh);
   }
-  if (ext == ".ply" && samples > 0) {
+  if (ext == ".ply") {
     const std::string bytes = read_file_bytes(path);
-    if (ply_has_faces(bytes)) return sample_surface(parse_mesh(bytes, "ply", unit, path), samples, seed);
+    is_mesh = ply_has_faces(bytes);
+    if (is_mesh && samples > 0) return sample_surface(parse_mesh(bytes, "ply", unit, path), samples, seed);
     return parse_cloud(bytes, "ply", unit, path);
   }
   return read_cloud(path, unit);
@@ -83,7 +85,9 @@ CLI::Option* add_register_input_options(CLI::App* c, RegisterInputOptions& o, bo
   c->add_option("--scale-max", o.scale_max, "scale prior, upper end")->check(in_range<double>(1e-6, 1e6));
   c->add_option("--samples", o.samples, "meshes: this many area-weighted surface samples instead of the vertices")
       ->check(in_range<std::size_t>(0, 100'000'000));
-  c->add_option("--views", o.views, "source features on 26 virtual views (default) or 0 = the whole cloud")
+  c->add_option("--views", o.views,
+                "source features on this many virtual views (26) or 0 = the whole cloud (default: 26 for a "
+                "mesh source, 0 for a cloud)")
       ->check(in_range<int>(0, 26));
   return src;
 }
@@ -91,8 +95,9 @@ CLI::Option* add_register_input_options(CLI::App* c, RegisterInputOptions& o, bo
 RegisterInputs load_register_inputs(const RegisterInputOptions& o, std::uint64_t seed) {
   RegisterInputs in;
   const LengthUnit unit = parse_length_unit(o.units);
-  in.source = load(o.source, unit, o.samples, derive_seed(seed, 1));
-  in.target = load(o.target, unit, o.samples, derive_seed(seed, 2));
+  bool source_mesh = false, target_mesh = false;
+  in.source = load(o.source, unit, o.samples, derive_seed(seed, 1), source_mesh);
+  in.target = load(o.target, unit, o.samples, derive_seed(seed, 2), target_mesh);
   if (const std::string why = validate(in.source); !why.empty()) throw std::runtime_error("source " + o.source + ": " + why);
   if (const std::string why = validate(in.target); !why.empty()) throw std::runtime_error("target " + o.target + ": " + why);
   if (in.source.empty() || in.target.empty()) throw std::runtime_error("an input has no points");
@@ -106,7 +111,8 @@ RegisterInputs load_register_inputs(const RegisterInputOptions& o, std::uint64_t
   cfg.noise_bound = o.noise_bound;
   cfg.scale_min = o.scale_min;
   cfg.scale_max = o.scale_max;
-  cfg.model_views = o.views;
+  // The virtual views model a mesh seen by a camera; a source that is itself a scan is used whole.
+  cfg.model_views = o.views >= 0 ? o.views : (source_mesh ? 26 : 0);
   cfg.scale_search = !o.no_scale_search;
   cfg.seed = seed;
   const double diagonal = bounding_box(in.target.points).diagonal();
@@ -126,7 +132,9 @@ RegisterInputs load_register_inputs(const RegisterInputOptions& o, std::uint64_t
   if (const std::string why = registration::validate(cfg); !why.empty()) throw std::runtime_error(why);
   if (in.voxel_auto && !o.correspondences)
     progress(fmt::format("register: voxel {:g} m (the target's diagonal {:g} m / 100)", in.unit_length, diagonal));
-  progress(fmt::format("register: {} source and {} target points", in.source.size(), in.target.size()));
+  progress(fmt::format("register: {} source and {} target points; source features on {}", in.source.size(),
+                       in.target.size(), cfg.model_views > 0 ? std::to_string(cfg.model_views) + " virtual views (a mesh)"
+                                                             : std::string("the whole cloud")));
   return in;
 }
 

@@ -19,7 +19,7 @@ struct RegisterInputOptions {
   double voxel = -1.0, fpfh_radius = 0.0, normal_radius = 0.0, noise_bound = 0.0;  ///< voxel < 0: default
   double scale_min = 0.1, scale_max = 10.0;
   std::size_t samples = 0;
-  int views = 26;
+  int views = -1;  ///< source feature views; -1: 26 for a mesh source, 0 for a cloud
 };
 
 /// Adds --source, --target (required when `required`), --units, --scale / --no-scale, --affine,

@@ -242,12 +242,18 @@ Mat3 rotation_of(const Affine3& A) {
   return svd.matrixU() * D * svd.matrixV().transpose();
 }
 
+/// A baseline's answer, held to ours' rules: finite, and its scale inside the prior (a collapsed
+/// map, scale ~0, would otherwise score a perfect fitness).
 PairwiseBaseline baseline_entry(const std::string& method, const baselines::BaselineResult& b,
-                                const std::function<std::pair<double, double>(const Affine3&)>& score) {
+                                const std::function<std::pair<double, double>(const Affine3&)>& score,
+                                const PairwiseConfig& config) {
   PairwiseBaseline e;
   e.method = method;
-  e.ok = b.ok && b.T_target_source.allFinite();
-  e.reason = b.ok && !e.ok ? "non-finite transform" : b.reason;
+  const double s = std::cbrt(b.T_target_source.topLeftCorner<3, 3>().determinant());
+  const bool finite = b.T_target_source.allFinite();
+  const bool in_prior = !config.scale || (s >= config.scale_min && s <= config.scale_max);
+  e.ok = b.ok && finite && in_prior;
+  e.reason = !b.ok ? b.reason : !finite ? "non-finite transform" : !in_prior ? "scale " + std::to_string(s) + " outside the prior" : "";
   e.solve_ms = b.ms;
   if (e.ok) {
     e.T_target_source.matrix() = b.T_target_source;
@@ -282,10 +288,10 @@ PairwiseBench bench_pair(const PointCloud& source_in, const PointCloud& target_i
       baselines::set_open3d_seed(seed);
       bench.baselines.push_back(baseline_entry(
           "open3d_ransac_correspondences",
-          baselines::ransac_correspondences(source_in.points, target_in.points, pairs, rp), score));
+          baselines::ransac_correspondences(source_in.points, target_in.points, pairs, rp), score, config));
       bench.baselines.push_back(baseline_entry(
           "open3d_fgr_correspondences", baselines::fgr_correspondences(source_in.points, target_in.points, pairs),
-          score));
+          score, config));
     }
   } else {
     // What the baselines get, copied from ours' run; they run after it, so ours' times are its own.
@@ -310,15 +316,15 @@ PairwiseBench bench_pair(const PointCloud& source_in, const PointCloud& target_i
       baselines::set_open3d_seed(seed);
       bench.baselines.push_back(baseline_entry(
           "open3d_ransac_features", features ? baselines::ransac_features(source.points, mf, cam, cf, rp) : none,
-          score));
+          score, config));
       bench.baselines.push_back(baseline_entry(
-          "open3d_fgr_features", features ? baselines::fgr_features(source.points, mf, cam, cf) : none, score));
+          "open3d_fgr_features", features ? baselines::fgr_features(source.points, mf, cam, cf) : none, score, config));
       baselines::RansacParams rc = rp;
       rc.mutual_filter = false;
       baselines::set_open3d_seed(seed);
       bench.baselines.push_back(baseline_entry(
           "open3d_ransac_correspondences",
-          pairs.size() >= 3 ? baselines::ransac_correspondences(source.points, cam, pairs, rc) : none, score));
+          pairs.size() >= 3 ? baselines::ransac_correspondences(source.points, cam, pairs, rc) : none, score, config));
     }
   }
   if (!bench.open3d) bench.open3d_reason = "the Open3D baselines are not in this build (FRDAC_WITH_BASELINES, Open3D)";
