@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
 
@@ -13,15 +12,6 @@
 
 namespace frdac::cli {
 namespace {
-
-/// True when a PLY file's header declares faces (element face N, N > 0).
-bool ply_has_faces(const std::string& bytes) {
-  const std::size_t end = bytes.find("end_header");
-  const std::string header = bytes.substr(0, end == std::string::npos ? std::min<std::size_t>(bytes.size(), 4096) : end);
-  const std::size_t at = header.find("element face ");
-  if (at == std::string::npos) return false;
-  return std::strtoll(header.c_str() + at + 13, nullptr, 10) > 0;
-}
 
 /// A cloud from a .ply/.pcd (its points) or a .stl/.obj mesh (its vertices, or `samples`
 /// area-weighted surface samples). A PLY file with faces is a mesh when `samples` > 0, else the
@@ -36,7 +26,7 @@ PointCloud load(const std::string& path, LengthUnit unit, std::size_t samples, s
   }
   if (ext == ".ply") {
     const std::string bytes = read_file_bytes(path);
-    is_mesh = ply_has_faces(bytes);
+    is_mesh = ply_face_count(bytes, path) > 0;
     if (is_mesh && samples > 0) return sample_surface(parse_mesh(bytes, "ply", unit, path), samples, seed);
     return parse_cloud(bytes, "ply", unit, path);
   }

@@ -255,6 +255,17 @@ TEST_F(Io, MillimetreConversion) {
   EXPECT_NEAR(raw.points[0].x(), 1000.0 * c.points[0].x(), 1e-12);
 }
 
+TEST(IoPly, FaceCountFromTheHeader) {
+  const std::string cloud = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                            "property float z\nend_header\n0 0 0\n";
+  EXPECT_EQ(ply_face_count(cloud), 0u);
+  const std::string mesh = "ply\nformat ascii 1.0\ncomment element face 9 (not an element)\nelement vertex 3\n"
+                           "property float x\nproperty float y\nproperty float z\nelement face 1\n"
+                           "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  EXPECT_EQ(ply_face_count(mesh), 1u);
+  EXPECT_THROW((void)ply_face_count("not a ply\n", "x.ply"), IoError);
+}
+
 TEST(IoUnits, ParseLengthUnit) {
   EXPECT_EQ(parse_length_unit("m"), LengthUnit::Metre);
   EXPECT_EQ(parse_length_unit("mm"), LengthUnit::Millimetre);

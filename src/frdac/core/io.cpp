@@ -131,6 +131,10 @@ void write_file_atomic(const std::string& path, std::string_view data) {
   }
 }
 
+std::uint64_t ply_face_count(const std::string& data, const std::string& name) {
+  return io_detail::ply_face_count(name, data);
+}
+
 TriangleMesh parse_mesh(const std::string& data, const std::string& format, LengthUnit unit, const std::string& name) {
   const std::string fmt_name = lower(format);
   if (fmt_name != "ply" && fmt_name != "stl" && fmt_name != "obj")

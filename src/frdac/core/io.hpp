@@ -30,6 +30,7 @@
 /// Units: files are converted to metres with `LengthUnit` (files from CT/CAD are often in mm);
 /// normals are directions and are never scaled. Not thread-hostile: no global state.
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -68,6 +69,9 @@ void write_file_atomic(const std::string& path, std::string_view data);
 [[nodiscard]] PointCloud parse_cloud(const std::string& data, const std::string& format,
                                      LengthUnit unit = LengthUnit::Metre, const std::string& name = "<memory>");
 
+/// The face count a PLY header declares (0 for a cloud), from the same header parser as the readers;
+/// throws IoError for a bad header. Why: a .ply file is a mesh or a cloud, and a caller must know which.
+[[nodiscard]] std::uint64_t ply_face_count(const std::string& data, const std::string& name = "<memory>");
 /// Reads a mesh (.ply/.stl/.obj). STL triangle soups are welded (exactly coincident vertices merged).
 [[nodiscard]] TriangleMesh read_mesh(const std::string& path, LengthUnit unit = LengthUnit::Metre);
 /// Writes a mesh (.ply/.stl/.obj). PLY/STL are written binary unless `encoding` is Ascii. Vertex

@@ -236,6 +236,7 @@ struct PlyData {
 };
 
 PlyData read_ply(const std::string& path, const std::string& data, bool want_faces, double scale);
+std::uint64_t ply_face_count(const std::string& path, const std::string& data);
 void write_ply(const std::string& path, const std::vector<Vec3>& pts, const std::vector<Vec3>* normals,
                const std::vector<std::uint8_t>* labels, const std::vector<Tri>* tris, Encoding enc, double inv_scale);
 TriangleMesh read_stl(const std::string& path, const std::string& data, double scale);

@@ -309,4 +309,11 @@ void write_ply(const std::string& path, const std::vector<Vec3>& pts, const std:
   write_file(path, out);
 }
 
+std::uint64_t ply_face_count(const std::string& path, const std::string& data) {
+  std::uint64_t n = 0;
+  for (const PlyElement& e : parse_ply_header(path, data).elements)
+    if (e.name == "face") n += e.count;
+  return n;
+}
+
 }  // namespace frdac::io_detail

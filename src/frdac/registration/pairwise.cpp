@@ -185,6 +185,7 @@ PairwiseResult register_pair_impl(const PointCloud& source_in, const PointCloud&
   if (config.scale && config.scale_search)
     ks.insert(ks.end(), {std::numbers::sqrt2, 1.0 / std::numbers::sqrt2, 2.0, 0.5});
   std::string first_status, first_reason;
+  std::tuple<std::size_t, std::size_t, double> first_counts{0, 0, 0.0};
   for (const double k : ks) {
     PointCloud src_k = source;
     for (Vec3& p : src_k.points) p *= k;
@@ -215,6 +216,7 @@ PairwiseResult register_pair_impl(const PointCloud& source_in, const PointCloud&
       if (k == 1.0) {
         first_status = to_string(r.detail);
         first_reason = r.reason;
+        first_counts = {r.correspondences, r.inliers, r.icp_rms};
       }
       continue;
     }
@@ -226,8 +228,11 @@ PairwiseResult register_pair_impl(const PointCloud& source_in, const PointCloud&
     out.affine_applied = r.affine_applied;
     break;
   }
-  if (!out.ok)
+  if (!out.ok) {  // report the round at scale 1 (the search's times stay summed)
+    std::tie(out.correspondences, out.inliers, out.icp_rms_m) = first_counts;
+    out.source_scale_tried = 1.0;
     return fail(first_status, first_reason + (ks.size() > 1 ? " (also at source scales 1.41, 0.71, 2, 0.5)" : ""));
+  }
 
   std::tie(out.fitness, out.rmse_m) = fitness_rmse(out.T_target_source, source, target, tcfg.solver.noise_bound);
   out.timing_ms.total = total.elapsed_ms();

@@ -87,7 +87,8 @@ struct PairwiseResult {
   double fitness = 0.0;
   double rmse_m = 0.0;
   double icp_rms_m = 0.0;
-  double source_scale_tried = 1.0;      ///< the last source scale k of the scale search (1 = none)
+  double source_scale_tried = 1.0;      ///< the source scale k whose round is reported (1 unless the scale
+                                        ///< search registered at another); timing_ms sums every round tried
   PairwiseTimings timing_ms;
 };
 
