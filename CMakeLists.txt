@@ -118,7 +118,7 @@ endif()
 # The stages, in the order of the data flow of the paper's Algorithm 1:
 #   phantom/sim -> camera cloud -> registration -> model update -> proximity (DIBS)
 #   -> dissipative controller -> hybrid force-position -> robot (PSM)
-set(FRDAC_STAGES core phantom sim registration nonrigid proximity control teleop pipeline experiment study)
+set(FRDAC_STAGES core phantom sim registration nonrigid proximity control teleop pipeline experiment study bench)
 set(FRDAC_STAGE_TARGETS "")
 foreach(stage IN LISTS FRDAC_STAGES)
   # core: geometry types, transforms, closest points, I/O     phantom: aorta + respiratory deformation
@@ -126,6 +126,7 @@ foreach(stage IN LISTS FRDAC_STAGES)
   # proximity: DIBS sphere tree                                control: dissipative, hybrid, Rydén proxy
   # pipeline: Algorithm 1, multi-rate loop, supervisor         experiment: config, metrics, statistics, report
   # study: the in-silico world (phantom + camera + PSM) and the study runner
+  # bench: harnesses that span stages (the phantom registration study)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/frdac/${stage}/CMakeLists.txt)
     add_subdirectory(src/frdac/${stage})
     list(APPEND FRDAC_STAGE_TARGETS frdac::${stage})

@@ -1,7 +1,7 @@
 /// `frdac bench nonrigid --json [--seed S] [--repeats K]`
 ///
 /// Non-rigid registration benchmark on the phantom's static inspiration and expiration states
-/// (12,000-vertex phantom, 23,996 triangles; see nonrigid/phantom_study.hpp) at the registration
+/// (12,000-vertex phantom, 23,996 triangles; see bench/phantom_study.hpp) at the registration
 /// sizes (2,000, 2,000) and (8,000, 8,000): our affine pipeline (FPFH + TEASER-style + affine ICP)
 /// gives the warm start, then BCPD++ (bcpd.hpp). Reported per case: the BCPD++ time (median over
 /// `repeats` runs; wall and thread-CPU, single-threaded), the paper's mean vertex error of BCPD++
@@ -12,14 +12,16 @@
 #include <memory>
 
 #include "command.hpp"
+#include "frdac/core/stats.hpp"
 #include "frdac/core/simd.hpp"
 #include "frdac/nonrigid/bcpd.hpp"
-#include "frdac/nonrigid/phantom_study.hpp"
+#include "frdac/bench/phantom_study.hpp"
 
 namespace {
 
 using namespace frdac;
 using namespace frdac::nonrigid;
+using namespace frdac::bench;
 
 struct Options {
   std::uint64_t seed = 1;
@@ -34,12 +36,6 @@ double thread_cpu_ms() {
   return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 void run(const Options& o) {
   cli::progress("bench nonrigid: phantom (" + std::to_string(o.triangles) + " triangles)");

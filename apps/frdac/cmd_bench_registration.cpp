@@ -24,6 +24,7 @@
 
 #include "command.hpp"
 #include "register_inputs.hpp"
+#include "frdac/core/stats.hpp"
 #include "frdac/core/simd.hpp"
 #include "frdac/core/downsample.hpp"
 #include "frdac/core/mesh_ops.hpp"
@@ -60,16 +61,6 @@ struct Options {
   cli::RegisterInputOptions files;  ///< --source/--target: the user's pair instead of the phantom
 };
 
-double median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-double mean(const std::vector<double>& v) {
-  if (v.empty()) return std::nan("");
-  return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-}
 double maxv(const std::vector<double>& v) { return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end()); }
 
 double vertex_error_mm(const Affine3& A, const std::vector<Vec3>& rest, const std::vector<Vec3>& gt) {

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "phantom_options.hpp"
 #include "frdac/core/timer.hpp"
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/measure.hpp"
@@ -48,26 +49,11 @@ void add(frdac::cli::Parents& p) {
   c->add_flag("--calibrate", o->calibrate, "re-run the bisection calibration of A against the paper's range");
   c->callback([o] {
     using namespace frdac;
-    phantom::DeformationConfig dc;
-    try {
-      dc.level = phantom::parse_level(o->level);
-      dc.profile = phantom::parse_profile(o->profile);
-    } catch (const std::exception& e) {
-      fail(e.what());
-    }
-    dc.anatomy_seed = o->seed;
+    cli::PhantomRun run = cli::generate_phantom_for("deformation", o->level, o->profile, o->seed, o->triangles,
+                                                    phantom::PhantomConfig{}.fillet_radius, fail);
+    phantom::DeformationConfig dc = run.deformation;
     dc.amplitude = o->amplitude;
-    phantom::PhantomConfig pc;
-    pc.triangles = o->triangles;
-    pc.seed = o->seed;
-    frdac::cli::progress("deformation: generating the phantom (" + std::to_string(o->triangles) + " triangles, seed " +
-                         std::to_string(o->seed) + ")");
-    TriangleMesh rest;
-    try {
-      rest = phantom::generate_phantom(pc);
-    } catch (const std::exception& e) {
-      fail(e.what());
-    }
+    const TriangleMesh rest = std::move(run.rest);
     phantom::MeasureConfig mc;
     mc.rate = o->rate;
     mc.duration = o->duration;

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "phantom_options.hpp"
 #include "frdac/core/io.hpp"
 #include "frdac/core/mesh_ops.hpp"
 #include "frdac/core/timer.hpp"
@@ -43,27 +44,10 @@ void add(frdac::cli::Parents& p) {
   c->add_flag("--no-check", o->no_check, "skip the self-intersection check");
   c->callback([o] {
     using namespace frdac;
-    phantom::DeformationConfig dc;
-    try {
-      dc.level = phantom::parse_level(o->level);
-      dc.profile = phantom::parse_profile(o->profile);
-    } catch (const std::exception& e) {
-      fail(e.what());
-    }
-    dc.anatomy_seed = o->seed;
-    phantom::PhantomConfig pc;
-    pc.triangles = o->triangles;
-    pc.seed = o->seed;
-    pc.fillet_radius = o->fillet;
-    frdac::cli::progress("phantom: generating " + std::to_string(o->triangles) + " triangles, seed " + std::to_string(o->seed));
-    Stopwatch gen;
-    TriangleMesh mesh;
-    try {
-      mesh = phantom::generate_phantom(pc);
-    } catch (const std::exception& e) {
-      fail(e.what());
-    }
-    const double gen_ms = gen.elapsed_ms();
+    cli::PhantomRun run = cli::generate_phantom_for("phantom", o->level, o->profile, o->seed, o->triangles, o->fillet, fail);
+    const phantom::DeformationConfig dc = run.deformation;
+    const double gen_ms = run.generate_ms;
+    TriangleMesh mesh = std::move(run.rest);
     double t = o->time;
     double scale = 0.0;
     if (dc.level != phantom::Level::Static) {

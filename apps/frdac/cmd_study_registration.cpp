@@ -1,7 +1,7 @@
 /// `frdac study registration [--out DIR] [--seed S] [--seeds K] [--sizes a,b,...]`
 ///
 /// The paper's registration study (Sec. II-A, Fig. 2) on the procedural phantom with 12,000
-/// vertices (23,996 triangles), see nonrigid/phantom_study.hpp:
+/// vertices (23,996 triangles), see bench/phantom_study.hpp:
 ///  1. mean vertex error (1/N) sum |P_gt - P_reg| of our affine pipeline and of our non-rigid
 ///     method (BCPD++ warm-started from the affine result) on the inspiration and expiration models
 ///     at (8,000, 8,000) and (2,000, 2,000), with the time of each (mean over K seeds);
@@ -22,12 +22,13 @@
 #include "frdac/core/timer.hpp"
 #include "frdac/experiment/statistics.hpp"
 #include "frdac/nonrigid/bcpd.hpp"
-#include "frdac/nonrigid/phantom_study.hpp"
+#include "frdac/bench/phantom_study.hpp"
 
 namespace {
 
 using namespace frdac;
 using namespace frdac::nonrigid;
+using namespace frdac::bench;
 
 struct Options {
   std::string out = "out/registration_study";

@@ -44,26 +44,26 @@ TEST(StudyConfig, DefaultsAreThePapersParameters) {
   EXPECT_DOUBLE_EQ(c.ours.ctg_radius, 0.005);
   EXPECT_DOUBLE_EQ(c.ours.d_safe, 0.010);
   EXPECT_DOUBLE_EQ(c.ryden.d_safe, 0.008);
-  EXPECT_DOUBLE_EQ(c.ryden.r1, 0.00499);
-  EXPECT_DOUBLE_EQ(c.ryden.r2, 0.00501);
-  EXPECT_DOUBLE_EQ(c.ryden.r3, 0.01);
-  EXPECT_DOUBLE_EQ(c.ryden.rf, 0.008);
-  EXPECT_DOUBLE_EQ(c.ryden.theta_deg, 1.0);
-  EXPECT_DOUBLE_EQ(c.ryden.stiffness, 600.0);
+  EXPECT_DOUBLE_EQ(c.ryden.proxy.r1, 0.00499);
+  EXPECT_DOUBLE_EQ(c.ryden.proxy.r2, 0.00501);
+  EXPECT_DOUBLE_EQ(c.ryden.proxy.r3, 0.01);
+  EXPECT_DOUBLE_EQ(c.ryden.proxy.rf, 0.008);
+  EXPECT_DOUBLE_EQ(c.ryden.proxy.theta, 1.0 * std::numbers::pi / 180.0);
+  EXPECT_DOUBLE_EQ(c.ryden.proxy.stiffness, 600.0);
   EXPECT_EQ(c.ryden.cloud_points, 1000);
   EXPECT_EQ(c.controller.compliance, (std::array<double, 3>{1000, 1000, 1000}));
-  EXPECT_DOUBLE_EQ(c.controller.sigma0, 700.0);   // 0.7 N/mm
-  EXPECT_DOUBLE_EQ(c.controller.sigma1, 10.0);    // 0.01 N s/mm
-  EXPECT_DOUBLE_EQ(c.controller.coulomb, 10.5);
-  EXPECT_DOUBLE_EQ(c.controller.transition, 0.002);
-  EXPECT_DOUBLE_EQ(c.controller.min_motion_angle_deg, 80.0);
-  EXPECT_DOUBLE_EQ(c.controller.max_motion_angle_deg, 110.0);
+  EXPECT_DOUBLE_EQ(c.controller.dissipative.sigma0, 700.0);   // 0.7 N/mm
+  EXPECT_DOUBLE_EQ(c.controller.dissipative.sigma1, 10.0);    // 0.01 N s/mm
+  EXPECT_DOUBLE_EQ(c.controller.dissipative.coulomb_force, 10.5);
+  EXPECT_DOUBLE_EQ(c.controller.dissipative.transition, 0.002);
+  EXPECT_DOUBLE_EQ(c.controller.dissipative.phi_min, 80.0 * std::numbers::pi / 180.0);
+  EXPECT_DOUBLE_EQ(c.controller.dissipative.phi_max, 110.0 * std::numbers::pi / 180.0);
   EXPECT_DOUBLE_EQ(c.surgeon.stride_max, 0.002);
   EXPECT_EQ(c.runs_per_level, 12);  // the paper's 4, tripled for the checks' Welch tests
   EXPECT_EQ(c.deformation.mixed_switch, "progress");
-  EXPECT_TRUE(c.registration.dense_refinement);
-  EXPECT_TRUE(c.loop.supervisor);
-  EXPECT_EQ(c.ryden.max_iterations, 200);
+  EXPECT_TRUE(c.registration.tracker.refine_similarity);
+  EXPECT_TRUE(c.loop.supervisor.enabled);
+  EXPECT_EQ(c.ryden.proxy.max_iterations, 200);
   EXPECT_EQ(c.ryden.uncapped_sample_every, 10);
   EXPECT_TRUE(c.loop.single_loop_periods_from.empty());
   EXPECT_DOUBLE_EQ(c.timeout, 180.0);
@@ -119,11 +119,11 @@ TEST(StudyConfig, ShippedPaperLoopYamlIsTheDefaultsInThePapersLoop) {
   EXPECT_DOUBLE_EQ(c.loop.single_loop_period_ours, 0.023);
   EXPECT_DOUBLE_EQ(c.loop.single_loop_period_ryden, 0.028);
   EXPECT_DOUBLE_EQ(c.surgeon.stride_max, 0.001);
-  EXPECT_EQ(c.surgeon.constrained_step, fe::ConstrainedStep::UnitMillimetre);
+  EXPECT_EQ(c.surgeon.constrained_step, fe::ConstrainedStep::unit_mm);
   auto expected = fe::default_study_config();
   expected.loop.paper_faithful_single_loop = true;
   expected.surgeon.stride_max = 0.001;
-  expected.surgeon.constrained_step = fe::ConstrainedStep::UnitMillimetre;
+  expected.surgeon.constrained_step = fe::ConstrainedStep::unit_mm;
   expected.runs_per_level = 4;
   expected.scenarios.resize(4);  // the virtual-surgeon scenarios: the replay is about the loop rate
   expected.scenarios[0].runs = 1;
@@ -171,10 +171,10 @@ TEST(StudyConfig, SaveLoadRoundTripIsExact) {
   c.noise_scale = 0.3;
   c.methods = {fe::Method::Ryden};
   c.ours.d_safe = 0.1 + 0.2;  // not exactly representable in short decimal
-  c.ryden.theta_deg = 1.234567 + 1e-12;  // not exactly representable in short decimal
+  c.ryden.proxy.theta = (1.234567 + 1e-12) * (std::numbers::pi / 180.0);  // not a short decimal in degrees
   c.controller.compliance = {1000.0, 2000.5, 1.0 / 3.0};
-  c.surgeon.constrained_step = fe::ConstrainedStep::ComplianceClipped;
-  c.camera.hfov_deg = 56.58840398;
+  c.surgeon.constrained_step = fe::ConstrainedStep::compliance_clipped;
+  c.camera.sensor.hfov_deg = 56.58840398;
   c.loop.paper_faithful_single_loop = true;
   c.loop.single_loop_period_ryden = 0.031;
   c.phantom.source = "/data/my \"aorta\".ply";
@@ -370,7 +370,7 @@ ablation:
   EXPECT_EQ(v[0].description, "the paper");
   EXPECT_EQ(v[0].config.ours.engage_margin, 0.0);
   EXPECT_FALSE(v[0].config.ours.predict_motion);
-  EXPECT_FALSE(v[0].config.loop.supervisor);
+  EXPECT_FALSE(v[0].config.loop.supervisor.enabled);
   EXPECT_EQ(v[0].config.runs_per_level, 2);  // the base's keys stay
   EXPECT_EQ(v[1].config.ours.engage_margin, 0.004);
   EXPECT_TRUE(v[1].config.ours.predict_motion);
@@ -400,19 +400,19 @@ TEST(StudyConfig, ShippedAblationRunsThePapersMethodThenEachAddition) {
   EXPECT_EQ(v.front().name, "paper");
   EXPECT_EQ(v.back().name, "all");
   const auto& paper = v.front().config;
-  EXPECT_FALSE(paper.ours.error_bound);
+  EXPECT_FALSE(paper.ours.bound.enabled);
   EXPECT_EQ(paper.ours.engage_margin, 0.0);
   EXPECT_FALSE(paper.ours.predict_motion);
-  EXPECT_FALSE(paper.loop.supervisor);
-  EXPECT_FALSE(paper.registration.dense_refinement);
+  EXPECT_FALSE(paper.loop.supervisor.enabled);
+  EXPECT_FALSE(paper.registration.tracker.refine_similarity);
   // "all" is the default ours.
   auto expected = fe::default_study_config();
   const auto& all = v.back().config;
-  EXPECT_EQ(all.ours.error_bound, expected.ours.error_bound);
+  EXPECT_EQ(all.ours.bound.enabled, expected.ours.bound.enabled);
   EXPECT_EQ(all.ours.engage_margin, expected.ours.engage_margin);
   EXPECT_EQ(all.ours.predict_motion, expected.ours.predict_motion);
-  EXPECT_EQ(all.loop.supervisor, expected.loop.supervisor);
-  EXPECT_EQ(all.registration.dense_refinement, expected.registration.dense_refinement);
+  EXPECT_EQ(all.loop.supervisor.enabled, expected.loop.supervisor.enabled);
+  EXPECT_EQ(all.registration.tracker.refine_similarity, expected.registration.tracker.refine_similarity);
   // The paper's method lists none of our additions as a deviation; the default lists each of them.
   auto keys = [](const fe::StudyConfig& c) {
     std::vector<std::string> k;

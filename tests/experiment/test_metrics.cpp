@@ -158,12 +158,12 @@ TEST(Metrics, FalseConstraintsAreConstrainedTicksWithTheSurfaceOutOfReach) {
   for (const auto& s : c.scenarios) {
     const auto ours = fe::make_run_info(c, s, fe::Method::Ours, 1);
     const auto ryden = fe::make_run_info(c, s, fe::Method::Ryden, 1);
-    EXPECT_DOUBLE_EQ(ours.engage_clearance, ours.d_safe + c.ours.error_bound_max) << s.name;
+    EXPECT_DOUBLE_EQ(ours.engage_clearance, ours.d_safe + c.ours.bound.max_bound) << s.name;
     auto fixed = c;
-    fixed.ours.error_bound = false;
+    fixed.ours.bound.enabled = false;
     EXPECT_DOUBLE_EQ(fe::make_run_info(fixed, s, fe::Method::Ours, 1).engage_clearance,
                      ours.d_safe + (s.deformation == "static" ? 0.0 : c.ours.engage_margin)) << s.name;
-    EXPECT_DOUBLE_EQ(ryden.engage_clearance, c.ryden.rf + c.ryden.r2 - c.ours.ctg_radius) << s.name;
+    EXPECT_DOUBLE_EQ(ryden.engage_clearance, c.ryden.proxy.rf + c.ryden.proxy.r2 - c.ours.ctg_radius) << s.name;
     EXPECT_NEAR(ryden.engage_clearance, 0.00801, 1e-12) << s.name;
   }
 }

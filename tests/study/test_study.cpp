@@ -18,8 +18,8 @@ namespace {
 
 experiment::StudyConfig small_config() {
   auto c = experiment::default_study_config();
-  c.camera.width = 640;          // the experiment resolution
-  c.camera.height = 400;
+  c.camera.sensor.width = 640;          // the experiment resolution
+  c.camera.sensor.height = 400;
   c.timeout = 90.0;
   return c;
 }
@@ -108,7 +108,7 @@ TEST_F(StudyTest, MixedPixelsGiveRydenFalseGuidance) {
   ASSERT_NE(sc, nullptr);
   auto false_ticks = [&](double blend) {
     experiment::StudyConfig c = *config_;
-    c.camera.flying_blend_probability = blend;
+    c.camera.sensor.flying_blend_probability = blend;
     study::RunSpec spec{sc, experiment::Method::Ryden, 1, experiment::run_seed(c, *sc, 1)};
     const auto o = study::run_one(c, *assets_, spec, {});
     const auto m = o.log->metrics();
@@ -180,7 +180,7 @@ TEST_F(StudyTest, NonFiniteCloudIsRejected) {
 // the blocked rule the run completes, counts its targets behind the constraint, and keeps d_safe on
 // the true surface; with Algorithm 1's rule alone no target near the tissue is reached.
 TEST_F(StudyTest, StaticWithTheBoundReachesTheTargetsBehindTheConstraintAndStaysClear) {
-  ASSERT_TRUE(config_->ours.error_bound);
+  ASSERT_TRUE(config_->ours.bound.enabled);
   const auto* sc = experiment::find_scenario(*config_, "static");
   ASSERT_NE(sc, nullptr);
   ASSERT_TRUE(sc->reach_when_blocked);
@@ -218,7 +218,7 @@ TEST_F(StudyTest, MissingCameraStopsTheRobot) {
 TEST_F(StudyTest, PaperFaithfulSingleLoopRunsAtTheMethodsIterationPeriod) {
   experiment::StudyConfig c = *config_;  // the loop keys do not change the assets
   c.loop.paper_faithful_single_loop = true;
-  c.robot.v_max = 1.0;                    // so the arm does not clip the stride: the step is the surgeon's
+  c.robot.arm.v_max = 1.0;                    // so the arm does not clip the stride: the step is the surgeon's
   const auto* sc = experiment::find_scenario(c, "dynamic-fast");
   ASSERT_NE(sc, nullptr);
   for (const auto m : {experiment::Method::Ours, experiment::Method::Ryden}) {
@@ -370,7 +370,7 @@ TEST_F(StudyTest, RydenUncappedEvaluationsAreSampledBesideTheLoop) {
 // The online error bound: the constraint engages at d_safe + m(t), every term is logged, and the
 // terms are what the system observes (the robot's stated tip error, the calibration's TRE at the tool, ...).
 TEST_F(StudyTest, ErrorBoundEngagesAtDsafePlusTheBoundAndLogsItsTerms) {
-  ASSERT_TRUE(config_->ours.error_bound);
+  ASSERT_TRUE(config_->ours.bound.enabled);
   study::RunOptions opt;
   opt.max_sim_time = 4.0;
   const auto o = run("dynamic-fast", experiment::Method::Ours, opt);
@@ -378,16 +378,16 @@ TEST_F(StudyTest, ErrorBoundEngagesAtDsafePlusTheBoundAndLogsItsTerms) {
   for (const auto& t : o.log->ticks()) {
     ASSERT_TRUE(std::isfinite(t.margin_m));
     EXPECT_GT(t.margin_m, 0.0);
-    if (t.margin_m > config_->ours.error_bound_max) {  // a bound above its maximum is a fault: held or stopped
+    if (t.margin_m > config_->ours.bound.max_bound) {  // a bound above its maximum is a fault: held or stopped
       EXPECT_TRUE(t.state == experiment::TickState::Holding || t.state == experiment::TickState::Stopped) << "at t = " << t.t_s;
     }
-    EXPECT_NEAR(t.margin_robot_m, config_->robot.bias_rms * config_->noise_scale / std::sqrt(3.0), 1e-12);
+    EXPECT_NEAR(t.margin_robot_m, config_->robot.arm.bias_rms * config_->noise_scale / std::sqrt(3.0), 1e-12);
     EXPECT_GT(t.margin_calibration_m, 0.0);
     EXPECT_GE(t.margin_motion_m, 0.0);
     EXPECT_TRUE(std::isfinite(t.margin_registration_m));
     if (std::isfinite(t.d_phantom_m) && t.d_phantom_m < 0.03) {
       ++n;
-      EXPECT_NEAR(t.margin_give_m, config_->controller.transition, 1e-15);
+      EXPECT_NEAR(t.margin_give_m, config_->controller.dissipative.transition, 1e-15);
       EXPECT_EQ(t.violation, t.d_phantom_m <= config_->ours.d_safe + t.margin_give_m + t.margin_m + 1e-12) << "at t = " << t.t_s;
       engaged += t.violation ? 1 : 0;
     }
@@ -398,7 +398,7 @@ TEST_F(StudyTest, ErrorBoundEngagesAtDsafePlusTheBoundAndLogsItsTerms) {
   EXPECT_GT(m.margin_ticks, 0u);
   // The fixed margin stays available for comparison: a constant 6.5 mm in the deforming scenarios.
   experiment::StudyConfig fixed = *config_;
-  fixed.ours.error_bound = false;
+  fixed.ours.bound.enabled = false;
   const auto* sc = experiment::find_scenario(fixed, "dynamic-fast");
   const auto f = study::run_one(fixed, *assets_, {sc, experiment::Method::Ours, 1, experiment::run_seed(fixed, *sc, 1)}, opt);
   for (const auto& t : f.log->ticks()) {
@@ -440,7 +440,7 @@ TEST_F(StudyTest, TeleopForceFadesOnASupervisorStopAndNeverSteps) {
   const auto o = run("teleop-dynamic-fast", experiment::Method::Ours, opt);
   SCOPED_TRACE(events(o));
   ASSERT_TRUE(has_event(o, "stale"));
-  const double per_tick = 1e-3 / config_->teleop.fade_time;
+  const double per_tick = 1e-3 / config_->teleop.console.fade_time;
   double prev = 1.0, prev_force = 0.0;
   bool faded_to_zero = false, stopped = false;
   for (const auto& r : o.log->ticks()) {
@@ -499,6 +499,6 @@ TEST_F(StudyTest, TeleopClutchAndAnMtmNotReadyCutTheForceAndTheToolNeverJumps) {
   }
   EXPECT_GT(in_windows, 1400u);
   // The reported tip moves by the arm's speed limit per tick at most, plus its jitter.
-  const double limit = config_->robot.v_max * 1e-3 + 8.0 * config_->robot.jitter;
+  const double limit = config_->robot.arm.v_max * 1e-3 + 8.0 * config_->robot.arm.jitter_sigma;
   EXPECT_LE(max_jump, limit) << "the tool jumped by " << max_jump * 1e3 << " mm";
 }

@@ -30,6 +30,7 @@
 #include <string>
 
 #include "frdac/core/types.hpp"
+#include "frdac/core/config_fields.hpp"
 #include "frdac/control/dupont.hpp"
 
 namespace frdac::control {
@@ -73,10 +74,24 @@ struct DissipativeConfig {
 
   /// Coulomb length z_ss = F_c / sigma0 [m].
   [[nodiscard]] double z_ss() const { return coulomb_force / sigma0; }
+  bool operator==(const DissipativeConfig&) const = default;
 };
 
 /// Empty when the configuration is usable, otherwise a one-line reason.
 [[nodiscard]] std::string validate(const DissipativeConfig& config);
+
+/// The controller's parameters (core/config_fields.hpp), as the study's `controller` section reads
+/// them (d_safe is the study's engagement distance, not a parameter of its own).
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, DissipativeConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("sigma0_n_per_m", c.sigma0, "[N/m]", kNonNegative);
+  v("sigma1_ns_per_m", c.sigma1, "[N s/m]", kNonNegative);
+  v("coulomb_n", c.coulomb_force, "[N]", kNonNegative);
+  v("transition_m", c.transition, "[m]", kPositive);
+  v("min_motion_angle_deg", c.phi_min, "[deg]", Degrees{FieldRange{0.0, 180.0}});
+  v("max_motion_angle_deg", c.phi_max, "[deg]", Degrees{FieldRange{0.0, 180.0}});  // > min (validate)
+}
 
 /// One tick's inputs. All vectors in the caller's frame.
 struct DissipativeInput {

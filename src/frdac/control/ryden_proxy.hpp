@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "frdac/core/types.hpp"
+#include "frdac/core/config_fields.hpp"
 
 namespace frdac::control {
 
@@ -65,10 +66,24 @@ struct RydenConfig {
     c.max_iterations = 200;
     return c;
   }
+  bool operator==(const RydenConfig&) const = default;
 };
 
 /// Empty when usable, otherwise a one-line reason.
 [[nodiscard]] std::string validate(const RydenConfig& config);
+
+/// The proxy's parameters (core/config_fields.hpp), as the study's `ryden` section reads them.
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, RydenConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("r1_m", c.r1, "[m]", kPositive);
+  v("r2_m", c.r2, "[m]");  // > r1_m (validate)
+  v("r3_m", c.r3, "[m]");  // > r2_m (validate)
+  v("rf_m", c.rf, "[m]", kPositive);
+  v("theta_deg", c.theta, "[deg]", Degrees{FieldRange{0.0, 90.0}});
+  v("stiffness_n_per_m", c.stiffness, "[N/m]", kPositive);
+  v("max_iterations", c.max_iterations, "proxy iterations per evaluation in the loop (real-time cap)", kPositive);
+}
 
 namespace proxy_flags {
 inline constexpr std::uint32_t kEmptyCloud = 1u << 0;      ///< no (finite) point: free, no force

@@ -20,6 +20,7 @@
 /// Units: metres and newtons; every vector in the PSM base frame R. Never throws or allocates in
 /// `update_target` / `step`; non-finite input gives a zero step and `StepKind::invalid`.
 
+#include <string_view>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -35,6 +36,16 @@ enum class ConstrainedStep : std::uint8_t {
   unit_mm,             ///< 1 mm * unit(S F_AC) (Algorithm 1 read with millimetre units)
   compliance_clipped,  ///< S F_AC with S in mm/N (converted to m), clipped to stride_max
 };
+
+/// "stride" / "unit-mm" / "compliance-clipped" (the names in the study's files).
+[[nodiscard]] constexpr std::string_view constrained_step_name(ConstrainedStep s) {
+  switch (s) {
+    case ConstrainedStep::stride: return "stride";
+    case ConstrainedStep::unit_mm: return "unit-mm";
+    case ConstrainedStep::compliance_clipped: return "compliance-clipped";
+  }
+  return "stride";
+}
 
 /// Hybrid force-position controller parameters.
 struct HybridConfig {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <charconv>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <cmath>
 #include <fstream>
@@ -20,7 +21,6 @@
 #include "frdac/core/rng.hpp"
 
 namespace frdac::experiment {
-using detail::deg_of;
 using detail::fmt_double;
 using detail::kDeg;
 
@@ -240,6 +240,10 @@ void read_fields(MapReader& s, Section& c) {
         if (n == v) m = e;
     } else if constexpr ((std::is_same_v<std::decay_t<decltype(extra)>, Choices> || ...)) {
       s.read_choice(key, m, (extra, ...).names);
+    } else if constexpr ((std::is_same_v<std::decay_t<decltype(extra)>, Degrees> || ...)) {
+      double deg = std::numeric_limits<double>::quiet_NaN();  // stays NaN when the key is absent
+      s.read(key, deg);
+      if (!std::isnan(deg)) m = deg * kDeg;
     } else {
       s.read(key, m);
     }
@@ -314,23 +318,6 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
 }  // namespace
 
 // ------------------------------------------------------------------------------------------------
-
-std::string_view method_name(Method m) { return m == Method::Ours ? "ours" : "ryden"; }
-
-std::optional<Method> parse_method(std::string_view name) {
-  if (name == "ours") return Method::Ours;
-  if (name == "ryden") return Method::Ryden;
-  return std::nullopt;
-}
-
-std::string_view constrained_step_name(ConstrainedStep s) {
-  switch (s) {
-    case ConstrainedStep::Stride: return "stride";
-    case ConstrainedStep::UnitMillimetre: return "unit-mm";
-    case ConstrainedStep::ComplianceClipped: return "compliance-clipped";
-  }
-  return "stride";
-}
 
 std::optional<ScenarioConfig> builtin_scenario(std::string_view name) {
   if (constexpr std::string_view kTeleop = "teleop-"; name.starts_with(kTeleop)) {
@@ -499,7 +486,7 @@ double effective_d_safe(const StudyConfig& config, const ScenarioConfig& scenari
 
 double engage_distance(const StudyConfig& config, const ScenarioConfig& scenario, Method m) {
   const bool deforming = scenario.deformation != "static";
-  if (m == Method::Ours && config.ours.error_bound) return effective_d_safe(config, scenario, m);  // + m(t)
+  if (m == Method::Ours && config.ours.bound.enabled) return effective_d_safe(config, scenario, m);  // + m(t)
   return effective_d_safe(config, scenario, m) + (m == Method::Ours && deforming ? config.ours.engage_margin : 0.0);
 }
 

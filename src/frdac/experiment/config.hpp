@@ -5,13 +5,15 @@
 /// read from / written to YAML.
 ///
 /// Contract:
-///  - SI units inside (m, s, N, Hz), except angles, which are kept in the degrees the YAML gives
-///    (`theta_deg`); the stage mapping converts them to radians. YAML keys carry their unit as a
-///    suffix (`d_safe_m`).
-///  - Each section struct declares its fields once: `visit_fields(section, v)` lists every field
-///    with its YAML key, comment and valid range (or choices), and reading, YAML output and the range
-///    checks are generated from that list; `==` is `= default`. Cross-field checks (r2 > r1, ...)
-///    are written out in `validate`.
+///  - SI units inside (m, s, N, Hz, rad); the YAML gives angles in degrees (`theta_deg`), converted
+///    on reading and writing. YAML keys carry their unit as a suffix (`d_safe_m`).
+///  - Each parameter is declared once, in its stage's own struct: a section holds the stage's config
+///    (sim::CameraConfig, sim::PsmConfig, control::RydenConfig, control::DissipativeConfig,
+///    pipeline::ErrorBoundConfig, pipeline::TeleopConfig, pipeline::SupervisorConfig,
+///    registration::TrackerConfig, sim::MtmDeviceConfig, sim::OperatorConfig)
+///    and splices in its `visit_fields` (declared next to it, core/config_fields.hpp), beside the
+///    study's own fields. Reading, YAML output and the range checks are generated from those lists;
+///    `==` is `= default`. Cross-field checks (r2 > r1, ...) are written out in `validate`.
 ///  - `load_study_config` starts from `default_study_config()` and overrides the keys the file
 ///    gives. An unknown key throws `ConfigError` naming the key path (`ours.d_saf_m`); a value of the
 ///    wrong type or out of range throws naming key and value. A key given twice in one map (at any
@@ -33,6 +35,19 @@
 #include <utility>
 #include <vector>
 
+#include "frdac/control/dissipative_controller.hpp"
+#include "frdac/control/ryden_proxy.hpp"
+#include "frdac/control/virtual_surgeon.hpp"
+#include "frdac/core/config_fields.hpp"
+#include "frdac/pipeline/error_bound.hpp"
+#include "frdac/pipeline/method.hpp"
+#include "frdac/pipeline/supervisor.hpp"
+#include "frdac/pipeline/teleop_config.hpp"
+#include "frdac/registration/tracker.hpp"
+#include "frdac/sim/depth_camera.hpp"
+#include "frdac/sim/mtm.hpp"
+#include "frdac/sim/psm.hpp"
+
 namespace frdac::experiment {
 
 /// Thrown by the loaders; the message names the file (or origin), the key and the value.
@@ -40,49 +55,19 @@ struct ConfigError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// The two compared FRDAC methods (paper Sec. III-D2: Exp_ours and Exp_Rydén).
-enum class Method : std::uint8_t {
-  Ours,   ///< mesh FRDAC: registration (FPFH + TEASER-style affine) + DIBS proximity
-  Ryden,  ///< Rydén & Chizeck proxy on the downsampled point cloud
-};
-inline constexpr std::array<Method, 2> kAllMethods{Method::Ours, Method::Ryden};
-/// "ours" / "ryden" (the names used in files and on the command line).
-[[nodiscard]] std::string_view method_name(Method m);
-/// Parses "ours" / "ryden"; nullopt otherwise.
-[[nodiscard]] std::optional<Method> parse_method(std::string_view name);
+/// The two compared methods (pipeline/method.hpp) and the virtual surgeon's step rule
+/// (control/virtual_surgeon.hpp): one enum per concept, named here for the study's code.
+using pipeline::kAllMethods;
+using pipeline::Method;
+using pipeline::method_name;
+using pipeline::parse_method;
+using control::ConstrainedStep;
+using control::constrained_step_name;
 
-/// How the virtual surgeon's constrained step Δx = S·F_AC / |S·F_AC| is given a length
-/// (the paper normalises in unstated units; docs/control.md, 2).
-enum class ConstrainedStep : std::uint8_t {
-  Stride,             ///< stride_max · unit(S·F_AC)  (default [A])
-  UnitMillimetre,     ///< 1 mm · unit(S·F_AC)  (the literal reading with mm units)
-  ComplianceClipped,  ///< S·F_AC with S in m/N, clipped to stride_max
-};
-[[nodiscard]] std::string_view constrained_step_name(ConstrainedStep s);
-
-// ------------------------------------------------------------------------------------------------
-// Field descriptors of `visit_fields`: v(key, member, comment) for flags, free strings, lists and
-// nested sections; v(key, member, comment, FieldRange) for numbers (each element of an array);
-// v(key, member, comment, Choices) for a string restricted to names; v(key, member, comment,
-// EnumNames<E>) for an enum spelled by names.
-
-/// A numeric field's valid range: lo < v (lo_open) or lo <= v, and v <= hi.
-struct FieldRange {
-  double lo, hi;
-  bool lo_open = false;
-};
-inline constexpr double kUnbounded = std::numeric_limits<double>::infinity();
-inline constexpr FieldRange kPositive{0.0, kUnbounded, true};     ///< > 0
-inline constexpr FieldRange kNonNegative{0.0, kUnbounded, false};  ///< >= 0
-/// The names a string field may take.
-struct Choices {
-  std::vector<std::string_view> names;
-};
-/// The names of an enum field's values.
-template <class E>
-struct EnumNames {
-  std::vector<std::pair<E, std::string_view>> names;
-};
+// The field lists (`visit_fields`) use the vocabulary of core/config_fields.hpp. A section that is
+// a stage's own config (or splices one in) takes that stage's field list, declared next to the
+// stage's struct: a parameter added there is read, written, range-checked and compared here with
+// no further code.
 
 /// Registration (paper Sec. III-D2, III-F).
 struct RegistrationConfig {
@@ -90,13 +75,16 @@ struct RegistrationConfig {
   int n_s = 8000;                     ///< model cloud uniformly downsampled to N_s points [paper]
   double fpfh_search_radius = 0.02;   ///< [m] FPFH feature search radius [paper]
   double fpfh_normal_radius = 0.06;   ///< [m] FPFH normal-estimation radius [paper]
-  bool fpfh_first_round_only = true;  ///< features extracted once, correspondences reused [paper II-A]
-  bool affine_refinement = false;     ///< 12-dof affine after the similarity (beyond the paper; off: the paper's
-                                      ///< TEASER++ similarity, steadier frame to frame on a one-sided view) [R]
   bool nonrigid = false;              ///< BCPD++ field per frame after the tracker; the mesh and the reference follow it [R]
-  /// true (beyond the paper): every frame's robust re-solve on the reused pairs is refined by dense
-  /// similarity ICP on the whole visible surface; false: the robust solver's answer is the model (the paper).
-  bool dense_refinement = true;
+  /// The tracker's parameters (registration/tracker.hpp): features once and correspondences reused
+  /// [paper II-A]; dense similarity ICP on every frame's re-solve (beyond the paper); the study's
+  /// choice: no affine refinement (the paper's TEASER++ similarity, steadier frame to frame on a
+  /// one-sided view) [R]. Its feature radii are set from the two above.
+  registration::TrackerConfig tracker = [] {
+    registration::TrackerConfig t;
+    t.refine_affine = false;
+    return t;
+  }();
   bool operator==(const RegistrationConfig&) const = default;
 };
 
@@ -109,34 +97,28 @@ struct OursConfig {
   double engage_margin = 0.0065;      ///< [m] the constraint engages at d_safe + margin, so the true clearance
                                      ///< stays >= d_safe under registration/calibration/tracking error [R]
   bool predict_motion = true;        ///< latency compensation: each tick uses the model predicted at its time (AR on the registrations) [R]
-  /// The online error bound m(t) (pipeline/error_bound.hpp): the constraint engages at d_safe + the
-  /// controller's give + m(t) in every scenario; false: the fixed engage_margin (deforming scenarios;
-  /// the static trials then engage at d_safe, as in the paper) [R].
-  bool error_bound = true;
-  double error_bound_sigma = 3.0;    ///< coverage k of m = b_reg + k sqrt(sum sigma^2) [R]
-  double robot_tip_rms = 0.0;        ///< [m] 3-D RMS of the arm's stated tip error; 0 = robot.bias_rms x noise_scale,
-                                     ///< the simulated arm's documented bias [R]
-  double error_bound_max = 0.015;    ///< [m] a larger m(t) is a fault: the supervisor holds, then stops [R]
-  double residual_radius = 0.030;    ///< [m] camera points this close to the tool give the registration term [R]
-  /// With the bound: the local refit, the model's clearance at the tool corrected by the frame's
-  /// signed local offset (pipeline/error_bound.hpp) [R].
-  bool local_correction = true;
+  /// The online error bound m(t) (pipeline/error_bound.hpp, its parameters and field list): the
+  /// constraint engages at d_safe + the controller's give + m(t) in every scenario; bound.enabled
+  /// false: the fixed engage_margin (deforming scenarios; the static trials then engage at d_safe, as
+  /// in the paper) [R]. The study's choices: the bound on, and robot_tip_rms 0 = robot.bias_rms x
+  /// noise_scale (the simulated arm's documented bias); the rest are the stage's defaults.
+  pipeline::ErrorBoundConfig bound = [] {
+    pipeline::ErrorBoundConfig b;
+    b.enabled = true;
+    b.robot_tip_rms = 0.0;
+    return b;
+  }();
   bool operator==(const OursConfig&) const = default;
 };
 
 /// Rydén & Chizeck proxy baseline (paper Sec. III-F, Table I).
 struct RydenConfig {
-  double r1 = 0.00499;          ///< [m] proxy radius r1 [paper]
-  double r2 = 0.00501;          ///< [m] proxy radius r2 [paper]
-  double r3 = 0.01;             ///< [m] proxy radius r3 [paper]
-  double rf = 0.008;            ///< [m] forbidden-region sphere radius r_f [paper]
-  double theta_deg = 1.0;       ///< [deg] proxy angle θ [paper]
-  double stiffness = 600.0;     ///< [N/m] K [paper]
+  /// The proxy's own parameters (control/ryden_proxy.hpp) [paper]; the loop caps its iterations per
+  /// evaluation (the proxy carries over to the next tick): the stage's real-time preset (200). The
+  /// paper's evaluation is uncapped; see uncapped_sample_every.
+  control::RydenConfig proxy = control::RydenConfig::realtime();
   double d_safe = 0.008;        ///< [m] safety distance [paper]: the threshold the metrics count against (the proxy keeps rf from every point)
   int cloud_points = 1000;      ///< downsampled tissue cloud size for the proxy [paper Table I]
-  /// Proxy iterations per evaluation in the study's loop (a real-time cap; the proxy carries over to
-  /// the next tick). The paper's evaluation is uncapped; see uncapped_sample_every.
-  int max_iterations = 200;
   /// Every this many ticks of a Rydén run, the uncapped proxy (its own persistent state, the same
   /// HIP and cloud) is evaluated beside the loop and timed: the cost the paper's Rydén has (Table I,
   /// Fig. 12). It never drives the robot. 0 = never.
@@ -148,46 +130,40 @@ struct RydenConfig {
 /// (paper Sec. III-C, III-F).
 struct ControllerConfig {
   std::array<double, 3> compliance{1000.0, 1000.0, 1000.0};  ///< S = diag(s1,s2,s3), units unstated [paper]
-  double sigma0 = 700.0;        ///< [N/m] friction stiffness Σ0 (0.7 N/mm) [paper]
-  double sigma1 = 10.0;         ///< [N·s/m] viscous friction Σ1 (0.01 N·s/mm) [paper]
-  double coulomb = 10.5;        ///< [N] Coulomb friction [paper]
-  double transition = 0.002;    ///< [m] transition region [paper]
-  double min_motion_angle_deg = 80.0;   ///< [deg] [paper]
-  double max_motion_angle_deg = 110.0;  ///< [deg] [paper]
+  /// The dissipative controller's parameters (control/dissipative_controller.hpp) [paper]; its
+  /// d_safe is the study's engagement distance.
+  control::DissipativeConfig dissipative;
   bool operator==(const ControllerConfig&) const = default;
 };
 
 /// Virtual surgeon (paper Algorithm 1; what it leaves open: docs/control.md, 2).
 struct SurgeonConfig {
   double stride_max = 0.002;                    ///< [m] max free step per iteration [A]
-  ConstrainedStep constrained_step = ConstrainedStep::Stride;  ///< [A]
+  ConstrainedStep constrained_step = ConstrainedStep::stride;  ///< [A]
   bool reset_violation_each_iteration = true;   ///< Algorithm 1 never resets it; default resets [A]
   bool operator==(const SurgeonConfig&) const = default;
 };
 
 /// Depth camera (paper Sec. III-B; the rest [A], docs/sim.md "Depth camera").
 struct CameraConfig {
-  int width = 640;                 ///< [px] render resolution (sensor 1280 x 800; frame costs: docs/sim.md) [A]
-  int height = 400;                ///< [px] [A]
-  double hfov_deg = 65.0;          ///< [deg] horizontal field of view [A]
+  /// The sensor's parameters (sim/depth_camera.hpp: resolution, FOV, range, noise); its seed and
+  /// noise scale are set per run.
+  sim::CameraConfig sensor;
   double standoff = 0.55;          ///< [m] camera to phantom surface, paper: 0.5–0.6 m
   double latency = 0.060;          ///< [s] capture-to-delivery latency [A]
   double latency_jitter = 0.005;   ///< [s] ± uniform jitter [A]
-  double sigma_z_500 = 0.00025;    ///< [m] axial noise SD at 0.5 m (scaled by noise_scale) [A]
-  double min_range = 0.3;          ///< [m] [A]
-  double max_range = 1.0;          ///< [m] [A]
-  double flying_blend_probability = 0.5;  ///< a flying pixel (depth jump > 5 mm to a neighbour) is kept at a
-                                          ///< blended depth with this probability, else dropped [A]
   bool operator==(const CameraConfig&) const = default;
 };
 
 /// Simulated PSM (docs/sim.md "PSM", all [A]).
 struct RobotConfig {
-  double latency = 0.010;     ///< [s] command delay
-  double v_max = 0.050;       ///< [m/s] Cartesian rate limit
-  double tau = 0.030;         ///< [s] first-order lag
-  double bias_rms = 0.002;    ///< [m] smooth kinematic bias RMS (scaled by noise_scale)
-  double jitter = 0.00005;    ///< [m] white tip jitter SD (scaled by noise_scale)
+  /// The arm's parameters (sim/psm.hpp); its time step, tool radius, seed and noise scale are set
+  /// per run. The study's choice: a 2 mm tip bias RMS (the arm's own default is 1.5 mm).
+  sim::PsmConfig arm = [] {
+    sim::PsmConfig a;
+    a.bias_rms = 0.002;
+    return a;
+  }();
   bool operator==(const RobotConfig&) const = default;
 };
 
@@ -213,10 +189,10 @@ struct LoopConfig {
   /// registration + AC evaluation; Rydén: cloud preparation + uncapped AC evaluation), each rounded
   /// up to whole world steps. Resolved by `resolve_loop_periods` before the study runs.
   std::string single_loop_periods_from;
-  /// The safety supervisor (hold / stop / retreat on stale, failed or implausible data; beyond the
-  /// paper). false: every tick uses the newest model whatever its age (non-finite data still gives
-  /// zero force and no motion).
-  bool supervisor = true;
+  /// The safety supervisor (pipeline/supervisor.hpp: hold / stop / retreat on stale, failed or
+  /// implausible data; beyond the paper). enabled false: every tick uses the newest model whatever
+  /// its age (non-finite data still gives zero force and no motion).
+  pipeline::SupervisorConfig supervisor;
   bool operator==(const LoopConfig&) const = default;
 };
 
@@ -249,24 +225,13 @@ struct PhantomConfig {
   bool operator==(const PhantomConfig&) const = default;
 };
 
-/// Haptic teleoperation scenarios (docs/teleop.md): the console mapping, the force rendering and
-/// the simulated MTM and operator. Each field is declared once: `visit_fields` lists its YAML key,
-/// unit comment and valid range, and parsing, YAML output and validation are generated from it.
+/// Haptic teleoperation scenarios (docs/teleop.md): the console mapping and force rendering
+/// (pipeline/teleop_config.hpp), the simulated MTM and operator (sim/mtm.hpp), each with its
+/// stage's field list.
 struct TeleopStudyConfig {
-  double scale = 0.2;              ///< PSM motion per MTM motion [A]
-  double fade_time = 0.05;         ///< [s] the rendered force fades over this on a supervisor reaction [A]
-  bool backstop = true;            ///< the PSM goal is clamped at the forbidden region [R]
-  double mtm_mass = 0.2;           ///< [kg] effective mass at the handle [A]
-  double mtm_damping = 1.0;        ///< [N s/m] physical damping at the handle [A]
-  double mtm_force_limit = 5.0;    ///< [N] device force saturation [A]
-  double reaction_delay = 0.15;    ///< [s] operator's visuomotor delay [A]
-  double bandwidth = 2.0;          ///< [Hz] operator's voluntary-motion bandwidth [A]
-  double hand_speed = 0.10;        ///< [m/s] operator's fastest intended hand motion [A]
-  double arm_stiffness = 300.0;    ///< [N/m] hand endpoint stiffness [A]
-  double arm_damping = 10.0;       ///< [N s/m] hand endpoint damping [A]
-  double tremor_rms = 1.0e-4;      ///< [m] physiological tremor RMS per axis at the hand [A]
-  double tremor_low = 8.0;         ///< [Hz] tremor band
-  double tremor_high = 12.0;       ///< [Hz]
+  pipeline::TeleopConfig console;  ///< `enabled` follows the scenario's mode
+  sim::MtmDeviceConfig mtm;
+  sim::OperatorConfig hand;        ///< its period and seed are set per run
   int substeps = 10;               ///< device / arm integration steps per world step
   bool operator==(const TeleopStudyConfig&) const = default;
 };
@@ -276,20 +241,9 @@ struct TeleopStudyConfig {
 template <class Config, class Visitor>
   requires std::is_same_v<std::remove_const_t<Config>, TeleopStudyConfig>
 void visit_fields(Config& c, Visitor&& v) {
-  v("scale", c.scale, "PSM motion per MTM motion (dVRK: 0.2-0.5)", FieldRange{0.0, 1.0, true});
-  v("fade_time_s", c.fade_time, "[s] the force fades over this when withdrawn", FieldRange{0.0, 2.0, true});
-  v("backstop", c.backstop, "clamp the PSM goal at the forbidden region");
-  v("mtm_mass_kg", c.mtm_mass, "[kg] MTM effective mass at the handle", FieldRange{0.0, 10.0, true});
-  v("mtm_damping_ns_per_m", c.mtm_damping, "[N s/m] MTM physical damping", FieldRange{0.0, 100.0});
-  v("mtm_force_limit_n", c.mtm_force_limit, "[N] MTM force saturation", FieldRange{0.0, 100.0, true});
-  v("reaction_delay_s", c.reaction_delay, "[s] operator's visuomotor delay", FieldRange{0.0, 2.0});
-  v("bandwidth_hz", c.bandwidth, "[Hz] operator's voluntary-motion bandwidth", FieldRange{0.0, 50.0, true});
-  v("hand_speed_m_per_s", c.hand_speed, "[m/s] operator's fastest intended hand motion", FieldRange{0.0, 2.0, true});
-  v("arm_stiffness_n_per_m", c.arm_stiffness, "[N/m] hand endpoint stiffness", FieldRange{0.0, 10000.0, true});
-  v("arm_damping_ns_per_m", c.arm_damping, "[N s/m] hand endpoint damping", FieldRange{0.0, 1000.0});
-  v("tremor_rms_m", c.tremor_rms, "[m] tremor RMS per axis at the hand", FieldRange{0.0, 0.01});
-  v("tremor_low_hz", c.tremor_low, "[Hz] tremor band, low end", FieldRange{0.0, 100.0, true});
-  v("tremor_high_hz", c.tremor_high, "[Hz] tremor band, high end", FieldRange{0.0, 100.0, true});
+  visit_fields(c.console, v);
+  visit_fields(c.mtm, v);
+  visit_fields(c.hand, v);
   v("substeps", c.substeps, "device / arm integration steps per world step", FieldRange{1.0, 1000.0});
 }
 
@@ -330,10 +284,8 @@ void visit_fields(Config& c, Visitor&& v) {
   v("n_s", c.n_s, "model cloud downsample count", kPositive);
   v("fpfh_search_radius_m", c.fpfh_search_radius, "[m]", kPositive);
   v("fpfh_normal_radius_m", c.fpfh_normal_radius, "[m]", kPositive);
-  v("fpfh_first_round_only", c.fpfh_first_round_only, "reuse correspondences");
-  v("affine_refinement", c.affine_refinement, "12-dof affine after the similarity (beyond the paper)");
+  visit_fields(c.tracker, v);
   v("nonrigid", c.nonrigid, "BCPD++ non-rigid field per frame (beyond the paper)");
-  v("dense_refinement", c.dense_refinement, "dense similarity ICP after each frame's robust solve (beyond the paper)");
 }
 
 template <class Config, class Visitor>
@@ -344,27 +296,16 @@ void visit_fields(Config& c, Visitor&& v) {
   v("ctg_length_m", c.ctg_length, "[m]", kNonNegative);
   v("engage_margin_m", c.engage_margin, "[m] engage at d_safe + margin (true clearance >= d_safe)", kNonNegative);
   v("predict_motion", c.predict_motion, "latency compensation: each tick uses the model predicted at its time");
-  v("error_bound", c.error_bound, "engage at d_safe + m(t), the online error bound; false = engage_margin_m");
-  v("error_bound_sigma", c.error_bound_sigma, "coverage k (sigmas)", kPositive);
-  v("robot_tip_rms_m", c.robot_tip_rms, "[m] robot tip error RMS; 0 = robot.bias_rms_m x noise_scale", kNonNegative);
-  v("error_bound_max_m", c.error_bound_max, "[m] larger: supervisor holds, then stops", kPositive);
-  v("residual_radius_m", c.residual_radius, "[m] camera points near the tool for the registration term", kPositive);
-  v("local_correction", c.local_correction, "correct the clearance at the tool by the local offset");
+  visit_fields(c.bound, v);
   v("d_safe_m", c.d_safe, "[m]", kPositive);
 }
 
 template <class Config, class Visitor>
   requires std::is_same_v<std::remove_const_t<Config>, RydenConfig>
 void visit_fields(Config& c, Visitor&& v) {
-  v("r1_m", c.r1, "[m]", kPositive);
-  v("r2_m", c.r2, "[m]");  // > r1_m (validate)
-  v("r3_m", c.r3, "[m]");  // > r2_m (validate)
-  v("rf_m", c.rf, "[m]", kPositive);
-  v("theta_deg", c.theta_deg, "[deg]", FieldRange{0.0, 90.0});
-  v("stiffness_n_per_m", c.stiffness, "[N/m]", kPositive);
+  visit_fields(c.proxy, v);
   v("d_safe_m", c.d_safe, "[m]", kPositive);
   v("cloud_points", c.cloud_points, "downsampled cloud size", kPositive);
-  v("max_iterations", c.max_iterations, "proxy iterations per evaluation in the loop (real-time cap)", kPositive);
   v("uncapped_sample_every", c.uncapped_sample_every, "ticks between timed uncapped evaluations; 0 = never",
     kNonNegative);
 }
@@ -373,12 +314,7 @@ template <class Config, class Visitor>
   requires std::is_same_v<std::remove_const_t<Config>, ControllerConfig>
 void visit_fields(Config& c, Visitor&& v) {
   v("compliance", c.compliance, "S = diag(s1, s2, s3)", kPositive);
-  v("sigma0_n_per_m", c.sigma0, "[N/m]", kNonNegative);
-  v("sigma1_ns_per_m", c.sigma1, "[N s/m]", kNonNegative);
-  v("coulomb_n", c.coulomb, "[N]", kNonNegative);
-  v("transition_m", c.transition, "[m]", kPositive);
-  v("min_motion_angle_deg", c.min_motion_angle_deg, "[deg]", FieldRange{0.0, 180.0});
-  v("max_motion_angle_deg", c.max_motion_angle_deg, "[deg]", FieldRange{0.0, 180.0});  // > min (validate)
+  visit_fields(c.dissipative, v);
 }
 
 template <class Config, class Visitor>
@@ -386,37 +322,25 @@ template <class Config, class Visitor>
 void visit_fields(Config& c, Visitor&& v) {
   v("stride_max_m", c.stride_max, "[m]", kPositive);
   v("constrained_step", c.constrained_step, "stride | unit-mm | compliance-clipped",
-    EnumNames<ConstrainedStep>{{{ConstrainedStep::Stride, "stride"},
-                                {ConstrainedStep::UnitMillimetre, "unit-mm"},
-                                {ConstrainedStep::ComplianceClipped, "compliance-clipped"}}});
+    EnumNames<ConstrainedStep>{{{ConstrainedStep::stride, "stride"},
+                                {ConstrainedStep::unit_mm, "unit-mm"},
+                                {ConstrainedStep::compliance_clipped, "compliance-clipped"}}});
   v("reset_violation_each_iteration", c.reset_violation_each_iteration, "");
 }
 
 template <class Config, class Visitor>
   requires std::is_same_v<std::remove_const_t<Config>, CameraConfig>
 void visit_fields(Config& c, Visitor&& v) {
-  v("width_px", c.width, "[px]", FieldRange{16.0, 8192.0});  // beyond any depth sensor
-  v("height_px", c.height, "[px]", FieldRange{16.0, 8192.0});
-  v("hfov_deg", c.hfov_deg, "[deg]", FieldRange{1.0, 179.0});
+  visit_fields(c.sensor, v);
   v("standoff_m", c.standoff, "[m]", kPositive);
   v("latency_s", c.latency, "[s]", kNonNegative);
   v("latency_jitter_s", c.latency_jitter, "[s]", kNonNegative);
-  v("sigma_z_500_m", c.sigma_z_500, "[m]", kNonNegative);
-  v("min_range_m", c.min_range, "[m]", kPositive);
-  v("max_range_m", c.max_range, "[m]");  // > min_range_m (validate)
-  v("flying_blend_probability", c.flying_blend_probability,
-    "a flying pixel (depth jump > 5 mm) is kept at a blended depth with this probability, else dropped",
-    FieldRange{0.0, 1.0});
 }
 
 template <class Config, class Visitor>
   requires std::is_same_v<std::remove_const_t<Config>, RobotConfig>
 void visit_fields(Config& c, Visitor&& v) {
-  v("latency_s", c.latency, "[s]", kNonNegative);
-  v("v_max_m_per_s", c.v_max, "[m/s]", kPositive);
-  v("tau_s", c.tau, "[s]", kNonNegative);
-  v("bias_rms_m", c.bias_rms, "[m]", kNonNegative);
-  v("jitter_m", c.jitter, "[m]", kNonNegative);
+  visit_fields(c.arm, v);
 }
 
 template <class Config, class Visitor>
@@ -436,7 +360,7 @@ void visit_fields(Config& c, Visitor&& v) {
   v("single_loop_period_ryden_s", c.single_loop_period_ryden, "[s]", kPositive);
   v("single_loop_periods_from", c.single_loop_periods_from,
     "summary.json whose measured costs set the periods; empty = as above");
-  v("supervisor", c.supervisor, "safety supervisor (hold / stop / retreat; beyond the paper)");
+  visit_fields(c.supervisor, v);
 }
 
 /// The sections of StudyConfig in file order, each v(key, section, comment).
@@ -455,10 +379,6 @@ void visit_sections(Study& c, Visitor&& v) {
   v("loop", c.loop, "");
   v("teleop", c.teleop, "teleoperation scenarios: mapping, rendering, simulated MTM and operator");
 }
-
-/// True for a section struct (one with a field list).
-template <class T>
-concept ConfigSection = requires(T& t) { visit_fields(t, [](const char*, auto&, const char*, auto&&...) {}); };
 
 /// One experimental condition. Names used by the CLI and files: static, dynamic-slow,
 /// dynamic-fast, dynamic-mixed and their teleoperated twins teleop-static, teleop-dynamic-slow,
@@ -549,7 +469,7 @@ void save_yaml(const StudyConfig& config, const std::string& path);
 [[nodiscard]] double loop_period(const StudyConfig& config, Method m);
 [[nodiscard]] double effective_d_safe(const StudyConfig& config, const ScenarioConfig& scenario, Method m);
 /// [m] The distance at which the method's controller engages: effective_d_safe; for ours with
-/// `ours.error_bound` the pipeline adds the online bound m(t) on top of it, and without it
+/// `ours.bound.enabled` the pipeline adds the online bound m(t) on top of it, and without it
 /// `ours.engage_margin` in a deforming scenario (the static trials then engage at d_safe).
 [[nodiscard]] double engage_distance(const StudyConfig& config, const ScenarioConfig& scenario, Method m);
 /// Seed of run `run` (1-based) of a scenario: the listed seed, else derive_seed(seed, hash(name), run).

@@ -50,8 +50,12 @@ void check_fields(Checker& k, const std::string& prefix, const Section& c) {
       std::string list;
       for (auto n : names) list += (list.empty() ? "" : ", ") + std::string(n);
       k.require(std::find(names.begin(), names.end(), m) != names.end(), name, m, "is not one of: " + list);
-    } else if constexpr ((std::is_same_v<std::decay_t<decltype(extra)>, FieldRange> || ...)) {
-      const FieldRange r = (extra, ...);
+    } else if constexpr (((std::is_same_v<std::decay_t<decltype(extra)>, FieldRange> ||
+                           std::is_same_v<std::decay_t<decltype(extra)>, Degrees>) || ...)) {
+      constexpr bool kDegrees = (std::is_same_v<std::decay_t<decltype(extra)>, Degrees> || ...);
+      FieldRange r{};
+      if constexpr (kDegrees) r = (extra, ...).range;
+      else r = (extra, ...);
       auto one = [&](const std::string& n, auto v) {
         const double d = static_cast<double>(v);
         const bool ok = std::isfinite(d) && (r.lo_open ? d > r.lo : d >= r.lo) && d <= r.hi;
@@ -63,6 +67,8 @@ void check_fields(Checker& k, const std::string& prefix, const Section& c) {
       };
       if constexpr (std::is_same_v<M, std::array<double, 3>>) {
         for (std::size_t i = 0; i < m.size(); ++i) one(name + "[" + std::to_string(i) + "]", m[i]);
+      } else if constexpr (kDegrees) {
+        one(name, detail::deg_of(m));
       } else {
         one(name, m);
       }
@@ -117,19 +123,19 @@ std::string validate(const StudyConfig& c) {
   k.require(!c.phantom.source.empty(), "phantom.source", "", "must be 'procedural' or a mesh path");
   k.require(c.phantom.triangles >= 4 && c.phantom.triangles % 2 == 0, "phantom.triangles",
             std::to_string(c.phantom.triangles), "must be an even number >= 4 (closed mesh)");
-  k.require(c.ryden.r2 > c.ryden.r1, "ryden.r2_m", fmt_double(c.ryden.r2), "must be > ryden.r1_m");
-  k.require(c.ryden.r3 > c.ryden.r2, "ryden.r3_m", fmt_double(c.ryden.r3), "must be > ryden.r2_m");
-  k.require(c.controller.max_motion_angle_deg > c.controller.min_motion_angle_deg, "controller.max_motion_angle_deg",
-            fmt_double(c.controller.max_motion_angle_deg), "must be > controller.min_motion_angle_deg");
-  k.require(static_cast<long long>(c.camera.width) * c.camera.height <= (1LL << 26), "camera.width_px x height_px",
-            std::to_string(c.camera.width) + " x " + std::to_string(c.camera.height), "must be at most 2^26 pixels");
-  k.require(!(c.camera.standoff > 0.0) || (c.camera.standoff >= c.camera.min_range && c.camera.standoff <= c.camera.max_range),
+  k.require(c.ryden.proxy.r2 > c.ryden.proxy.r1, "ryden.r2_m", fmt_double(c.ryden.proxy.r2), "must be > ryden.r1_m");
+  k.require(c.ryden.proxy.r3 > c.ryden.proxy.r2, "ryden.r3_m", fmt_double(c.ryden.proxy.r3), "must be > ryden.r2_m");
+  k.require(c.controller.dissipative.phi_max > c.controller.dissipative.phi_min, "controller.max_motion_angle_deg",
+            fmt_double(detail::deg_of(c.controller.dissipative.phi_max)), "must be > controller.min_motion_angle_deg");
+  k.require(static_cast<long long>(c.camera.sensor.width) * c.camera.sensor.height <= (1LL << 26), "camera.width_px x height_px",
+            std::to_string(c.camera.sensor.width) + " x " + std::to_string(c.camera.sensor.height), "must be at most 2^26 pixels");
+  k.require(!(c.camera.standoff > 0.0) || (c.camera.standoff >= c.camera.sensor.z_min && c.camera.standoff <= c.camera.sensor.z_max),
             "camera.standoff_m", fmt_double(c.camera.standoff), "must lie within [camera.min_range_m, camera.max_range_m]");
   k.require(c.camera.latency_jitter <= c.camera.latency, "camera.latency_jitter_s",
             fmt_double(c.camera.latency_jitter), "must be <= camera.latency_s");
-  k.require(c.camera.max_range > c.camera.min_range, "camera.max_range_m", fmt_double(c.camera.max_range),
+  k.require(c.camera.sensor.z_max > c.camera.sensor.z_min, "camera.max_range_m", fmt_double(c.camera.sensor.z_max),
             "must be > camera.min_range_m");
-  k.require(c.teleop.tremor_low <= c.teleop.tremor_high, "teleop.tremor_high_hz", fmt_double(c.teleop.tremor_high),
+  k.require(c.teleop.hand.tremor_low_hz <= c.teleop.hand.tremor_high_hz, "teleop.tremor_high_hz", fmt_double(c.teleop.hand.tremor_high_hz),
             "must be >= teleop.tremor_low_hz");
   for (const auto& [key, period] : {std::pair{"loop.single_loop_period_ours_s", c.loop.single_loop_period_ours},
                                     std::pair{"loop.single_loop_period_ryden_s", c.loop.single_loop_period_ryden}})

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -37,6 +38,9 @@ class YamlWriter {
     line(indent, key, fmt_double(v), comment);
   }
   void num(int indent, const std::string& key, int v, const std::string& comment) {
+    line(indent, key, std::to_string(v), comment);
+  }
+  void num(int indent, const std::string& key, std::uint64_t v, const std::string& comment) {
     line(indent, key, std::to_string(v), comment);
   }
   void flag(int indent, const std::string& key, bool v, const std::string& comment) {
@@ -87,6 +91,8 @@ void write_fields(YamlWriter& w, int indent, const Section& c) {
       for (const auto& [e, n] : (extra, ...).names)
         if (e == m) name = n;
       w.str(indent, key, name, comment);
+    } else if constexpr ((std::is_same_v<std::decay_t<decltype(extra)>, Degrees> || ...)) {
+      w.num(indent, key, detail::deg_of(m), comment);
     } else if constexpr (std::is_same_v<M, std::array<double, 3>>) {
       w.line(indent, key, fmt::format("[{}, {}, {}]", fmt_double(m[0]), fmt_double(m[1]), fmt_double(m[2])), comment);
     } else {

@@ -104,8 +104,8 @@ RunInfo make_run_info(const StudyConfig& config, const ScenarioConfig& scenario,
   info.loop_mode = config.loop.paper_faithful_single_loop ? "single-loop" : "multi-rate";
   // Ours with the error bound engages at d_safe + m(t) <= d_safe + error_bound_max: its widest reach.
   info.engage_clearance = method == Method::Ours
-                              ? engage_distance(config, scenario, method) + (config.ours.error_bound ? config.ours.error_bound_max : 0.0)
-                              : config.ryden.rf + std::max(config.ryden.r1, config.ryden.r2) - config.ours.ctg_radius;
+                              ? engage_distance(config, scenario, method) + (config.ours.bound.enabled ? config.ours.bound.max_bound : 0.0)
+                              : config.ryden.proxy.rf + std::max(config.ryden.proxy.r1, config.ryden.proxy.r2) - config.ours.ctg_radius;
   if (method == Method::Ours) {
     info.registration_source = static_cast<std::size_t>(config.registration.n_s);
     info.registration_target = static_cast<std::size_t>(config.registration.n_m);

@@ -15,16 +15,6 @@ bool all_finite(std::span<const double> x) {
   return std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); });
 }
 
-double quantile_sorted(const std::vector<double>& s, double q) {
-  if (s.empty()) return 0.0;
-  q = std::clamp(q, 0.0, 1.0);
-  const double pos = q * static_cast<double>(s.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, s.size() - 1);
-  const double frac = pos - static_cast<double>(lo);
-  return s[lo] + frac * (s[hi] - s[lo]);
-}
-
 /// Continued fraction of I_x(a, b) (DLMF 8.17.22), evaluated with the modified Lentz method.
 /// Converges fast for x < (a + 1) / (a + b + 2). Returns the value of 1 + d1/(1 + d2/(1 + ...)).
 double beta_continued_fraction(double a, double b, double x) {
@@ -76,31 +66,6 @@ TTestResult failed(TestStatus s, TTestResult r) {
 }
 
 }  // namespace
-
-double mean(std::span<const double> x) {
-  if (x.empty()) return 0.0;
-  double s = 0.0;
-  for (double v : x) s += v;
-  return s / static_cast<double>(x.size());
-}
-
-double variance(std::span<const double> x) {
-  if (x.size() < 2) return 0.0;
-  const double m = mean(x);
-  double s = 0.0;  // two-pass: numerically stable enough for run logs (<= 1e7 samples)
-  for (double v : x) s += (v - m) * (v - m);
-  return s / static_cast<double>(x.size() - 1);
-}
-
-double sd(std::span<const double> x) { return std::sqrt(variance(x)); }
-
-double percentile(std::span<const double> x, double q) {
-  std::vector<double> s(x.begin(), x.end());
-  std::sort(s.begin(), s.end());
-  return quantile_sorted(s, q);
-}
-
-double median(std::span<const double> x) { return percentile(x, 0.5); }
 
 Description describe(std::span<const double> x) {
   Description d;

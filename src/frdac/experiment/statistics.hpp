@@ -17,6 +17,8 @@
 #include <span>
 #include <string_view>
 
+#include "frdac/core/stats.hpp"
+
 namespace frdac::experiment {
 
 /// Summary of a sample. For n == 0 every field is 0 and `n == 0` tells the caller.
@@ -34,17 +36,12 @@ struct Description {
   double p99 = 0.0;
 };
 
-/// Arithmetic mean; 0 for an empty span.
-[[nodiscard]] double mean(std::span<const double> x);
-/// Sample variance (divisor n - 1); 0 when n < 2.
-[[nodiscard]] double variance(std::span<const double> x);
-/// Sample standard deviation (divisor n - 1); 0 when n < 2.
-[[nodiscard]] double sd(std::span<const double> x);
-/// q-quantile, q in [0, 1] (clamped), linear interpolation of the sorted sample (type 7);
-/// 0 for an empty span. Copies and sorts: O(n log n), not for per-tick use.
-[[nodiscard]] double percentile(std::span<const double> x, double q);
-/// Median (= percentile 0.5).
-[[nodiscard]] double median(std::span<const double> x);
+/// The shared descriptive statistics (core/stats.hpp: mean, sample SD, type-7 percentile).
+using frdac::mean;
+using frdac::median;
+using frdac::percentile;
+using frdac::sd;
+using frdac::variance;
 /// All of the above in one pass over a sorted copy; non-finite values are skipped and counted.
 [[nodiscard]] Description describe(std::span<const double> x);
 

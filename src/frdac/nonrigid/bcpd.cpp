@@ -526,6 +526,24 @@ std::vector<Vec3> thin(const std::vector<Vec3>& p, std::size_t n) {
   return out;
 }
 
+/// The checks both entry points run on their inputs: false with res.status / res.reason set.
+bool inputs_ok(const std::vector<Vec3>& source, const std::vector<Vec3>& target, std::size_t max_points,
+               const Affine3& T_target_source_init, BcpdResult& res) {
+  BcpdStatus st = BcpdStatus::InvalidInput;
+  for (const auto& [points, name] : {std::pair{&source, "source"}, std::pair{&target, "target"}}) {
+    if (std::string why = check_points(*points, name, max_points, st); !why.empty()) {
+      res.status = st;
+      res.reason = why;
+      return false;
+    }
+  }
+  if (!affine_ok(T_target_source_init)) {
+    res.reason = "initial transform is non-finite or singular";
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 BcpdResult register_bcpd(const std::vector<Vec3>& source, const std::vector<Vec3>& target, const BcpdConfig& config,
@@ -534,21 +552,7 @@ BcpdResult register_bcpd(const std::vector<Vec3>& source, const std::vector<Vec3
   BcpdResult res;
   res.reason = validate(config);
   if (!res.reason.empty()) return res;
-  BcpdStatus st = BcpdStatus::InvalidInput;
-  if (std::string why = check_points(source, "source", config.max_points, st); !why.empty()) {
-    res.status = st;
-    res.reason = why;
-    return res;
-  }
-  if (std::string why = check_points(target, "target", config.max_points, st); !why.empty()) {
-    res.status = st;
-    res.reason = why;
-    return res;
-  }
-  if (!affine_ok(T_target_source_init)) {
-    res.reason = "initial transform is non-finite or singular";
-    return res;
-  }
+  if (!inputs_ok(source, target, config.max_points, T_target_source_init, res)) return res;
   return run_bcpd(source, target, config, T_target_source_init, nullptr, total, 0.0);
 }
 
@@ -562,25 +566,30 @@ BcpdResult register_bcpd_pp(const std::vector<Vec3>& source, const std::vector<V
   if (res.reason.empty() && (config.source_samples > config.bcpd.max_points || config.target_samples > config.bcpd.max_points))
     res.reason = "samples exceed bcpd.max_points";
   if (!res.reason.empty()) return res;
-  BcpdStatus st = BcpdStatus::InvalidInput;
-  if (std::string why = check_points(source, "source", config.max_input_points, st); !why.empty()) {
-    res.status = st;
-    res.reason = why;
-    return res;
-  }
-  if (std::string why = check_points(target, "target", config.max_input_points, st); !why.empty()) {
-    res.status = st;
-    res.reason = why;
-    return res;
-  }
-  if (!affine_ok(T_target_source_init)) {
-    res.reason = "initial transform is non-finite or singular";
-    return res;
-  }
+  if (!inputs_ok(source, target, config.max_input_points, T_target_source_init, res)) return res;
   Stopwatch w;
   const std::vector<Vec3> ys = thin(source, config.source_samples);
   const std::vector<Vec3> xs = thin(target, config.target_samples);
   return run_bcpd(ys, xs, config.bcpd, T_target_source_init, &source, total, w.elapsed_ms());
+}
+
+BcppConfig phantom_bcpp_config() {
+  BcppConfig c;
+  // 800 samples per side beat our affine error on both respiratory states; fewer did not reliably
+  // (docs/nonrigid.md has the comparison and the cost).
+  c.source_samples = 800;
+  c.target_samples = 800;
+  c.bcpd.beta = 1.0;        // ~ the phantom's RMS radius: smooth field
+  c.bcpd.lambda = 1000.0;   // stiff: the respiratory offsets are a few mm
+  c.bcpd.estimate_similarity = false;  // the affine warm start carries the global part
+  c.bcpd.gamma = 0.05;       // warm-started from the affine: trust the initial alignment
+  c.bcpd.omega = 0.02;
+  c.bcpd.nystrom_samples = 150;
+  c.bcpd.rank = 70;
+  c.bcpd.kdtree_switch = 1.0;  // truncated P from the start (warm start: sigma is small already)
+  c.bcpd.max_iterations = 30;
+  c.bcpd.tolerance = 5e-4;
+  return c;
 }
 
 }  // namespace frdac::nonrigid

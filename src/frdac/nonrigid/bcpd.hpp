@@ -152,6 +152,10 @@ struct BcpdResult {
 
 /// BCPD++: farthest-point downsampling of both sets to (source_samples, target_samples), BCPD, then
 /// GP interpolation of the displacement to every source point (`deformed` has source.size() entries).
+/// The non-rigid defaults for the phantom (BCPD++ on 800 + 800 samples, warm-started from the
+/// affine result: a smooth, stiff field); used by the study's pipeline and the registration study.
+[[nodiscard]] BcppConfig phantom_bcpp_config();
+
 [[nodiscard]] BcpdResult register_bcpd_pp(const std::vector<Vec3>& source, const std::vector<Vec3>& target,
                                           const BcppConfig& config = {},
                                           const Affine3& T_target_source_init = Affine3::Identity());

@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "frdac/core/types.hpp"
+#include "frdac/core/config_fields.hpp"
 
 namespace frdac::pipeline {
 
@@ -57,7 +58,20 @@ struct ErrorBoundConfig {
   /// (the median point-to-plane residual near the tool, a translation of the model along its normal
   /// there); b_reg is then the local one-frame-ahead error of the corrected model (see the file comment).
   bool local_correction = true;
+  bool operator==(const ErrorBoundConfig&) const = default;
 };
+
+/// The bound's parameters (core/config_fields.hpp), as the study's `ours` section reads them.
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, ErrorBoundConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("error_bound", c.enabled, "engage at d_safe + m(t), the online error bound; false = engage_margin_m");
+  v("error_bound_sigma", c.coverage_sigma, "coverage k (sigmas)", kPositive);
+  v("robot_tip_rms_m", c.robot_tip_rms, "[m] robot tip error RMS; 0 = robot.bias_rms_m x noise_scale", kNonNegative);
+  v("error_bound_max_m", c.max_bound, "[m] larger: supervisor holds, then stops", kPositive);
+  v("residual_radius_m", c.residual_radius, "[m] camera points near the tool for the registration term", kPositive);
+  v("local_correction", c.local_correction, "correct the clearance at the tool by the local offset");
+}
 
 /// The terms of one bound [m].
 struct ErrorBoundTerms {

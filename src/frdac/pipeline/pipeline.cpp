@@ -17,7 +17,6 @@
 
 namespace frdac::pipeline {
 
-const char* to_string(Method m) { return m == Method::Ours ? "ours" : "ryden"; }
 
 
 

@@ -43,8 +43,10 @@
 #include "frdac/core/types.hpp"
 #include "frdac/nonrigid/bcpd.hpp"
 #include "frdac/pipeline/error_bound.hpp"
+#include "frdac/pipeline/method.hpp"
 #include "frdac/pipeline/motion_predictor.hpp"
 #include "frdac/pipeline/supervisor.hpp"
+#include "frdac/pipeline/teleop_config.hpp"
 #include "frdac/proximity/capsule_query.hpp"
 #include "frdac/proximity/proximity_model.hpp"
 #include "frdac/registration/spatial_grid.hpp"
@@ -54,8 +56,6 @@
 
 namespace frdac::pipeline {
 
-enum class Method : std::uint8_t { Ours, Ryden };
-[[nodiscard]] const char* to_string(Method m);
 
 /// Bounds a registration must satisfy to be used (else `RegistrationImplausible`).
 struct PlausibilityConfig {
@@ -77,22 +77,6 @@ struct NonrigidConfig {
   std::size_t target_points = 2000;        ///< camera points registered
   int neighbours = 4;                      ///< registered model points per mesh vertex (weights 1 / d^2)
   double max_displacement = 0.010;         ///< [m] a larger displacement vs the tracked transform is implausible
-};
-
-/// Haptic teleoperation (docs/teleop.md): the surgeon's MTM drives the PSM through the console's
-/// mapping instead of the virtual surgeon. The dissipative controller integrates the hand's motion
-/// mapped to the tool (so its passivity holds at the hand), and its force goes to the hand as
-/// F_mtm = s R^T F_AC, faded (never stepped) when the supervisor or the data gate withdraws it.
-/// The backstop (separate from the rendering) keeps the PSM goal out of the engaged zone: ours
-/// clamps it along the model's normal to d_safe + m(t); Rydén's goal is its proxy evaluated at the
-/// mapped hand. The constraint is rendered at the
-/// hand's mapped goal (at the backstopped tool there would be no penetration to feel), and a
-/// target counts as reached when that goal is within epsilon of it.
-struct TeleopConfig {
-  bool enabled = false;
-  teleop::TeleopMapConfig map;
-  double fade_time = 0.05;     ///< [s] the rendered force fades to zero over this [A]
-  bool backstop = true;        ///< clamp the PSM goal at the forbidden region
 };
 
 struct PipelineConfig {

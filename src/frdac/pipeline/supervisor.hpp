@@ -24,7 +24,10 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <vector>
+
+#include "frdac/core/config_fields.hpp"
 
 namespace frdac::pipeline {
 
@@ -58,7 +61,15 @@ struct SupervisorConfig {
   double max_error_bound = 0.0;
   bool auto_resume = true;           ///< leave Stopped after `resume_good_frames` good frames
   int resume_good_frames = 3;
+  bool operator==(const SupervisorConfig&) const = default;
 };
+
+/// The supervisor's parameters (core/config_fields.hpp), as the study's `loop` section reads them.
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, SupervisorConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("supervisor", c.enabled, "safety supervisor (hold / stop / retreat; beyond the paper)");
+}
 
 /// One logged supervisor event.
 struct SafetyEvent {

@@ -29,6 +29,7 @@ struct AffineConfig {
   double sv_max = 1.15;
   int iterations = 5;           ///< robust re-weighting rounds (pairs)
   double gate = 0.004;          ///< [m] TLS residual gate (pairs)
+  bool operator==(const AffineConfig&) const = default;
 };
 
 struct AffineFit {
@@ -60,6 +61,7 @@ struct IcpConfig {
   Vec3 viewpoint = Vec3::Zero();///< camera centre in the target frame [m]
   double min_inlier_fraction = 0.05; ///< of the candidate points; below -> stop (not enough support)
   double converge_tol = 1e-6;   ///< [m] stop when the update moves points by less than this
+  bool operator==(const IcpConfig&) const = default;
 };
 
 struct IcpResult {

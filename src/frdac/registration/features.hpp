@@ -60,6 +60,7 @@ struct FeatureConfig {
     c.feature_radius = 0.02;
     return c;
   }
+  bool operator==(const FeatureConfig&) const = default;
 };
 
 /// Features of one cloud. Row k describes input point `indices[k]`.
@@ -104,6 +105,7 @@ struct MatchConfig {
   std::uint64_t seed = 1;          ///< for the tuple test
   float kd_eps = 1.0f;             ///< approximate 33-D search: neighbours within (1 + eps) of the true
                                    ///< nearest distance (0 = exact)
+  bool operator==(const MatchConfig&) const = default;
 };
 
 struct MatchResult {

@@ -93,27 +93,21 @@ std::vector<int> core_numbers(const BitGraph& g) {
     const auto uv = static_cast<std::size_t>(v);
     core[uv] = deg[uv];
     removed[uv] = 1;
-    const auto* r = g.row(uv);
-    for (std::size_t w = 0; w < g.words(); ++w) {
-      std::uint64_t bits = r[w];
-      while (bits) {
-        const std::size_t u = w * 64 + static_cast<std::size_t>(std::countr_zero(bits));
-        bits &= bits - 1;
-        if (removed[u] || deg[u] <= deg[uv]) continue;
-        const int du = deg[u];
-        const int pu = pos[u];
-        const int pw = bin[static_cast<std::size_t>(du)];
-        const int wv = vert[static_cast<std::size_t>(pw)];
-        if (static_cast<std::size_t>(wv) != u) {
-          pos[u] = pw;
-          vert[static_cast<std::size_t>(pu)] = wv;
-          pos[static_cast<std::size_t>(wv)] = pu;
-          vert[static_cast<std::size_t>(pw)] = static_cast<int>(u);
-        }
-        ++bin[static_cast<std::size_t>(du)];
-        --deg[u];
+    g.for_each_neighbour(uv, [&](std::size_t u) {
+      if (removed[u] || deg[u] <= deg[uv]) return;
+      const int du = deg[u];
+      const int pu = pos[u];
+      const int pw = bin[static_cast<std::size_t>(du)];
+      const int wv = vert[static_cast<std::size_t>(pw)];
+      if (static_cast<std::size_t>(wv) != u) {
+        pos[u] = pw;
+        vert[static_cast<std::size_t>(pu)] = wv;
+        pos[static_cast<std::size_t>(wv)] = pu;
+        vert[static_cast<std::size_t>(pw)] = static_cast<int>(u);
       }
-    }
+      ++bin[static_cast<std::size_t>(du)];
+      --deg[u];
+    });
   }
   return core;
 }
@@ -236,15 +230,9 @@ CliqueResult max_clique(const BitGraph& g, const CliqueConfig& config, const std
     const auto uv = static_cast<std::size_t>(v);
     if (core[uv] + 1 <= static_cast<int>(best.size())) break;  // sorted: no later start can win
     cand.clear();
-    const auto* r = g.row(uv);
-    for (std::size_t w = 0; w < g.words(); ++w) {
-      std::uint64_t bits = r[w];
-      while (bits) {
-        const std::size_t u = w * 64 + static_cast<std::size_t>(std::countr_zero(bits));
-        bits &= bits - 1;
-        if (core[u] + 1 > static_cast<int>(best.size())) cand.push_back(static_cast<int>(u));
-      }
-    }
+    g.for_each_neighbour(uv, [&](std::size_t u) {
+      if (core[u] + 1 > static_cast<int>(best.size())) cand.push_back(static_cast<int>(u));
+    });
     std::stable_sort(cand.begin(), cand.end(), [&](int a, int b) {
       return core[static_cast<std::size_t>(a)] > core[static_cast<std::size_t>(b)];
     });

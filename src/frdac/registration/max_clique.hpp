@@ -17,6 +17,7 @@
 ///     timeout the best clique found so far is returned with `optimal = false`.
 /// Heuristic mode runs steps 1–2 only. Deterministic.
 
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -40,6 +41,13 @@ class BitGraph {
   [[nodiscard]] std::size_t size() const { return n_; }
   [[nodiscard]] std::size_t words() const { return words_; }
   [[nodiscard]] const std::uint64_t* row(std::size_t a) const { return rows_.data() + a * words_; }
+  /// Calls f(b) for every neighbour b of `a`, in increasing order.
+  template <class F>
+  void for_each_neighbour(std::size_t a, F&& f) const {
+    const std::uint64_t* r = row(a);
+    for (std::size_t w = 0; w < words_; ++w)
+      for (std::uint64_t bits = r[w]; bits; bits &= bits - 1) f(w * 64 + static_cast<std::size_t>(std::countr_zero(bits)));
+  }
   [[nodiscard]] std::size_t degree(std::size_t a) const;
   [[nodiscard]] std::size_t num_edges() const;
 
@@ -56,6 +64,7 @@ struct CliqueConfig {
   /// Only a clique larger than this matters to the caller: when the core bound (k_max + 1) is not
   /// larger, no search runs and the result is empty (`optimal` false). 0 = always search.
   std::size_t must_exceed = 0;
+  bool operator==(const CliqueConfig&) const = default;
 };
 
 struct CliqueResult {

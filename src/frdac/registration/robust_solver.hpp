@@ -91,6 +91,7 @@ struct RobustSolverConfig {
   std::size_t min_inliers = 3;
   double collinear_tolerance = 1e-3; ///< sigma_2 / sigma_1 of the centred inlier sources below = degenerate
   std::uint64_t seed = 1;       ///< unused: the solver draws no random numbers (kept for callers that set it)
+  bool operator==(const RobustSolverConfig&) const = default;
 };
 
 struct RegistrationResult {

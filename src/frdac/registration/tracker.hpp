@@ -26,8 +26,10 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
+#include "frdac/core/config_fields.hpp"
 #include "frdac/core/transforms.hpp"
 #include "frdac/core/types.hpp"
 #include "frdac/registration/affine.hpp"
@@ -79,7 +81,17 @@ struct TrackerConfig {
   bool reuse_correspondences = true;
 
   TrackerConfig();
+  bool operator==(const TrackerConfig&) const = default;
 };
+
+/// The tracker's parameters (core/config_fields.hpp), as the study's `registration` section reads them.
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, TrackerConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("fpfh_first_round_only", c.reuse_correspondences, "reuse correspondences");
+  v("affine_refinement", c.refine_affine, "12-dof affine after the similarity (beyond the paper)");
+  v("dense_refinement", c.refine_similarity, "dense similarity ICP after each frame's robust solve (beyond the paper)");
+}
 
 enum class TrackStatus : std::uint8_t {
   Initialized,     ///< first successful global registration

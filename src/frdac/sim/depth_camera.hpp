@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "frdac/core/transforms.hpp"
+#include "frdac/core/config_fields.hpp"
 #include "frdac/core/types.hpp"
 #include "frdac/sim/tool.hpp"
 
@@ -102,7 +103,23 @@ struct CameraConfig {
   /// Multiplies every stochastic error term (axial, lateral, quantisation, translucency, outliers)
   /// by k >= 0; k = 0 gives exact geometry (dropouts are kept).
   void scale_noise(double k);
+  bool operator==(const CameraConfig&) const = default;
 };
+
+/// The camera's parameters (core/config_fields.hpp), as the study's `camera` section reads them.
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, CameraConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("width_px", c.width, "[px]", FieldRange{16.0, 8192.0});  // beyond any depth sensor
+  v("height_px", c.height, "[px]", FieldRange{16.0, 8192.0});
+  v("hfov_deg", c.hfov_deg, "[deg]", FieldRange{1.0, 179.0});
+  v("sigma_z_500_m", c.sigma_z_ref, "[m] axial noise SD at z_ref = 0.5 m", kNonNegative);
+  v("min_range_m", c.z_min, "[m]", kPositive);
+  v("max_range_m", c.z_max, "[m]");  // > min_range_m (validate)
+  v("flying_blend_probability", c.flying_blend_probability,
+    "a flying pixel (depth jump > 5 mm) is kept at a blended depth with this probability, else dropped",
+    FieldRange{0.0, 1.0});
+}
 
 /// What a point of a frame hit.
 enum class HitSource : std::uint8_t { Tissue = 0, Tool = 1, FiducialNear = 2, FiducialFar = 3 };

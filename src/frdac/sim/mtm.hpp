@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "frdac/core/types.hpp"
+#include "frdac/core/config_fields.hpp"
 
 namespace frdac::sim {
 
@@ -30,7 +31,17 @@ struct MtmDeviceConfig {
   double damping = 1.0;        ///< [N s/m] physical viscous damping at the handle [A]
   double force_limit = 5.0;    ///< [N] largest rendered force magnitude (saturation) [A]
   [[nodiscard]] std::string validate() const;
+  bool operator==(const MtmDeviceConfig&) const = default;
 };
+
+/// The device's parameters (core/config_fields.hpp), as the study's `teleop` section reads them.
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, MtmDeviceConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("mtm_mass_kg", c.mass, "[kg] MTM effective mass at the handle", FieldRange{0.0, 10.0, true});
+  v("mtm_damping_ns_per_m", c.damping, "[N s/m] MTM physical damping", FieldRange{0.0, 100.0});
+  v("mtm_force_limit_n", c.force_limit, "[N] MTM force saturation", FieldRange{0.0, 100.0, true});
+}
 
 /// What one device step did.
 struct MtmStep {
@@ -68,7 +79,22 @@ struct OperatorConfig {
   double period = 1e-3;           ///< [s] the tick at which the intent is given
   std::uint64_t seed = 1;
   [[nodiscard]] std::string validate() const;
+  bool operator==(const OperatorConfig&) const = default;
 };
+
+/// The operator's parameters (core/config_fields.hpp), as the study's `teleop` section reads them.
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, OperatorConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("reaction_delay_s", c.reaction_delay, "[s] operator's visuomotor delay", FieldRange{0.0, 2.0});
+  v("bandwidth_hz", c.bandwidth_hz, "[Hz] operator's voluntary-motion bandwidth", FieldRange{0.0, 50.0, true});
+  v("hand_speed_m_per_s", c.max_hand_speed, "[m/s] operator's fastest intended hand motion", FieldRange{0.0, 2.0, true});
+  v("arm_stiffness_n_per_m", c.arm_stiffness, "[N/m] hand endpoint stiffness", FieldRange{0.0, 10000.0, true});
+  v("arm_damping_ns_per_m", c.arm_damping, "[N s/m] hand endpoint damping", FieldRange{0.0, 1000.0});
+  v("tremor_rms_m", c.tremor_rms, "[m] tremor RMS per axis at the hand", FieldRange{0.0, 0.01});
+  v("tremor_low_hz", c.tremor_low_hz, "[Hz] tremor band, low end", FieldRange{0.0, 100.0, true});
+  v("tremor_high_hz", c.tremor_high_hz, "[Hz] tremor band, high end", FieldRange{0.0, 100.0, true});
+}
 
 class SimulatedOperator {
  public:

@@ -23,6 +23,7 @@
 #include <string>
 
 #include "frdac/core/rng.hpp"
+#include "frdac/core/config_fields.hpp"
 #include "frdac/core/types.hpp"
 
 namespace frdac::sim {
@@ -46,6 +47,7 @@ struct PsmKinematics {
   [[nodiscard]] Vec3 forward(const Joints& q) const;
   /// Closed-form inverse (unique on the workspace half-space z < 0); status tells why it is refused.
   [[nodiscard]] IkResult inverse(const Vec3& tip) const;
+  bool operator==(const PsmKinematics&) const = default;
 };
 [[nodiscard]] const char* to_string(PsmKinematics::Status s);
 
@@ -83,7 +85,19 @@ struct PsmConfig {
   [[nodiscard]] std::string validate() const;
   /// Multiplies the reported-tip error terms (bias RMS and jitter) by k >= 0.
   void scale_noise(double k);
+  bool operator==(const PsmConfig&) const = default;
 };
+
+/// The arm's parameters (core/config_fields.hpp), as the study's `robot` section reads them.
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, PsmConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("latency_s", c.latency, "[s]", kNonNegative);
+  v("v_max_m_per_s", c.v_max, "[m/s]", kPositive);
+  v("tau_s", c.tau, "[s]", kNonNegative);
+  v("bias_rms_m", c.bias_rms, "[m]", kNonNegative);
+  v("jitter_m", c.jitter_sigma, "[m]", kNonNegative);
+}
 
 /// Segment of the instrument shaft in R: from the tip back towards the RCM, with a radius.
 struct ToolSegment {

@@ -30,6 +30,7 @@ struct ToolGeometryConfig {
   double jaw_width = 0.005;       ///< [m]
   double jaw_thickness = 0.004;   ///< [m]
   int segments = 24;              ///< facets around the shaft
+  bool operator==(const ToolGeometryConfig&) const = default;
 };
 
 /// Triangle mesh of the instrument (shaft cylinder RCM -> wrist plus jaw box wrist -> tip), in the

@@ -1,7 +1,6 @@
 // How a StudyConfig maps onto the simulator's and the pipeline's configs (config_mapping.hpp).
 #include "frdac/study/config_mapping.hpp"
 
-#include <numbers>
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -9,7 +8,7 @@
 #include "frdac/core/downsample.hpp"
 #include "frdac/core/mesh_ops.hpp"
 #include "frdac/experiment/config.hpp"
-#include "frdac/nonrigid/phantom_study.hpp"
+#include "frdac/nonrigid/bcpd.hpp"
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/measure.hpp"
 #include "frdac/sim/mtm.hpp"
@@ -21,28 +20,15 @@ namespace mapping {
 using experiment::Method;
 
 sim::CameraConfig camera_config(const experiment::StudyConfig& c, std::uint64_t seed) {
-  sim::CameraConfig cc;
-  cc.width = c.camera.width;
-  cc.height = c.camera.height;
-  cc.hfov_deg = c.camera.hfov_deg;
-  cc.z_min = c.camera.min_range;
-  cc.z_max = c.camera.max_range;
-  cc.sigma_z_ref = c.camera.sigma_z_500;
-  cc.z_ref = 0.5;
-  cc.flying_blend_probability = c.camera.flying_blend_probability;
+  sim::CameraConfig cc = c.camera.sensor;
   cc.seed = seed;
   cc.scale_noise(c.noise_scale);
   return cc;
 }
 
 sim::PsmConfig psm_config(const experiment::StudyConfig& c, std::uint64_t seed) {
-  sim::PsmConfig pc;
+  sim::PsmConfig pc = c.robot.arm;
   pc.dt = c.loop.world_dt;
-  pc.latency = c.robot.latency;
-  pc.v_max = c.robot.v_max;
-  pc.tau = c.robot.tau;
-  pc.bias_rms = c.robot.bias_rms;
-  pc.jitter_sigma = c.robot.jitter;
   pc.tool_radius = c.ours.ctg_radius;
   pc.seed = seed;
   pc.scale_noise(c.noise_scale);
@@ -61,19 +47,11 @@ sim::TrajectoryConfig trajectory_config(const experiment::StudyConfig& c, const 
   return t;
 }
 
-control::ConstrainedStep constrained_step(experiment::ConstrainedStep s) {
-  switch (s) {
-    case experiment::ConstrainedStep::Stride: return control::ConstrainedStep::stride;
-    case experiment::ConstrainedStep::UnitMillimetre: return control::ConstrainedStep::unit_mm;
-    case experiment::ConstrainedStep::ComplianceClipped: return control::ConstrainedStep::compliance_clipped;
-  }
-  return control::ConstrainedStep::stride;
-}
-
 pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const experiment::ScenarioConfig& s,
                                          Method m) {
   pipeline::PipelineConfig p;
-  p.method = m == Method::Ours ? pipeline::Method::Ours : pipeline::Method::Ryden;
+  p.method = m;
+  p.registration = c.registration.tracker;
   p.camera_points = static_cast<std::size_t>(c.registration.n_m);
   // The paper lists "FPFH search radius = 0.02 m, normal radius = 0.06 m"; we read
   // the labels as swapped (normals on the smaller neighbourhood), see docs/pipeline.md.
@@ -83,11 +61,7 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
     f->normal_radius = r_small;
     f->feature_radius = r_large;
   }
-  p.registration.auto_reextract = true;
-  p.registration.reuse_correspondences = c.registration.fpfh_first_round_only;
-  p.registration.refine_affine = c.registration.affine_refinement;
-  p.registration.refine_similarity = c.registration.dense_refinement;
-  p.supervisor.enabled = c.loop.supervisor;
+  p.supervisor = c.loop.supervisor;
   p.nonrigid.enabled = c.registration.nonrigid;
   // Latency compensation belongs to our method, not to the loop: it runs in the paper's single loop
   // too (each iteration uses the model predicted at its own time); ours.predict_motion: false is
@@ -97,13 +71,7 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.dibs.tree.stretch_factor = c.ours.dibs_stretch_factor;
   p.ctg_radius = c.ours.ctg_radius;
   p.ctg_length = c.ours.ctg_length;
-  p.controller.sigma0 = c.controller.sigma0;
-  p.controller.sigma1 = c.controller.sigma1;
-  p.controller.coulomb_force = c.controller.coulomb;
-  p.controller.transition = c.controller.transition;
-  constexpr double kDeg = std::numbers::pi / 180.0;
-  p.controller.phi_min = c.controller.min_motion_angle_deg * kDeg;
-  p.controller.phi_max = c.controller.max_motion_angle_deg * kDeg;
+  p.controller = c.controller.dissipative;
   // The constraint engages `engage_margin` before d_safe so that the *true* clearance stays above
   // d_safe despite registration, calibration and robot-tracking errors and the tissue's own motion
   // (a passive controller cannot push a still tool away from approaching tissue). The paper's
@@ -113,26 +81,17 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   // pipeline). 10 mm remains the safety distance the metrics check.
   // The margin applies to the deforming scenarios (the static trials are paper-faithful: engage at d_safe).
   p.controller.d_safe = experiment::engage_distance(c, s, m);
-  p.bound.enabled = m == Method::Ours && c.ours.error_bound;
-  p.bound.coverage_sigma = c.ours.error_bound_sigma;
-  p.bound.robot_tip_rms = c.ours.robot_tip_rms > 0.0 ? c.ours.robot_tip_rms : c.robot.bias_rms * c.noise_scale;
-  p.bound.max_bound = c.ours.error_bound_max;
-  p.bound.residual_radius = c.ours.residual_radius;
-  p.bound.local_correction = c.ours.local_correction;
-  p.bound.give = c.controller.transition;  // the dissipative controller reaches full force over its transition region
-  p.ryden.r1 = c.ryden.r1;
-  p.ryden.r2 = c.ryden.r2;
-  p.ryden.r3 = c.ryden.r3;
-  p.ryden.rf = c.ryden.rf;
-  p.ryden.theta = c.ryden.theta_deg * (std::numbers::pi / 180.0);
-  p.ryden.stiffness = c.ryden.stiffness;
-  p.ryden.max_iterations = static_cast<std::size_t>(c.ryden.max_iterations);
+  p.bound = c.ours.bound;
+  p.bound.enabled = m == Method::Ours && c.ours.bound.enabled;
+  if (!(c.ours.bound.robot_tip_rms > 0.0)) p.bound.robot_tip_rms = c.robot.arm.bias_rms * c.noise_scale;
+  p.bound.give = c.controller.dissipative.transition;  // the dissipative controller reaches full force over its transition region
+  p.ryden = c.ryden.proxy;
   p.ryden_cloud_points = static_cast<std::size_t>(c.ryden.cloud_points);
   p.ryden_uncapped_every = static_cast<std::size_t>(c.ryden.uncapped_sample_every);
   p.surgeon.epsilon = s.epsilon;
   p.surgeon.reach_when_blocked = s.reach_when_blocked;
   p.surgeon.hybrid.compliance = Vec3(c.controller.compliance[0], c.controller.compliance[1], c.controller.compliance[2]);
-  p.surgeon.hybrid.constrained_step = constrained_step(c.surgeon.constrained_step);
+  p.surgeon.hybrid.constrained_step = c.surgeon.constrained_step;
   p.surgeon.latch_violation = !c.surgeon.reset_violation_each_iteration;
   p.tick_period = experiment::loop_period(c, m);
   // The paper's stride_max is per loop iteration of its 43.48 Hz loop. Multi-rate: the virtual
@@ -142,10 +101,8 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.surgeon_speed = c.loop.paper_faithful_single_loop ? c.surgeon.stride_max / p.tick_period
                                                       : c.surgeon.stride_max * c.loop.camera_rate_hz;
   // Teleoperation: the console's mapping; its rotation (the camera view) is set per placement.
+  p.teleop = c.teleop.console;
   p.teleop.enabled = s.mode == "teleop";
-  p.teleop.map.scale = c.teleop.scale;
-  p.teleop.fade_time = c.teleop.fade_time;
-  p.teleop.backstop = c.teleop.backstop;
   return p;
 }
 
@@ -184,20 +141,8 @@ registration::TrackerConfig tracker_config(const experiment::StudyConfig& c) {
 
 std::pair<std::unique_ptr<sim::MtmDevice>, std::unique_ptr<sim::SimulatedOperator>> make_master_side(
     const experiment::StudyConfig& c, std::uint64_t seed) {
-  const experiment::TeleopStudyConfig& t = c.teleop;
-  sim::MtmDeviceConfig dc;
-  dc.mass = t.mtm_mass;
-  dc.damping = t.mtm_damping;
-  dc.force_limit = t.mtm_force_limit;
-  sim::OperatorConfig oc;
-  oc.reaction_delay = t.reaction_delay;
-  oc.bandwidth_hz = t.bandwidth;
-  oc.max_hand_speed = t.hand_speed;
-  oc.arm_stiffness = t.arm_stiffness;
-  oc.arm_damping = t.arm_damping;
-  oc.tremor_rms = t.tremor_rms;
-  oc.tremor_low_hz = t.tremor_low;
-  oc.tremor_high_hz = t.tremor_high;
+  const sim::MtmDeviceConfig& dc = c.teleop.mtm;
+  sim::OperatorConfig oc = c.teleop.hand;
   oc.period = c.loop.world_dt;
   oc.seed = seed;
   return {std::make_unique<sim::MtmDevice>(dc, Vec3::Zero()), std::make_unique<sim::SimulatedOperator>(oc, Vec3::Zero())};

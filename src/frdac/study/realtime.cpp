@@ -10,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "frdac/core/stats.hpp"
 #include "frdac/core/rng.hpp"
 #include "frdac/study/config_mapping.hpp"
 
@@ -19,12 +20,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(std::floor(q * static_cast<double>(v.size() - 1) + 0.5)));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
 
 /// Pins `th` to `core`; false when the machine has fewer than 2 cores or the call failed.
 bool pin_to_core(std::thread& th, int core) {

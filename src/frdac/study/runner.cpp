@@ -21,7 +21,6 @@
 #include "frdac/core/rng.hpp"
 #include "frdac/core/timer.hpp"
 #include "frdac/experiment/deviations.hpp"
-#include "frdac/nonrigid/phantom_study.hpp"
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/measure.hpp"
 #include "frdac/phantom/phantom.hpp"
@@ -326,7 +325,7 @@ experiment::TeleopRunStats finish_teleop_stats(experiment::TeleopRunStats t, con
                                         : experiment::kNotMeasured;
   const auto& ctl = pipe.config().controller;
   t.damping_bound_ratio =
-      config.teleop.mtm_damping / teleop::passive_damping_bound(config.teleop.scale, ctl.sigma0, ctl.sigma1, haptic_period);
+      config.teleop.mtm.damping / teleop::passive_damping_bound(config.teleop.console.map.scale, ctl.sigma0, ctl.sigma1, haptic_period);
   return t;
 }
 

@@ -23,6 +23,7 @@ namespace frdac::teleop {
 struct TeleopMapConfig {
   double scale = 0.2;            ///< s: PSM motion per MTM motion (dVRK consoles use 0.2-0.5) [A]
   Mat3 R_psm_mtm = Mat3::Identity();  ///< rotation M -> R (orthonormal, det +1)
+  bool operator==(const TeleopMapConfig&) const = default;
 };
 
 /// Empty when usable, else a one-line reason (scale in (0, 1], R a rotation to 1e-9).

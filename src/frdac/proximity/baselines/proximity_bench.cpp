@@ -12,6 +12,7 @@
 #include <random>
 #include <time.h>
 
+#include "frdac/core/stats.hpp"
 #include "frdac/core/io.hpp"
 #include "frdac/core/rng.hpp"
 #include "frdac/proximity/baselines/baselines.hpp"
@@ -29,14 +30,6 @@ double thread_cpu_us() {
 }
 double us_since(Clock::time_point t0) { return std::chrono::duration<double, std::micro>(Clock::now() - t0).count(); }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double idx = p * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(idx));
-  const auto hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (idx - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 std::vector<Vec3> vertex_normals(const TriangleMesh& m) {
   std::vector<Vec3> n(m.vertices.size(), Vec3::Zero());

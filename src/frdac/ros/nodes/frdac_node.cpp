@@ -554,11 +554,4 @@ class FrdacNode {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // line-buffered log lines even when redirected to a file
-  ros::init(argc, argv, "frdac_node");
-  FrdacNode node;
-  if (!node.init()) return 1;
-  node.run();
-  return 0;
-}
+int main(int argc, char** argv) { return frdac::ros1::node_main<FrdacNode>(argc, argv, "frdac_node"); }

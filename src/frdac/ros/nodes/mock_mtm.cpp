@@ -37,17 +37,9 @@ using fr::param;
 
 class MockMtm {
  public:
-  MockMtm() : pnh_("~") {}
-
   bool init() {
-    try {
-      mtm_ = std::make_unique<fr::SimMaster>(param<std::string>(pnh_, "study_config", ""),
-                                             param<std::string>(pnh_, "scenario", "teleop-dynamic-fast"),
-                                             param<int>(pnh_, "run", 1));
-    } catch (const std::exception& e) {
-      ROS_FATAL("mock_mtm: %s", e.what());
-      return false;
-    }
+    mtm_ = fr::make_world_part<fr::SimMaster>(pnh_, "mock_mtm", "teleop-dynamic-fast");
+    if (!mtm_) return false;
     const std::string ns = param<std::string>(pnh_, "mtm_ns", "/MTMR");
     frame_ = param<std::string>(pnh_, "frame_id", "MTMR_base");
     stats_file_ = param<std::string>(pnh_, "stats_file", "");
@@ -68,22 +60,13 @@ class MockMtm {
   }
 
   void run() {
-    using Clock = std::chrono::steady_clock;
-    const auto dt = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(mtm_->dt()));
-    const auto start = Clock::now();
-    auto deadline = start;
-    std::uint64_t k = 0;
-    while (ros::ok()) {
-      deadline += dt;
-      const auto now = Clock::now();
-      if (now > deadline + 50 * dt) deadline = now;
-      std::this_thread::sleep_until(deadline);
+    const auto start = std::chrono::steady_clock::now();
+    fr::run_at_fixed_rate(mtm_->dt(), [&](std::uint64_t k) {
       queue_.callAvailable();
       mtm_->step(static_cast<double>(k) * mtm_->dt(), target_, force_);
       publish_pose();
-      ++k;
-    }
-    write_stats(std::chrono::duration<double>(Clock::now() - start).count());
+    });
+    write_stats(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
 
  private:
@@ -135,7 +118,7 @@ class MockMtm {
     }
   }
 
-  ros::NodeHandle nh_, pnh_;
+  ros::NodeHandle nh_, pnh_{"~"};  // pnh_: the node's private parameters
   ros::CallbackQueue queue_;
   ros::Publisher state_pub_, measured_pub_;
   ros::Subscriber wrench_sub_, target_sub_;
@@ -148,11 +131,4 @@ class MockMtm {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // line-buffered log lines even when redirected to a file
-  ros::init(argc, argv, "mock_mtm");
-  MockMtm node;
-  if (!node.init()) return 1;
-  node.run();
-  return 0;
-}
+int main(int argc, char** argv) { return frdac::ros1::node_main<MockMtm>(argc, argv, "mock_mtm"); }

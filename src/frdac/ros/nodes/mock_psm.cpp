@@ -37,13 +37,7 @@ class MockPsm {
   MockPsm() : pnh_("~") {}
 
   bool init() {
-    try {
-      psm_ = std::make_unique<fr::SimArm>(param<std::string>(pnh_, "study_config", ""),
-                                          param<std::string>(pnh_, "scenario", "dynamic-fast"), param<int>(pnh_, "run", 1));
-    } catch (const std::exception& e) {
-      ROS_FATAL("mock_psm: %s", e.what());
-      return false;
-    }
+    if (psm_ = fr::make_world_part<fr::SimArm>(pnh_, "mock_psm", "dynamic-fast"); !psm_) return false;
     const std::string arm = param<std::string>(pnh_, "arm_ns", "/PSM1");
     frame_ = param<std::string>(pnh_, "frame_id", "PSM1_base");
     const double rate = param<double>(pnh_, "rate_hz", 1000.0);
@@ -72,20 +66,11 @@ class MockPsm {
   }
 
   void run() {
-    using Clock = std::chrono::steady_clock;
-    const auto dt = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(psm_->dt()));
-    auto deadline = Clock::now();
-    std::uint64_t k = 0;
-    while (ros::ok()) {
-      deadline += dt;
-      const auto now = Clock::now();
-      if (now > deadline + 50 * dt) deadline = now;
-      std::this_thread::sleep_until(deadline);
+    fr::run_at_fixed_rate(psm_->dt(), [&](std::uint64_t k) {
       queue_.callAvailable();
       psm_->tick();
       if (k % static_cast<std::uint64_t>(publish_every_) == 0) publish_poses();
-      ++k;
-    }
+    });
   }
 
  private:
@@ -165,11 +150,4 @@ class MockPsm {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // line-buffered log lines even when redirected to a file
-  ros::init(argc, argv, "mock_psm");
-  MockPsm node;
-  if (!node.init()) return 1;
-  node.run();
-  return 0;
-}
+int main(int argc, char** argv) { return frdac::ros1::node_main<MockPsm>(argc, argv, "mock_psm"); }

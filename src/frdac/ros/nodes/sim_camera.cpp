@@ -55,11 +55,11 @@ class SimCamera {
     blackout_from_ = param<double>(pnh_, "blackout_from_s", -1.0);
     blackout_to_ = param<double>(pnh_, "blackout_to_s", -1.0);
     summary_file_ = param<std::string>(pnh_, "summary_file", "");
-    const std::string scenario = param<std::string>(pnh_, "scenario", "dynamic-fast");
-    run_ = param<int>(pnh_, "run", 1);
+    const fr::WorldParams w = fr::world_params(pnh_, "dynamic-fast");
+    run_ = w.run;
     try {
-      ROS_INFO("sim_camera: building the world (phantom, calibration) for %s run %d", scenario.c_str(), run_);
-      scene_ = std::make_unique<fr::SimScene>(param<std::string>(pnh_, "study_config", ""), scenario, run_);
+      ROS_INFO("sim_camera: building the world (phantom, calibration) for %s run %d", w.scenario.c_str(), run_);
+      scene_ = std::make_unique<fr::SimScene>(w.study_config, w.scenario, run_);
     } catch (const std::exception& e) {
       ROS_FATAL("sim_camera: %s", e.what());
       return false;
@@ -208,11 +208,4 @@ class SimCamera {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // line-buffered log lines even when redirected to a file
-  ros::init(argc, argv, "sim_camera");
-  SimCamera node;
-  if (!node.init()) return 1;
-  node.run();
-  return 0;
-}
+int main(int argc, char** argv) { return frdac::ros1::node_main<SimCamera>(argc, argv, "sim_camera"); }

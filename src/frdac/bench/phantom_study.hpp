@@ -28,7 +28,10 @@
 #include "frdac/core/types.hpp"
 #include "frdac/nonrigid/bcpd.hpp"
 
-namespace frdac::nonrigid {
+namespace frdac::bench {
+
+using nonrigid::BcppConfig;
+using nonrigid::BcpdResult;
 
 struct StudyModels {
   TriangleMesh rest;
@@ -83,7 +86,4 @@ struct AffinePipelineConfig {
                                             const std::vector<std::pair<int, int>>* reuse = nullptr,
                                             const AffinePipelineConfig& config = {});
 
-/// The non-rigid defaults for the phantom study (BCPD++ on downsampled sets, warm start).
-[[nodiscard]] BcppConfig phantom_bcpp_config();
-
-}  // namespace frdac::nonrigid
+}  // namespace frdac::bench

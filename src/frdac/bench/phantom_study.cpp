@@ -1,5 +1,5 @@
 /// @file phantom_study.cpp
-#include "frdac/nonrigid/phantom_study.hpp"
+#include "frdac/bench/phantom_study.hpp"
 
 #include <algorithm>
 #include <numeric>
@@ -15,7 +15,9 @@
 #include "frdac/registration/robust_solver.hpp"
 #include "frdac/registration/spatial_grid.hpp"
 
-namespace frdac::nonrigid {
+namespace frdac::bench {
+
+using namespace frdac::nonrigid;
 
 namespace reg = frdac::registration;
 
@@ -171,23 +173,5 @@ AffineRun run_affine_pipeline(const PointCloud& model, const PointCloud& target,
   return r;
 }
 
-BcppConfig phantom_bcpp_config() {
-  BcppConfig c;
-  // 800 samples per side beat our affine error on both respiratory states; fewer did not reliably
-  // (docs/nonrigid.md has the comparison and the cost).
-  c.source_samples = 800;
-  c.target_samples = 800;
-  c.bcpd.beta = 1.0;        // ~ the phantom's RMS radius: smooth field
-  c.bcpd.lambda = 1000.0;   // stiff: the respiratory offsets are a few mm
-  c.bcpd.estimate_similarity = false;  // the affine warm start carries the global part
-  c.bcpd.gamma = 0.05;       // warm-started from the affine: trust the initial alignment
-  c.bcpd.omega = 0.02;
-  c.bcpd.nystrom_samples = 150;
-  c.bcpd.rank = 70;
-  c.bcpd.kdtree_switch = 1.0;  // truncated P from the start (warm start: sigma is small already)
-  c.bcpd.max_iterations = 30;
-  c.bcpd.tolerance = 5e-4;
-  return c;
-}
 
-}  // namespace frdac::nonrigid
+}  // namespace frdac::bench
