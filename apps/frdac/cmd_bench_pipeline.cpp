@@ -37,7 +37,7 @@ void add(frdac::cli::Parents& p) {
   c->callback([o] {
     using namespace frdac;
     auto cfg = o->config.empty() ? experiment::default_study_config() : experiment::load_study_config(o->config);
-    cfg.phantom.triangles = o->triangles;
+    cfg.phantom.procedural.triangles = static_cast<std::size_t>(o->triangles);
     study::StudyAssets assets;
     try {
       assets = study::prepare_assets(cfg, [](const std::string& s) { frdac::cli::progress(s); });

@@ -58,7 +58,7 @@ TEST(StudyConfig, DefaultsAreThePapersParameters) {
   EXPECT_DOUBLE_EQ(c.controller.dissipative.transition, 0.002);
   EXPECT_DOUBLE_EQ(c.controller.dissipative.phi_min, 80.0 * std::numbers::pi / 180.0);
   EXPECT_DOUBLE_EQ(c.controller.dissipative.phi_max, 110.0 * std::numbers::pi / 180.0);
-  EXPECT_DOUBLE_EQ(c.surgeon.stride_max, 0.002);
+  EXPECT_DOUBLE_EQ(c.surgeon.virtual_surgeon.stride_max, 0.002);
   EXPECT_EQ(c.runs_per_level, 12);  // the paper's 4, tripled for the checks' Welch tests
   EXPECT_EQ(c.deformation.mixed_switch, "progress");
   EXPECT_TRUE(c.registration.tracker.refine_similarity);
@@ -72,7 +72,7 @@ TEST(StudyConfig, DefaultsAreThePapersParameters) {
   EXPECT_FALSE(c.loop.paper_faithful_single_loop);
   EXPECT_DOUBLE_EQ(c.loop.single_loop_period_ours, 0.023);   // Table I: 16 + 7 ms
   EXPECT_DOUBLE_EQ(c.loop.single_loop_period_ryden, 0.028);  // Table I: 28 ms
-  EXPECT_EQ(c.phantom.triangles, 122806);
+  EXPECT_EQ(c.phantom.procedural.triangles, 122806u);
   ASSERT_EQ(c.scenarios.size(), 8u);  // the paper's four, then their teleoperated twins
   for (std::size_t i = 0; i < 4; ++i) {
     EXPECT_EQ(c.scenarios[i].mode, "virtual-surgeon");
@@ -118,12 +118,12 @@ TEST(StudyConfig, ShippedPaperLoopYamlIsTheDefaultsInThePapersLoop) {
   EXPECT_TRUE(c.loop.paper_faithful_single_loop);
   EXPECT_DOUBLE_EQ(c.loop.single_loop_period_ours, 0.023);
   EXPECT_DOUBLE_EQ(c.loop.single_loop_period_ryden, 0.028);
-  EXPECT_DOUBLE_EQ(c.surgeon.stride_max, 0.001);
-  EXPECT_EQ(c.surgeon.constrained_step, fe::ConstrainedStep::unit_mm);
+  EXPECT_DOUBLE_EQ(c.surgeon.virtual_surgeon.stride_max, 0.001);
+  EXPECT_EQ(c.surgeon.virtual_surgeon.hybrid.constrained_step, fe::ConstrainedStep::unit_mm);
   auto expected = fe::default_study_config();
   expected.loop.paper_faithful_single_loop = true;
-  expected.surgeon.stride_max = 0.001;
-  expected.surgeon.constrained_step = fe::ConstrainedStep::unit_mm;
+  expected.surgeon.virtual_surgeon.stride_max = 0.001;
+  expected.surgeon.virtual_surgeon.hybrid.constrained_step = fe::ConstrainedStep::unit_mm;
   expected.runs_per_level = 4;
   expected.scenarios.resize(4);  // the virtual-surgeon scenarios: the replay is about the loop rate
   expected.scenarios[0].runs = 1;
@@ -173,7 +173,7 @@ TEST(StudyConfig, SaveLoadRoundTripIsExact) {
   c.ours.d_safe = 0.1 + 0.2;  // not exactly representable in short decimal
   c.ryden.proxy.theta = (1.234567 + 1e-12) * (std::numbers::pi / 180.0);  // not a short decimal in degrees
   c.controller.compliance = {1000.0, 2000.5, 1.0 / 3.0};
-  c.surgeon.constrained_step = fe::ConstrainedStep::compliance_clipped;
+  c.surgeon.virtual_surgeon.hybrid.constrained_step = fe::ConstrainedStep::compliance_clipped;
   c.camera.sensor.hfov_deg = 56.58840398;
   c.loop.paper_faithful_single_loop = true;
   c.loop.single_loop_period_ryden = 0.031;

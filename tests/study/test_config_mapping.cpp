@@ -52,6 +52,18 @@ ours:
   error_bound_sigma: 2.5
   residual_radius_m: 0.02
   robot_tip_rms_m: 0.0025
+surgeon:
+  stride_max_m: 0.003
+  constrained_step: unit-mm
+registration:
+  dense_refinement: false
+loop:
+  supervisor: false
+deformation:
+  mixed_switch: time
+  mixed_segment_s: 50
+calibration:
+  pairs: 30
 teleop:
   scale: 0.3
   mtm_mass_kg: 0.3
@@ -77,6 +89,11 @@ TEST(ConfigMapping, EveryListedStageParameterReachesItsStage) {
   EXPECT_EQ(listed_values(ours.controller), listed_values(c.controller.dissipative));
   EXPECT_EQ(listed_values(ours.bound), listed_values(c.ours.bound));
   EXPECT_EQ(listed_values(ours.teleop), listed_values(c.teleop.console));
+  EXPECT_EQ(listed_values(ours.surgeon), listed_values(c.surgeon.virtual_surgeon));
+  EXPECT_EQ(listed_values(ours.registration), listed_values(c.registration.tracker));
+  EXPECT_EQ(listed_values(ours.supervisor), listed_values(c.loop.supervisor));
+  EXPECT_EQ(listed_values(fm::deformation_config(c, sc, frdac::TriangleMesh{})), listed_values(c.deformation.model));
+  EXPECT_EQ(c.calibration.pairs, 30);
   EXPECT_TRUE(ours.teleop.enabled);  // the scenario's mode, not a parameter
   EXPECT_FALSE(ryden.bound.enabled);  // the bound is ours'
 }

@@ -239,8 +239,8 @@ TEST_F(StudyTest, PaperFaithfulSingleLoopRunsAtTheMethodsIterationPeriod) {
     for (std::size_t i = 1; i < ticks.size(); ++i) path += (ticks[i].tip_R - ticks[i - 1].tip_R).norm();
     const double speed = path / (ticks.back().t_s - ticks.front().t_s);
     EXPECT_GT(travelled, 0.0);
-    EXPECT_LT(speed, 1.15 * c.surgeon.stride_max / period) << "faster than one stride per iteration";
-    EXPECT_GT(speed, 0.5 * c.surgeon.stride_max / period) << "the hand speed follows the loop rate";
+    EXPECT_LT(speed, 1.15 * c.surgeon.virtual_surgeon.stride_max / period) << "faster than one stride per iteration";
+    EXPECT_GT(speed, 0.5 * c.surgeon.virtual_surgeon.stride_max / period) << "the hand speed follows the loop rate";
     if (m == experiment::Method::Ours) {
       EXPECT_GT(o.frames_registered, 10u);
     }

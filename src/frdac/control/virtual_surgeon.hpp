@@ -25,7 +25,9 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <type_traits>
 
+#include "frdac/core/config_fields.hpp"
 #include "frdac/core/types.hpp"
 
 namespace frdac::control {
@@ -51,6 +53,7 @@ enum class ConstrainedStep : std::uint8_t {
 struct HybridConfig {
   Vec3 compliance = Vec3::Constant(1000.0);  ///< diag(S) [paper: 1000, units unstated; mm/N when clipped]
   ConstrainedStep constrained_step = ConstrainedStep::stride;
+  bool operator==(const HybridConfig&) const = default;
 };
 
 /// dx_AC = S F_AC, component-wise (in S's units: mm when S is read in mm/N).
@@ -72,7 +75,20 @@ struct VirtualSurgeonConfig {
     c.epsilon = 0.015;
     return c;
   }
+  bool operator==(const VirtualSurgeonConfig&) const = default;
 };
+
+/// The surgeon's parameters (core/config_fields.hpp), as the study's `surgeon` section reads them
+/// (epsilon and the blocked rule come from the scenario, the compliance from `controller`).
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, VirtualSurgeonConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("stride_max_m", c.stride_max, "[m]", kPositive);
+  v("constrained_step", c.hybrid.constrained_step, "stride | unit-mm | compliance-clipped",
+    EnumNames<ConstrainedStep>{{{ConstrainedStep::stride, "stride"},
+                                {ConstrainedStep::unit_mm, "unit-mm"},
+                                {ConstrainedStep::compliance_clipped, "compliance-clipped"}}});
+}
 
 /// Empty when usable, otherwise a one-line reason.
 [[nodiscard]] std::string validate(const VirtualSurgeonConfig& config);

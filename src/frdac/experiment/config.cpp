@@ -250,19 +250,6 @@ void read_fields(MapReader& s, Section& c) {
   });
 }
 
-void read_scenario(MapReader& r, ScenarioConfig& s) {
-  r.read_choice("mode", s.mode, {"virtual-surgeon", "teleop"});
-  r.read_choice("deformation", s.deformation, {"static", "slow", "fast", "super-fast", "mixed"});
-  r.read("reference", s.reference);
-  r.read("d_n_m", s.d_n);
-  r.read("n_full", s.n_full);
-  r.read("epsilon_m", s.epsilon);
-  r.read("reach_when_blocked", s.reach_when_blocked);
-  r.read("runs", s.runs);
-  r.read("d_safe_ours_m", s.d_safe_ours);
-  r.read("d_safe_ryden_m", s.d_safe_ryden);
-  r.read("seeds", s.seeds);
-}
 
 void read_scenarios(MapReader& parent, std::vector<ScenarioConfig>& out) {
   const YAML::Node n = parent.child("scenarios");
@@ -290,7 +277,7 @@ void read_scenarios(MapReader& parent, std::vector<ScenarioConfig>& out) {
                   "prefixed by teleop-)");
     }
     sc->name = name;
-    read_scenario(r, *sc);
+    read_fields(r, *sc);
     r.finish();
     list.push_back(std::move(*sc));
   }
@@ -301,11 +288,8 @@ StudyConfig parse_node(const YAML::Node& root, const std::string& origin) {
   StudyConfig c = default_study_config();
   if (!root.IsDefined() || root.IsNull()) return c;  // empty file: all defaults
   MapReader r(root, "", origin);
-  r.read("seed", c.seed);
-  r.read("runs_per_level", c.runs_per_level);
-  r.read("timeout_s", c.timeout);
-  r.read("noise_scale", c.noise_scale);
-  r.read("methods", c.methods);
+  TopLevelFields<StudyConfig> top{c};
+  read_fields(r, top);
   read_scenarios(r, c.scenarios);
   visit_sections(c, [&](const char* key, auto& sec, const char*) {
     section(r, key, [&](MapReader& s) { read_fields(s, sec); });

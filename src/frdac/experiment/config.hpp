@@ -10,7 +10,8 @@
 ///  - Each parameter is declared once, in its stage's own struct: a section holds the stage's config
 ///    (sim::CameraConfig, sim::PsmConfig, control::RydenConfig, control::DissipativeConfig,
 ///    pipeline::ErrorBoundConfig, pipeline::TeleopConfig, pipeline::SupervisorConfig,
-///    registration::TrackerConfig, sim::MtmDeviceConfig, sim::OperatorConfig)
+///    registration::TrackerConfig, sim::MtmDeviceConfig, sim::OperatorConfig, sim::CalibrationConfig,
+///    phantom::PhantomConfig, phantom::DeformationConfig, control::VirtualSurgeonConfig)
 ///    and splices in its `visit_fields` (declared next to it, core/config_fields.hpp), beside the
 ///    study's own fields. Reading, YAML output and the range checks are generated from those lists;
 ///    `==` is `= default`. Cross-field checks (r2 > r1, ...) are written out in `validate`.
@@ -44,7 +45,10 @@
 #include "frdac/pipeline/supervisor.hpp"
 #include "frdac/pipeline/teleop_config.hpp"
 #include "frdac/registration/tracker.hpp"
+#include "frdac/phantom/deformation.hpp"
+#include "frdac/phantom/phantom.hpp"
 #include "frdac/sim/depth_camera.hpp"
+#include "frdac/sim/hand_eye.hpp"
 #include "frdac/sim/mtm.hpp"
 #include "frdac/sim/psm.hpp"
 
@@ -138,8 +142,10 @@ struct ControllerConfig {
 
 /// Virtual surgeon (paper Algorithm 1; what it leaves open: docs/control.md, 2).
 struct SurgeonConfig {
-  double stride_max = 0.002;                    ///< [m] max free step per iteration [A]
-  ConstrainedStep constrained_step = ConstrainedStep::stride;  ///< [A]
+  /// The surgeon's parameters (control/virtual_surgeon.hpp): the longest step stride_max [A] (the
+  /// study's hand speed is one stride per camera period, or per iteration of the single loop) and
+  /// the constrained step's length rule [A].
+  control::VirtualSurgeonConfig virtual_surgeon;
   bool reset_violation_each_iteration = true;   ///< Algorithm 1 never resets it; default resets [A]
   bool operator==(const SurgeonConfig&) const = default;
 };
@@ -167,11 +173,6 @@ struct RobotConfig {
   bool operator==(const RobotConfig&) const = default;
 };
 
-/// Hand-eye calibration (paper Sec. III-D1).
-struct CalibrationConfig {
-  int pairs = 50;  ///< point pairs collected [paper]
-  bool operator==(const CalibrationConfig&) const = default;
-};
 
 /// Loop timing (the multi-rate loop and the paper's single loop: docs/pipeline.md).
 struct LoopConfig {
@@ -205,15 +206,17 @@ struct DeformationLevelConfig {
 
 /// Deformation model shared by the dynamic scenarios (docs/phantom.md, "Deformation").
 struct DeformationConfig {
-  std::string profile = "sine";  ///< sine | breathing | pump [A]
+  /// The model's parameters (phantom/deformation.hpp: the profile sine | breathing | pump [A], the
+  /// time-driven mixed segment); level, frequency and amplitude come from the scenario and the levels below.
+  phantom::DeformationConfig model;
   DeformationLevelConfig slow{0.00243, 1.0};        ///< [paper 2.43 mm; rate A]
   DeformationLevelConfig fast{0.00364, 1.5};        ///< [paper 3.64 mm; rate A]
   DeformationLevelConfig super_fast{0.00480, 2.0};  ///< [paper 4.80 mm; rate A]
   /// How the mixed level moves slow -> fast -> super fast: "progress" (at a third and two thirds of
-  /// the run's targets, so every run shows all three at any speed) or "time" (mixed_segment_s each).
-  /// Either way the switch waits for the next rest phase of the profile, so the surface is continuous.
+  /// the run's targets, so every run shows all three at any speed) or "time" (model.mixed_segment_s
+  /// each). Either way the switch waits for the next rest phase of the profile, so the surface is
+  /// continuous.
   std::string mixed_switch = "progress";
-  double mixed_segment_s = 100.0;  ///< [s] mixed_switch: time: duration of the slow and the fast segment [A]
   bool operator==(const DeformationConfig&) const = default;
 };
 
@@ -221,7 +224,9 @@ struct DeformationConfig {
 struct PhantomConfig {
   std::string source = "procedural";  ///< "procedural" or a mesh file path (.ply/.stl/.obj)
   std::string unit = "m";             ///< unit of a mesh file: m | mm
-  int triangles = 122806;             ///< AC mesh polygon count [paper Table I]
+  /// The procedural phantom's parameters (phantom/phantom.hpp; triangles: the AC mesh polygon count
+  /// [paper Table I]).
+  phantom::PhantomConfig procedural;
   bool operator==(const PhantomConfig&) const = default;
 };
 
@@ -255,7 +260,7 @@ template <class Config, class Visitor>
 void visit_fields(Config& c, Visitor&& v) {
   v("source", c.source, "procedural | mesh path");
   v("unit", c.unit, "unit of a mesh file: m | mm", Choices{{"m", "mm"}});
-  v("triangles", c.triangles, "AC mesh polygons");
+  visit_fields(c.procedural, v);
 }
 
 template <class Config, class Visitor>
@@ -268,13 +273,12 @@ void visit_fields(Config& c, Visitor&& v) {
 template <class Config, class Visitor>
   requires std::is_same_v<std::remove_const_t<Config>, DeformationConfig>
 void visit_fields(Config& c, Visitor&& v) {
-  v("profile", c.profile, "sine | breathing | pump", Choices{{"sine", "breathing", "pump"}});
+  visit_fields(c.model, v);
   v("slow", c.slow, "");
   v("fast", c.fast, "");
   v("super-fast", c.super_fast, "");
   v("mixed_switch", c.mixed_switch, "progress (thirds of the targets) | time (mixed_segment_s)",
     Choices{{"progress", "time"}});
-  v("mixed_segment_s", c.mixed_segment_s, "[s] mixed_switch: time: per slow / fast segment", kPositive);
 }
 
 template <class Config, class Visitor>
@@ -320,11 +324,7 @@ void visit_fields(Config& c, Visitor&& v) {
 template <class Config, class Visitor>
   requires std::is_same_v<std::remove_const_t<Config>, SurgeonConfig>
 void visit_fields(Config& c, Visitor&& v) {
-  v("stride_max_m", c.stride_max, "[m]", kPositive);
-  v("constrained_step", c.constrained_step, "stride | unit-mm | compliance-clipped",
-    EnumNames<ConstrainedStep>{{{ConstrainedStep::stride, "stride"},
-                                {ConstrainedStep::unit_mm, "unit-mm"},
-                                {ConstrainedStep::compliance_clipped, "compliance-clipped"}}});
+  visit_fields(c.virtual_surgeon, v);
   v("reset_violation_each_iteration", c.reset_violation_each_iteration, "");
 }
 
@@ -344,12 +344,6 @@ void visit_fields(Config& c, Visitor&& v) {
 }
 
 template <class Config, class Visitor>
-  requires std::is_same_v<std::remove_const_t<Config>, CalibrationConfig>
-void visit_fields(Config& c, Visitor&& v) {
-  v("pairs", c.pairs, "hand-eye point pairs", FieldRange{3.0, kUnbounded});
-}
-
-template <class Config, class Visitor>
   requires std::is_same_v<std::remove_const_t<Config>, LoopConfig>
 void visit_fields(Config& c, Visitor&& v) {
   v("haptic_rate_hz", c.haptic_rate_hz, "[Hz]", FieldRange{1.0, 100000.0});  // haptics run at 1-10 kHz
@@ -361,6 +355,21 @@ void visit_fields(Config& c, Visitor&& v) {
   v("single_loop_periods_from", c.single_loop_periods_from,
     "summary.json whose measured costs set the periods; empty = as above");
   visit_fields(c.supervisor, v);
+}
+
+/// The top-level keys of StudyConfig as a field list (`TopLevelFields<const StudyConfig>{c}` for
+/// reading it); the scenarios and the sections follow in the file.
+template <class Study>
+struct TopLevelFields {
+  Study& c;
+};
+template <class Study, class Visitor>
+void visit_fields(TopLevelFields<Study> t, Visitor&& v) {
+  v("seed", t.c.seed, "base seed; per-run seeds derived from it");
+  v("runs_per_level", t.c.runs_per_level, "runs per method for scenarios with runs: 0", FieldRange{1.0, kUnbounded});
+  v("timeout_s", t.c.timeout, "[s] simulated run timeout", kPositive);
+  v("noise_scale", t.c.noise_scale, "multiplies every noise SD", kNonNegative);
+  v("methods", t.c.methods, "ours | ryden");  // at least one, none twice (validate)
 }
 
 /// The sections of StudyConfig in file order, each v(key, section, comment).
@@ -406,6 +415,25 @@ struct ScenarioConfig {
   bool operator==(const ScenarioConfig&) const = default;
 };
 
+/// The field list of a scenario (a map under `scenarios.<name>`; its name and the `base` key of a
+/// custom scenario are read and written by hand).
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, ScenarioConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("mode", c.mode, "virtual-surgeon | teleop", Choices{{"virtual-surgeon", "teleop"}});
+  v("deformation", c.deformation, "static | slow | fast | super-fast | mixed",
+    Choices{{"static", "slow", "fast", "super-fast", "mixed"}});
+  v("reference", c.reference, "reference trajectory label", Choices{{"ref1", "ref2"}});
+  v("d_n_m", c.d_n, "[m] circle offset along its normal", kNonNegative);
+  v("n_full", c.n_full, "reference points", FieldRange{3.0, kUnbounded});
+  v("epsilon_m", c.epsilon, "[m] target reached when |P_tar - P_tip| < epsilon", kPositive);
+  v("reach_when_blocked", c.reach_when_blocked, "also reached behind an engaged constraint within epsilon across its normal");
+  v("runs", c.runs, "runs per method; 0 = runs_per_level", kNonNegative);
+  v("d_safe_ours_m", c.d_safe_ours, "[m] 0 = ours.d_safe_m", kNonNegative);
+  v("d_safe_ryden_m", c.d_safe_ryden, "[m] 0 = ryden.d_safe_m", kNonNegative);
+  v("seeds", c.seeds, "explicit per-run seeds; [] = derived");  // one per run (validate)
+}
+
 /// The whole study.
 struct StudyConfig {
   std::uint64_t seed = 1;     ///< base seed; per-run seeds are derived (run_seed) unless listed
@@ -424,7 +452,7 @@ struct StudyConfig {
   SurgeonConfig surgeon;
   CameraConfig camera;
   RobotConfig robot;
-  CalibrationConfig calibration;
+  sim::CalibrationConfig calibration;  ///< hand-eye calibration (sim/hand_eye.hpp; pairs [paper Sec. III-D1])
   LoopConfig loop;
   TeleopStudyConfig teleop;
   /// Equality of every field (exact for doubles); used by the round-trip tests.

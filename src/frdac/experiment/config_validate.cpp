@@ -87,9 +87,7 @@ bool valid_name(const std::string& s) {
 
 std::string validate(const StudyConfig& c) {
   Checker k;
-  k.require(c.runs_per_level >= 1, "runs_per_level", std::to_string(c.runs_per_level), "must be >= 1");
-  k.positive("timeout_s", c.timeout);
-  k.non_negative("noise_scale", c.noise_scale);
+  check_fields(k, "", TopLevelFields<const StudyConfig>{c});
   k.require(!c.methods.empty(), "methods", "[]", "must list at least one method");
   for (std::size_t i = 0; i < c.methods.size(); ++i) {
     for (std::size_t j = i + 1; j < c.methods.size(); ++j) {
@@ -102,16 +100,7 @@ std::string validate(const StudyConfig& c) {
     const std::string p = "scenarios." + s.name + ".";
     k.require(valid_name(s.name), "scenarios", s.name, "is not a valid name (use a-z, 0-9, '-', '_')");
     k.require(names.insert(s.name).second, "scenarios", s.name, "is listed twice");
-    k.require(s.deformation == "static" || s.deformation == "slow" || s.deformation == "fast" ||
-                  s.deformation == "super-fast" || s.deformation == "mixed",
-              p + "deformation", s.deformation, "is not one of: static, slow, fast, super-fast, mixed");
-    k.require(s.reference == "ref1" || s.reference == "ref2", p + "reference", s.reference, "is not one of: ref1, ref2");
-    k.non_negative(p + "d_n_m", s.d_n);
-    k.require(s.n_full >= 3, p + "n_full", std::to_string(s.n_full), "must be >= 3");
-    k.positive(p + "epsilon_m", s.epsilon);
-    k.require(s.runs >= 0, p + "runs", std::to_string(s.runs), "must be >= 0 (0 = runs_per_level)");
-    k.non_negative(p + "d_safe_ours_m", s.d_safe_ours);
-    k.non_negative(p + "d_safe_ryden_m", s.d_safe_ryden);
+    check_fields(k, p, s);
     if (!s.seeds.empty()) {
       const int runs = effective_runs(c, s);
       k.require(static_cast<int>(s.seeds.size()) == runs, p + "seeds", std::to_string(s.seeds.size()) + " seeds",
@@ -121,8 +110,8 @@ std::string validate(const StudyConfig& c) {
   // Generated from the field lists, section by section; then the checks that span fields.
   visit_sections(c, [&](const char* key, const auto& sec, const char*) { check_fields(k, std::string(key) + ".", sec); });
   k.require(!c.phantom.source.empty(), "phantom.source", "", "must be 'procedural' or a mesh path");
-  k.require(c.phantom.triangles >= 4 && c.phantom.triangles % 2 == 0, "phantom.triangles",
-            std::to_string(c.phantom.triangles), "must be an even number >= 4 (closed mesh)");
+  k.require(c.phantom.procedural.triangles >= 4 && c.phantom.procedural.triangles % 2 == 0, "phantom.triangles",
+            std::to_string(c.phantom.procedural.triangles), "must be an even number >= 4 (closed mesh)");
   k.require(c.ryden.proxy.r2 > c.ryden.proxy.r1, "ryden.r2_m", fmt_double(c.ryden.proxy.r2), "must be > ryden.r1_m");
   k.require(c.ryden.proxy.r3 > c.ryden.proxy.r2, "ryden.r3_m", fmt_double(c.ryden.proxy.r3), "must be > ryden.r2_m");
   k.require(c.controller.dissipative.phi_max > c.controller.dissipative.phi_min, "controller.max_motion_angle_deg",

@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "frdac/core/io.hpp"
 #include "frdac/experiment/config.hpp"
@@ -93,6 +94,14 @@ void write_fields(YamlWriter& w, int indent, const Section& c) {
       w.str(indent, key, name, comment);
     } else if constexpr ((std::is_same_v<std::decay_t<decltype(extra)>, Degrees> || ...)) {
       w.num(indent, key, detail::deg_of(m), comment);
+    } else if constexpr (std::is_same_v<M, std::vector<Method>>) {
+      std::string list = "[";
+      for (std::size_t i = 0; i < m.size(); ++i) list += (i ? ", " : "") + std::string(method_name(m[i]));
+      w.line(indent, key, list + "]", comment);
+    } else if constexpr (std::is_same_v<M, std::vector<std::uint64_t>>) {
+      std::string list = "[";
+      for (std::size_t i = 0; i < m.size(); ++i) list += (i ? ", " : "") + std::to_string(m[i]);
+      w.line(indent, key, list + "]", comment);
     } else if constexpr (std::is_same_v<M, std::array<double, 3>>) {
       w.line(indent, key, fmt::format("[{}, {}, {}]", fmt_double(m[0]), fmt_double(m[1]), fmt_double(m[2])), comment);
     } else {
@@ -106,33 +115,15 @@ void write_fields(YamlWriter& w, int indent, const Section& c) {
 std::string to_yaml(const StudyConfig& c) {
   YamlWriter w;
   w.raw("# frdac study configuration (effective values). SI units; the unit is in each key name.\n");
-  w.line(0, "seed", std::to_string(c.seed), "base seed; per-run seeds derived from it");
-  w.num(0, "runs_per_level", c.runs_per_level, "runs per method for scenarios with runs: 0");
-  w.num(0, "timeout_s", c.timeout, "[s] simulated run timeout");
-  w.num(0, "noise_scale", c.noise_scale, "multiplies every noise SD");
-  std::string methods = "[";
-  for (std::size_t i = 0; i < c.methods.size(); ++i) methods += (i ? ", " : "") + std::string(method_name(c.methods[i]));
-  w.line(0, "methods", methods + "]", "ours | ryden");
+  const TopLevelFields<const StudyConfig> top{c};
+  write_fields(w, 0, top);
   w.line(0, "scenarios", "", "name -> settings, in run order");
   for (const auto& s : c.scenarios) {
     w.line(1, s.name, "", "");
     if (!builtin_scenario(s.name)) {
       w.str(2, "base", s.deformation == "static" ? "static" : "dynamic-slow", "defaults for omitted keys");
     }
-    w.str(2, "mode", s.mode, "virtual-surgeon | teleop");
-    w.str(2, "deformation", s.deformation, "static | slow | fast | super-fast | mixed");
-    w.str(2, "reference", s.reference, "reference trajectory label");
-    w.num(2, "d_n_m", s.d_n, "[m] circle offset along its normal");
-    w.num(2, "n_full", s.n_full, "reference points");
-    w.num(2, "epsilon_m", s.epsilon, "[m] target reached when |P_tar - P_tip| < epsilon");
-    w.flag(2, "reach_when_blocked", s.reach_when_blocked,
-           "also reached behind an engaged constraint within epsilon across its normal");
-    w.num(2, "runs", s.runs, "runs per method; 0 = runs_per_level");
-    w.num(2, "d_safe_ours_m", s.d_safe_ours, "[m] 0 = ours.d_safe_m");
-    w.num(2, "d_safe_ryden_m", s.d_safe_ryden, "[m] 0 = ryden.d_safe_m");
-    std::string seeds = "[";
-    for (std::size_t i = 0; i < s.seeds.size(); ++i) seeds += (i ? ", " : "") + std::to_string(s.seeds[i]);
-    w.line(2, "seeds", seeds + "]", "explicit per-run seeds; [] = derived");
+    write_fields(w, 2, s);
   }
   visit_sections(c, [&](const char* key, const auto& sec, const char* comment) {
     w.line(0, key, "", comment);

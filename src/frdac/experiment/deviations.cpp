@@ -49,7 +49,7 @@ nlohmann::json deviations(const StudyConfig& c) {
         "one sequential loop per method (43.48 Hz ours, 35.71 Hz Rydén, Table I)",
         "haptic cues need >= 1 kHz; the loop never waits for the registration");
     add("surgeon hand speed", fmt::format("{:.0f} mm/s for both methods (stride_max x camera rate)",
-                                          c.surgeon.stride_max * c.loop.camera_rate_hz * 1e3),
+                                          c.surgeon.virtual_surgeon.stride_max * c.loop.camera_rate_hz * 1e3),
         "one stride per loop iteration, so the faster loop moves faster",
         "the same hand for both methods: run time cannot favour the cheaper evaluation");
     if (ryden)
@@ -60,8 +60,8 @@ nlohmann::json deviations(const StudyConfig& c) {
     add("loop.single_loop_periods_from", c.loop.single_loop_periods_from, "the periods of Table I (23 ms / 28 ms)",
         "the iteration periods are this machine's measured costs");
   }
-  if (c.surgeon.constrained_step != ConstrainedStep::unit_mm)
-    add("surgeon.constrained_step", std::string(constrained_step_name(c.surgeon.constrained_step)),
+  if (c.surgeon.virtual_surgeon.hybrid.constrained_step != ConstrainedStep::unit_mm)
+    add("surgeon.constrained_step", std::string(constrained_step_name(c.surgeon.virtual_surgeon.hybrid.constrained_step)),
         "unit-mm (the unit vector of S F_AC, read in mm)", "docs/control.md");
   if (c.surgeon.reset_violation_each_iteration)
     add("surgeon.reset_violation_each_iteration", "true", "false (Algorithm 1 never resets the flag)", "docs/control.md");

@@ -27,10 +27,12 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <type_traits>
 #include <limits>
 #include <string>
 #include <vector>
 
+#include "frdac/core/config_fields.hpp"
 #include "frdac/core/types.hpp"
 
 namespace frdac::phantom {
@@ -116,7 +118,18 @@ struct DeformationConfig {
   std::uint64_t anatomy_seed = 0;
   /// [m] smooth-min blend of the direction field (0 = use the plain rest normals everywhere).
   double direction_blend = 0.040;
+  bool operator==(const DeformationConfig&) const = default;
 };
+
+/// The deformation model's parameters (core/config_fields.hpp), as the study's `deformation`
+/// section reads them (level, frequency and amplitude are set per scenario).
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, DeformationConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("profile", c.profile, "sine | breathing | pump",
+    EnumNames<Profile>{{{Profile::Sine, "sine"}, {Profile::Breathing, "breathing"}, {Profile::Pump, "pump"}}});
+  v("mixed_segment_s", c.mixed_segment_s, "[s] mixed_switch: time: per slow / fast segment", kPositive);
+}
 
 /// A deforming tissue: rest mesh + model. Thread-safe for concurrent `vertices_at` calls, also
 /// while one thread calls `request_level` (the schedule is two atomic switch times).

@@ -14,8 +14,10 @@
 /// Cost: seconds at the paper's size, single-threaded; measured numbers in docs/phantom.md.
 
 #include <cstdint>
+#include <type_traits>
 #include <stdexcept>
 
+#include "frdac/core/config_fields.hpp"
 #include "frdac/core/types.hpp"
 #include "frdac/phantom/regions.hpp"
 
@@ -27,7 +29,16 @@ struct PhantomConfig {
   double grid_spacing = 0.0;       ///< [m] SDF grid step; 0 = chosen from `triangles` (<= 1.2 mm)
   double fillet_radius = 0.005;    ///< [m] smooth-min blend k at branch origins, in (0, 0.05]
                                    ///<     (concave fillet radius ~0.7 k at a right-angled junction)
+  bool operator==(const PhantomConfig&) const = default;
 };
+
+/// The procedural phantom's parameters (core/config_fields.hpp), as the study's `phantom` section
+/// reads them.
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, PhantomConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("triangles", c.triangles, "AC mesh polygons");  // even, >= 4 (validate)
+}
 
 /// Thrown for an invalid request (odd, < 1000 or > 2e7 triangles, fillet out of range, or a
 /// grid_spacing too coarse for the requested count). The message names the offending value.

@@ -66,9 +66,7 @@ NodeSetup make_node_setup(const NodeSetupSpec& spec) {
     throw std::runtime_error("model_units '" + spec.model_units + "': " + e.what());
   }
   if (spec.model_mesh == "procedural") {
-    phantom::PhantomConfig pc;
-    pc.triangles = static_cast<std::size_t>(s.study.phantom.triangles);
-    s.inputs.mesh_model = phantom::generate_phantom(pc);
+    s.inputs.mesh_model = phantom::generate_phantom(s.study.phantom.procedural);
   } else {
     try {
       s.inputs.mesh_model = read_mesh(spec.model_mesh, unit);

@@ -14,9 +14,11 @@
 ///    along the line of the centres and paired with the tip the robot reports (bias + jitter).
 
 #include <cstdint>
+#include <type_traits>
 #include <string>
 #include <vector>
 
+#include "frdac/core/config_fields.hpp"
 #include "frdac/core/transforms.hpp"
 #include "frdac/sim/depth_camera.hpp"
 #include "frdac/sim/psm.hpp"
@@ -32,6 +34,7 @@ struct HandEyeConfig {
   int max_iterations = 20;          ///< Gauss-Newton iterations
   double huber_delta = 0.002;       ///< [m] Huber threshold (Refine::Huber)
   double collinear_tolerance = 1e-3;///< pairs whose 2nd/1st singular value of the spread is below this are collinear
+  bool operator==(const HandEyeConfig&) const = default;
 };
 
 struct HandEyeResult {
@@ -80,7 +83,16 @@ struct CalibrationConfig {
   /// against mixed ("flying") pixels on a blob's rim, which the camera blends toward the background.
   bool erode_fiducial_blobs = true;
   HandEyeConfig estimator;
+  bool operator==(const CalibrationConfig&) const = default;
 };
+
+/// The calibration's parameters (core/config_fields.hpp), as the study's `calibration` section
+/// reads them (the pose seed is set per placement).
+template <class Config, class Visitor>
+  requires std::is_same_v<std::remove_const_t<Config>, CalibrationConfig>
+void visit_fields(Config& c, Visitor&& v) {
+  v("pairs", c.pairs, "hand-eye point pairs", FieldRange{3.0, kUnbounded});
+}
 
 struct CalibrationPose {
   Vec3 tip_psmbase_true = Vec3::Zero();      ///< ground truth [m]

@@ -15,6 +15,7 @@ struct SphereFitConfig {
   double known_radius = 0.0;   ///< [m]; > 0 fixes the radius in the Gauss-Newton refinement
   int iterations = 10;         ///< Gauss-Newton iterations (0 = algebraic fit only)
   std::size_t min_points = 30; ///< fewer points -> TooFewPoints
+  bool operator==(const SphereFitConfig&) const = default;
 };
 
 struct SphereFitResult {

@@ -52,6 +52,7 @@ struct FiducialConfig {
   double diameter_far = 0.024;    ///< sphere farther from the tip [m]
   double offset_near = 0.030;     ///< tip -> near centre along the shaft [m] [A]
   double offset_far = 0.080;      ///< tip -> far centre along the shaft [m] [A] (50 mm apart: no mutual occlusion)
+  bool operator==(const FiducialConfig&) const = default;
 };
 
 /// Spheres {near, far} for a tool pose, in the pose's frame.

@@ -88,18 +88,18 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
   p.ryden = c.ryden.proxy;
   p.ryden_cloud_points = static_cast<std::size_t>(c.ryden.cloud_points);
   p.ryden_uncapped_every = static_cast<std::size_t>(c.ryden.uncapped_sample_every);
+  p.surgeon = c.surgeon.virtual_surgeon;
   p.surgeon.epsilon = s.epsilon;
   p.surgeon.reach_when_blocked = s.reach_when_blocked;
   p.surgeon.hybrid.compliance = Vec3(c.controller.compliance[0], c.controller.compliance[1], c.controller.compliance[2]);
-  p.surgeon.hybrid.constrained_step = c.surgeon.constrained_step;
   p.surgeon.latch_violation = !c.surgeon.reset_violation_each_iteration;
   p.tick_period = experiment::loop_period(c, m);
   // The paper's stride_max is per loop iteration of its 43.48 Hz loop. Multi-rate: the virtual
   // surgeon's speed is that stride per camera period, so the same stride gives the same hand speed at
   // any haptic rate. Single loop (paper-faithful): one stride per iteration, so the hand speed follows
   // the method's loop rate as it did on the paper's hardware (Algorithm 1, line "send dx to PSM1").
-  p.surgeon_speed = c.loop.paper_faithful_single_loop ? c.surgeon.stride_max / p.tick_period
-                                                      : c.surgeon.stride_max * c.loop.camera_rate_hz;
+  p.surgeon_speed = c.loop.paper_faithful_single_loop ? c.surgeon.virtual_surgeon.stride_max / p.tick_period
+                                                      : c.surgeon.virtual_surgeon.stride_max * c.loop.camera_rate_hz;
   // Teleoperation: the console's mapping; its rotation (the camera view) is set per placement.
   p.teleop = c.teleop.console;
   p.teleop.enabled = s.mode == "teleop";
@@ -108,14 +108,10 @@ pipeline::PipelineConfig pipeline_config(const experiment::StudyConfig& c, const
 
 phantom::DeformationConfig deformation_config(const experiment::StudyConfig& c, const experiment::ScenarioConfig& s,
                                               const TriangleMesh& rest) {
-  phantom::DeformationConfig d;
+  phantom::DeformationConfig d = c.deformation.model;
   d.level = phantom::parse_level(s.deformation);
-  const std::string& prof = c.deformation.profile;
-  d.profile = prof == "breathing" ? phantom::Profile::Breathing
-              : prof == "pump"    ? phantom::Profile::Pump
-                                  : phantom::Profile::Sine;
   // Progress-driven: the runner asks for each level (Deformation::request_level); time-driven: the clock.
-  d.mixed_segment_s = c.deformation.mixed_switch == "progress" ? 0.0 : c.deformation.mixed_segment_s;
+  if (c.deformation.mixed_switch == "progress") d.mixed_segment_s = 0.0;
   const experiment::DeformationLevelConfig* lc = nullptr;
   double paper = 0.0;
   switch (d.level) {

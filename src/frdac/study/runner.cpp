@@ -75,10 +75,8 @@ StudyAssets prepare_assets(const experiment::StudyConfig& config, const Progress
   StudyAssets a;
   Stopwatch sw;
   if (config.phantom.source == "procedural") {
-    if (progress) progress(fmt::format("phantom: generating {} triangles", config.phantom.triangles));
-    phantom::PhantomConfig pc;
-    pc.triangles = static_cast<std::size_t>(config.phantom.triangles);
-    a.phantom = phantom::generate_phantom(pc);
+    if (progress) progress(fmt::format("phantom: generating {} triangles", config.phantom.procedural.triangles));
+    a.phantom = phantom::generate_phantom(config.phantom.procedural);
   } else {
     if (progress) progress("phantom: loading " + config.phantom.source);
     a.phantom = read_mesh(config.phantom.source, parse_length_unit(config.phantom.unit));
@@ -98,8 +96,7 @@ StudyAssets prepare_assets(const experiment::StudyConfig& config, const Progress
     // Hand-eye calibration of this placement, once per study, at the study's noise level.
     if (progress) progress(fmt::format("hand-eye calibration (ref{} placement): {} poses", k, config.calibration.pairs));
     sw.reset();
-    sim::CalibrationConfig cal;
-    cal.pairs = config.calibration.pairs;
+    sim::CalibrationConfig cal = config.calibration;
     cal.seed = derive_seed(config.seed, 0xCA1 + 16 * k);
     setup->calibration = sim::simulate_hand_eye_calibration(
         setup->scene, camera_config(config, derive_seed(config.seed, 0xCA2 + 16 * k)),
