@@ -15,9 +15,11 @@ foreach(mode_port closed_loop:11571 faults:11572 teleop:11573)
   list(GET mp 0 mode)
   list(GET mp 1 port)
   add_test(NAME ros_${mode} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_ros_test.sh ${mode} ${port} ${CMAKE_BINARY_DIR})
-  # Own ports, so they can run side by side; ctest still runs them one after the other (each uses
-  # about a core and a half of this 2-core machine, and measures rates), next to the other tests.
-  set_tests_properties(ros_${mode} PROPERTIES TIMEOUT 300 LABELS ros RESOURCE_LOCK frdac_ros_closed_loop)
+  # Own ports, so they could run side by side; ctest runs each alone (RUN_SERIAL): the nodes use
+  # about a core and a half of this 2-core machine, and the checks are wall-clock rates and a
+  # trajectory finished in a fixed wall-time window. Beside a long study test in CI the frdac node
+  # started 20 s late and ros_faults / ros_teleop failed their windows.
+  set_tests_properties(ros_${mode} PROPERTIES TIMEOUT 300 LABELS ros RUN_SERIAL TRUE)
 endforeach()
 add_dependencies(test_ros_adapter frdac_ros_nodes)
 # Package files without a roscore: RViz config, launch files (roslaunch --nodes/--dump-params), crtk_msgs MD5s.
