@@ -188,7 +188,8 @@ def closed_loop(args, topics, status, markers, summary):
     in_run = [s for t, s in status if t_model is not None and t_model <= t <= (t_done or t)]
     FIG["status_in_run"] = {k: sum(1 for s in in_run if s.get("safety") == k) for k in ("nominal", "holding", "retreat", "stopped")}
     # Rates, as configured: servo_cp at the haptic rate (1 kHz; asserted >= 500 Hz), the
-    # PSM at 1 kHz, wrench 100 Hz, status 10 Hz, camera 10 Hz.
+    # PSM at 1 kHz, wrench 100 Hz, status 10 Hz, camera 10 Hz less the frames sim_camera dropped
+    # because rendering fell behind the wall clock (an overloaded machine; reported, and at most half).
     servo = times(topics, "/PSM1/servo_cp")
     if t_done is not None:
         servo_run = [t for t in servo if t <= t_done]
@@ -200,8 +201,12 @@ def closed_loop(args, topics, status, markers, summary):
     FIG["servo_cp_gap_ms_p99"] = float(np.percentile(g, 99) * 1e3)
     FIG["servo_cp_gap_ms_max"] = float(g.max() * 1e3)
     check(FIG["servo_cp_hz"] >= 500.0, f"servo_cp streams at >= 500 Hz (measured {FIG['servo_cp_hz']:.1f} Hz)")
+    dropped = int(summary.get("frames_dropped", 0))
+    kept = 1.0 - dropped / max(1, dropped + int(summary.get("frames_captured", 0)))
+    FIG["camera_frames_dropped_behind_clock"] = dropped
+    check(kept >= 0.5, f"sim_camera kept up with the wall clock for at least half its frames ({100 * kept:.0f} %)")
     for name, want, lo, hi in (("/PSM1/measured_cp", 1000.0, 0.8, 1.1), ("/PSM1/setpoint_cp", 1000.0, 0.8, 1.1),
-                               ("/frdac/wrench", 100.0, 0.8, 1.2), ("/camera/depth/points", 10.0, 0.85, 1.15)):
+                               ("/frdac/wrench", 100.0, 0.8, 1.2), ("/camera/depth/points", 10.0 * kept, 0.85, 1.15)):
         r = rate(times(topics, name))
         FIG[name + "_hz"] = r
         check(lo * want <= r <= hi * want, f"{name} at {want:g} Hz (measured {r:.1f} Hz)")

@@ -14,7 +14,7 @@ t0=$(date +%s)
 case "$mode" in
   closed_loop)
     # Like for like: the same study config (the fixed margin, tests/ros/fixed-margin.yaml) in ROS and in-process.
-    bash "$root/scripts/ros-sim" --port "$port" --duration 40 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
+    bash "$root/scripts/ros-sim" --port "$port" --duration 32 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
       --config "$here/fixed-margin.yaml"
     t1=$(date +%s)
     "$build/apps/frdac/frdac" experiment --config "$here/fixed-margin.yaml" --scenario dynamic-fast --method ours --runs 1 \
@@ -25,7 +25,7 @@ case "$mode" in
       --inprocess "$out/inprocess/summary.json" --tolerance-mm 2.1 | tee "$out/check.json"
     ;;
   faults)
-    bash "$root/scripts/ros-sim" --port "$port" --duration 45 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
+    bash "$root/scripts/ros-sim" --port "$port" --duration 36 --out "$out" --bag "$out/run.bag" --build-dir "$build" \
       --camera-blackout 5:7.5 --restart-psm 11:1 --bad-clouds 9
     /usr/bin/python3 "$here/check_run.py" faults --bag "$out/run.bag" --summary "$out/sim_summary.json" --stats "$out/frdac_node_stats.json" \
       --node-log "$out/frdac_node.log" | tee "$out/check.json"

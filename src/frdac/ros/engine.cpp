@@ -65,6 +65,7 @@ struct Constraint::Impl {
   NodeSetup setup;
   std::unique_ptr<pipeline::FrdacPipeline> pipe;
   PointCloud cloud;  // camera thread scratch
+  pipeline::SafetyState last_safety = pipeline::SafetyState::Nominal;  // haptic thread
 };
 
 Constraint::Constraint(const NodeSetupSpec& spec) : impl_(std::make_unique<Impl>()) { impl_->setup = make_node_setup(spec); }
@@ -153,6 +154,11 @@ TickOut Constraint::tick(const TickIn& in) noexcept {
   o.violation = r.violation;
   o.stopped = r.safety == pipeline::SafetyState::Stopped;
   o.safety = pipeline::to_string(r.safety);
+  if (r.safety != impl_->last_safety) {
+    impl_->last_safety = r.safety;
+    if (const auto& ev = impl_->pipe->supervisor().events(); !ev.empty())
+      o.safety_event = std::string(pipeline::to_string(ev.back().cause)) + ": " + ev.back().detail;
+  }
   o.target_index = r.target_index;
   o.model_version = r.model_version;
   o.tick_cost_s = r.tick_cost_s;
@@ -164,6 +170,7 @@ void Constraint::resync_command() noexcept {
 }
 void Constraint::reset(double t0) {
   if (impl_->pipe) impl_->pipe->reset(t0);
+  impl_->last_safety = pipeline::SafetyState::Nominal;
 }
 const TriangleMesh& Constraint::model_mesh() const { return impl_->setup.inputs.mesh_model; }
 double Constraint::ctg_radius() const { return impl_->setup.pipeline.ctg_radius; }

@@ -66,6 +66,9 @@ struct TickOut {
   bool have_model = false, finished = false, violation = false;
   bool stopped = false;          ///< the supervisor says Stopped: do not command
   std::string safety = "nominal";  ///< supervisor state name
+  /// When the supervisor changed state this tick: its newest event, "cause: detail" (why it holds,
+  /// stops, retreats or resumes); empty otherwise (no allocation on the ticks in between).
+  std::string safety_event;
   std::size_t target_index = 0;
   std::uint64_t model_version = 0;
   double tick_cost_s = 0.0;

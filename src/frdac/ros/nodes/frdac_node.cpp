@@ -454,7 +454,8 @@ class FrdacNode {
           }
         }
         if (out.safety != last_safety) {
-          ROS_INFO("frdac_node: supervisor %s -> %s", last_safety.c_str(), out.safety.c_str());
+          ROS_INFO("frdac_node: supervisor %s -> %s (%s)", last_safety.c_str(), out.safety.c_str(),
+                   out.safety_event.empty() ? "no event" : out.safety_event.c_str());
           last_safety = out.safety;
         }
         if (out.finished && !finished_logged_) {

@@ -4,10 +4,16 @@
 // respiratory deformation, the camera, the hand-eye calibration of the PSM placement) exactly as
 // frdac::study does, and publishes the calibration *estimate* T_psmbase_camera on /tf_static
 // (robot_frame <- camera_frame), as a real set-up publishes its hand-eye result.
-// Then, on the wall clock (t = 0 when the world is ready):
+// Then, on the wall clock (world time t = 0 when the world is ready, or, with ~start_after_topic,
+// when the first message arrives on that std_msgs/String topic: scripts/ros-sim gives frdac_node's
+// status topic, so world time is the constraint's run time, as in frdac::study, however long the
+// node took to load):
 //  - camera frame k is exposed at t_k = k / rate (the tissue deformed at t_k, the tool drawn at the
 //    newest true tip, so it occludes the tissue), rendered, and published at t_k + latency (+ the
 //    seeded jitter) as an unorganized PointCloud2 in the camera optical frame, stamped t_k;
+//    when rendering falls behind the wall clock (an overloaded machine), the frames whose exposure
+//    time has already been overtaken by the next one are dropped (counted, logged), as a real
+//    camera driver drops frames: the stamps stay on real time, never an ever older backlog;
 //  - every true tip from mock_psm gives the true clearance of the tool capsule (CTG) to the true
 //    deformed surface (frdac::study's measure), published on ~clearance_topic and summarised in
 //    ~summary_file (JSON) at exit.
@@ -24,10 +30,12 @@
 
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
+#include <ros/topic.h>
 #include <geometry_msgs/PointStamped.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <std_msgs/Float64.h>
+#include <std_msgs/String.h>
 #include <tf2_ros/static_transform_broadcaster.h>
 
 #include <nlohmann/json.hpp>
@@ -55,6 +63,7 @@ class SimCamera {
     blackout_from_ = param<double>(pnh_, "blackout_from_s", -1.0);
     blackout_to_ = param<double>(pnh_, "blackout_to_s", -1.0);
     summary_file_ = param<std::string>(pnh_, "summary_file", "");
+    start_after_topic_ = param<std::string>(pnh_, "start_after_topic", "");
     const fr::WorldParams w = fr::world_params(pnh_, "dynamic-fast");
     run_ = w.run;
     try {
@@ -98,13 +107,19 @@ class SimCamera {
   }
 
   void run() {
+    if (!start_after_topic_.empty()) {
+      ROS_INFO("sim_camera: the world clock starts with the first message on %s", start_after_topic_.c_str());
+      if (!ros::topic::waitForMessage<std_msgs::String>(start_after_topic_, nh_)) return;  // shut down first
+    }
     t0_ = ros::Time::now();
+    ROS_INFO("sim_camera: world clock started (t = 0)");
     ready_.store(true);
     ros::AsyncSpinner truth_spinner(1, &truth_queue_);
     truth_spinner.start();
     frdac::PointCloud cloud;
     sensor_msgs::PointCloud2 msg;
     for (std::int64_t k = 0; ros::ok(); ++k) {
+      k = skip_overtaken_frames(k);
       const double tk = scene_->capture_time(k);
       if (!sleep_until_world(tk)) break;
       Vec3 tip_R;
@@ -131,9 +146,24 @@ class SimCamera {
   }
 
  private:
+  double world_now() const { return (ros::Time::now() - t0_).toSec(); }
+
+  /// The first frame at or after k whose successor is not yet due: frames overtaken by the wall
+  /// clock are dropped (a frame exposed late is still rendered, at its own exposure time).
+  std::int64_t skip_overtaken_frames(std::int64_t k) {
+    const double now = world_now();
+    std::int64_t next = k;
+    while (scene_->capture_time(next + 1) <= now) ++next;
+    if (next > k) {
+      dropped_ += static_cast<std::size_t>(next - k);
+      ROS_WARN_THROTTLE(5.0, "sim_camera: rendering is behind the wall clock: %zu frames dropped so far", dropped_);
+    }
+    return next;
+  }
+
   bool sleep_until_world(double t) {
     while (ros::ok()) {
-      const double rest = t - (ros::Time::now() - t0_).toSec();
+      const double rest = t - world_now();
       if (rest <= 0) return true;
       std::this_thread::sleep_for(std::chrono::duration<double>(std::min(rest, 0.05)));
     }
@@ -161,9 +191,9 @@ class SimCamera {
   }
 
   void write_summary() {
-    const double t_end = (ros::Time::now() - t0_).toSec();
-    ROS_INFO("sim_camera: %zu frames published (%zu blacked out); true clearance: %zu evaluations, min %.2f mm, %zu below d_safe %.1f mm",
-             published_, blacked_out_, evaluations_, min_clearance_ * 1e3, below_d_safe_, scene_->d_safe() * 1e3);
+    const double t_end = world_now();
+    ROS_INFO("sim_camera: %zu frames published (%zu blacked out, %zu dropped behind the clock); true clearance: %zu evaluations, min %.2f mm, %zu below d_safe %.1f mm",
+             published_, blacked_out_, dropped_, evaluations_, min_clearance_ * 1e3, below_d_safe_, scene_->d_safe() * 1e3);
     if (summary_file_.empty()) return;
     nlohmann::json j;
     j["scenario"] = scene_->scenario();
@@ -173,6 +203,7 @@ class SimCamera {
     j["frames_captured"] = captured_;
     j["frames_published"] = published_;
     j["frames_blacked_out"] = blacked_out_;
+    j["frames_dropped"] = dropped_;
     j["truth_evaluations"] = evaluations_;
     j["truth_refreshes"] = scene_->truth_refreshes();
     j["min_true_clearance_m"] = evaluations_ ? min_clearance_ : -1.0;
@@ -194,13 +225,13 @@ class SimCamera {
   tf2_ros::StaticTransformBroadcaster tf_broadcaster_;
   std::unique_ptr<fr::SimScene> scene_;
   int run_ = 1;
-  std::string camera_frame_, robot_frame_, summary_file_;
+  std::string camera_frame_, robot_frame_, summary_file_, start_after_topic_;
   double blackout_from_ = -1.0, blackout_to_ = -1.0;
   ros::Time t0_;
   std::atomic<bool> ready_{false};
   std::mutex tip_mu_;
   Vec3 tip_R_ = Vec3::Zero();
-  std::size_t captured_ = 0, published_ = 0, blacked_out_ = 0;
+  std::size_t captured_ = 0, published_ = 0, blacked_out_ = 0, dropped_ = 0;
   // truth thread
   std::size_t evaluations_ = 0, below_d_safe_ = 0;
   double min_clearance_ = std::numeric_limits<double>::infinity();

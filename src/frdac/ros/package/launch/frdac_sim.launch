@@ -12,6 +12,8 @@
   <node pkg="frdac_ros" type="sim_camera" name="sim_camera" output="screen">
     <param name="scenario" value="$(arg scenario)"/>
     <param name="run" value="$(arg run)"/>
+    <!-- world time 0 when frdac_node's loop starts (its first status message), as in frdac::study -->
+    <param name="start_after_topic" value="/frdac/status"/>
   </node>
   <node if="$(eval scenario.startswith('teleop-'))" pkg="frdac_ros" type="mock_mtm" name="mock_mtm" output="screen">
     <param name="scenario" value="$(arg scenario)"/>
