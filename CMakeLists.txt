@@ -126,7 +126,7 @@ foreach(stage IN LISTS FRDAC_STAGES)
   # proximity: DIBS sphere tree                                control: dissipative, hybrid, Rydén proxy
   # pipeline: Algorithm 1, multi-rate loop, supervisor         experiment: config, metrics, statistics, report
   # study: the in-silico world (phantom + camera + PSM) and the study runner
-  # bench: harnesses that span stages (the phantom registration study)
+  # bench: the study and benchmark harnesses that span stages
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/frdac/${stage}/CMakeLists.txt)
     add_subdirectory(src/frdac/${stage})
     list(APPEND FRDAC_STAGE_TARGETS frdac::${stage})

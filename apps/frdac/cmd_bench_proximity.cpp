@@ -10,7 +10,7 @@
 #include "frdac/core/io.hpp"
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/phantom.hpp"
-#include "frdac/proximity/baselines/proximity_bench.hpp"
+#include "frdac/bench/proximity_bench.hpp"
 #include "frdac/proximity/synthetic_meshes.hpp"
 
 namespace {
@@ -43,7 +43,7 @@ void add(frdac::cli::Parents& p) {
   c->callback([o] {
     using namespace frdac;
     TriangleMesh mesh;
-    proximity::baselines::BenchOptions bo;
+    bench::ProximityBenchOptions bo;
     bo.seed = o->seed;
     bo.run_libraries = !o->no_libraries;
     bo.fcl_frames = o->fcl_frames;
@@ -107,7 +107,7 @@ void add(frdac::cli::Parents& p) {
     bo.frames = o->frames > 0 ? o->frames : (mesh.triangles.size() >= 300000 ? 30 : 60);
     nlohmann::json j;
     try {
-      j = proximity::baselines::run_proximity_benchmark(mesh, bo, cli::progress);
+      j = bench::run_proximity_benchmark(mesh, bo, cli::progress);
     } catch (const std::runtime_error& e) {
       cli::progress(std::string("bench proximity: ") + e.what());
       throw CLI::RuntimeError(1);

@@ -11,6 +11,7 @@
 #include "frdac/phantom/phantom.hpp"
 #include "frdac/sim/depth_camera.hpp"
 #include "frdac/sim/scene.hpp"
+#include "frdac/study/world.hpp"
 
 namespace {
 
@@ -79,12 +80,15 @@ void add(frdac::cli::Parents& p) {
       throw CLI::RuntimeError(1);
     }
     const double gen_ms = gen.elapsed_ms();
-    const phantom::Deformation deformation(rest, dc);
-    DepthCamera cam(cfg, scene.T_world_camera);
-    if (const std::string why = cam.set_tissue(rest); !why.empty()) {
-      frdac::cli::progress("camera: " + why);
+    study::SimulatedTissue tissue;
+    try {
+      tissue = study::make_simulated_tissue(rest, dc, cfg, scene.T_world_camera);
+    } catch (const std::exception& e) {
+      frdac::cli::progress(std::string("frdac camera: ") + e.what());
       throw CLI::RuntimeError(1);
     }
+    const phantom::Deformation& deformation = *tissue.deform;
+    DepthCamera& cam = *tissue.camera;
     const auto frame_index = static_cast<std::uint64_t>(std::max(0.0, std::floor(o->time / 0.1 + 1e-9)));
     (void)cam.capture(o->time, frame_index);   // warm-up: first BVH build (not part of the frame cost)
     if (!o->no_tool) cam.set_tool(ToolPose{scene.rcm_world(), scene.home_tip_world});

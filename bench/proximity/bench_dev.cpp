@@ -5,7 +5,7 @@
 #include <iostream>
 #include <memory>
 
-#include "frdac/proximity/baselines/proximity_bench.hpp"
+#include "frdac/bench/proximity_bench.hpp"
 #include "frdac/proximity/synthetic_meshes.hpp"
 #ifdef FRDAC_HAVE_PHANTOM
 #include "frdac/phantom/deformation.hpp"
@@ -14,7 +14,7 @@
 
 int main(int argc, char** argv) {
   const std::size_t n = argc > 1 ? std::strtoul(argv[1], nullptr, 10) : 122806;
-  frdac::proximity::baselines::BenchOptions o;
+  frdac::bench::ProximityBenchOptions o;
   if (argc > 2) o.frames = std::atoi(argv[2]);
   if (argc > 3) o.run_libraries = std::atoi(argv[3]) != 0;
   const bool use_phantom = argc > 4 && std::atoi(argv[4]) != 0;
@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
   (void)use_phantom;
 #endif
   if (mesh.triangles.empty()) mesh = frdac::proximity::procedural_aorta(n);
-  const auto j = frdac::proximity::baselines::run_proximity_benchmark(mesh, o, [](const std::string& s) {
+  const auto j = frdac::bench::run_proximity_benchmark(mesh, o, [](const std::string& s) {
     std::cerr << s << std::endl;
   });
   std::cout << j.dump(1) << std::endl;

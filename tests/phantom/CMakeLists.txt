@@ -1,2 +1,2 @@
-frdac_add_test(test_phantom SOURCES test_mesh_ops.cpp test_phantom.cpp test_deformation.cpp
+frdac_add_test(test_phantom SOURCES test_phantom.cpp test_deformation.cpp
                DEPS frdac::phantom frdac::core)

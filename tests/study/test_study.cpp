@@ -11,6 +11,7 @@
 
 #include "frdac/experiment/config.hpp"
 #include "frdac/study/runner.hpp"
+#include "frdac/study/world.hpp"
 
 using namespace frdac;
 
@@ -65,6 +66,57 @@ TEST_F(StudyTest, CalibrationIsAccurate) {
     EXPECT_LT(s->calibration.error.rotation * 180.0 / M_PI, 1.0);
     EXPECT_LT(s->calibration.tre_roi, 0.001) << "target registration error at the region of interest";
     EXPECT_TRUE(s->reference.ok()) << s->reference.reason;
+  }
+}
+
+// study/world.hpp: one builder for every consumer of a run's world. The same run seed gives the
+// same world part by part; another seed another camera noise; the options reach their parts; a bad
+// part is named.
+TEST_F(StudyTest, RunWorldIsReproducibleAndNamesAFaultyPart) {
+  const auto* sc = experiment::find_scenario(*config_, "dynamic-mixed");
+  ASSERT_NE(sc, nullptr);
+  const std::uint64_t seed = experiment::run_seed(*config_, *sc, 1);
+  auto capture = [&](study::RunWorld& w, std::int64_t k) {
+    const double tk = w.schedule.capture_time(k);
+    w.tissue.camera->update_tissue(w.tissue.deform->vertices_at(tk));
+    sim::CameraFrame f;
+    w.tissue.camera->capture(tk, static_cast<std::uint64_t>(k), f);
+    return f.cloud.points;
+  };
+  study::RunWorld a = study::make_run_world(*config_, *sc, *assets_, seed);
+  study::RunWorld b = study::make_run_world(*config_, *sc, *assets_, seed);
+  study::RunWorld c = study::make_run_world(*config_, *sc, *assets_, seed + 1);
+  EXPECT_EQ(a.setup, &assets_->setup(sc->reference));
+  const auto pa = capture(a, 3), pb = capture(b, 3), pc = capture(c, 3);
+  ASSERT_GT(pa.size(), 1000u);
+  ASSERT_EQ(pa.size(), pb.size());
+  for (std::size_t i = 0; i < pa.size(); ++i) ASSERT_EQ(pa[i], pb[i]) << "point " << i;
+  EXPECT_TRUE(pa.size() != pc.size() || pa != pc) << "another run seed, another noise realisation";
+  for (std::int64_t k = 0; k < 20; ++k) {
+    EXPECT_EQ(a.schedule.delivery_time(k), b.schedule.delivery_time(k));
+    EXPECT_NEAR(a.schedule.delivery_time(k) - a.schedule.capture_time(k), config_->camera.latency,
+                config_->camera.latency_jitter + 1e-12);
+  }
+  EXPECT_TRUE(a.ref.ok()) << a.ref.reason;
+  EXPECT_GT(a.w_max, 0.0);
+  const Vec3 home = a.scene().T_world_psmbase.inverse() * a.scene().home_tip_world;
+  EXPECT_LT((a.psm->setpoint_cp() - home).norm(), 1e-12);
+  EXPECT_EQ(a.psm->config().dt, config_->loop.world_dt);
+  // Options: the arm's tick; a progress-driven mixed level switched by the clock.
+  const auto d = study::make_run_world(*config_, *sc, *assets_, seed, {.psm_dt = 2e-3, .mixed_by_clock = true});
+  EXPECT_EQ(d.psm->config().dt, 2e-3);
+  if (config_->deformation.mixed_switch == "progress") {
+    EXPECT_EQ(a.tissue.deform->config().mixed_segment_s, 0.0);
+    EXPECT_GT(d.tissue.deform->config().mixed_segment_s, 0.0);
+  }
+  // A faulty part is named.
+  experiment::StudyConfig bad = *config_;
+  bad.camera.sensor.width = 0;
+  try {
+    (void)study::make_run_world(bad, *sc, *assets_, seed);
+    ADD_FAILURE() << "a camera of width 0 was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("camera: ", 0), 0u) << e.what();
   }
 }
 

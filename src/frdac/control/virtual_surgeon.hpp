@@ -39,14 +39,13 @@ enum class ConstrainedStep : std::uint8_t {
   compliance_clipped,  ///< S F_AC with S in mm/N (converted to m), clipped to stride_max
 };
 
-/// "stride" / "unit-mm" / "compliance-clipped" (the names in the study's files).
+/// The names in the study's files.
+inline constexpr NameTable<ConstrainedStep, 3> kConstrainedStepNames{{{ConstrainedStep::stride, "stride"},
+                                                                       {ConstrainedStep::unit_mm, "unit-mm"},
+                                                                       {ConstrainedStep::compliance_clipped, "compliance-clipped"}}};
+/// "stride" / "unit-mm" / "compliance-clipped".
 [[nodiscard]] constexpr std::string_view constrained_step_name(ConstrainedStep s) {
-  switch (s) {
-    case ConstrainedStep::stride: return "stride";
-    case ConstrainedStep::unit_mm: return "unit-mm";
-    case ConstrainedStep::compliance_clipped: return "compliance-clipped";
-  }
-  return "stride";
+  return name_of(kConstrainedStepNames, s, "stride");
 }
 
 /// Hybrid force-position controller parameters.
@@ -85,9 +84,7 @@ template <class Config, class Visitor>
 void visit_fields(Config& c, Visitor&& v) {
   v("stride_max_m", c.stride_max, "[m]", kPositive);
   v("constrained_step", c.hybrid.constrained_step, "stride | unit-mm | compliance-clipped",
-    EnumNames<ConstrainedStep>{{{ConstrainedStep::stride, "stride"},
-                                {ConstrainedStep::unit_mm, "unit-mm"},
-                                {ConstrainedStep::compliance_clipped, "compliance-clipped"}}});
+    enum_names(kConstrainedStepNames));
 }
 
 /// Empty when usable, otherwise a one-line reason.

@@ -59,20 +59,11 @@ std::string level_name(Level level) {
 }
 
 Profile parse_profile(const std::string& name) {
-  if (name == "sine") return Profile::Sine;
-  if (name == "breathing") return Profile::Breathing;
-  if (name == "pump") return Profile::Pump;
+  if (Profile p{}; value_of(kProfileNames, name, p)) return p;
   throw std::invalid_argument("unknown deformation profile '" + name + "' (expected sine|breathing|pump)");
 }
 
-std::string profile_name(Profile profile) {
-  switch (profile) {
-    case Profile::Sine: return "sine";
-    case Profile::Breathing: return "breathing";
-    case Profile::Pump: return "pump";
-  }
-  return "unknown";
-}
+std::string profile_name(Profile profile) { return std::string(name_of(kProfileNames, profile, "unknown")); }
 
 double nominal_amplitude(Level level) { return level_amplitude(level); }
 

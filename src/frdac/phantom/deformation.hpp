@@ -38,6 +38,9 @@
 namespace frdac::phantom {
 
 enum class Profile { Sine, Breathing, Pump };
+/// The profiles' names (the study's files, parse_profile, profile_name).
+inline constexpr NameTable<Profile, 3> kProfileNames{
+    {{Profile::Sine, "sine"}, {Profile::Breathing, "breathing"}, {Profile::Pump, "pump"}}};
 enum class Level { Static, Slow, Fast, SuperFast, Mixed, Inspiration, Expiration };
 
 /// Parses "static|slow|fast|super-fast|mixed|inspiration|expiration"; throws std::invalid_argument.
@@ -127,7 +130,7 @@ template <class Config, class Visitor>
   requires std::is_same_v<std::remove_const_t<Config>, DeformationConfig>
 void visit_fields(Config& c, Visitor&& v) {
   v("profile", c.profile, "sine | breathing | pump",
-    EnumNames<Profile>{{{Profile::Sine, "sine"}, {Profile::Breathing, "breathing"}, {Profile::Pump, "pump"}}});
+    enum_names(kProfileNames));
   v("mixed_segment_s", c.mixed_segment_s, "[s] mixed_switch: time: per slow / fast segment", kPositive);
 }
 

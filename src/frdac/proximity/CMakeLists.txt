@@ -5,7 +5,7 @@ frdac_add_library(proximity
 # The refit's square roots take non-negative arguments: no errno branch around each one.
 set_source_files_properties(sphere_tree.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
-# The benchmark harness and its baselines (CGAL, Embree, FCL when FRDAC_WITH_BASELINES) go into the
-# CLI only, through FRDAC_STAGE_TARGETS.
+# The benchmark's methods and baselines (CGAL, Embree, FCL when FRDAC_WITH_BASELINES) go into the
+# CLI only, through FRDAC_STAGE_TARGETS; they are not installed.
 add_subdirectory(baselines)
 set(FRDAC_STAGE_TARGETS ${FRDAC_STAGE_TARGETS} frdac::proximity_baselines PARENT_SCOPE)

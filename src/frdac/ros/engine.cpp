@@ -17,6 +17,7 @@
 #include "frdac/teleop/force_render.hpp"
 #include "frdac/study/config_mapping.hpp"
 #include "frdac/study/runner.hpp"
+#include "frdac/study/world.hpp"
 
 namespace frdac::ros1 {
 
@@ -208,10 +209,7 @@ Vec3 SimArm::home() const { return impl_->world.home_tip_psmbase; }
 struct SimScene::Impl {
   SimWorld world;
   std::unique_ptr<study::StudyAssets> assets;
-  const study::StudyAssets::Setup* setup = nullptr;
-  std::shared_ptr<phantom::Deformation> deform;
-  std::unique_ptr<sim::DepthCamera> camera;
-  sim::FrameSchedule schedule;
+  study::RunWorld run;  // the study's world of this run (its arm is mock_psm's, not used here)
   std::unique_ptr<TruthMonitor> truth;
   sim::CameraFrame frame;
 };
@@ -219,51 +217,39 @@ struct SimScene::Impl {
 SimScene::SimScene(const std::string& study_config, const std::string& scenario, int run) : impl_(std::make_unique<Impl>()) {
   auto& m = *impl_;
   m.world = make_sim_world(study_config, scenario, run);
-  const auto& sc = m.world.scenario();
   m.assets = std::make_unique<study::StudyAssets>(study::prepare_assets(m.world.study));
-  m.setup = &m.assets->setup(sc.reference);
   // The simulated camera node does not see the run's progress, so a progress-driven mixed level
   // switches by the clock here (deformation.mixed_segment_s).
-  experiment::StudyConfig world_config = m.world.study;
-  world_config.deformation.mixed_switch = "time";
-  m.deform = std::make_shared<phantom::Deformation>(m.assets->phantom,
-                                                    study::mapping::deformation_config(world_config, sc, m.assets->phantom));
-  m.camera = std::make_unique<sim::DepthCamera>(study::mapping::camera_config(m.world.study, derive_seed(m.world.seed, 1)),
-                                                m.world.scene.T_world_camera);
-  if (auto r = m.camera->set_tissue(m.assets->phantom); !r.empty()) throw std::runtime_error("camera: " + r);
-  m.schedule.period = 1.0 / m.world.study.loop.camera_rate_hz;
-  m.schedule.latency = m.world.study.camera.latency;
-  m.schedule.jitter = m.world.study.camera.latency_jitter;
-  m.schedule.seed = derive_seed(m.world.seed, 3);
-  if (auto r = m.schedule.validate(); !r.empty()) throw std::runtime_error("camera schedule: " + r);
-  m.truth = std::make_unique<TruthMonitor>(m.deform, m.world.study.ours.ctg_radius, m.world.study.ours.ctg_length,
+  m.run = study::make_run_world(m.world.study, m.world.scenario(), *m.assets, m.world.seed, {.mixed_by_clock = true});
+  m.truth = std::make_unique<TruthMonitor>(m.run.tissue.deform, m.world.study.ours.ctg_radius, m.world.study.ours.ctg_length,
                                            m.world.d_safe_m);
 }
 SimScene::~SimScene() = default;
 
-Rigid3 SimScene::T_psmbase_camera_estimate() const { return impl_->setup->calibration.estimate.T_psmbase_camera; }
+Rigid3 SimScene::T_psmbase_camera_estimate() const { return impl_->run.setup->calibration.estimate.T_psmbase_camera; }
 CalibrationFiducials SimScene::calibration_fiducials() const {
   pipeline::PipelineInputs in;  // the same as the in-process study's
-  impl_->setup->apply_calibration(in);
+  impl_->run.setup->apply_calibration(in);
   return {std::move(in.calibration_fiducials_R), in.calibration_fre};
 }
-double SimScene::calibration_rotation_error_deg() const { return impl_->setup->calibration.error.rotation * 180.0 / M_PI; }
-double SimScene::calibration_translation_error_mm() const { return impl_->setup->calibration.error.translation * 1e3; }
+double SimScene::calibration_rotation_error_deg() const { return impl_->run.setup->calibration.error.rotation * 180.0 / M_PI; }
+double SimScene::calibration_translation_error_mm() const { return impl_->run.setup->calibration.error.translation * 1e3; }
 Vec3 SimScene::home_tip_psmbase() const { return impl_->world.home_tip_psmbase; }
 double SimScene::d_safe() const { return impl_->world.d_safe_m; }
 std::string SimScene::scenario() const { return impl_->world.scenario_name; }
 std::uint64_t SimScene::seed() const { return impl_->world.seed; }
-double SimScene::capture_time(std::int64_t k) const { return impl_->schedule.capture_time(k); }
-double SimScene::delivery_time(std::int64_t k) const { return impl_->schedule.delivery_time(k); }
+double SimScene::capture_time(std::int64_t k) const { return impl_->run.schedule.capture_time(k); }
+double SimScene::delivery_time(std::int64_t k) const { return impl_->run.schedule.delivery_time(k); }
 std::size_t SimScene::truth_refreshes() const { return impl_->truth->refreshes(); }
 
 std::size_t SimScene::render(std::int64_t k, const Vec3& tip_psmbase, std::vector<Vec3>& points_camera) noexcept {
   auto& m = *impl_;
-  const double tk = m.schedule.capture_time(k);
+  const double tk = m.run.schedule.capture_time(k);
   try {
-    m.camera->update_tissue(m.deform->vertices_at(tk));
-    m.camera->set_tool(sim::ToolPose{m.world.scene.rcm_world(), m.world.scene.T_world_psmbase * tip_psmbase});
-    m.camera->capture(tk, static_cast<std::uint64_t>(k), m.frame);
+    sim::DepthCamera& camera = *m.run.tissue.camera;
+    camera.update_tissue(m.run.tissue.deform->vertices_at(tk));
+    camera.set_tool(sim::ToolPose{m.world.scene.rcm_world(), m.world.scene.T_world_psmbase * tip_psmbase});
+    camera.capture(tk, static_cast<std::uint64_t>(k), m.frame);
   } catch (...) {
     points_camera.clear();
     return 0;

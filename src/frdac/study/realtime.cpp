@@ -13,6 +13,7 @@
 #include "frdac/core/stats.hpp"
 #include "frdac/core/rng.hpp"
 #include "frdac/study/config_mapping.hpp"
+#include "frdac/study/world.hpp"
 
 namespace frdac::study {
 
@@ -138,19 +139,20 @@ RealtimeReport run_realtime(const experiment::StudyConfig& config, const StudyAs
     throw std::runtime_error("run_realtime: " + opt.scenario +
                              " is teleoperated: it runs in simulated time (frdac experiment) or over ROS (scripts/ros-sim --teleop)");
   const std::uint64_t seed = experiment::run_seed(config, *sc, 1);
-  const StudyAssets::Setup& setup = assets.setup(sc->reference);
+  // The arm advances once per haptic tick: robot time = wall time.
+  RunWorld world;
+  try {
+    world = make_run_world(config, *sc, assets, seed, {.psm_dt = 1.0 / opt.haptic_rate_hz});
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("run_realtime: ") + e.what());
+  }
+  const StudyAssets::Setup& setup = *world.setup;
   const sim::SceneConfig& scene = setup.scene;
-  const Rigid3 T_psmbase_world = scene.T_world_psmbase.inverse();
-
-  phantom::Deformation deform(assets.phantom, mapping::deformation_config(config, *sc, assets.phantom));
+  phantom::Deformation& deform = *world.tissue.deform;
   const bool mixed_by_progress = deform.config().level == phantom::Level::Mixed && deform.config().mixed_segment_s == 0.0;
-  const auto ref = sim::make_reference_trajectory(assets.phantom, mapping::trajectory_config(config, *sc));
-  if (!ref.ok()) throw std::runtime_error("run_realtime: reference trajectory: " + ref.reason);
-  sim::DepthCamera camera(mapping::camera_config(config, derive_seed(seed, 1)), scene.T_world_camera);
-  if (auto r = camera.set_tissue(assets.phantom); !r.empty()) throw std::runtime_error("run_realtime: " + r);
-  sim::PsmConfig psm_cfg = mapping::psm_config(config, derive_seed(seed, 2));
-  psm_cfg.dt = 1.0 / opt.haptic_rate_hz;  // the arm advances once per haptic tick: keep robot time = wall time
-  sim::SimulatedPsm psm(psm_cfg, T_psmbase_world * scene.home_tip_world);
+  const sim::ReferenceTrajectory& ref = world.ref;
+  sim::DepthCamera& camera = *world.tissue.camera;
+  sim::SimulatedPsm& psm = *world.psm;
 
   const auto pipe_ptr = realtime_pipeline(config, *sc, setup, assets, ref, opt);
   pipeline::FrdacPipeline& pipe = *pipe_ptr;

@@ -1,5 +1,6 @@
 #include "frdac/study/runner.hpp"
 #include "frdac/study/config_mapping.hpp"
+#include "frdac/study/world.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -114,14 +115,9 @@ StudyAssets prepare_assets(const experiment::StudyConfig& config, const Progress
 
 namespace {
 
-/// The simulated world of one run and the system under test.
-struct RunWorld {
-  std::unique_ptr<phantom::Deformation> deform;
-  double w_max = 0.0;  // the largest deformation weight
-  sim::ReferenceTrajectory ref;
-  std::unique_ptr<sim::DepthCamera> camera;
-  sim::FrameSchedule schedule;
-  std::unique_ptr<sim::SimulatedPsm> psm;
+/// The simulated world of one run (world.hpp) and the system under test.
+struct RunState {
+  RunWorld world;
   std::unique_ptr<pipeline::FrdacPipeline> pipe;
   std::unique_ptr<sim::MtmDevice> mtm;  // teleoperation only
   std::unique_ptr<sim::SimulatedOperator> hand;
@@ -129,37 +125,20 @@ struct RunWorld {
 
 /// Builds the world (deformation, reference, camera, arm), the pipeline and, for a teleoperated
 /// scenario, the master side. Empty on success, else the reason.
-std::string build_world(const experiment::StudyConfig& config, const StudyAssets& assets, const RunSpec& spec,
-                        RunWorld& w) {
+std::string build_run(const experiment::StudyConfig& config, const StudyAssets& assets, const RunSpec& spec,
+                      RunState& w) {
   const auto& sc = *spec.scenario;
-  const StudyAssets::Setup& setup = assets.setup(sc.reference);
-  const sim::SceneConfig& scene = setup.scene;
   try {
-    w.deform = std::make_unique<phantom::Deformation>(assets.phantom, deformation_config(config, sc, assets.phantom));
+    w.world = make_run_world(config, sc, assets, spec.seed);
   } catch (const std::exception& e) {
-    return std::string("deformation: ") + e.what();
+    return e.what();
   }
-  w.w_max = *std::max_element(w.deform->weights().begin(), w.deform->weights().end());
-  w.ref = sim::make_reference_trajectory(assets.phantom, trajectory_config(config, sc));
-  if (!w.ref.ok()) return std::string("reference trajectory: ") + w.ref.reason;
-  try {
-    w.camera = std::make_unique<sim::DepthCamera>(camera_config(config, derive_seed(spec.seed, 1)), scene.T_world_camera);
-  } catch (const std::exception& e) {
-    return std::string("camera: ") + e.what();
-  }
-  if (auto r = w.camera->set_tissue(assets.phantom); !r.empty()) return "camera: " + r;
-  w.schedule.period = 1.0 / config.loop.camera_rate_hz;
-  w.schedule.latency = config.camera.latency;
-  w.schedule.jitter = config.camera.latency_jitter;
-  w.schedule.seed = derive_seed(spec.seed, 3);
-  if (auto r = w.schedule.validate(); !r.empty()) return "camera schedule: " + r;
-  const Vec3 tip0_R = scene.T_world_psmbase.inverse() * scene.home_tip_world;
-  w.psm = std::make_unique<sim::SimulatedPsm>(psm_config(config, derive_seed(spec.seed, 2)), tip0_R);
+  const StudyAssets::Setup& setup = *w.world.setup;
 
   pipeline::PipelineInputs inputs;
   inputs.mesh_model = assets.phantom;  // the pre-scanned model: the phantom at rest, model frame = W
   inputs.cloud_model = assets.model_cloud;
-  inputs.reference_model = w.ref.points_model;
+  inputs.reference_model = w.world.ref.points_model;
   setup.apply_calibration(inputs);
   try {
     auto pc = pipeline_config(config, sc, spec.method);
@@ -331,30 +310,31 @@ experiment::TeleopRunStats finish_teleop_stats(experiment::TeleopRunStats t, con
 class RunLoop {
  public:
   RunLoop(const experiment::StudyConfig& config, const StudyAssets& assets, const RunSpec& spec,
-          const RunOptions& options, RunWorld& world, experiment::RunInfo& info, experiment::RunLog& log,
+          const RunOptions& options, RunState& state, experiment::RunInfo& info, experiment::RunLog& log,
           RunOutcome& outcome, const Stopwatch& wall, double timeout)
-      : config_(config), assets_(assets), spec_(spec), options_(options), w_(world), info_(info), log_(log),
+      : config_(config), assets_(assets), spec_(spec), options_(options), w_(state), info_(info), log_(log),
         outcome_(outcome), wall_(wall), scene_(assets.setup(spec.scenario->reference).scene),
-        truth_(assets.phantom, world.w_max, info.d_safe) {
+        truth_(assets.phantom, state.world.w_max, info.d_safe) {
     ctx_.teleoperated = w_.mtm != nullptr;
     // Mixed by progress: fast from a third of the targets on, super fast from two thirds.
-    mixed_by_progress_ =
-        w_.deform->config().level == phantom::Level::Mixed && w_.deform->config().mixed_segment_s == 0.0;
+    const auto& dc = w_.world.tissue.deform->config();
+    mixed_by_progress_ = dc.level == phantom::Level::Mixed && dc.mixed_segment_s == 0.0;
     end_.termination = experiment::Termination::Timeout;
     end_.reason = fmt::format("timeout after {:.0f} s", timeout);
   }
 
   /// Camera exposures due by t: geometry and tool frozen at t_k.
   void capture(double t) {
-    while (w_.schedule.capture_time(next_frame_) <= t + 1e-12) {
-      const double tk = w_.schedule.capture_time(next_frame_);
-      w_.camera->update_tissue(w_.deform->vertices_at(tk));
-      w_.camera->set_tool(sim::ToolPose{scene_.rcm_world(), scene_.T_world_psmbase * w_.psm->true_tip()});
+    while (w_.world.schedule.capture_time(next_frame_) <= t + 1e-12) {
+      const double tk = w_.world.schedule.capture_time(next_frame_);
+      sim::DepthCamera& camera = *w_.world.tissue.camera;
+      camera.update_tissue(w_.world.tissue.deform->vertices_at(tk));
+      camera.set_tool(sim::ToolPose{scene_.rcm_world(), scene_.T_world_psmbase * w_.world.psm->true_tip()});
       Pending p;
       Stopwatch sw_cam;
-      w_.camera->capture(tk, static_cast<std::uint64_t>(next_frame_), p.frame);
+      camera.capture(tk, static_cast<std::uint64_t>(next_frame_), p.frame);
       outcome_.camera_ms += sw_cam.elapsed_ms();
-      p.delivery = w_.schedule.delivery_time(next_frame_);
+      p.delivery = w_.world.schedule.delivery_time(next_frame_);
       ++outcome_.frames_captured;
       if (!inside(tk, options_.faults.camera_blackout_from, options_.faults.camera_blackout_to))
         pending_.push_back(std::move(p));
@@ -396,10 +376,10 @@ class RunLoop {
     sim::MtmDevice* mtm = w_.mtm.get();
     pipeline::TickInput in;
     in.t = t;
-    in.tip = w_.psm->measured_cp();
+    in.tip = w_.world.psm->measured_cp();
     if (inside(t, options_.faults.nan_tip_from, options_.faults.nan_tip_to))
       in.tip = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
-    in.setpoint = w_.psm->setpoint_cp();
+    in.setpoint = w_.world.psm->setpoint_cp();
     in.rcm = Vec3::Zero();
     if (mtm) {
       in.mtm = mtm->position();
@@ -417,22 +397,22 @@ class RunLoop {
       intent_ = out.have_model && map && map->anchored() ? map->mtm_for(out.target) : mtm->position();
     }
     outcome_.tick_ms += out.tick_cost_s * 1e3;
-    if (out.safety != pipeline::SafetyState::Stopped && out.command.allFinite()) w_.psm->servo_cp(out.command);
+    if (out.safety != pipeline::SafetyState::Stopped && out.command.allFinite()) w_.world.psm->servo_cp(out.command);
 
     // Truth: the true tool capsule against the true surface at t.
-    const auto res = truth_.query(scene_.T_world_psmbase * w_.psm->true_tip(), scene_.rcm_world(), config_,
-                                  *w_.deform, w_.deform->scale_at(t), outcome_);
+    const auto res = truth_.query(scene_.T_world_psmbase * w_.world.psm->true_tip(), scene_.rcm_world(), config_,
+                                  *w_.world.tissue.deform, w_.world.tissue.deform->scale_at(t), outcome_);
     ctx_.t = t;
     ctx_.wall_s = wall_.elapsed_s();
     if (mtm) ctx_.mtm_port_energy = port_.energy().net;  // delivered up to this tick's sample
     if (out.have_model)  // n_points: iterations of the constraint loop with a model
-      log_.add(tick_record(config_, spec_, info_, assets_, pipe, *w_.deform, in, out, res, ctx_));
+      log_.add(tick_record(config_, spec_, info_, assets_, pipe, *w_.world.tissue.deform, in, out, res, ctx_));
     targets_reached_ = static_cast<int>(out.target_index) + (out.finished ? 1 : 0);
     if (out.reached_blocked) ++targets_reached_blocked_;
     if (mixed_by_progress_) {
       const int n_full = spec_.scenario->n_full;
-      if (3 * targets_reached_ >= 2 * n_full) (void)w_.deform->request_level(phantom::Level::SuperFast, t);
-      else if (3 * targets_reached_ >= n_full) (void)w_.deform->request_level(phantom::Level::Fast, t);
+      if (3 * targets_reached_ >= 2 * n_full) (void)w_.world.tissue.deform->request_level(phantom::Level::SuperFast, t);
+      else if (3 * targets_reached_ >= n_full) (void)w_.world.tissue.deform->request_level(phantom::Level::Fast, t);
     }
     if (out.finished) {
       end_.termination = experiment::Termination::Completed;
@@ -480,7 +460,7 @@ class RunLoop {
   const StudyAssets& assets_;
   const RunSpec& spec_;
   const RunOptions& options_;
-  RunWorld& w_;
+  RunState& w_;
   experiment::RunInfo& info_;
   experiment::RunLog& log_;
   RunOutcome& outcome_;
@@ -521,8 +501,8 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
       info, static_cast<std::size_t>(std::min(timeout, 120.0) / haptic_period) + 16);
 
   // ---- The world (truths) and the system under test.
-  RunWorld world;
-  if (std::string why = build_world(config, assets, spec, world); !why.empty()) {
+  RunState state;
+  if (std::string why = build_run(config, assets, spec, state); !why.empty()) {
     experiment::RunEnd end;
     end.termination = experiment::Termination::Error;
     end.reason = why;
@@ -531,7 +511,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
     outcome.log = std::move(log);
     return outcome;
   }
-  pipeline::FrdacPipeline& pipe = *world.pipe;
+  pipeline::FrdacPipeline& pipe = *state.pipe;
   outcome.fpfh_ms = pipe.model_features_ms();
   if (spec.method == Method::Ours) {
     info.fpfh_model_s = outcome.fpfh_ms * 1e-3;
@@ -543,7 +523,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
   log->set_info(info);
 
   // ---- The loop in simulated time.
-  RunLoop loop(config, assets, spec, options, world, info, *log, outcome, wall, timeout);
+  RunLoop loop(config, assets, spec, options, state, info, *log, outcome, wall, timeout);
   const std::int64_t ticks_per_haptic = std::max<std::int64_t>(1, std::llround(haptic_period / dt));
   pipe.reset(0.0);
   std::int64_t step = 0;
@@ -555,7 +535,7 @@ RunOutcome run_one(const experiment::StudyConfig& config, const StudyAssets& ass
     loop.deliver(t, step, iteration_step);
     if (iteration_step && loop.tick(t)) break;
     loop.step_master(t, dt);
-    world.psm->tick();
+    state.world.psm->tick();
   }
   log->finish(loop.finish(static_cast<double>(step) * dt, haptic_period));
   if (options.keep_safety_events)

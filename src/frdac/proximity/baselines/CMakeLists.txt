@@ -1,7 +1,7 @@
-# Benchmark harness of `frdac bench proximity` with frdac's own variants, plus the library baselines
-# (CGAL, Embree, FCL) when FRDAC_WITH_BASELINES is ON. Kept out of frdac::proximity so that the
-# library itself does not depend on them.
-add_library(frdac_proximity_baselines own_methods.cpp proximity_bench.cpp)
+# The methods `frdac bench proximity` compares (its harness: src/frdac/bench/proximity_bench.cpp):
+# frdac's own variants, plus the library baselines (CGAL, Embree, FCL) when FRDAC_WITH_BASELINES is
+# ON. Kept out of frdac::proximity so that the library itself does not depend on them.
+add_library(frdac_proximity_baselines own_methods.cpp)
 add_library(frdac::proximity_baselines ALIAS frdac_proximity_baselines)
 target_include_directories(frdac_proximity_baselines PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>)
 target_link_libraries(frdac_proximity_baselines

@@ -1,7 +1,8 @@
 #pragma once
 /// @file proximity_bench.hpp
 /// The `frdac bench proximity` harness (docs/proximity.md, "Benchmark"): one process, every
-/// method over identical camera-frame and tool-pose sequences, single-threaded.
+/// method (frdac's own variants and the library baselines of proximity/baselines) over identical
+/// camera-frame and tool-pose sequences, single-threaded.
 ///
 /// Workload: 30 Hz camera frames, 33 queries per frame (1 kHz); the mesh moves by a non-affine
 /// field (the caller's deformation, or a built-in radial pulsation + moving bulge) followed by an
@@ -18,9 +19,9 @@
 
 #include "frdac/core/types.hpp"
 
-namespace frdac::proximity::baselines {
+namespace frdac::bench {
 
-struct BenchOptions {
+struct ProximityBenchOptions {
   int frames = 60;                ///< camera frames per method
   int queries_per_frame = 33;     ///< 1 kHz / 30 Hz
   double camera_hz = 30.0;
@@ -42,7 +43,7 @@ struct BenchOptions {
 
 /// Runs every method and returns the JSON object of the `bench proximity` command (without the
 /// "machine" field, which the CLI adds). `progress` receives one line per stage.
-nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOptions& options,
+nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const ProximityBenchOptions& options,
                                        const std::function<void(const std::string&)>& progress);
 
-}  // namespace frdac::proximity::baselines
+}  // namespace frdac::bench

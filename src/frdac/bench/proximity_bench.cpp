@@ -1,7 +1,7 @@
 /// @file proximity_bench.cpp
 /// The proximity benchmark harness (see header).
 
-#include "frdac/proximity/baselines/proximity_bench.hpp"
+#include "frdac/bench/proximity_bench.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -18,7 +18,11 @@
 #include "frdac/proximity/baselines/baselines.hpp"
 #include "frdac/proximity/capsule_query.hpp"
 
-namespace frdac::proximity::baselines {
+namespace frdac::bench {
+
+using namespace frdac::proximity;
+using namespace frdac::proximity::baselines;
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -72,7 +76,7 @@ void add_affine(Workload& W, double tf, const Vec3& centroid) {
 /// The tool path over the rest surface (projected with an exact point query): a circle of 20 mm
 /// around a random vertex at ~100 mm/s, the gap to the surface breathing between 0 and 30 mm, the
 /// shaft tilted by up to 40 deg.
-Workload make_workload(const TriangleMesh& rest, const std::vector<Vec3>& normals, const BenchOptions& o, Rng& rng) {
+Workload make_workload(const TriangleMesh& rest, const std::vector<Vec3>& normals, const ProximityBenchOptions& o, Rng& rng) {
   const double pi = std::numbers::pi;
   Vec3 centroid = Vec3::Zero();
   for (const auto& v : rest.vertices) centroid += v;
@@ -130,7 +134,7 @@ Workload make_workload(const TriangleMesh& rest, const std::vector<Vec3>& normal
 /// Frame f's vertices: the non-affine part (the caller's deformation, or a radial pulsation plus a
 /// moving bulge), then the frame's affine map.
 std::vector<Vec3> frame_vertices(const TriangleMesh& rest, const std::vector<Vec3>& normals, const Workload& W,
-                                 const BenchOptions& o, int f) {
+                                 const ProximityBenchOptions& o, int f) {
   const double pi = std::numbers::pi;
   std::vector<Vec3> X;
   const double tf = W.time[f];
@@ -164,7 +168,7 @@ struct Bench {
   const TriangleMesh& rest;
   const std::vector<Vec3>& normals;
   const Workload& W;
-  const BenchOptions& o;
+  const ProximityBenchOptions& o;
   const std::function<void(const std::string&)>& progress;
   double diag = 0.0;
   std::vector<double> ref;     // [frame * Q + query], NaN when not checked
@@ -174,7 +178,7 @@ struct Bench {
   bool tracing = false;
   std::ostringstream trace;    // written atomically at the end (write_file_atomic)
 
-  Bench(const TriangleMesh& rest_, const std::vector<Vec3>& normals_, const Workload& W_, const BenchOptions& o_,
+  Bench(const TriangleMesh& rest_, const std::vector<Vec3>& normals_, const Workload& W_, const ProximityBenchOptions& o_,
         const std::function<void(const std::string&)>& progress_)
       : rest(rest_), normals(normals_), W(W_), o(o_), progress(progress_),
         diag(bounding_box(rest_.vertices).diagonal()),
@@ -322,7 +326,7 @@ nlohmann::json ratios_and_summary(const std::vector<Summary>& sums, nlohmann::js
 }
 
 /// The "workload" object: what every method ran.
-nlohmann::json workload_json(const BenchOptions& o, const std::vector<double>& dmins) {
+nlohmann::json workload_json(const ProximityBenchOptions& o, const std::vector<double>& dmins) {
   nlohmann::json wl;
   wl["frames"] = o.frames;
   wl["queries_per_frame"] = o.queries_per_frame;
@@ -342,7 +346,7 @@ nlohmann::json workload_json(const BenchOptions& o, const std::vector<double>& d
 
 }  // namespace
 
-nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOptions& o,
+nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const ProximityBenchOptions& o,
                                        const std::function<void(const std::string&)>& progress) {
   Rng rng(derive_seed(o.seed, 501));
   const std::vector<Vec3> normals = vertex_normals(rest);
@@ -380,4 +384,4 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const BenchOpti
   return out;
 }
 
-}  // namespace frdac::proximity::baselines
+}  // namespace frdac::bench
