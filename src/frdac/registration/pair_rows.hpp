@@ -6,7 +6,8 @@
 ///
 /// Contract: PairRows::row(i) fills la[j] = |a_j - a_i| and lb[j] = |b_j - b_i| for j in (i, n), with
 /// the arithmetic of Vec3::norm() (x^2 + (y^2 + z^2)), the same on both paths (AVX2 without FMA);
-/// edge_word gives bit j - w0 = (| lb_j - s la_j | <= bound) for the word at column w0.
+/// edge_word gives bit j - w0 = (| lb_j - s la_j | <= bound) for the word at column w0; bin_row gives
+/// each pair's span on the histogram vote's scale grid (ScaleBins), bit-identical on both paths.
 #include <bit>
 #include <cstddef>
 #include <cstdint>
@@ -16,6 +17,18 @@
 
 namespace frdac::registration::detail {
 
+class BinningLog;
+
+/// The histogram vote's scale grid: points v_k = exp(l0 + k step), k in [0, bins), inside the prior
+/// [lo, hi]; a pair (la, lb) spans the grid points in its scale interval
+/// [(lb - pair_bound) / la, (lb + pair_bound) / la] clipped to the prior.
+struct ScaleBins {
+  double pair_bound = 0.0, lo = 0.0, hi = 0.0, l0 = 0.0, inv_step = 0.0;
+  std::int32_t bins = 0;
+  /// The first and end of a pair that spans no grid point (or has la < 1e-9): bins + 1.
+  [[nodiscard]] std::int32_t empty() const { return bins + 1; }
+};
+
 /// Row-by-row pair lengths of (a, b).
 class PairRows {
  public:
@@ -24,6 +37,10 @@ class PairRows {
   void row(std::size_t i);
   /// The edge bits of word w0 / 64 of row i at scale s (after row(i)).
   [[nodiscard]] std::uint64_t edge_word(std::size_t i, std::size_t w0, double s, double bound) const;
+  /// After row(i), for j in (i, n): pair (i, j) spans grid points [first[j], end[j]) of `g`, with
+  /// first < end <= bins; a pair that spans none gets first = end = g.empty(). Bin ends use `ln`.
+  void bin_row(std::size_t i, const ScaleBins& g, const BinningLog& ln, std::int32_t* first,
+               std::int32_t* end) const;
   [[nodiscard]] const double* la() const { return la_.data(); }
   [[nodiscard]] const double* lb() const { return lb_.data(); }
 
@@ -46,6 +63,8 @@ class BinningLog {
     const double f = static_cast<double>(mant & ((std::uint64_t{1} << 40) - 1)) * 0x1p-40;
     return static_cast<double>(e) * 0.69314718055994530942 + t_[k] + f * (t_[k + 1] - t_[k]);
   }
+  /// ln(1 + k / 4096) for k in [0, 4096].
+  [[nodiscard]] const double* table() const { return t_.data(); }
 
  private:
   static constexpr std::size_t kSize = 4096;

@@ -408,38 +408,38 @@ bool histogram_scale_hypotheses(const std::vector<Vec3>& src, const std::vector<
   const double l0 = std::log(lo);
   const auto bins = static_cast<std::size_t>(std::ceil((std::log(hi) - l0) / kLogStep)) + 1;
   if (bins > 1'000'000) return false;
-  std::vector<double> diff(bins + 1, 0.0);
+  detail::ScaleBins grid;
+  grid.pair_bound = pair_bound;
+  grid.lo = lo;
+  grid.hi = hi;
+  grid.l0 = l0;
+  grid.inv_step = 1.0 / kLogStep;
+  grid.bins = static_cast<std::int32_t>(bins);
+  std::vector<std::int64_t> diff(bins + 2, 0);  // [bins + 1]: the sink of the spans of no grid point
   std::vector<double> rel;  // relative half-widths of every 64th counted pair, for the peak width
   const std::size_t N = src.size();
   const detail::BinningLog ln;
-  const double inv_step = 1.0 / kLogStep;
   detail::PairRows rows(src, dst);
+  std::vector<std::int32_t> first(N), end(N);
   std::size_t counted = 0;
   for (std::size_t i = 0; i < N; ++i) {
     rows.row(i);
-    const double* la = rows.la();
+    rows.bin_row(i, grid, ln, first.data(), end.data());
     const double* lb = rows.lb();
     for (std::size_t j = i + 1; j < N; ++j) {
-      if (la[j] < 1e-9) continue;
-      const double inv = 1.0 / la[j];
-      const double a = std::max((lb[j] - pair_bound) * inv, lo), b = std::min((lb[j] + pair_bound) * inv, hi);
-      if (!(b >= a)) continue;  // cannot be an inlier within the prior
-      // Grid points k with a <= v_k <= b: k in [ceil(fa), floor(fb)]; fa, fb >= 0 up to rounding.
-      const double fa = std::max((ln(a) - l0) * inv_step, 0.0), fb = (ln(b) - l0) * inv_step;
-      if (!(fb >= 0.0)) continue;
-      const auto ta = static_cast<std::size_t>(fa), tb = static_cast<std::size_t>(fb);
-      const std::size_t i0 = ta + (fa > static_cast<double>(ta) ? 1 : 0);
-      if (tb < i0 || i0 >= bins) continue;
-      diff[i0] += 1.0;
-      diff[std::min(tb + 1, bins)] -= 1.0;
-      if ((counted++ & 63u) == 0 && lb[j] > 0.0) rel.push_back(pair_bound / lb[j]);
+      const std::int32_t f = first[j];
+      ++diff[static_cast<std::size_t>(f)];
+      --diff[static_cast<std::size_t>(end[j])];
+      const bool spans = f < grid.bins;
+      if ((spans & ((counted & 63u) == 0)) && lb[j] > 0.0) rel.push_back(pair_bound / lb[j]);
+      counted += spans ? 1 : 0;
     }
   }
   if (counted == 0) return false;
   std::vector<double> c(bins);
   double run = 0.0;
   for (std::size_t k = 0; k < bins; ++k) {
-    run += diff[k];
+    run += static_cast<double>(diff[k]);
     c[k] = run;
   }
   double core = 0.0125;  // the peak width follows the pairs' relative half-widths, as in vote_scale
