@@ -8,6 +8,7 @@
 #include "command.hpp"
 #include "frdac/core/simd.hpp"
 #include "frdac/core/io.hpp"
+#include "frdac/core/process.hpp"
 #include "frdac/phantom/deformation.hpp"
 #include "frdac/phantom/phantom.hpp"
 #include "frdac/bench/proximity_bench.hpp"
@@ -25,7 +26,68 @@ struct Options {
   bool no_libraries = false;
   bool json = true;
   std::string trace;
+  bool scaling = false;
+  std::string out;  // --scaling: DIR/proximity_scaling.json and .png
+  std::vector<std::size_t> sizes{30000, 122806, 500000, 1000000, 2000000};
 };
+
+/// Gives `c` the phantom's fast-level deformation (kept alive by the closure), or leaves the
+/// benchmark's built-in one when the mesh cannot carry it.
+void deformation_of(frdac::bench::ProximityScalingCase& c) {
+  using namespace frdac;
+  try {
+    phantom::DeformationConfig dc;
+    dc.level = phantom::Level::Fast;
+    auto d = std::make_shared<const phantom::Deformation>(c.mesh, dc);
+    c.deformation = [d](double t) { return d->vertices_at(t); };
+    c.deformation_name = "frdac::phantom::Deformation (fast level)";
+  } catch (const std::exception& e) {
+    cli::progress(std::string("bench proximity: phantom deformation unavailable (") + e.what() + "), built-in");
+  }
+}
+
+/// The phantom of `triangles` (seeded) with the fast level's deformation; the procedural benchmark
+/// aorta if generation fails, with the built-in deformation if the phantom's is unavailable.
+frdac::bench::ProximityScalingCase phantom_case(std::size_t triangles, std::uint64_t seed) {
+  using namespace frdac;
+  bench::ProximityScalingCase c;
+  try {
+    phantom::PhantomConfig pc;
+    pc.triangles = triangles;
+    pc.seed = seed;
+    cli::progress("bench proximity: generating the phantom (" + std::to_string(triangles) + " triangles)");
+    c.mesh = phantom::generate_phantom(pc);
+    c.mesh_name = "frdac phantom";
+  } catch (const std::exception& e) {
+    cli::progress(std::string("bench proximity: phantom generation failed (") + e.what() +
+                  "), using the procedural benchmark aorta");
+    c.mesh = proximity::procedural_aorta(triangles);
+    c.mesh_name = "procedural benchmark aorta (fallback)";
+  }
+  if (!c.mesh.triangles.empty()) deformation_of(c);
+  return c;
+}
+
+/// --scaling --out DIR: the JSON (atomically), then its plot by scripts/plot_proximity_scaling.py
+/// (Debian's /usr/bin/python3 + matplotlib); "figure" names the PNG or says why the plot failed.
+void write_scaling(const std::string& dir, nlohmann::json& out) {
+  using namespace frdac;
+  const std::filesystem::path d(dir);
+  const std::string json_path = (d / "proximity_scaling.json").string();
+  const std::string png = (d / "proximity_scaling.png").string();
+  try {
+    std::filesystem::create_directories(d);
+    std::filesystem::remove(png);  // a failed plot must not leave an older figure beside the new JSON
+    write_file_atomic(json_path, out.dump(2) + "\n");
+  } catch (const std::exception& e) {
+    cli::progress(std::string("bench proximity --scaling: ") + e.what());
+    throw CLI::RuntimeError(1);
+  }
+  const std::string script = std::string(FRDAC_SOURCE_DIR) + "/scripts/plot_proximity_scaling.py";
+  const int rc = run_process({"/usr/bin/python3", script, json_path, png});
+  out["json"] = json_path;
+  out["figure"] = rc == 0 ? png : std::string("plot failed (exit ") + std::to_string(rc) + ")";
+}
 
 void add(frdac::cli::Parents& p) {
   auto* c = p.bench.add_subcommand("proximity",
@@ -39,10 +101,16 @@ void add(frdac::cli::Parents& p) {
   c->add_option("--fcl-frames", o->fcl_frames, "frames for FCL (its correct top-down refit is slow)")->check(frdac::cli::in_range<int>(0, 100000));
   c->add_flag("--no-libraries", o->no_libraries, "skip CGAL, Embree and FCL");
   c->add_option("--trace", o->trace, "write every timed query to this CSV (method,frame,query,query_us,...)");
+  c->add_flag("--scaling", o->scaling,
+              "the scaling curve: DIBS, CGAL and Embree on the phantom at each of --sizes, with fitted growth");
+  c->add_option("--sizes", o->sizes, "triangle counts of --scaling (30000,122806,500000,1000000,2000000)")
+      ->delimiter(',')
+      ->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
+  c->add_option("--out", o->out,
+                "with --scaling: also write DIR/proximity_scaling.json and its plot DIR/proximity_scaling.png");
   c->add_flag("--json", o->json, "JSON on stdout (always on; accepted for symmetry with the other benches)");
   c->callback([o] {
     using namespace frdac;
-    TriangleMesh mesh;
     bench::ProximityBenchOptions bo;
     bo.seed = o->seed;
     bo.run_libraries = !o->no_libraries;
@@ -66,43 +134,55 @@ void add(frdac::cli::Parents& p) {
         throw CLI::RuntimeError(1);
       }
     }
-    std::unique_ptr<phantom::Deformation> def;
+    if (o->scaling) {
+      if (!o->mesh.empty() || !o->trace.empty()) {
+        cli::progress("bench proximity: --scaling runs the phantom at --sizes; it takes no --mesh or --trace");
+        throw CLI::RuntimeError(2);
+      }
+      bo.frames = o->frames > 0 ? o->frames : 30;
+      bo.methods = {"dibs_certified", "cgal_aabb", "embree"};
+      nlohmann::json j;
+      try {
+        j = bench::run_proximity_scaling(o->sizes, bo, [&](std::size_t n) { return phantom_case(n, o->seed); },
+                                         cli::progress);
+      } catch (const std::exception& e) {
+        cli::progress(std::string("bench proximity --scaling: ") + e.what());
+        throw CLI::RuntimeError(1);
+      }
+      nlohmann::json out;
+      out["machine"] = cli::machine_description();
+      out["simd"] = simd::to_string(simd::active());
+      out["frames"] = bo.frames;
+      out["seed"] = bo.seed;
+      out["scaling"] = j;
+      if (!o->out.empty()) write_scaling(o->out, out);
+      cli::print_json(out);
+      if (out.contains("figure") && out["figure"].get<std::string>().rfind("plot failed", 0) == 0)
+        throw CLI::RuntimeError(1);
+      return;
+    }
+    bench::ProximityScalingCase input;
     if (!o->mesh.empty()) {
       try {
-        mesh = read_mesh(o->mesh, parse_length_unit(o->units));
+        input.mesh = read_mesh(o->mesh, parse_length_unit(o->units));
       } catch (const std::exception& e) {
         cli::progress(std::string("bench proximity: ") + e.what());
         throw CLI::RuntimeError(1);
       }
-      bo.mesh_name = o->mesh;
+      input.mesh_name = o->mesh;
+      if (!input.mesh.triangles.empty()) deformation_of(input);
     } else {
-      try {
-        phantom::PhantomConfig pc;
-        pc.triangles = o->triangles;
-        pc.seed = o->seed;
-        cli::progress("bench proximity: generating the phantom (" + std::to_string(o->triangles) + " triangles)");
-        mesh = phantom::generate_phantom(pc);
-        bo.mesh_name = "frdac phantom";
-      } catch (const std::exception& e) {
-        cli::progress(std::string("bench proximity: phantom generation failed (") + e.what() +
-                      "), using the procedural benchmark aorta");
-        mesh = proximity::procedural_aorta(o->triangles);
-        bo.mesh_name = "procedural benchmark aorta (fallback)";
-      }
+      input = phantom_case(o->triangles, o->seed);
     }
-    if (mesh.triangles.empty()) {
+    if (input.mesh.triangles.empty()) {
       cli::progress("bench proximity: the mesh has no triangles");
       throw CLI::RuntimeError(1);
     }
-    try {
-      phantom::DeformationConfig dc;
-      dc.level = phantom::Level::Fast;
-      def = std::make_unique<phantom::Deformation>(mesh, dc);
-      const phantom::Deformation* d = def.get();
-      bo.deformation = [d](double t) { return d->vertices_at(t); };
-      bo.deformation_name = "frdac::phantom::Deformation (fast level)";
-    } catch (const std::exception& e) {
-      cli::progress(std::string("bench proximity: phantom deformation unavailable (") + e.what() + "), built-in");
+    const TriangleMesh& mesh = input.mesh;
+    bo.mesh_name = input.mesh_name;
+    if (input.deformation) {
+      bo.deformation = input.deformation;
+      bo.deformation_name = input.deformation_name;
     }
     bo.frames = o->frames > 0 ? o->frames : (mesh.triangles.size() >= 300000 ? 30 : 60);
     nlohmann::json j;

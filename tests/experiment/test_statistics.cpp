@@ -11,6 +11,7 @@
 #include <limits>
 #include <vector>
 
+#include "frdac/core/stats.hpp"
 #include "frdac/experiment/statistics.hpp"
 
 namespace fe = frdac::experiment;
@@ -37,6 +38,24 @@ TEST(Statistics, DescriptiveMatchesNumpy) {
   EXPECT_EQ(d.max, 9.0);
   EXPECT_NEAR(d.p99, 8.79, 1e-12);
   EXPECT_NEAR(d.sd, std::sqrt(52.875 / 7.0), 1e-12);
+}
+
+TEST(Statistics, LineFitMatchesHandComputation) {
+  // Hand-computed: slope = sxy / sxx = 9.7 / 5, intercept = 5 - 1.94 * 2.5, r2 = 1 - 0.082 / 18.9.
+  const std::vector<double> x{1, 2, 3, 4}, y{2.1, 3.9, 6.2, 7.8};
+  const frdac::LineFit f = frdac::fit_line(x, y);
+  ASSERT_TRUE(f.ok);
+  EXPECT_NEAR(f.slope, 1.94, 1e-12);
+  EXPECT_NEAR(f.intercept, 0.15, 1e-12);
+  EXPECT_NEAR(f.r2, 1.0 - 0.082 / 18.9, 1e-12);
+  const std::vector<double> one{1.0}, same{2, 2, 2}, three{1, 2, 3};
+  EXPECT_FALSE(frdac::fit_line(one, one).ok);
+  EXPECT_FALSE(frdac::fit_line(same, three).ok);  // no spread in x
+  EXPECT_FALSE(frdac::fit_line(three, x).ok);     // sizes differ
+  const frdac::LineFit flat = frdac::fit_line(three, same);
+  EXPECT_TRUE(flat.ok);
+  EXPECT_EQ(flat.slope, 0.0);
+  EXPECT_EQ(flat.r2, 1.0);
 }
 
 TEST(Statistics, DescribeSkipsNonFiniteAndHandlesEmpty) {

@@ -8,9 +8,15 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <limits>
+#include <map>
 #include <numbers>
 #include <random>
 #include <time.h>
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "frdac/core/stats.hpp"
 #include "frdac/core/io.hpp"
@@ -33,6 +39,16 @@ double thread_cpu_us() {
   return 1e6 * static_cast<double>(ts.tv_sec) + 1e-3 * static_cast<double>(ts.tv_nsec);
 }
 double us_since(Clock::time_point t0) { return std::chrono::duration<double, std::micro>(Clock::now() - t0).count(); }
+
+/// Bytes in use on the heap: malloc'd plus mmapped chunks (glibc's mallinfo2); -1 without glibc.
+std::int64_t heap_in_use() {
+#if defined(__GLIBC__)
+  const struct mallinfo2 mi = mallinfo2();
+  return static_cast<std::int64_t>(mi.uordblks + mi.hblkhd);
+#else
+  return -1;
+#endif
+}
 
 
 std::vector<Vec3> vertex_normals(const TriangleMesh& m) {
@@ -84,7 +100,14 @@ Workload make_workload(const TriangleMesh& rest, const std::vector<Vec3>& normal
   ProximityModel rest_model(rest);
   CapsuleQuery proj;
   std::uniform_int_distribution<std::size_t> pick(0, rest.vertices.size() - 1);
-  const std::size_t centre_v = pick(rng);
+  std::size_t centre_v = pick(rng);
+  if (o.path_centre_near) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < rest.vertices.size(); ++i) {
+      const double d = (rest.vertices[i] - *o.path_centre_near).squaredNorm();
+      if (d < best) best = d, centre_v = i;
+    }
+  }
   Workload W;
   W.path_centre = rest.vertices[centre_v];
   const Vec3 an = normals[centre_v];
@@ -196,6 +219,8 @@ struct Bench {
 void Bench::run(Method& m, int frames, bool reference, bool is_exact) {
   const int Q = o.queries_per_frame;
   progress("bench proximity: " + m.name());
+  const std::int64_t heap0 = heap_in_use();
+  std::int64_t heap_bytes = -1;
   const auto t0 = Clock::now();
   m.build(rest);
   const double build_ms = us_since(t0) / 1e3;
@@ -243,8 +268,10 @@ void Bench::run(Method& m, int frames, bool reference, bool is_exact) {
         if (err > 1e-9 * diag) ++n_wrong;
       }
     }
-    cost.push_back(frame_us / 1e3);
     const double q_cpu = thread_cpu_us() - cq0;
+    if (f == 0 && heap0 >= 0)  // what the method holds after its build and first frame (not this frame's input)
+      heap_bytes = heap_in_use() - heap0 - static_cast<std::int64_t>(V.capacity() * sizeof(Vec3));
+    cost.push_back(frame_us / 1e3);
     q_cpu_total += q_cpu;
     q_cpu_count += nq;
     cost_cpu.push_back((u_cpu + q_cpu * (reference ? double(Q) / std::max<std::size_t>(nq, 1) : 1.0)) / 1e3);
@@ -281,6 +308,16 @@ void Bench::run(Method& m, int frames, bool reference, bool is_exact) {
     j["exact_tests_median"] = percentile(tests, 0.5);
   }
   j["exact"] = is_exact;
+  // Memory: heap bytes held after the build and the first frame (incl. the method's own vertex
+  // copies); a library that counts its own allocations (Embree) may say more, and the larger counts.
+  const std::int64_t reported = m.reported_bytes();
+  const std::int64_t held = std::max(heap_bytes, reported);
+  if (heap_bytes >= 0) j["heap_bytes"] = heap_bytes;
+  if (reported >= 0) j["reported_bytes"] = reported;
+  if (held >= 0) {
+    j["memory_bytes"] = held;
+    j["bytes_per_triangle"] = static_cast<double>(held) / static_cast<double>(std::max<std::size_t>(rest.triangles.size(), 1));
+  }
   j["notes"] = m.notes();
   methods[m.name()] = j;
   sums.push_back({m.name(), percentile(qt, 0.5), percentile(qt, 0.99), percentile(ut, 0.5), cpf, max_err, is_exact,
@@ -326,8 +363,9 @@ nlohmann::json ratios_and_summary(const std::vector<Summary>& sums, nlohmann::js
 }
 
 /// The "workload" object: what every method ran.
-nlohmann::json workload_json(const ProximityBenchOptions& o, const std::vector<double>& dmins) {
+nlohmann::json workload_json(const ProximityBenchOptions& o, const Workload& W, const std::vector<double>& dmins) {
   nlohmann::json wl;
+  wl["path_centre_m"] = {W.path_centre.x(), W.path_centre.y(), W.path_centre.z()};
   wl["frames"] = o.frames;
   wl["queries_per_frame"] = o.queries_per_frame;
   wl["camera_hz"] = o.camera_hz;
@@ -357,18 +395,22 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const Proximity
   Bench b(rest, normals, W, o, progress);
 
   const int frames_total = o.frames;
+  auto run = [&](std::unique_ptr<Method> m, int frames, bool is_exact) {
+    if (o.methods.empty() || std::find(o.methods.begin(), o.methods.end(), m->name()) != o.methods.end())
+      b.run(*m, frames, false, is_exact);
+  };
   { auto m = make_brute_force(); b.run(*m, frames_total, true, true); }
-  { auto m = make_dibs(SphereMode::Certified); b.run(*m, frames_total, false, true); }
-  { auto m = make_dibs(SphereMode::Implicit); b.run(*m, frames_total, false, true); }
-  { auto m = make_affine_map(); b.run(*m, frames_total, false, false); }
+  run(make_dibs(SphereMode::Certified), frames_total, true);
+  run(make_dibs(SphereMode::Implicit), frames_total, true);
+  run(make_affine_map(), frames_total, false);
 #ifndef FRDAC_PROXIMITY_WITH_LIBRARIES
   if (o.run_libraries) progress("bench proximity: built without FRDAC_WITH_BASELINES: CGAL, Embree, FCL skipped");
 #else
   if (o.run_libraries) {
-    { auto m = make_cgal_aabb(); b.run(*m, frames_total, false, true); }
-    { auto m = make_embree(4); b.run(*m, frames_total, false, true); }
-    { auto m = make_fcl_obbrss(false); b.run(*m, std::min(o.fcl_frames, frames_total), false, true); }
-    { auto m = make_fcl_obbrss(true); b.run(*m, std::min(o.fcl_frames, frames_total), false, false); }
+    run(make_cgal_aabb(), frames_total, true);
+    run(make_embree(4), frames_total, true);
+    run(make_fcl_obbrss(false), std::min(o.fcl_frames, frames_total), true);
+    run(make_fcl_obbrss(true), std::min(o.fcl_frames, frames_total), false);
   }
 #endif
 
@@ -378,9 +420,101 @@ nlohmann::json run_proximity_benchmark(const TriangleMesh& rest, const Proximity
   out["vertices"] = rest.vertices.size();
   out["mesh"] = o.mesh_name;
   out["methods"] = b.methods;
-  out["workload"] = workload_json(o, b.dmins);
+  out["workload"] = workload_json(o, W, b.dmins);
   if (!summary.is_null()) out["summary"] = summary;
   if (b.tracing) write_file_atomic(o.trace_path, b.trace.str());
+  return out;
+}
+
+namespace {
+
+/// The fits of one method over the sizes (see run_proximity_scaling).
+nlohmann::json scaling_fits(const std::vector<double>& n, const std::vector<double>& med,
+                            const std::vector<double>& p99, const std::vector<double>& upd) {
+  std::vector<double> ln_n, ln_med, ln_upd;
+  for (std::size_t k = 0; k < n.size(); ++k) {
+    ln_n.push_back(std::log(n[k]));
+    ln_med.push_back(std::log(std::max(med[k], 1e-12)));
+    ln_upd.push_back(std::log(std::max(upd[k], 1e-12)));
+  }
+  auto vs_ln_n = [&](const std::vector<double>& y) {
+    const LineFit f = fit_line(ln_n, y);
+    return nlohmann::json{{"intercept", f.intercept}, {"slope", f.slope}, {"r2", f.r2},
+                          {"per_doubling_us", f.slope * std::log(2.0)}};
+  };
+  auto power = [&](const std::vector<double>& ln_y, const char* unit) {  // y = c n^k
+    const LineFit f = fit_line(ln_n, ln_y);
+    return nlohmann::json{{std::string("coefficient_") + unit, std::exp(f.intercept)}, {"exponent", f.slope}, {"r2", f.r2}};
+  };
+  const LineFit u = fit_line(n, upd);
+  nlohmann::json j;
+  j["query_median_us_vs_ln_n"] = vs_ln_n(med);
+  j["query_p99_us_vs_ln_n"] = vs_ln_n(p99);
+  j["update_ms_vs_n"] = {{"intercept_ms", u.intercept}, {"slope_ns_per_triangle", u.slope * 1e6}, {"r2", u.r2}};
+  j["query_median_power"] = power(ln_med, "us");
+  j["update_power"] = power(ln_upd, "ms");
+  return j;
+}
+
+}  // namespace
+
+nlohmann::json run_proximity_scaling(const std::vector<std::size_t>& sizes, const ProximityBenchOptions& options,
+                                     const std::function<ProximityScalingCase(std::size_t)>& make_case,
+                                     const std::function<void(const std::string&)>& progress) {
+  nlohmann::json rows = nlohmann::json::array();
+  struct Series {
+    std::vector<double> n, med, p99, upd;
+  };
+  std::map<std::string, Series> series;
+  std::optional<Vec3> centre = options.path_centre_near;
+  for (const std::size_t size : sizes) {
+    progress("bench proximity --scaling: " + std::to_string(size) + " triangles");
+    ProximityBenchOptions o = options;
+    const ProximityScalingCase c = make_case(size);
+    if (c.mesh.triangles.empty()) throw std::runtime_error("the mesh of size " + std::to_string(size) + " has no triangles");
+    const double n = static_cast<double>(c.mesh.triangles.size());
+    o.check_every = std::max(options.check_every,
+                             static_cast<int>(std::ceil(options.check_every * n / 330000.0)));
+    o.deformation = c.deformation;
+    if (!c.deformation_name.empty()) o.deformation_name = c.deformation_name;
+    o.mesh_name = c.mesh_name;
+    o.path_centre_near = centre;
+    const nlohmann::json r = run_proximity_benchmark(c.mesh, o, progress);
+    const auto& pc = r["workload"]["path_centre_m"];
+    if (!centre) centre = Vec3(pc[0].get<double>(), pc[1].get<double>(), pc[2].get<double>());
+    nlohmann::json row;
+    row["triangles"] = r["triangles"];
+    row["vertices"] = r["vertices"];
+    row["check_every"] = o.check_every;
+    row["mesh"] = o.mesh_name;
+    for (auto it = r["methods"].begin(); it != r["methods"].end(); ++it) {
+      const nlohmann::json& m = it.value();
+      nlohmann::json k;
+      for (const char* f : {"query_median_us", "query_p99_us", "update_ms", "memory_bytes", "bytes_per_triangle",
+                            "max_error_m", "checked_queries", "wrong_queries", "build_ms"})
+        if (m.contains(f)) k[f] = m[f];
+      row["methods"][it.key()] = k;
+      if (it.key() == "brute_force") continue;
+      Series& s = series[it.key()];
+      s.n.push_back(n);
+      s.med.push_back(m["query_median_us"].get<double>());
+      s.p99.push_back(m["query_p99_us"].get<double>());
+      s.upd.push_back(m["update_ms"].get<double>());
+    }
+    if (r.contains("summary")) row["summary"] = r["summary"];
+    row["d_min_reference_m"] = r["workload"]["d_min_reference_m"];
+    row["path_centre_m"] = pc;
+    rows.push_back(row);
+  }
+  nlohmann::json out;
+  out["rows"] = rows;
+  nlohmann::json fits = nlohmann::json::object();
+  for (const auto& [name, s] : series)
+    if (s.n.size() >= 2) fits[name] = scaling_fits(s.n, s.med, s.p99, s.upd);
+  out["fits"] = fits;
+  out["fits_note"] = "least squares: the query figures against ln(triangles) (per_doubling_us = slope * ln 2), the "
+                     "update against triangles (slope in ns per triangle), and both as power laws c * triangles^exponent "
+                     "(a line in ln-ln)";
   return out;
 }
 

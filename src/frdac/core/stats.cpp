@@ -41,4 +41,27 @@ double percentile(std::span<const double> x, double q) {
 
 double median(std::span<const double> x) { return percentile(x, 0.5); }
 
+LineFit fit_line(std::span<const double> x, std::span<const double> y) {
+  LineFit f;
+  if (x.size() < 2 || x.size() != y.size()) return f;
+  const double mx = mean(x), my = mean(y);
+  double sxx = 0.0, sxy = 0.0, syy = 0.0;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    sxx += (x[k] - mx) * (x[k] - mx);
+    sxy += (x[k] - mx) * (y[k] - my);
+    syy += (y[k] - my) * (y[k] - my);
+  }
+  if (!(sxx > 0.0)) return f;
+  f.slope = sxy / sxx;
+  f.intercept = my - f.slope * mx;
+  double sse = 0.0;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    const double r = y[k] - (f.intercept + f.slope * x[k]);
+    sse += r * r;
+  }
+  f.r2 = syy > 0.0 ? 1.0 - sse / syy : 1.0;
+  f.ok = true;
+  return f;
+}
+
 }  // namespace frdac

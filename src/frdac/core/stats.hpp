@@ -27,4 +27,13 @@ namespace frdac {
 /// Median (= percentile 0.5).
 [[nodiscard]] double median(std::span<const double> x);
 
+/// Least-squares line y = intercept + slope x, and its coefficient of determination r2 (1 when y
+/// is constant and fitted exactly). `ok` is false (all fields 0) for fewer than 2 points, sizes that
+/// differ, or x without spread.
+struct LineFit {
+  double intercept = 0.0, slope = 0.0, r2 = 0.0;
+  bool ok = false;
+};
+[[nodiscard]] LineFit fit_line(std::span<const double> x, std::span<const double> y);
+
 }  // namespace frdac

@@ -16,5 +16,6 @@ if(FRDAC_WITH_BASELINES)
   target_sources(frdac_proximity_baselines PRIVATE baseline_embree.cpp baseline_fcl.cpp
     $<TARGET_OBJECTS:frdac_proximity_baseline_cgal>)
   target_link_libraries(frdac_proximity_baselines PRIVATE CGAL::CGAL embree fcl)
-  target_compile_definitions(frdac_proximity_baselines PRIVATE FRDAC_PROXIMITY_WITH_LIBRARIES=1)
+  # PUBLIC: the harness (bench/proximity_bench.cpp) runs the library methods only when they exist.
+  target_compile_definitions(frdac_proximity_baselines PUBLIC FRDAC_PROXIMITY_WITH_LIBRARIES=1)
 endif()

@@ -58,6 +58,7 @@ class EmbreeRefit final : public Method {
     V_ = rest.vertices;
     dev_ = rtcNewDevice("threads=1");
     if (!dev_) throw std::runtime_error("embree: rtcNewDevice failed");
+    rtcSetDeviceMemoryMonitorFunction(dev_, count_bytes, &device_bytes_);
     scene_ = rtcNewScene(dev_);
     rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_DYNAMIC);
     rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_LOW);
@@ -80,6 +81,10 @@ class EmbreeRefit final : public Method {
     rtcUpdateGeometryBuffer(geom_, RTC_BUFFER_TYPE_VERTEX, 0);
     rtcCommitGeometry(geom_);
     rtcCommitScene(scene_);
+  }
+  /// The device's allocations (buffers, BVH) by its memory monitor, plus our vertex and index copies.
+  [[nodiscard]] std::int64_t reported_bytes() const override {
+    return device_bytes_ + static_cast<std::int64_t>(V_.capacity() * sizeof(Vec3) + T_.capacity() * sizeof(Tri));
   }
   BaselineResult query(const Capsule& c) override {
     Ctx ctx{&V_, &T_, c.p0, c.p1, 0.0, std::numeric_limits<double>::infinity(), -1, {}};
@@ -122,6 +127,11 @@ class EmbreeRefit final : public Method {
   RTCGeometry geom_ = nullptr;
   float* vb_ = nullptr;
   int last_ = -1;
+  std::int64_t device_bytes_ = 0;
+  static bool count_bytes(void* user, ssize_t bytes, bool /*post*/) {
+    *static_cast<std::int64_t*>(user) += static_cast<std::int64_t>(bytes);
+    return true;  // never refuse an allocation
+  }
 };
 
 }  // namespace

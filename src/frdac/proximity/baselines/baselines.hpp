@@ -44,6 +44,9 @@ class Method {
   [[nodiscard]] virtual std::uint32_t last_exact_tests() const { return 0; }
   [[nodiscard]] virtual std::uint32_t last_entries_completed() const { return 0; }
   [[nodiscard]] virtual std::uint32_t last_leaves_visited() const { return 0; }
+  /// Bytes the method's library says it holds now (Embree: its device's memory monitor), or -1
+  /// when it does not say; the harness measures every method's heap bytes itself.
+  [[nodiscard]] virtual std::int64_t reported_bytes() const { return -1; }
 };
 
 std::unique_ptr<Method> make_dibs(SphereMode mode);
