@@ -9,14 +9,14 @@ Debian's python3-matplotlib only (Agg backend, no display needed).
 """
 import json
 import math
-import os
 import sys
-import tempfile
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+from plot_common import save_png_atomic  # noqa: E402
 
 LABELS = {"dibs_certified": "DIBS (ours, certified)", "cgal_aabb": "CGAL AABB tree (rebuild)",
           "embree": "Embree 3 (refit)"}
@@ -87,18 +87,7 @@ def main(argv):
         a.legend(fontsize=6, loc="lower right" if a is am else "upper left")
     fig.suptitle(doc.get("machine", ""), fontsize=7)
     fig.tight_layout()
-    # Atomic: a temporary PNG in the same directory, renamed over the target.
-    d = os.path.dirname(os.path.abspath(argv[2]))
-    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(argv[2]) + ".tmp-", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format="png")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, argv[2])
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-    print("wrote " + argv[2], file=sys.stderr)
+    save_png_atomic(fig, argv[2])
     return 0
 
 

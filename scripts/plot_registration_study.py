@@ -6,14 +6,14 @@ Usage: /usr/bin/python3 scripts/plot_registration_study.py registration_study.js
 Debian's python3-matplotlib only (Agg backend, no display needed).
 """
 import json
-import os
-import tempfile
 import sys
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+from plot_common import save_png_atomic  # noqa: E402
 
 
 def main(argv):
@@ -53,18 +53,7 @@ def main(argv):
                  fontsize=8)
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.45), ncol=2)
     fig.tight_layout()
-    # Atomic: a temporary PNG in the same directory, renamed over the target.
-    d = os.path.dirname(os.path.abspath(argv[2]))
-    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(argv[2]) + ".tmp-", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format="png")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, argv[2])
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-    print("wrote " + argv[2], file=sys.stderr)
+    save_png_atomic(fig, argv[2])
     return 0
 
 

@@ -63,6 +63,35 @@ TEST(SpatialGrid, QueriesOutsideTheBoxOnOneAxisOrNonFiniteFindNothingAndStayInBo
   EXPECT_EQ(g.nearest(pc.points[7], 1e-9), 7);
 }
 
+// The angle feature is binned by sign tests against the bin boundaries, not by atan2: the bin must
+// be atan2's everywhere, at the boundaries (where the sign tests hand over to atan2), on the axes,
+// at signed zeros and at (0, 0).
+TEST(Fpfh, AngleBinEqualsTheAtan2Bin) {
+  using registration::detail::fpfh_angle_bin;
+  using registration::detail::fpfh_angle_bin_atan2;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::vector<int> seen(11, 0);
+  for (int i = 0; i < 200000; ++i) {
+    const double x = U(rng), y = U(rng);
+    const int b = fpfh_angle_bin(y, x);
+    ASSERT_EQ(b, fpfh_angle_bin_atan2(y, x)) << x << " " << y;
+    ++seen[static_cast<std::size_t>(b)];
+  }
+  for (int k = 0; k < 11; ++k) EXPECT_GT(seen[static_cast<std::size_t>(k)], 10000) << k;  // every bin reached
+  const double pi = 3.14159265358979323846;
+  for (int k = 0; k <= 11; ++k) {  // on and next to every boundary, at three radii
+    const double th = -pi + 2.0 * pi * k / 11.0;
+    for (double r : {1e-300, 1.0, 1e300})
+      for (double e : {0.0, 1e-15, -1e-15, 1e-9, -1e-9, 1e-7, -1e-7}) {
+        const double x = r * std::cos(th + e), y = r * std::sin(th + e);
+        ASSERT_EQ(fpfh_angle_bin(y, x), fpfh_angle_bin_atan2(y, x)) << k << " " << r << " " << e;
+      }
+  }
+  for (double x : {0.0, -0.0, 1.0, -1.0})
+    for (double y : {0.0, -0.0, 1.0, -1.0}) ASSERT_EQ(fpfh_angle_bin(y, x), fpfh_angle_bin_atan2(y, x)) << x << " " << y;
+}
+
 TEST(Fpfh, InvariantUnderRigidMotion) {
   const PointCloud pc = sample_surface(4000, 3);
   FeatureConfig cfg;

@@ -24,6 +24,46 @@ bool finite_points(const std::vector<Vec3>& p) {
   return true;
 }
 
+// The bin of x on 11 equal bins of [lo, hi] (clamped).
+inline int feature_bin(double x, double lo, double hi) {
+  const int b = static_cast<int>(std::floor(11.0 * (x - lo) / (hi - lo)));
+  return std::clamp(b, 0, 10);
+}
+
+// The interior bin boundaries of f1 = atan2(y, x): theta_k = -pi + k 2 pi / 11, k = 1..10.
+struct AngleBoundaries {
+  double c[11], s[11];
+  AngleBoundaries() {
+    for (int k = 1; k <= 10; ++k) {
+      c[k] = std::cos(-kPi + 2.0 * kPi * k / 11.0);
+      s[k] = std::sin(-kPi + 2.0 * kPi * k / 11.0);
+    }
+  }
+};
+
+// feature_bin(atan2(y, x), -pi, pi) without atan2 (a quarter of the features' time): in the half
+// plane of atan2's sign, phi >= theta_k iff cross(boundary_k, (x, y)) > 0. A direction within 1e-9
+// (relative) of a boundary, or (0, 0), takes the atan2 formula itself, so the bin is always the
+// atan2 formula's (its rounding moves an angle by ~1e-16).
+const AngleBoundaries kB;
+inline int angle_bin(double y, double x) {
+  const double tol = 1e-9 * (std::abs(x) + std::abs(y));
+  if (!(tol > 0.0)) return feature_bin(std::atan2(y, x), -kPi, kPi);
+  const bool upper = !std::signbit(y);  // atan2 in [0, pi] (y = +0 included), else [-pi, 0)
+  const int k0 = upper ? 6 : 1;
+  // Branch-free: phi >= theta_k holds for a prefix of the half plane's five boundaries, so the bin
+  // is the count of positive crosses.
+  int b = upper ? 5 : 0;
+  bool near = false;
+  for (int k = k0; k < k0 + 5; ++k) {
+    const double cr = kB.c[k] * y - kB.s[k] * x;
+    near |= std::abs(cr) <= tol;
+    b += cr > 0.0 ? 1 : 0;
+  }
+  if (near) return feature_bin(std::atan2(y, x), -kPi, kPi);
+  return b;
+}
+
 // Bins the pair feature of (ps, ns) -> (pt, nt) into the 33-bin SPFH `h` with weight `inc`.
 // Convention (as documented for Open3D/PCL): the source is the point whose normal makes the smaller
 // angle with the connecting line; u = n_s, v = unit(d x u), w = u x v;
@@ -46,24 +86,26 @@ inline bool add_pair(const Vec3& p1, const Vec3& n1, const Vec3& p2, const Vec3&
   }
   Vec3 v = d.cross(*u);
   const double vn = v.norm();
-  double f1 = 0.0, f2 = 0.0;
+  double f2 = 0.0;
+  int b1 = feature_bin(0.0, -kPi, kPi);  // f1 = 0
   if (vn > 0.0) {
     v /= vn;
     const Vec3 w = u->cross(v);
     f2 = v.dot(*nt);
-    f1 = std::atan2(w.dot(*nt), u->dot(*nt));
+    b1 = angle_bin(w.dot(*nt), u->dot(*nt));
   }
-  auto bin = [](double x, double lo, double hi) {
-    const int b = static_cast<int>(std::floor(11.0 * (x - lo) / (hi - lo)));
-    return std::clamp(b, 0, 10);
-  };
-  h[bin(f1, -kPi, kPi)] += inc;
-  h[11 + bin(f2, -1.0, 1.0)] += inc;
-  h[22 + bin(f3, -1.0, 1.0)] += inc;
+  h[b1] += inc;
+  h[11 + feature_bin(f2, -1.0, 1.0)] += inc;
+  h[22 + feature_bin(f3, -1.0, 1.0)] += inc;
   return true;
 }
 
 }  // namespace
+
+namespace detail {
+int fpfh_angle_bin(double y, double x) { return angle_bin(y, x); }
+int fpfh_angle_bin_atan2(double y, double x) { return feature_bin(std::atan2(y, x), -kPi, kPi); }
+}  // namespace detail
 
 std::vector<int> grid_subsample(const std::vector<Vec3>& points, double spacing) {
   std::vector<int> out;

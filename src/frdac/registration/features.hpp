@@ -140,4 +140,11 @@ class FeatureMatcher {
   std::unique_ptr<Impl> impl_;
 };
 
+namespace detail {
+/// The FPFH angle feature's bin (of 11 on [-pi, pi]) of atan2(y, x), as the features compute it
+/// (sign tests, no atan2), and by the atan2 formula it must equal; exposed for tests.
+[[nodiscard]] int fpfh_angle_bin(double y, double x);
+[[nodiscard]] int fpfh_angle_bin_atan2(double y, double x);
+}  // namespace detail
+
 }  // namespace frdac::registration
