@@ -4,6 +4,7 @@
 #include <limits>
 #include <random>
 
+#include "frdac/core/simd.hpp"
 #include "frdac/registration/affine.hpp"
 #include "frdac/registration/features.hpp"
 #include "frdac/registration/spatial_grid.hpp"
@@ -90,6 +91,29 @@ TEST(Fpfh, AngleBinEqualsTheAtan2Bin) {
   }
   for (double x : {0.0, -0.0, 1.0, -1.0})
     for (double y : {0.0, -0.0, 1.0, -1.0}) ASSERT_EQ(fpfh_angle_bin(y, x), fpfh_angle_bin_atan2(y, x)) << x << " " << y;
+}
+
+// The SPFH pairs have a portable and an AVX2 path (core/simd.hpp): both give the same bits.
+TEST(Fpfh, Avx2PathGivesThePortableFeaturesExactly) {
+  if (simd::cpu_best() != simd::Isa::Avx2) GTEST_SKIP() << "this CPU has only the portable path";
+  const simd::Isa saved = simd::active();
+  for (const bool all : {false, true}) {
+    PointCloud pc = sample_surface(3000, 21);
+    pc.points[7] = pc.points[6];  // a coincident pair (D = 0)
+    FeatureConfig cfg;
+    cfg.points = all ? FeaturePoints::All : FeaturePoints::Surface;
+    ASSERT_TRUE(simd::set_active(simd::Isa::Portable));
+    const FeatureSet a = compute_fpfh(pc.points, &pc.normals, cfg);
+    ASSERT_TRUE(simd::set_active(simd::Isa::Avx2));
+    const FeatureSet b = compute_fpfh(pc.points, &pc.normals, cfg);
+    ASSERT_GT(a.size(), 1000u);
+    EXPECT_EQ(a.indices, b.indices);
+    ASSERT_EQ(a.data.size(), b.data.size());
+    std::size_t diff = 0;
+    for (std::size_t k = 0; k < a.data.size(); ++k) diff += a.data[k] != b.data[k] ? 1 : 0;
+    EXPECT_EQ(diff, 0u) << (all ? "all points" : "surface points");
+  }
+  simd::set_active(saved);
 }
 
 TEST(Fpfh, InvariantUnderRigidMotion) {

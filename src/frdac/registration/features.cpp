@@ -8,7 +8,12 @@
 
 #include <nanoflann.hpp>
 
+#if defined(__x86_64__) || defined(_M_X64)
+#include <immintrin.h>
+#endif
+
 #include "frdac/core/rng.hpp"
+#include "frdac/core/simd.hpp"
 #include "frdac/core/timer.hpp"
 #include "frdac/registration/spatial_grid.hpp"
 
@@ -98,6 +103,115 @@ inline bool add_pair(const Vec3& p1, const Vec3& n1, const Vec3& p2, const Vec3&
   h[11 + feature_bin(f2, -1.0, 1.0)] += inc;
   h[22 + feature_bin(f3, -1.0, 1.0)] += inc;
   return true;
+}
+
+
+#if FRDAC_SIMD_X86
+// add_pair on four neighbours at a time (AVX2 without FMA): the same operations in the same order
+// as add_pair's Eigen expressions (dots and squared norms as (x + y) + z, Eigen's order; the
+// scalar cross product), so every lane gives add_pair's bins; a lane near an angle boundary takes
+// the atan2 formula, as angle_bin does.
+struct Lanes {
+  __m256d x, y, z;
+};
+[[gnu::target("avx2")]] inline __m256d dot3(const Lanes& a, const Lanes& b) {
+  return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a.x, b.x), _mm256_mul_pd(a.y, b.y)), _mm256_mul_pd(a.z, b.z));
+}
+[[gnu::target("avx2")]] inline Lanes cross3(const Lanes& a, const Lanes& b) {
+  return {_mm256_sub_pd(_mm256_mul_pd(a.y, b.z), _mm256_mul_pd(a.z, b.y)),
+          _mm256_sub_pd(_mm256_mul_pd(a.z, b.x), _mm256_mul_pd(a.x, b.z)),
+          _mm256_sub_pd(_mm256_mul_pd(a.x, b.y), _mm256_mul_pd(a.y, b.x))};
+}
+[[gnu::target("avx2")]] inline Lanes blend3(const Lanes& a, const Lanes& b, __m256d m) {  // m ? b : a
+  return {_mm256_blendv_pd(a.x, b.x, m), _mm256_blendv_pd(a.y, b.y, m), _mm256_blendv_pd(a.z, b.z, m)};
+}
+/// feature_bin(x, lo, hi) on four lanes (x finite).
+[[gnu::target("avx2")]] inline __m128i feature_bin4(__m256d x, double lo, double hi) {
+  const __m256d v = _mm256_div_pd(_mm256_mul_pd(_mm256_set1_pd(11.0), _mm256_sub_pd(x, _mm256_set1_pd(lo))),
+                                  _mm256_set1_pd(hi - lo));
+  const __m128i b = _mm256_cvttpd_epi32(_mm256_round_pd(v, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+  return _mm_min_epi32(_mm_max_epi32(b, _mm_setzero_si128()), _mm_set1_epi32(10));
+}
+[[gnu::target("avx2")]] void add_pairs_avx2(const Vec3& p1, const Vec3& n1, const Vec3* sp, const Vec3* sn,
+                                            const int* nb, std::size_t cnt, double inc, double* h) {
+  const __m256d zero = _mm256_setzero_pd(), sign = _mm256_set1_pd(-0.0);
+  const Lanes P1{_mm256_set1_pd(p1.x()), _mm256_set1_pd(p1.y()), _mm256_set1_pd(p1.z())};
+  const Lanes N1{_mm256_set1_pd(n1.x()), _mm256_set1_pd(n1.y()), _mm256_set1_pd(n1.z())};
+  std::size_t t = 0;
+  for (; t + 4 <= cnt; t += 4) {
+    const Vec3 *q[4], *m[4];
+    for (int l = 0; l < 4; ++l) {
+      q[l] = &sp[static_cast<std::size_t>(nb[t + static_cast<std::size_t>(l)])];
+      m[l] = &sn[static_cast<std::size_t>(nb[t + static_cast<std::size_t>(l)])];
+    }
+    const Lanes P2{_mm256_setr_pd(q[0]->x(), q[1]->x(), q[2]->x(), q[3]->x()),
+                   _mm256_setr_pd(q[0]->y(), q[1]->y(), q[2]->y(), q[3]->y()),
+                   _mm256_setr_pd(q[0]->z(), q[1]->z(), q[2]->z(), q[3]->z())};
+    const Lanes N2{_mm256_setr_pd(m[0]->x(), m[1]->x(), m[2]->x(), m[3]->x()),
+                   _mm256_setr_pd(m[0]->y(), m[1]->y(), m[2]->y(), m[3]->y()),
+                   _mm256_setr_pd(m[0]->z(), m[1]->z(), m[2]->z(), m[3]->z())};
+    Lanes d{_mm256_sub_pd(P2.x, P1.x), _mm256_sub_pd(P2.y, P1.y), _mm256_sub_pd(P2.z, P1.z)};
+    const __m256d D = _mm256_sqrt_pd(dot3(d, d));
+    const __m256d pair_ok = _mm256_cmp_pd(D, zero, _CMP_GT_OQ);
+    const __m256d a1 = _mm256_div_pd(dot3(N1, d), D), a2 = _mm256_div_pd(dot3(N2, d), D);
+    const __m256d swap = _mm256_cmp_pd(_mm256_andnot_pd(sign, a1), _mm256_andnot_pd(sign, a2), _CMP_LT_OQ);
+    const Lanes u = blend3(N1, N2, swap), nt = blend3(N2, N1, swap);
+    d = blend3(d, Lanes{_mm256_xor_pd(d.x, sign), _mm256_xor_pd(d.y, sign), _mm256_xor_pd(d.z, sign)}, swap);
+    const __m256d f3 = _mm256_blendv_pd(a1, _mm256_xor_pd(a2, sign), swap);
+    Lanes v = cross3(d, u);
+    const __m256d vn = _mm256_sqrt_pd(dot3(v, v));
+    const __m256d v_ok = _mm256_cmp_pd(vn, zero, _CMP_GT_OQ);
+    v = {_mm256_div_pd(v.x, vn), _mm256_div_pd(v.y, vn), _mm256_div_pd(v.z, vn)};
+    const Lanes w = cross3(u, v);
+    const __m256d f2 = _mm256_and_pd(dot3(v, nt), v_ok);  // 0 where vn = 0
+    const __m256d y = dot3(w, nt), x = dot3(u, nt);
+    // angle_bin, lane by lane in its half plane
+    const __m256d upper = _mm256_castsi256_pd(_mm256_cmpeq_epi64(  // sign bit clear (a bit test: -0 == +0)
+        _mm256_castpd_si256(_mm256_and_pd(y, sign)), _mm256_setzero_si256()));
+    const __m256d tol = _mm256_mul_pd(_mm256_set1_pd(1e-9), _mm256_add_pd(_mm256_andnot_pd(sign, x), _mm256_andnot_pd(sign, y)));
+    __m256d near = _mm256_cmp_pd(tol, zero, _CMP_NGT_UQ);  // !(tol > 0)
+    __m256d count = _mm256_blendv_pd(zero, _mm256_set1_pd(5.0), upper);
+    for (int j = 0; j < 5; ++j) {
+      const __m256d c = _mm256_blendv_pd(_mm256_set1_pd(kB.c[1 + j]), _mm256_set1_pd(kB.c[6 + j]), upper);
+      const __m256d sn_ = _mm256_blendv_pd(_mm256_set1_pd(kB.s[1 + j]), _mm256_set1_pd(kB.s[6 + j]), upper);
+      const __m256d cr = _mm256_sub_pd(_mm256_mul_pd(c, y), _mm256_mul_pd(sn_, x));
+      near = _mm256_or_pd(near, _mm256_cmp_pd(_mm256_andnot_pd(sign, cr), tol, _CMP_LE_OQ));
+      count = _mm256_add_pd(count, _mm256_and_pd(_mm256_cmp_pd(cr, zero, _CMP_GT_OQ), _mm256_set1_pd(1.0)));
+    }
+    // vn = 0: f1 = 0, whose bin is feature_bin(0, -pi, pi)
+    count = _mm256_blendv_pd(_mm256_set1_pd(static_cast<double>(feature_bin(0.0, -kPi, kPi))), count, v_ok);
+    near = _mm256_and_pd(near, v_ok);
+    alignas(16) int b1[4], b2[4], b3[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(b1), _mm256_cvttpd_epi32(count));
+    _mm_store_si128(reinterpret_cast<__m128i*>(b2), feature_bin4(f2, -1.0, 1.0));
+    _mm_store_si128(reinterpret_cast<__m128i*>(b3), feature_bin4(_mm256_and_pd(f3, pair_ok), -1.0, 1.0));
+    const int ok_bits = _mm256_movemask_pd(pair_ok), near_bits = _mm256_movemask_pd(near);
+    alignas(32) double ys[4], xs[4];
+    if (near_bits) {
+      _mm256_store_pd(ys, y);
+      _mm256_store_pd(xs, x);
+    }
+    for (int l = 0; l < 4; ++l) {
+      if (!(ok_bits >> l & 1)) continue;
+      const int a = (near_bits >> l & 1) ? feature_bin(std::atan2(ys[l], xs[l]), -kPi, kPi) : b1[l];
+      h[a] += inc;
+      h[11 + b2[l]] += inc;
+      h[22 + b3[l]] += inc;
+    }
+  }
+  for (; t < cnt; ++t)
+    add_pair(p1, n1, sp[static_cast<std::size_t>(nb[t])], sn[static_cast<std::size_t>(nb[t])], inc, h);
+}
+#endif
+
+/// add_pair of (p1, n1) with every listed neighbour, into h.
+void add_pairs(const Vec3& p1, const Vec3& n1, const Vec3* sp, const Vec3* sn, const int* nb, std::size_t cnt,
+               double inc, double* h) {
+#if FRDAC_SIMD_X86
+  if (simd::avx2()) return add_pairs_avx2(p1, n1, sp, sn, nb, cnt, inc, h);
+#endif
+  for (std::size_t t = 0; t < cnt; ++t)
+    add_pair(p1, n1, sp[static_cast<std::size_t>(nb[t])], sn[static_cast<std::size_t>(nb[t])], inc, h);
 }
 
 }  // namespace
@@ -235,7 +349,7 @@ struct Neighbourhood {
   bool spfh(const Vec3& p, const Vec3& n, double* h) const {
     if (nb.size() < cfg.min_neighbours) return false;
     const double inc = 100.0 / static_cast<double>(nb.size());
-    for (int i : nb) add_pair(p, n, sp[static_cast<std::size_t>(i)], sn[static_cast<std::size_t>(i)], inc, h);
+    add_pairs(p, n, sp.data(), sn.data(), nb.data(), nb.size(), inc, h);
     return true;
   }
 };
