@@ -1,4 +1,5 @@
-"""Shared by the figure scripts (plot_*.py): saving a matplotlib figure atomically."""
+"""Shared by the figure scripts (plot_*.py): their command line and saving a figure atomically."""
+import json
 import os
 import sys
 import tempfile
@@ -18,3 +19,12 @@ def save_png_atomic(fig, path):
         if os.path.exists(tmp):
             os.remove(tmp)
     print("wrote " + path, file=sys.stderr)
+
+
+def read_json_argument(argv, usage):
+    """The JSON document named by argv[1] of `script IN.json OUT.png`, or None (usage printed)."""
+    if len(argv) != 3:
+        print(usage, file=sys.stderr)
+        return None
+    with open(argv[1], encoding="utf-8") as f:
+        return json.load(f)

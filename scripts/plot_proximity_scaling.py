@@ -7,7 +7,6 @@ law) and the memory per triangle.
 Usage: /usr/bin/python3 scripts/plot_proximity_scaling.py scaling.json proximity_scaling.png
 Debian's python3-matplotlib only (Agg backend, no display needed).
 """
-import json
 import math
 import sys
 
@@ -16,7 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from plot_common import save_png_atomic  # noqa: E402
+from plot_common import read_json_argument, save_png_atomic  # noqa: E402
 
 LABELS = {"dibs_certified": "DIBS (ours, certified)", "cgal_aabb": "CGAL AABB tree (rebuild)",
           "embree": "Embree 3 (refit)"}
@@ -24,11 +23,9 @@ COLOURS = {"dibs_certified": "#2ca02c", "cgal_aabb": "#1f77b4", "embree": "#ff7f
 
 
 def main(argv):
-    if len(argv) != 3:
-        print(__doc__, file=sys.stderr)
+    doc = read_json_argument(argv, __doc__)
+    if doc is None:
         return 2
-    with open(argv[1], encoding="utf-8") as f:
-        doc = json.load(f)
     scaling = doc.get("scaling", {})
     rows = scaling.get("rows", [])
     fits = scaling.get("fits", {})

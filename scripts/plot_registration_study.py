@@ -13,15 +13,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from plot_common import save_png_atomic  # noqa: E402
+from plot_common import read_json_argument, save_png_atomic  # noqa: E402
 
 
 def main(argv):
-    if len(argv) != 3:
-        print(__doc__, file=sys.stderr)
+    study = read_json_argument(argv, __doc__)
+    if study is None:
         return 2
-    with open(argv[1], encoding="utf-8") as f:
-        study = json.load(f)
     rows = study.get("fpfh_reuse", [])
     if not rows:
         print("no fpfh_reuse rows in " + argv[1], file=sys.stderr)
