@@ -4,8 +4,9 @@
 /// by row, their edge bits at a scale, and a logarithm for binning. Why a file: the pair loops are
 /// the solver's hot path and are compiled for two instruction sets (core/simd.hpp).
 ///
-/// Contract: PairRows::row(i) fills la[j] = |a_j - a_i| and lb[j] = |b_j - b_i| for j in (i, n), with
-/// the arithmetic of Vec3::norm() (x^2 + (y^2 + z^2)), the same on both paths (AVX2 without FMA);
+/// Contract: PairRows::row(i) fills la[j] = |a_j - a_i| and lb[j] = |b_j - b_i| for j in (i, n) as
+/// sqrt(x^2 + (y^2 + z^2)), the same on both paths (AVX2 without FMA); Eigen's Vec3::norm() sums
+/// (x^2 + y^2) + z^2, so a length may differ from it in the last bit;
 /// edge_word gives bit j - w0 = (| lb_j - s la_j | <= bound) for the word at column w0; bin_row gives
 /// each pair's span on the histogram vote's scale grid (ScaleBins), bit-identical on both paths.
 #include <bit>
