@@ -1,6 +1,6 @@
 /// @file simd.hpp
 /// Run-time choice of the instruction set for the ISA-dependent kernels (DIBS prefilter, sphere
-/// refit, vertex copy). Why: a build without `-march` (what `find_package` users get) must run the
+/// refit, vertex copy; BCPD; the FPFH pairs and the robust solver's pair kernels). Why: a build without `-march` (what `find_package` users get) must run the
 /// same fast kernels as a build with it; the kernels are compiled for both paths in every x86-64
 /// build and one is picked once, from the CPU's features.
 ///
