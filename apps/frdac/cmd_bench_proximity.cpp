@@ -70,7 +70,8 @@ frdac::bench::ProximityScalingCase phantom_case(std::size_t triangles, std::uint
 
 /// --scaling --out DIR: the JSON (atomically), then its plot by scripts/plot_proximity_scaling.py
 /// (Debian's /usr/bin/python3 + matplotlib); "figure" names the PNG or says why the plot failed.
-void write_scaling(const std::string& dir, nlohmann::json& out) {
+/// False when the plot failed.
+bool write_scaling(const std::string& dir, nlohmann::json& out) {
   using namespace frdac;
   const std::filesystem::path d(dir);
   const std::string json_path = (d / "proximity_scaling.json").string();
@@ -87,6 +88,7 @@ void write_scaling(const std::string& dir, nlohmann::json& out) {
   const int rc = run_process({"/usr/bin/python3", script, json_path, png});
   out["json"] = json_path;
   out["figure"] = rc == 0 ? png : std::string("plot failed (exit ") + std::to_string(rc) + ")";
+  return rc == 0;
 }
 
 void add(frdac::cli::Parents& p) {
@@ -101,13 +103,15 @@ void add(frdac::cli::Parents& p) {
   c->add_option("--fcl-frames", o->fcl_frames, "frames for FCL (its correct top-down refit is slow)")->check(frdac::cli::in_range<int>(0, 100000));
   c->add_flag("--no-libraries", o->no_libraries, "skip CGAL, Embree and FCL");
   c->add_option("--trace", o->trace, "write every timed query to this CSV (method,frame,query,query_us,...)");
-  c->add_flag("--scaling", o->scaling,
-              "the scaling curve: DIBS, CGAL and Embree on the phantom at each of --sizes, with fitted growth");
+  auto* scaling = c->add_flag("--scaling", o->scaling,
+                              "the scaling curve: DIBS, CGAL and Embree on the phantom at each of --sizes, with fitted growth");
   c->add_option("--sizes", o->sizes, "triangle counts of --scaling (30000,122806,500000,1000000,2000000)")
+      ->needs(scaling)
       ->delimiter(',')
       ->check(frdac::cli::in_range<std::size_t>(1000, frdac::cli::kMaxTriangles));
   c->add_option("--out", o->out,
-                "with --scaling: also write DIR/proximity_scaling.json and its plot DIR/proximity_scaling.png");
+                "with --scaling: also write DIR/proximity_scaling.json and its plot DIR/proximity_scaling.png")
+      ->needs(scaling);
   c->add_flag("--json", o->json, "JSON on stdout (always on; accepted for symmetry with the other benches)");
   c->callback([o] {
     using namespace frdac;
@@ -155,10 +159,9 @@ void add(frdac::cli::Parents& p) {
       out["frames"] = bo.frames;
       out["seed"] = bo.seed;
       out["scaling"] = j;
-      if (!o->out.empty()) write_scaling(o->out, out);
+      const bool plotted = o->out.empty() || write_scaling(o->out, out);
       cli::print_json(out);
-      if (out.contains("figure") && out["figure"].get<std::string>().rfind("plot failed", 0) == 0)
-        throw CLI::RuntimeError(1);
+      if (!plotted) throw CLI::RuntimeError(1);
       return;
     }
     bench::ProximityScalingCase input;

@@ -124,3 +124,8 @@ execute_process(COMMAND "${FRDAC}" bench proximity --scaling --mesh "${OUT}/trac
 if(NOT rc EQUAL 2)
   message(FATAL_ERROR "--scaling with --mesh: rc ${rc}, expected 2 (refused)\n${stderr}")
 endif()
+execute_process(COMMAND "${FRDAC}" bench proximity --out "${OUT}/not_scaling"
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE stderr)
+if(rc EQUAL 0 OR EXISTS "${OUT}/not_scaling")
+  message(FATAL_ERROR "--out without --scaling was accepted (rc ${rc})\n${stderr}")
+endif()
