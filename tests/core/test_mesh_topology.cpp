@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "frdac/core/mesh_ops.hpp"
+#include "frdac_test/closed_mesh.hpp"
 
 namespace {
 using frdac::Tri;
@@ -41,14 +42,7 @@ TriangleMesh open_box() {
 TEST(MeshOps, TetrahedronIsClosedOrientedGenusZero) {
   const auto m = tetrahedron();
   const auto t = frdac::analyze_topology(m);
-  EXPECT_TRUE(t.watertight());
-  EXPECT_TRUE(t.edge_manifold());
-  EXPECT_TRUE(t.vertex_manifold());
-  EXPECT_TRUE(t.consistently_oriented());
-  EXPECT_EQ(t.euler_characteristic, 2);
-  EXPECT_EQ(t.components, 1u);
-  EXPECT_EQ(t.degenerate_faces, 0u);
-  EXPECT_EQ(t.duplicate_faces, 0u);
+  frdac::mesh_checks::expect_closed_oriented_genus0(t);
   EXPECT_NEAR(frdac::signed_volume(m), 1.0 / 6.0, 1e-15);
   EXPECT_NEAR(frdac::surface_area(m), 1.5 + std::sqrt(3.0) / 2.0, 1e-14);
   EXPECT_EQ(frdac::count_self_intersections(m, 0), 0u);

@@ -7,6 +7,7 @@
 
 #include "common.hpp"
 #include "frdac/core/mesh_ops.hpp"
+#include "frdac_test/closed_mesh.hpp"
 #include "frdac/phantom/anatomy.hpp"
 #include "frdac/phantom/phantom.hpp"
 
@@ -19,14 +20,7 @@ void expect_valid_closed_mesh(const TriangleMesh& m, std::size_t triangles) {
   EXPECT_EQ(m.num_vertices(), triangles / 2 + 2);
   EXPECT_EQ(validate(m), "");
   const auto t = analyze_topology(m);
-  EXPECT_TRUE(t.watertight());
-  EXPECT_TRUE(t.edge_manifold());
-  EXPECT_TRUE(t.vertex_manifold());
-  EXPECT_TRUE(t.consistently_oriented());
-  EXPECT_EQ(t.euler_characteristic, 2);
-  EXPECT_EQ(t.components, 1u);
-  EXPECT_EQ(t.degenerate_faces, 0u);
-  EXPECT_EQ(t.duplicate_faces, 0u);
+  frdac::mesh_checks::expect_closed_oriented_genus0(t);
   EXPECT_EQ(t.isolated_vertices, 0u);
   EXPECT_GT(signed_volume(m), 0.0);  // outward
   EXPECT_EQ(count_self_intersections(m, 0), 0u);
